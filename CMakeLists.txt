@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(andp_bench VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the benchmarks and the 1 kHz control loop are what people run.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ANDP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ANDP_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks and the experiment drivers" ON)
+option(ANDP_BUILD_SIM "Build the MuJoCo simulation layer" ON)
+
+# Every dependency is a Debian 12 package (scripts/install_deps.sh); nothing is downloaded at build time.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(NLopt REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+if(ANDP_BUILD_SIM)
+  find_package(mujoco REQUIRED CONFIG)
+  # Debian's mujoco 2.2.2 config lists /usr/include/libqhull_r/, which no package installs: drop include
+  # paths that do not exist rather than make users install an unrelated -dev package.
+  get_target_property(_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+  set(_mj_inc_ok)
+  foreach(_dir IN LISTS _mj_inc)
+    if(EXISTS "${_dir}")
+      list(APPEND _mj_inc_ok "${_dir}")
+    endif()
+  endforeach()
+  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mj_inc_ok}")
+  find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+# The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
+add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_subdirectory(src/andp)
+if(ANDP_BUILD_SIM)
+  add_subdirectory(src/sim)
+endif()
+add_subdirectory(src/cli)
+
+if(ANDP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(ANDP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()

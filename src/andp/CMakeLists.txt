@@ -1,0 +1,7 @@
+# The ANDP learner. Knows nothing of MuJoCo. Sources are globbed so that adding a concept is adding a file.
+file(GLOB ANDP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(andp STATIC ${ANDP_SOURCES})
+target_include_directories(andp PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(andp PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                      PRIVATE ${OpenCV_LIBS} NLopt::nlopt)
+target_include_directories(andp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,2 @@
+#include <iostream>
+int main() { std::cout << "andp: command line under construction\n"; return 0; }
