@@ -1,5 +1,6 @@
 #include "andp/andp_model.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace andp {
@@ -130,6 +131,39 @@ void AndpStatePolicy::evaluate(const ConstVecRef& x, VecRef xdot_c) {
     throw std::invalid_argument("andp: evaluate got a state of the wrong dimension");
   model_->forward(x.head(d), x, ws_);
   xdot_c = ws_.velocity.col(0);
+}
+
+AndpObjective::AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
+                             const Vec& dim_weights)
+    : RegressionObjective(xc, net_in, target, dim_weights), model_(model), ws_(model, chunk_size()) {}
+
+Vec AndpObjective::decay_mask() const {
+  Vec mask = Vec::Zero(model_.num_params());  // no decay on the A_i: shrinking them slows convergence
+  model_.network().decay_mask(mask.data() + model_.network_offset());
+  return mask;
+}
+
+void AndpObjective::forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
+                                  MatRef pred) {
+  model_.forward_train(params, xc, net_in, ws_);
+  pred = ws_.velocity.leftCols(xc.cols());
+}
+
+void AndpObjective::backward_chunk(const Vec& params, const ConstMatRef& grad_pred, double* grad) {
+  model_.backward_train(params, grad_pred, ws_, grad);
+}
+
+double estimate_convergence_rate(const ConstMatRef& xc, const ConstMatRef& xdot, const Vec& attractor) {
+  std::vector<double> rates;
+  const double extent = (xc.colwise() - attractor).colwise().norm().maxCoeff();
+  for (int s = 0; s < xc.cols(); ++s) {
+    const double dist = (xc.col(s) - attractor).norm();
+    const double speed = xdot.col(s).norm();
+    if (dist > 1e-3 * extent && speed > 0) rates.push_back(speed / dist);
+  }
+  if (rates.empty()) return 1.0;
+  std::nth_element(rates.begin(), rates.begin() + rates.size() / 2, rates.end());
+  return rates[rates.size() / 2];
 }
 
 }  // namespace andp

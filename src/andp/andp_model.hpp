@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "andp/objective.hpp"
 #include "andp/stable_matrices.hpp"
 #include "andp/weight_network.hpp"
 
@@ -97,5 +98,23 @@ class AndpStatePolicy final : public VelocityField {
   std::shared_ptr<const AndpModel> model_;
   AndpWorkspace ws_;
 };
+
+// Velocity regression of an ANDP. net_in is the network's input per sample (the state, or image + x_c).
+class AndpObjective final : public RegressionObjective {
+ public:
+  AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target, const Vec& dim_weights);
+  int num_params() const override { return model_.num_params(); }
+  Vec decay_mask() const override;
+
+ private:
+  void forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, MatRef pred) override;
+  void backward_chunk(const Vec& params, const ConstMatRef& grad_pred, double* grad) override;
+  const AndpModel& model_;
+  AndpWorkspace ws_;
+};
+
+// Median over samples of |v| / |x* - x_c|: the rate [1/s] at which the demonstrations approach the attractor,
+// used to initialise A_i and to scale eps. Samples within 1e-6 of the attractor's scale are skipped.
+double estimate_convergence_rate(const ConstMatRef& xc, const ConstMatRef& xdot, const Vec& attractor);
 
 }  // namespace andp
