@@ -59,7 +59,8 @@ TEST(Percentile, InfinityRanksLast) {
   EXPECT_DOUBLE_EQ(andp::percentile(t, 25), 2.0);  // on a finite rank
   EXPECT_DOUBLE_EQ(andp::percentile(t, 50), 3.0);
   EXPECT_EQ(andp::percentile(t, 60), kInf);  // between 3 and inf
-  EXPECT_EQ(andp::percentile(t, 75), kInf);  // between inf and inf
+  EXPECT_EQ(andp::percentile(t, 75), kInf);  // on an inf rank
+  EXPECT_EQ(andp::percentile(t, 90), kInf);  // between inf and inf, where inf - inf would be NaN
   EXPECT_EQ(andp::percentile(t, 100), kInf);
   const andp::Summary s = andp::summarize(t);
   EXPECT_EQ(s.mean, kInf);
