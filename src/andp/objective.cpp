@@ -7,13 +7,14 @@ namespace andp {
 
 Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& scheme) {
   const int d = static_cast<int>(xdot.rows());
-  if (scheme == "uniform") return Vec::Ones(d);
+  Vec ms = xdot.array().square().rowwise().mean();
+  // Both schemes divide by a mean square velocity so the loss is dimensionless (a fraction of the data's
+  // velocity variance): learning rates and tolerances then do not depend on the units of the demos.
+  if (scheme == "uniform") return Vec::Constant(d, 1.0 / std::max(1e-300, ms.mean()));
   if (scheme != "inverse_variance")
     throw std::invalid_argument("unknown loss weighting '" + scheme + "' (expected uniform or inverse_variance)");
-  Vec ms = xdot.array().square().rowwise().mean();
   const double floor = std::max(1e-12, 1e-4 * ms.maxCoeff());  // a motionless dimension must not explode
-  Vec w = ms.cwiseMax(floor).cwiseInverse();
-  return w * (d / w.sum());
+  return ms.cwiseMax(floor).cwiseInverse();
 }
 
 RegressionObjective::RegressionObjective(const Mat& xc, const Mat& net_in, const Mat& target,

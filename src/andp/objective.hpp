@@ -19,8 +19,9 @@ class Objective {
   virtual Vec decay_mask() const = 0;  // 1 where weight decay applies
 };
 
-// Per-dimension weights lambda_d: "uniform" (1) or "inverse_variance" (1 / mean v_d^2, so that a slow
-// dimension such as z in the robot demos counts as much as a fast one), normalised to mean 1.
+// Per-dimension weights lambda_d: "uniform" (1 / mean over d of mean v_d^2) or "inverse_variance"
+// (1 / mean v_d^2, so that a slow dimension such as z in the robot demos counts as much as a fast one).
+// Either way the loss is dimensionless: 1 means an error as large as the velocities themselves.
 Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& scheme);
 
 // Shared machinery: gathers columns of (xc, net_in, target) into preallocated chunk buffers and calls the

@@ -1,0 +1,102 @@
+#include "andp/learner.hpp"
+
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace andp {
+namespace {
+
+void check_data(const Mat& x, const Mat& xdot, const Vec& attractor) {
+  if (x.cols() != xdot.cols() || x.cols() < 2)
+    throw std::invalid_argument("learner: x and xdot need the same number (>= 2) of samples");
+  if (xdot.rows() < 1 || xdot.rows() > x.rows() || attractor.size() != xdot.rows())
+    throw std::invalid_argument("learner: xdot has d_c rows (<= state rows) and the attractor d_c entries");
+  if (!x.allFinite() || !xdot.allFinite() || !attractor.allFinite())
+    throw std::invalid_argument("learner: the data contain NaN or Inf");
+}
+
+std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> layers{in};
+  layers.insert(layers.end(), hidden.begin(), hidden.end());
+  layers.push_back(out);
+  return layers;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const LearnerConfig& c) {
+  return {{"num_systems", c.num_systems}, {"hidden", c.hidden}, {"activation", to_string(c.activation)},
+          {"loss_weighting", c.loss_weighting}, {"seed", c.seed}};
+}
+
+LearnerConfig learner_config_from_json(const nlohmann::json& j) {
+  LearnerConfig c;
+  if (j.contains("num_systems")) c.num_systems = j.at("num_systems").get<int>();
+  if (j.contains("hidden")) c.hidden = j.at("hidden").get<std::vector<int>>();
+  if (j.contains("activation")) c.activation = activation_from_string(j.at("activation").get<std::string>());
+  if (j.contains("loss_weighting")) c.loss_weighting = j.at("loss_weighting").get<std::string>();
+  if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
+  return c;
+}
+
+std::string describe(const LearnerConfig& c) {
+  std::ostringstream os;
+  os << "num_systems=" << c.num_systems << " hidden=[";
+  for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
+  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " seed=" << c.seed;
+  return os.str();
+}
+
+Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                              const TrainerConfig& tc, std::ostream* log) {
+  check_data(x, xdot, attractor);
+  const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
+  MlpConfig mc;
+  mc.layers = layer_sizes(d, lc.hidden, lc.num_systems);
+  mc.activation = lc.activation;
+  auto mlp = std::make_unique<Mlp>(mc);
+  mlp->fit_input_normalization(x);
+  AndpConfig ac;
+  ac.state_dim = d;
+  ac.controlled_dim = dc;
+  ac.num_systems = lc.num_systems;
+  auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
+  std::mt19937_64 rng(lc.seed);
+  const Mat xc = x.topRows(dc);
+  model->initialize(estimate_convergence_rate(xc, xdot, attractor), rng);
+  if (log) *log << "[andp] " << describe(lc) << " params=" << model->num_params() << " eps=" << model->config().eps
+                << "\n[andp] " << describe(tc) << "\n";
+  AndpObjective objective(*model, xc, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  Learned<AndpModel> out;
+  out.result = train(objective, model->params(), tc, log);
+  model->set_params(out.result.params);
+  out.model = model;
+  return out;
+}
+
+Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                          const TrainerConfig& tc, std::ostream* log) {
+  check_data(x, xdot, attractor);
+  const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
+  MlpConfig mc;
+  mc.layers = layer_sizes(d, lc.hidden, dc);
+  mc.activation = lc.activation;
+  Mlp mlp(mc);
+  mlp.fit_input_normalization(x);
+  // Outputs are in units of the velocity's RMS per dimension, so the network works on O(1) numbers.
+  Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
+  scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
+  auto model = std::make_shared<BcModel>(d, dc, mlp, scale, attractor);
+  std::mt19937_64 rng(lc.seed);
+  model->initialize(rng);
+  if (log) *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
+  BcObjective objective(*model, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  Learned<BcModel> out;
+  out.result = train(objective, model->params(), tc, log);
+  model->set_params(out.result.params);
+  out.model = model;
+  return out;
+}
+
+}  // namespace andp

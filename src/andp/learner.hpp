@@ -1,0 +1,40 @@
+#pragma once
+// From demonstration arrays to a trained policy: builds the network with input normalisation fitted on the
+// data, initialises the linear systems at the data's convergence rate, and runs the trainer.
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "andp/andp_model.hpp"
+#include "andp/bc_model.hpp"
+#include "andp/mlp.hpp"
+#include "andp/trainer.hpp"
+
+namespace andp {
+
+struct LearnerConfig {
+  int num_systems = 8;                      // N (ANDP only)
+  std::vector<int> hidden = {64, 64};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
+  Activation activation = Activation::kRelu;
+  std::string loss_weighting = "inverse_variance";  // or "uniform"
+  uint64_t seed = 1;                        // network initialisation
+};
+
+nlohmann::json to_json(const LearnerConfig& c);
+LearnerConfig learner_config_from_json(const nlohmann::json& j);
+std::string describe(const LearnerConfig& c);
+
+template <typename Model>
+struct Learned {
+  std::shared_ptr<Model> model;
+  TrainResult result;
+};
+
+// x: d x M states, xdot: d_c x M velocities of the first d_c state entries, attractor: d_c.
+Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                              const TrainerConfig& tc, std::ostream* log);
+Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                          const TrainerConfig& tc, std::ostream* log);
+
+}  // namespace andp
