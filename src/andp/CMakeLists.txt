@@ -3,5 +3,6 @@ file(GLOB ANDP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(andp STATIC ${ANDP_SOURCES})
 target_include_directories(andp PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(andp PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                      PRIVATE ${OpenCV_LIBS} NLopt::nlopt)
-target_include_directories(andp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+                      ${OpenCV_LIBS} PRIVATE NLopt::nlopt)
+# OpenCV is public: plot.hpp returns cv::Mat.
+target_include_directories(andp SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
