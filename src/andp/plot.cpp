@@ -147,6 +147,22 @@ void draw_marker_px(cv::Mat& canvas, cv::Point2d p, Marker kind, const cv::Scala
   }
 }
 
+constexpr int kLegendSwatch = 30, kLegendGap = 8, kLegendRowGap = 24;  // px
+
+int legend_entry_width(const LegendEntry& e) {
+  return kLegendSwatch + kLegendGap + text_size(e.label, kLegendFontScale, 1).width;
+}
+
+// A swatch then its label, starting at `left_centre`.
+void draw_legend_entry(cv::Mat& canvas, const LegendEntry& e, cv::Point2d left_centre) {
+  const cv::Point2d a = left_centre, b(left_centre.x + kLegendSwatch, left_centre.y);
+  if (e.kind == Marker::kLine)
+    draw_swatch_line(canvas, a, b, e.colour, e.thickness, e.dashed);
+  else
+    draw_marker_px(canvas, (a + b) * 0.5, e.kind, e.colour, e.kind == Marker::kStar ? 9 : 5);
+  put_text(canvas, e.label, {b.x + kLegendGap, a.y}, kLegendFontScale, 1, kTextColour, -1, 0);
+}
+
 void check_range(const char* what, double lo, double hi) {
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
     throw std::invalid_argument(std::string("plot: ") + what + " range [" + std::to_string(lo) + ", " +
@@ -331,7 +347,7 @@ void Axes::draw_marker(cv::Mat& canvas, cv::Point2d data, Marker kind, const cv:
 
 void Axes::draw_legend(cv::Mat& canvas, const std::vector<LegendEntry>& entries) const {
   if (entries.empty()) return;
-  constexpr int kPad = 10, kSwatch = 30, kGap = 8;
+  constexpr int kPad = 10;
   int text_w = 0, row_h = 0;
   for (const auto& e : entries) {
     const cv::Size s = text_size(e.label, kLegendFontScale, 1);
@@ -339,7 +355,7 @@ void Axes::draw_legend(cv::Mat& canvas, const std::vector<LegendEntry>& entries)
     row_h = std::max(row_h, s.height);
   }
   row_h += 10;
-  const int w = kPad + kSwatch + kGap + text_w + kPad;
+  const int w = kPad + kLegendSwatch + kLegendGap + text_w + kPad;
   const int h = kPad + row_h * static_cast<int>(entries.size()) + kPad - 10;
   const cv::Rect box(area_.br().x - w - 10, area_.y + 10, w, h);
   const cv::Rect clipped = box & cv::Rect(0, 0, canvas.cols, canvas.rows);
@@ -350,12 +366,21 @@ void Axes::draw_legend(cv::Mat& canvas, const std::vector<LegendEntry>& entries)
   for (size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     const double cy = box.y + kPad + (row_h - 10) / 2.0 + row_h * static_cast<double>(i);
-    const cv::Point2d a(box.x + kPad, cy), b(box.x + kPad + kSwatch, cy);
-    if (e.kind == Marker::kLine)
-      draw_swatch_line(canvas, a, b, e.colour, e.thickness, e.dashed);
-    else
-      draw_marker_px(canvas, (a + b) * 0.5, e.kind, e.colour, e.kind == Marker::kStar ? 9 : 5);
-    put_text(canvas, e.label, {b.x + kGap, cy}, kLegendFontScale, 1, kTextColour, -1, 0);
+    draw_legend_entry(canvas, e, {double(box.x + kPad), cy});
+  }
+}
+
+int legend_row_width(const std::vector<LegendEntry>& entries) {
+  int w = 0;
+  for (const auto& e : entries) w += (w > 0 ? kLegendRowGap : 0) + legend_entry_width(e);
+  return w;
+}
+
+void draw_legend_row(cv::Mat& canvas, const std::vector<LegendEntry>& entries, cv::Point2d right_centre) {
+  double x = right_centre.x - legend_row_width(entries);
+  for (const auto& e : entries) {
+    draw_legend_entry(canvas, e, {x, right_centre.y});
+    x += legend_entry_width(e) + kLegendRowGap;
   }
 }
 
@@ -564,7 +589,26 @@ cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlot
   for (const Series& s : series) t_lo = std::min(t_lo, s.t.minCoeff()), t_hi = std::max(t_hi, s.t.maxCoeff());
   if (!(t_hi > t_lo)) pad_range(t_lo, t_hi, 0.0);
 
-  const int top = cfg.title.empty() ? 20 : 55, bottom = 70, left = 110, right = 30, gap = 16;
+  std::vector<LegendEntry> legend;
+  for (const Series& s : series)
+    if (!s.label.empty()) legend.push_back({s.label, s.colour, Marker::kLine, 2, s.dashed});
+  // The legend sits in the header, right-aligned, so that it never hides data in the short panels; on the
+  // title's row if both fit, else on a row of its own below it.
+  const int bottom = 70, left = 110, right = 30, gap = 16;
+  int top = cfg.title.empty() ? 20 : 55;
+  double legend_y = 30.0;
+  if (!legend.empty()) {
+    const int title_w = text_size(cfg.title, kTitleFontScale, 2).width;
+    const bool share_row =
+        cfg.title.empty() || cfg.width / 2 + title_w / 2 + 30 < cfg.width - right - legend_row_width(legend);
+    if (cfg.title.empty()) {
+      top = 45;
+      legend_y = 22.0;
+    } else if (!share_row) {
+      legend_y = top + 2.0;
+      top += 26;
+    }
+  }
   const int panel_h = (cfg.height - top - bottom - gap * (dims - 1)) / dims;
   if (panel_h < 40)
     throw std::invalid_argument("plot_time_series: " + std::to_string(dims) +
@@ -572,9 +616,6 @@ cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlot
   const int y_ticks = panel_h >= 160 ? 6 : (panel_h >= 90 ? 4 : 3);
 
   cv::Mat canvas(cfg.height, cfg.width, CV_8UC3, kWhite);
-  std::vector<LegendEntry> legend;
-  for (const Series& s : series)
-    if (!s.label.empty()) legend.push_back({s.label, s.colour, Marker::kLine, 2, s.dashed});
 
   std::vector<cv::Point2d> pts;
   for (int dim = 0; dim < dims; ++dim) {
@@ -594,8 +635,8 @@ cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlot
     axes.draw_frame(canvas, last, true);
     axes.draw_y_label(canvas, cfg.dim_names.empty() ? "x[" + std::to_string(dim) + "]" : cfg.dim_names[dim]);
     if (last) axes.draw_x_label(canvas, cfg.time_label);
-    if (dim == 0) axes.draw_legend(canvas, legend);
   }
+  draw_legend_row(canvas, legend, {double(cfg.width - right), legend_y});
   draw_title(canvas, cfg.title);
   return canvas;
 }

@@ -73,6 +73,10 @@ class Axes {
   int max_x_ticks_, max_y_ticks_;
 };
 
+// Entries side by side, the last one ending at right_centre.x, vertically centred on right_centre.y.
+void draw_legend_row(cv::Mat& canvas, const std::vector<LegendEntry>& entries, cv::Point2d right_centre);
+int legend_row_width(const std::vector<LegendEntry>& entries);  // px
+
 // Centred at the top of the canvas.
 void draw_title(cv::Mat& canvas, const std::string& title);
 
@@ -113,8 +117,9 @@ struct TimeSeriesPlotConfig {
   std::string time_label = "time [s]";
 };
 
-// One stacked panel per dimension over a shared time axis, every series in every panel, legend in the top
-// panel. All series must have the same number of rows. Throws std::invalid_argument naming the bad series.
+// One stacked panel per dimension over a shared time axis, every series in every panel, legend (labelled
+// series) in the header. All series must have the same number of rows. Throws std::invalid_argument naming
+// the bad series.
 cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlotConfig& cfg);
 
 // Encodes PNG in memory and writes it with andp::write_file_atomic, so a crash never leaves a truncated
