@@ -1,0 +1,153 @@
+#include "andp/model_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "andp/run_info.hpp"
+
+namespace andp {
+namespace {
+
+std::vector<double> to_vector(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// Reads a numeric array field, checking length and finiteness, with errors that name the field.
+Vec read_vector(const nlohmann::json& j, const std::string& field, int expected_size) {
+  if (!j.contains(field)) throw std::runtime_error("missing field '" + field + "'");
+  const auto& a = j.at(field);
+  if (!a.is_array()) throw std::runtime_error("field '" + field + "' must be an array of numbers");
+  if (expected_size >= 0 && static_cast<int>(a.size()) != expected_size)
+    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) + " numbers, found " +
+                             std::to_string(a.size()));
+  Vec v(a.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    if (!a[k].is_number() || !std::isfinite(a[k].get<double>()))
+      throw std::runtime_error("field '" + field + "[" + std::to_string(k) + "]' is not a finite number");
+    v[k] = a[k].get<double>();
+  }
+  return v;
+}
+
+int read_int(const nlohmann::json& j, const std::string& field) {
+  if (!j.contains(field) || !j.at(field).is_number_integer())
+    throw std::runtime_error("field '" + field + "' must be an integer");
+  return j.at(field).get<int>();
+}
+
+}  // namespace
+
+int ModelFile::state_dim() const { return andp ? andp->config().state_dim : bc->state_dim(); }
+int ModelFile::controlled_dim() const { return andp ? andp->config().controlled_dim : bc->controlled_dim(); }
+Vec ModelFile::attractor() const { return andp ? andp->attractor() : bc->attractor(); }
+
+std::unique_ptr<VelocityField> ModelFile::make_policy() const {
+  if (andp) return std::make_unique<AndpStatePolicy>(andp);
+  if (bc) return std::make_unique<BcPolicy>(bc);
+  throw std::runtime_error("model file holds no model");
+}
+
+nlohmann::json model_to_json(const ModelFile& m) {
+  nlohmann::json j;
+  j["format"] = kModelFormat;
+  j["version"] = kModelFormatVersion;
+  j["kind"] = m.kind;
+  j["state_dim"] = m.state_dim();
+  j["controlled_dim"] = m.controlled_dim();
+  j["state_names"] = m.state_names;
+  if (m.kind == "andp") {
+    const auto& a = *m.andp;
+    j["andp"] = {{"num_systems", a.config().num_systems},
+                 {"eps", a.config().eps},
+                 {"attractor", to_vector(a.attractor())}};
+    j["network"] = a.network().to_json();
+    j["num_params"] = a.num_params();
+    j["params"] = to_vector(a.params());
+  } else if (m.kind == "bc") {
+    const auto& b = *m.bc;
+    j["bc"] = {{"output_scale", to_vector(b.output_scale())}, {"attractor", to_vector(b.attractor())}};
+    j["network"] = b.network().to_json();
+    j["num_params"] = b.num_params();
+    j["params"] = to_vector(b.params());
+  } else {
+    throw std::runtime_error("model kind '" + m.kind + "' cannot be saved");
+  }
+  j["training"] = m.training.is_null() ? nlohmann::json::object() : m.training;
+  j["provenance"] = m.provenance.is_null() ? to_json(collect_run_info()) : m.provenance;
+  return j;
+}
+
+ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
+  try {
+    if (!j.is_object() || j.value("format", "") != kModelFormat)
+      throw std::runtime_error("not an ANDP model file (field 'format' must be \"" + std::string(kModelFormat) + "\")");
+    const int version = read_int(j, "version");
+    if (version != kModelFormatVersion)
+      throw std::runtime_error("unsupported version " + std::to_string(version) + " (this build reads version " +
+                               std::to_string(kModelFormatVersion) + ")");
+    ModelFile m;
+    m.kind = j.at("kind").get<std::string>();
+    const int d = read_int(j, "state_dim"), dc = read_int(j, "controlled_dim");
+    if (d < 1 || dc < 1 || dc > d) throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
+    if (j.contains("state_names")) m.state_names = j.at("state_names").get<std::vector<std::string>>();
+    if (!m.state_names.empty() && static_cast<int>(m.state_names.size()) != d)
+      throw std::runtime_error("field 'state_names' has " + std::to_string(m.state_names.size()) +
+                               " entries, state_dim is " + std::to_string(d));
+    if (!j.contains("network")) throw std::runtime_error("missing field 'network'");
+    auto network = weight_network_from_json(j.at("network"));
+    const int num_params = read_int(j, "num_params");
+    const Vec params = read_vector(j, "params", num_params);
+    if (m.kind == "andp") {
+      const auto& a = j.at("andp");
+      AndpConfig cfg;
+      cfg.state_dim = d;
+      cfg.controlled_dim = dc;
+      cfg.num_systems = read_int(a, "num_systems");
+      cfg.eps = a.at("eps").get<double>();
+      if (!(cfg.eps > 0) || !std::isfinite(cfg.eps)) throw std::runtime_error("field 'andp.eps' must be > 0");
+      const Vec attractor = read_vector(a, "attractor", dc);
+      m.andp = std::make_shared<AndpModel>(cfg, std::move(network), attractor);
+      if (m.andp->num_params() != num_params)
+        throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) + " but the architecture has " +
+                                 std::to_string(m.andp->num_params()));
+      m.andp->set_params(params);
+    } else if (m.kind == "bc") {
+      const auto& b = j.at("bc");
+      const auto* mlp = dynamic_cast<const Mlp*>(network.get());
+      if (!mlp) throw std::runtime_error("a bc model needs an mlp network");
+      m.bc = std::make_shared<BcModel>(d, dc, *mlp, read_vector(b, "output_scale", dc), read_vector(b, "attractor", dc));
+      if (m.bc->num_params() != num_params) throw std::runtime_error("field 'num_params' does not match the network");
+      m.bc->set_params(params);
+    } else {
+      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp or bc)");
+    }
+    if (j.contains("training")) m.training = j.at("training");
+    if (j.contains("provenance")) m.provenance = j.at("provenance");
+    return m;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(source + ": malformed model file: " + e.what());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(source + ": " + e.what());
+  }
+}
+
+void save_model(const std::string& path, const ModelFile& model) {
+  write_file_atomic(path, model_to_json(model).dump(1) + "\n");
+}
+
+ModelFile load_model(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open model file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (ss.str().empty()) throw std::runtime_error(path + ": model file is empty");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::runtime_error(path + ": not valid JSON (truncated or corrupt?): " + e.what());
+  }
+  return model_from_json(j, path);
+}
+
+}  // namespace andp
