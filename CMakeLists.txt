@@ -43,6 +43,7 @@ add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(src/andp)
 if(ANDP_BUILD_SIM)
   add_subdirectory(src/sim)
+  add_subdirectory(src/tools)
 endif()
 add_subdirectory(src/cli)
 
