@@ -6,6 +6,18 @@
 
 namespace andp::sim {
 
+FreeCamera FreeCamera::whole_model(const mjModel* m) {
+  if (m == nullptr) throw std::runtime_error("FreeCamera::whole_model: model is null");
+  mjvCamera cam;
+  mjv_defaultFreeCamera(m, &cam);
+  FreeCamera fc;
+  for (int i = 0; i < 3; ++i) fc.lookat[i] = cam.lookat[i];
+  fc.distance = cam.distance;
+  fc.azimuth = cam.azimuth;
+  fc.elevation = cam.elevation;
+  return fc;
+}
+
 OffscreenRenderer::OffscreenRenderer(const mjModel* m, int width, int height,
                                      const OffscreenRendererConfig& config)
     : model_(m), width_(width), height_(height), config_(config) {

@@ -28,6 +28,10 @@ struct FreeCamera {
   double distance = 1.8;                // from lookat (m)
   double azimuth = 150.0;               // about world z (deg); 90 looks along +y
   double elevation = -25.0;             // (deg); negative looks down
+
+  // MuJoCo's default view of the whole model (mjv_defaultFreeCamera: stat.center, 1.5 x stat.extent, and the
+  // <visual><global azimuth elevation> angles).
+  static FreeCamera whole_model(const mjModel* m);
 };
 
 struct OffscreenRendererConfig {

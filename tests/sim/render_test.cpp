@@ -2,6 +2,7 @@
 // a sign box (texture copied from models/textures) under a camera on a slide joint.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -37,11 +38,21 @@ bool file_exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-std::string make_temp_dir() {
-  std::string tmpl = ::testing::TempDir() + "andp_render_XXXXXX";
-  if (::mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed for " + tmpl);
-  return tmpl;
-}
+// A fresh folder under the test temp dir, removed with everything in it at destruction.
+struct TempDir {
+  std::string path;
+  TempDir() {
+    std::string tmpl = ::testing::TempDir() + "andp_render_XXXXXX";
+    if (::mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed for " + tmpl);
+    path = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+};
 
 void copy_file(const std::string& from, const std::string& to) {
   std::ifstream in(from, std::ios::binary);
@@ -78,12 +89,12 @@ std::string scene_xml(const std::string& texture_file, int offsize) {
 
 // A loaded scene with one sign; owns the model, data and temp dir.
 struct Scene {
-  std::string dir;
+  TempDir tmp;
+  std::string dir = tmp.path;
   mjModel* m = nullptr;
   mjData* d = nullptr;
 
   explicit Scene(const std::string& kind, int offsize = 640) {
-    dir = make_temp_dir();
     copy_file(std::string(ANDP_SOURCE_DIR) + "/models/textures/sign_" + kind + ".png", dir + "/sign.png");
     const std::string xml = dir + "/scene.xml";
     std::ofstream(xml) << scene_xml("sign.png", offsize);
@@ -112,6 +123,32 @@ double correlation(const cv::Mat& a, const cv::Mat& b) {
   cv::Mat r;
   cv::matchTemplate(a, b, r, cv::TM_CCOEFF_NORMED);
   return r.at<float>(0, 0);
+}
+
+// Without any EGL vendor library the error says what to install and set. Runs in a re-executed child
+// ("threadsafe" death test) so that no EGL display of this process was initialised before.
+TEST(EglContext, MissingEglGivesActionableError) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        setenv("__EGL_VENDOR_LIBRARY_FILENAMES", "/nonexistent/egl_vendor.json", 1);
+        try {
+          EglContext ctx;
+        } catch (const std::runtime_error& e) {
+          std::cerr << e.what() << std::endl;
+          std::exit(3);
+        }
+        std::exit(0);
+      },
+      ::testing::ExitedWithCode(3), "libegl1 libegl-mesa0 libgl1-mesa-dri.*EGL_PLATFORM=surfaceless");
+}
+
+TEST(EglContext, ReportsTheRendererAndIsCurrent) {
+  EglContext ctx;
+  EXPECT_TRUE(ctx.is_current());
+  EXPECT_FALSE(ctx.platform().empty());
+  EXPECT_NE(ctx.gl_version(), "?");
+  std::cout << ctx.platform() << ": " << ctx.gl_renderer() << ", GL " << ctx.gl_version() << "\n";
 }
 
 TEST(OffscreenRenderer, ImagesHaveTheRequestedSizeAndType) {
@@ -227,6 +264,10 @@ TEST(OffscreenRenderer, FreeCameraFollowsItsSettings) {
   cv::cvtColor(a, ga, cv::COLOR_BGR2GRAY);
   cv::cvtColor(b, gb, cv::COLOR_BGR2GRAY);
   EXPECT_GT(mean_abs_diff(ga, gb), 5.0);
+  // MuJoCo's whole-model view: centred on the model, so the lit sign is in the middle of the picture.
+  r.set_free_camera(FreeCamera::whole_model(s.m));
+  r.render_rgb(s.d, -1, a);
+  EXPECT_GT(cv::mean(a(cv::Rect(60, 40, 40, 40)))[1], 60.0);
 }
 
 TEST(OffscreenRenderer, RejectsSizesBeyondTheOffscreenBufferAndBadCameras) {
@@ -258,7 +299,8 @@ TEST(OffscreenRenderer, TwoRenderersInOneThreadKeepTheirOwnContexts) {
 }
 
 TEST(TextureFiles, MissingTextureErrorNamesTheFile) {
-  const std::string dir = make_temp_dir();
+  const TempDir tmp;
+  const std::string& dir = tmp.path;
   const std::string xml = dir + "/scene.xml";
   std::ofstream(xml) << scene_xml("no_such_sign.png", 64);
   try {
@@ -275,7 +317,8 @@ TEST(TextureFiles, MissingTextureErrorNamesTheFile) {
 }
 
 TEST(TextureFiles, ResolvesThroughTexturedirAndIncludes) {
-  const std::string dir = make_temp_dir();
+  const TempDir tmp;
+  const std::string& dir = tmp.path;
   ::mkdir((dir + "/tex").c_str(), 0755);
   std::ofstream(dir + "/tex/a.png") << "x";
   std::ofstream(dir + "/assets.xml") << R"(<mujoco><asset>
@@ -325,7 +368,8 @@ TEST(SignTextures, CommittedTexturesMatchTheGenerator) {
 }
 
 TEST(SignTextures, WriteErrorNamesThePath) {
-  const std::string dir = make_temp_dir();
+  const TempDir tmp;
+  const std::string& dir = tmp.path;
   write_sign_texture("curve", dir + "/c.png", 128);
   EXPECT_EQ(cv::imread(dir + "/c.png", cv::IMREAD_UNCHANGED).size(), cv::Size(128, 128));
   EXPECT_FALSE(file_exists(dir + "/c.png.tmp.png"));
@@ -344,7 +388,8 @@ cv::Mat test_frame(int i) {
 }
 
 TEST(VideoWriter, WritesAReadableVideoAndRenamesOnClose) {
-  const std::string dir = make_temp_dir();
+  const TempDir tmp;
+  const std::string& dir = tmp.path;
   VideoWriter w(dir + "/run.mp4", 160, 120);
   for (int i = 0; i < 12; ++i) w.write(test_frame(i));
   EXPECT_FALSE(file_exists(w.path())) << "the final name appears only on close";
@@ -363,7 +408,8 @@ TEST(VideoWriter, WritesAReadableVideoAndRenamesOnClose) {
 }
 
 TEST(VideoWriter, GreyFramesAviAndErrors) {
-  const std::string dir = make_temp_dir();
+  const TempDir tmp;
+  const std::string& dir = tmp.path;
   {
     VideoWriter w(dir + "/grey.avi", 64, 64, {10.0, true});
     EXPECT_EQ(w.fourcc(), "MJPG");
