@@ -241,6 +241,10 @@ void EglContext::make_current() {
   }
 }
 
+void EglContext::release() {
+  if (is_current()) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+}
+
 bool EglContext::is_current() const { return eglGetCurrentContext() == static_cast<EGLContext>(context_); }
 
 }  // namespace andp::sim

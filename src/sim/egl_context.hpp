@@ -35,6 +35,8 @@ class EglContext {
   // Makes this context current on the calling thread (also binds EGL_OPENGL_API, which is per thread).
   void make_current();
   bool is_current() const;
+  // Detaches the context from the calling thread so another thread can make it current.
+  void release();
 
   // Which display was used, e.g. "EGL device 0", "Mesa surfaceless platform".
   const std::string& platform() const { return platform_; }

@@ -68,6 +68,9 @@ class OffscreenRenderer {
   // by editing pixels). Changing a geom's material (m->geom_matid) needs no upload.
   void upload_texture(int texid);
 
+  // Hands the GL context over: call on the thread that used the renderer last before using it on another one.
+  void release_context() { gl_->release(); }
+
   const EglContext& gl_context() const { return *gl_; }
 
  private:

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
@@ -298,6 +299,28 @@ TEST(OffscreenRenderer, TwoRenderersInOneThreadKeepTheirOwnContexts) {
   EXPECT_GT(mean_abs_diff(ia1, ib), 20.0);
 }
 
+TEST(OffscreenRenderer, MovesToAnotherThreadAfterRelease) {
+  Scene s("line");
+  OffscreenRenderer r(s.m, 64, 64);
+  cv::Mat here, there;
+  r.render_grey(s.d, s.camera(), here);
+  r.release_context();
+  std::string error;
+  std::thread worker([&] {
+    try {
+      r.render_grey(s.d, s.camera(), there);
+      r.release_context();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  });
+  worker.join();
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(cv::norm(here, there, cv::NORM_INF), 0.0);
+  r.render_grey(s.d, s.camera(), here);  // and back
+  EXPECT_EQ(cv::norm(here, there, cv::NORM_INF), 0.0);
+}
+
 TEST(TextureFiles, MissingTextureErrorNamesTheFile) {
   const TempDir tmp;
   const std::string& dir = tmp.path;
@@ -433,6 +456,8 @@ TEST(VideoWriter, GreyFramesAviAndErrors) {
   cv::VideoCapture again(dir + "/grey.avi");
   EXPECT_EQ(static_cast<int>(again.get(cv::CAP_PROP_FRAME_COUNT)), 3);
   EXPECT_THROW(VideoWriter(dir + "/no_dir/x.mp4", 64, 64), std::runtime_error);
+  VideoWriter other(dir + "/clip.mkv", 64, 64);  // not MP4: Motion-JPEG AVI under the .avi name
+  EXPECT_EQ(other.path(), dir + "/clip.avi");
   VideoWriter empty(dir + "/empty.mp4", 64, 64);
   EXPECT_THROW(empty.close(), std::runtime_error);
   EXPECT_FALSE(file_exists(dir + "/empty.mp4"));
