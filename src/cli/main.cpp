@@ -1,2 +1,30 @@
+// The `andp` command line: train, rollout, check, eval, plot, info. Every command validates its inputs and
+// exits non-zero with a message that names the input and the problem.
+#include <CLI/CLI.hpp>
 #include <iostream>
-int main() { std::cout << "andp: command line under construction\n"; return 0; }
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"andp: learn stable Autonomous Neural Dynamic Policies from demonstrations"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "andp 0.1.0");
+  andp::cli::Commands commands;
+  andp::cli::register_train(app, commands);
+  andp::cli::register_rollout(app, commands);
+  andp::cli::register_check(app, commands);
+  andp::cli::register_eval(app, commands);
+  andp::cli::register_plot(app, commands);
+  andp::cli::register_info(app, commands);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return commands.run();
+  } catch (const std::exception& e) {
+    std::cerr << "andp: error: " << e.what() << "\n";
+    return 1;
+  }
+}

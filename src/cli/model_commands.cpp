@@ -1,0 +1,313 @@
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "andp/certificate.hpp"
+#include "andp/demonstrations.hpp"
+#include "andp/evaluation.hpp"
+#include "andp/model_io.hpp"
+#include "andp/plot.hpp"
+#include "andp/rollout.hpp"
+#include "andp/run_info.hpp"
+#include "commands.hpp"
+
+namespace andp::cli {
+
+Vec parse_vector(const std::string& text, const std::string& what, int expected_size) {
+  std::vector<double> values;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v))
+      throw std::runtime_error(what + ": '" + item + "' is not a finite number");
+    values.push_back(v);
+  }
+  if (expected_size >= 0 && static_cast<int>(values.size()) != expected_size)
+    throw std::runtime_error(what + ": expected " + std::to_string(expected_size) + " comma-separated values, got " +
+                             std::to_string(values.size()));
+  return Eigen::Map<const Vec>(values.data(), values.size());
+}
+
+namespace {
+
+// Demos for a model: same state dimension, velocities estimated as at training time.
+DemoSet load_demos_for(const ModelFile& m, const std::string& path) {
+  DemoSet set = load_demo_csv(path);
+  if (set.state_dim() != m.state_dim())
+    throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) + " state columns but the model expects " +
+                             std::to_string(m.state_dim()));
+  VelocityConfig vc;
+  if (m.training.contains("velocity")) {
+    const auto& v = m.training.at("velocity");
+    vc.smoothing_window = v.value("smoothing_window", vc.smoothing_window);
+    vc.trim_motionless = v.value("trim_motionless", vc.trim_motionless);
+    vc.trim_speed_fraction = v.value("trim_speed_fraction", vc.trim_speed_fraction);
+    vc.zero_final_velocity = v.value("zero_final_velocity", vc.zero_final_velocity);
+  }
+  estimate_velocities(set, m.controlled_dim(), vc);
+  return set;
+}
+
+// The states a check samples around: the demos if given, else the training data's bounding box.
+Mat data_box(const ModelFile& m, const std::string& demos_path, const std::string& model_path) {
+  if (!demos_path.empty()) return stack(load_demos_for(m, demos_path), m.controlled_dim()).x;
+  if (!m.training.contains("data") || !m.training.at("data").contains("box_lo"))
+    throw std::runtime_error(model_path + " records no training data box: pass --demos");
+  const auto lo = m.training.at("data").at("box_lo").get<std::vector<double>>();
+  const auto hi = m.training.at("data").at("box_hi").get<std::vector<double>>();
+  if (static_cast<int>(lo.size()) != m.state_dim() || hi.size() != lo.size())
+    throw std::runtime_error(model_path + ": field 'training.data.box_lo/box_hi' has the wrong size");
+  Mat box(m.state_dim(), 2);
+  box.col(0) = Eigen::Map<const Vec>(lo.data(), lo.size());
+  box.col(1) = Eigen::Map<const Vec>(hi.data(), hi.size());
+  return box;
+}
+
+Integrator parse_integrator(const std::string& s) {
+  if (s == "euler") return Integrator::kEuler;
+  if (s == "rk4") return Integrator::kRk4;
+  throw std::runtime_error("--integrator must be euler or rk4, not '" + s + "'");
+}
+
+struct ModelOptions {
+  std::string model, demos, out, start, integrator = "euler", json, title, dims = "0,1";
+  double dt = 0.01, box_scale = 3.0;
+  int steps = 1000, starts = 1000;
+  bool time_series = false;
+  uint64_t seed = 1;
+};
+
+int run_rollout(const ModelOptions& o) {
+  const ModelFile m = load_model(o.model);
+  auto policy = m.make_policy();
+  std::vector<Vec> starts;
+  if (!o.start.empty()) starts.push_back(parse_vector(o.start, "--start", m.state_dim()));
+  if (!o.demos.empty())
+    for (const auto& demo : load_demos_for(m, o.demos).demos) starts.push_back(demo.x.col(0));
+  if (starts.empty()) throw std::runtime_error("rollout needs --start or --demos");
+  RolloutConfig rc;
+  rc.dt = o.dt;
+  rc.max_steps = o.steps;
+  rc.integrator = parse_integrator(o.integrator);
+  DemoSet out;
+  out.state_names = m.state_names;
+  if (out.state_names.empty())
+    for (int k = 0; k < m.state_dim(); ++k) out.state_names.push_back("x" + std::to_string(k));
+  out.source = o.out;
+  for (size_t k = 0; k < starts.size(); ++k) {
+    Rollout r = rollout(*policy, starts[k], rc);
+    Demonstration demo;
+    demo.id = static_cast<int>(k);
+    demo.t = r.t;
+    demo.x = r.x;
+    std::cerr << "rollout " << k << ": " << r.x.cols() << " samples, final distance to the attractor "
+              << (r.x.col(r.x.cols() - 1).head(m.controlled_dim()) - m.attractor()).norm() << "\n";
+    out.demos.push_back(std::move(demo));
+  }
+  save_demo_csv(o.out, out);
+  std::cout << "wrote " << o.out << "\n";
+  return 0;
+}
+
+int run_check(const ModelOptions& o) {
+  const ModelFile m = load_model(o.model);
+  const Mat data = data_box(m, o.demos, o.model);
+  StabilityCheckConfig cfg;
+  cfg.starts = o.starts;
+  cfg.box_scale = o.box_scale;
+  cfg.seed = o.seed;
+  nlohmann::json j;
+  bool passed = false;
+  if (m.andp) {
+    const Certificate c = certify(m.andp, data, cfg);
+    std::cout << o.model << ": " << to_text(c);
+    j = to_json(c);
+    passed = c.passed;
+  } else {
+    auto policy = m.make_policy();
+    const StabilityCheck e = check_stability(*policy, data, m.attractor(), cfg);
+    passed = e.converged == e.starts && e.monotone == e.starts;
+    std::cout << o.model << ": " << m.kind << " model: no stability structure to certify; empirical check "
+              << (passed ? "passed" : "FAILED") << "\n"
+              << to_text(e);
+    j = {{"empirical", to_json(e)}, {"passed", passed}};
+  }
+  if (!o.json.empty()) {
+    j["model"] = o.model;
+    j["config"] = {{"starts", cfg.starts}, {"box_scale", cfg.box_scale}, {"seed", cfg.seed}};
+    write_file_atomic(o.json, j.dump(2) + "\n");
+  }
+  return passed ? 0 : 3;
+}
+
+int run_eval(const ModelOptions& o) {
+  const ModelFile m = load_model(o.model);
+  const DemoSet set = load_demos_for(m, o.demos);
+  auto policy = m.make_policy();
+  EvaluationConfig cfg;
+  cfg.integrator = parse_integrator(o.integrator);
+  const EvaluationReport r = evaluate_on_demos(*policy, set, m.attractor(), cfg);
+  std::cout << o.model << " on " << o.demos << ":\n" << to_text(r);
+  if (!o.json.empty()) {
+    nlohmann::json j = to_json(r);
+    j["model"] = o.model;
+    j["demos"] = o.demos;
+    write_file_atomic(o.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
+int run_plot(const ModelOptions& o) {
+  const ModelFile m = load_model(o.model);
+  auto policy = m.make_policy();
+  std::vector<Mat> demos, rollouts;
+  DemoSet set;
+  if (!o.demos.empty()) {
+    set = load_demos_for(m, o.demos);
+    EvaluationConfig cfg;
+    const EvaluationReport r = evaluate_on_demos(*policy, set, m.attractor(), cfg);
+    for (size_t k = 0; k < set.demos.size(); ++k) {
+      demos.push_back(set.demos[k].x);
+      rollouts.push_back(r.demos[k].rollout);
+    }
+  }
+  cv::Mat image;
+  if (o.time_series) {
+    if (demos.empty()) throw std::runtime_error("plot --time-series needs --demos");
+    std::vector<plot::Series> series;
+    for (size_t k = 0; k < demos.size(); ++k) {
+      const auto& demo = set.demos[k];
+      series.push_back({demo.t.array() - demo.t[0], demo.x.topRows(m.controlled_dim()),
+                        k == 0 ? "demonstration" : "", plot::kDemoColour, true});
+      const Mat& r = rollouts[k];
+      const double dt = (demo.t[demo.samples() - 1] - demo.t[0]) / std::max(1, demo.samples() - 1);
+      series.push_back({Vec::LinSpaced(r.cols(), 0.0, dt * (r.cols() - 1)), r.topRows(m.controlled_dim()),
+                        k == 0 ? "rollout" : "", plot::kRolloutColour, false});
+    }
+    plot::TimeSeriesPlotConfig cfg;
+    cfg.title = o.title.empty() ? o.model : o.title;
+    for (int k = 0; k < m.controlled_dim(); ++k)
+      cfg.dim_names.push_back(k < static_cast<int>(m.state_names.size()) ? m.state_names[k] : "x" + std::to_string(k));
+    image = plot::plot_time_series(series, cfg);
+  } else {
+    const Vec dims = parse_vector(o.dims, "--dims", 2);
+    plot::FieldPlotConfig cfg;
+    cfg.dim_x = static_cast<int>(dims[0]);
+    cfg.dim_y = static_cast<int>(dims[1]);
+    if (cfg.dim_x < 0 || cfg.dim_y < 0 || cfg.dim_x >= m.controlled_dim() || cfg.dim_y >= m.controlled_dim())
+      throw std::runtime_error("--dims must name two controlled dimensions (0.." +
+                               std::to_string(m.controlled_dim() - 1) + ")");
+    cfg.title = o.title.empty() ? o.model : o.title;
+    if (static_cast<int>(m.state_names.size()) == m.state_dim()) {
+      cfg.x_label = m.state_names[cfg.dim_x];
+      cfg.y_label = m.state_names[cfg.dim_y];
+    }
+    // Other state entries are held at the attractor (x_c) / the data's centre (x_nc) on the slice.
+    Vec slice = Vec::Zero(m.state_dim());
+    slice.head(m.controlled_dim()) = m.attractor();
+    if (m.state_dim() > m.controlled_dim()) {
+      const Mat box = data_box(m, o.demos, o.model);
+      slice.tail(m.state_dim() - m.controlled_dim()) =
+          box.rowwise().mean().tail(m.state_dim() - m.controlled_dim());
+    }
+    if (demos.empty()) throw std::runtime_error("plot needs --demos: they set the extent of the figure");
+    image = plot::plot_field(*policy, demos, rollouts, cfg, &slice);
+  }
+  plot::save_png(o.out, image);
+  std::cout << "wrote " << o.out << "\n";
+  return 0;
+}
+
+int run_info(const ModelOptions& o) {
+  const ModelFile m = load_model(o.model);
+  std::cout << o.model << "\n  kind: " << m.kind << "\n  state_dim: " << m.state_dim()
+            << "\n  controlled_dim: " << m.controlled_dim() << "\n  attractor: " << m.attractor().transpose() << "\n";
+  if (!m.state_names.empty()) {
+    std::cout << "  state names:";
+    for (const auto& n : m.state_names) std::cout << " " << n;
+    std::cout << "\n";
+  }
+  if (m.andp) {
+    const auto& a = *m.andp;
+    std::cout << "  systems N: " << a.config().num_systems << "\n  eps: " << a.config().eps
+              << "\n  parameters: " << a.num_params() << "\n  network: " << a.network().to_json().at("kind") << " "
+              << a.network().to_json().value("layers", nlohmann::json::array()).dump() << "\n";
+    const MatrixCertificate c = certify_matrices(a);
+    std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu << " (positive definite: "
+              << (c.positive_definite ? "yes" : "NO") << "), Euler step bound " << c.euler_step_bound << " s\n";
+  } else {
+    std::cout << "  parameters: " << m.bc->num_params() << "\n  network: "
+              << m.bc->network().to_json().at("layers").dump() << "\n";
+  }
+  if (m.training.contains("result")) std::cout << "  training: " << m.training.at("result").dump() << "\n";
+  if (!m.provenance.is_null()) std::cout << "  provenance: " << m.provenance.dump() << "\n";
+  return 0;
+}
+
+CLI::App* add_model_command(CLI::App& app, const std::string& name, const std::string& help,
+                            std::shared_ptr<ModelOptions> o) {
+  auto* cmd = app.add_subcommand(name, help);
+  cmd->add_option("-m,--model", o->model, "Model file written by `andp train`")->required();
+  return cmd;
+}
+
+}  // namespace
+
+void register_rollout(CLI::App& app, Commands& commands) {
+  auto o = std::make_shared<ModelOptions>();
+  auto* cmd = add_model_command(app, "rollout", "Integrate the learned system; writes a CSV in the demo format", o);
+  cmd->add_option("--start", o->start, "Start state, comma-separated");
+  cmd->add_option("--demos", o->demos, "Also start from every demo's first state");
+  cmd->add_option("-o,--out", o->out, "Output CSV")->required();
+  cmd->add_option("--dt", o->dt, "Step [s]")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->steps, "Number of steps")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
+  cmd->callback([o, &commands] { commands.selected = [o] { return run_rollout(*o); }; });
+}
+
+void register_check(CLI::App& app, Commands& commands) {
+  auto o = std::make_shared<ModelOptions>();
+  auto* cmd = add_model_command(app, "check", "Stability certificate: eigenvalues, Euler bound, random-start rollouts", o);
+  cmd->add_option("--demos", o->demos, "Sample starts around these demos (default: the training data box)");
+  cmd->add_option("--starts", o->starts, "Random starts")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--box-scale", o->box_scale, "Box size relative to the data's extent")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
+  cmd->add_option("--json", o->json, "Also write the certificate as JSON");
+  cmd->callback([o, &commands] { commands.selected = [o] { return run_check(*o); }; });
+}
+
+void register_eval(CLI::App& app, Commands& commands) {
+  auto o = std::make_shared<ModelOptions>();
+  auto* cmd = add_model_command(app, "eval", "Metrics against demonstrations (velocity errors, DTW, Frechet, ...)", o);
+  cmd->add_option("--demos", o->demos, "Demonstration CSV")->required();
+  cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
+  cmd->add_option("--json", o->json, "Also write the report as JSON");
+  cmd->callback([o, &commands] { commands.selected = [o] { return run_eval(*o); }; });
+}
+
+void register_plot(CLI::App& app, Commands& commands) {
+  auto o = std::make_shared<ModelOptions>();
+  auto* cmd = add_model_command(app, "plot", "PNG of the field's streamlines with demos and rollouts", o);
+  cmd->add_option("--demos", o->demos, "Demonstrations to draw (their rollouts are drawn too)");
+  cmd->add_option("-o,--out", o->out, "Output PNG")->required();
+  cmd->add_option("--dims", o->dims, "Two controlled dimensions to draw, e.g. 0,1")->capture_default_str();
+  cmd->add_option("--title", o->title, "Figure title");
+  cmd->add_flag("--time-series", o->time_series, "Plot x_c over time (rollouts against demos) instead");
+  cmd->callback([o, &commands] { commands.selected = [o] { return run_plot(*o); }; });
+}
+
+void register_info(CLI::App& app, Commands& commands) {
+  auto o = std::make_shared<ModelOptions>();
+  add_model_command(app, "info", "Describe a model file", o);
+  app.get_subcommand("info")->callback([o, &commands] { commands.selected = [o] { return run_info(*o); }; });
+}
+
+}  // namespace andp::cli
