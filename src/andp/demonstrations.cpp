@@ -116,12 +116,12 @@ void controlled_dim_check(const DemoSet& set, int controlled_dim, const char* fn
                                 " (the state dimension of " + set_name(set) + ")");
 }
 
-// Weights w such that f'(s) ~= w0 f(a) + w1 f(b) + w2 f(c): derivative at s of the quadratic through
-// (a, f(a)), (b, f(b)), (c, f(c)). Exact for quadratics, O(h^2) otherwise, for any spacing.
-void quadratic_derivative_weights(double a, double b, double c, double s, double w[3]) {
-  w[0] = ((s - b) + (s - c)) / ((a - b) * (a - c));
-  w[1] = ((s - a) + (s - c)) / ((b - a) * (b - c));
-  w[2] = ((s - a) + (s - b)) / ((c - a) * (c - b));
+// Weights such that f'(s) ~= wa (f(a) - f(b)) + wc (f(c) - f(b)): derivative at s of the quadratic through
+// (a, f(a)), (b, f(b)), (c, f(c)). Exact for quadratics, O(h^2) otherwise, for any spacing. Written on
+// differences so that a motionless stretch gives exactly zero velocity.
+void quadratic_derivative_weights(double a, double b, double c, double s, double& wa, double& wc) {
+  wa = ((s - b) + (s - c)) / ((a - b) * (a - c));
+  wc = ((s - a) + (s - b)) / ((c - a) * (c - b));
 }
 
 }  // namespace
@@ -407,11 +407,11 @@ void estimate_velocities(DemoSet& set, int controlled_dim, const VelocityConfig&
       v.col(0) = (p.col(1) - p.col(0)) / (t[1] - t[0]);
       v.col(1) = v.col(0);
     } else {
-      double w[3];
+      double wa = 0.0, wc = 0.0;
       for (int j = 0; j < T; ++j) {
         const int c = std::clamp(j, 1, T - 2);  // centre of the three samples used
-        quadratic_derivative_weights(t[c - 1], t[c], t[c + 1], t[j], w);
-        v.col(j) = w[0] * p.col(c - 1) + w[1] * p.col(c) + w[2] * p.col(c + 1);
+        quadratic_derivative_weights(t[c - 1], t[c], t[c + 1], t[j], wa, wc);
+        v.col(j) = wa * (p.col(c - 1) - p.col(c)) + wc * (p.col(c + 1) - p.col(c));
       }
     }
     if (!v.allFinite()) throw std::runtime_error(where + "non-finite velocity (time steps too small?)");
