@@ -75,7 +75,10 @@ void validate_demo_set(const DemoSet& set);
 //     error is O(dt^2) everywhere. Velocity column j belongs to state column j (same instant);
 //  3. optional trimming: drop the head before the first and the tail after the last sample whose speed
 //     |xdot| >= trim_speed_fraction * peak speed, keeping one boundary sample on each side (where the
-//     motion starts and where it stops); t, x, xdot and image columns are trimmed together;
+//     motion starts and where it stops); t, x, xdot and image columns are trimmed together. A demo that
+//     decelerates smoothly loses its slow final approach too, so its last kept point can lie short of
+//     where it ended (synthetic shapes: 0.01-0.25 units); take mean_final_point before this call to keep
+//     the recorded end as the attractor;
 //  4. optional zero velocity at the last kept sample.
 // Throws std::invalid_argument for a bad controlled_dim / config, std::runtime_error (naming source and
 // demo id) if a demo never moves while trimming or trimming would leave fewer than 2 samples.
