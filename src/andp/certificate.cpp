@@ -47,7 +47,7 @@ StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec&
   r.dt = cfg.dt > 0 ? cfg.dt : 0.01;
   const double rate = rate_hint > 0 ? rate_hint : 1.0;
   r.horizon = cfg.horizon > 0 ? cfg.horizon : 10.0 / rate;
-  const int steps = std::min(cfg.max_steps, static_cast<int>(std::ceil(r.horizon / r.dt)));
+  const int steps = std::max(1, std::min(cfg.max_steps, static_cast<int>(std::ceil(r.horizon / r.dt))));
   r.horizon = steps * r.dt;
   std::mt19937_64 rng(cfg.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -67,7 +67,7 @@ StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec&
       const double v = (x.head(dc) - attractor).squaredNorm();
       worst = std::max(worst, (v - v_prev) / std::max(v0, 1e-300));
       v_prev = v;
-      if (std::sqrt(v) < 1e-9 * std::max(extent, 1e-12)) break;  // at the attractor to rounding
+      if (std::sqrt(v) < 1e-2 * r.radius) break;  // deep inside the radius: nothing left to learn
     }
     ++r.starts;
     if (!finite) {
@@ -91,14 +91,17 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
   c.matrices = certify_matrices(*model);
   AndpStatePolicy policy(model);
   StabilityCheckConfig run = cfg;
-  // Half the certified bound: Euler then contracts at every step by construction, not just on average.
-  if (run.dt <= 0) run.dt = 0.5 * c.matrices.euler_step_bound;
-  // The guaranteed rate is mu, but data-driven mixtures contract far faster; the horizon is the time the
-  // initial rate estimate (the mean eigenvalue scale) needs to shrink the error by e^-10, capped by max_steps.
+  // The guaranteed rate mu is a worst case; learned mixtures contract far faster. The horizon is the time
+  // the mean rate of the systems needs to shrink the error by e^-20.
   double mean_rate = 0;
   for (double l : c.matrices.lambda_min_sym) mean_rate += 0.5 * l;
   mean_rate /= static_cast<double>(c.matrices.lambda_min_sym.size());
+  if (run.horizon <= 0) run.horizon = 20.0 / mean_rate;
+  // Step: half the certified Euler bound (then every step contracts by construction) unless that needs more
+  // than max_steps; the report says which.
+  if (run.dt <= 0) run.dt = std::max(0.5 * c.matrices.euler_step_bound, run.horizon / run.max_steps);
   c.empirical = check_stability(policy, data, model->attractor(), run, mean_rate);
+  c.empirical.step_within_bound = c.empirical.dt < c.matrices.euler_step_bound;
   c.passed = c.matrices.positive_definite && c.empirical.diverged == 0 && c.empirical.converged == c.empirical.starts &&
              c.empirical.monotone == c.empirical.starts;
   return c;
@@ -114,7 +117,8 @@ nlohmann::json to_json(const StabilityCheck& c) {
           {"monotone", c.monotone},   {"diverged", c.diverged},
           {"worst_final_distance", c.worst_final_distance}, {"worst_v_increase", c.worst_v_increase},
           {"radius", c.radius},       {"dt", c.dt},
-          {"horizon", c.horizon},     {"seconds", c.seconds}};
+          {"horizon", c.horizon},     {"step_within_bound", c.step_within_bound},
+          {"seconds", c.seconds}};
 }
 
 nlohmann::json to_json(const Certificate& c) {
@@ -124,8 +128,9 @@ nlohmann::json to_json(const Certificate& c) {
 std::string to_text(const StabilityCheck& e) {
   std::ostringstream os;
   os << std::setprecision(4);
-  os << "rollouts from " << e.starts << " random starts (Euler dt " << e.dt << " s, horizon " << e.horizon
-     << " s):\n"
+  os << "rollouts from " << e.starts << " random starts (Euler dt " << e.dt << " s"
+     << (e.step_within_bound ? ", within the certified bound" : ", ABOVE the certified bound: monotonicity is tested, not implied")
+     << ", horizon " << e.horizon << " s):\n"
      << "  converged (|x_c - x*| < " << e.radius << "): " << e.converged << "/" << e.starts << "\n"
      << "  V monotone decreasing: " << e.monotone << "/" << e.starts << ", diverged: " << e.diverged << "\n"
      << "  worst final distance " << e.worst_final_distance << ", worst V increase per step (relative to V0) "

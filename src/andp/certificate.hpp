@@ -30,10 +30,10 @@ MatrixCertificate certify_matrices(const AndpModel& model);
 struct StabilityCheckConfig {
   int starts = 1000;             // random initial states
   double box_scale = 3.0;        // the box is the data's bounding box scaled by this about its centre
-  double horizon = 0;            // simulated seconds per rollout; 0 = 10 / (slowest guaranteed rate)
-  double dt = 0;                 // Euler step; 0 = half the certified bound (ANDP) or 0.01 s
+  double horizon = 0;            // simulated seconds per rollout; 0 = 20 / (mean rate of the systems), or 10 / rate_hint
+  double dt = 0;                 // Euler step; 0 = half the certified bound if max_steps allow (ANDP), else 0.01 s
   double converge_fraction = 0.01;  // converged if |x_c - x*| < converge_fraction * data extent at the end
-  int max_steps = 20000;
+  int max_steps = 5000;
   uint64_t seed = 1;
 };
 
@@ -42,6 +42,7 @@ struct StabilityCheck {
   double worst_final_distance = 0;  // over all starts
   double worst_v_increase = 0;      // max over starts and steps of (V_{k+1} - V_k) / V_0; <= 0 is monotone
   double radius = 0, dt = 0, horizon = 0;
+  bool step_within_bound = false;  // dt below the certified Euler bound (ANDP only)
   double seconds = 0;
 };
 

@@ -15,7 +15,7 @@ namespace andp {
 
 struct LearnerConfig {
   int num_systems = 8;                      // N (ANDP only)
-  std::vector<int> hidden = {64, 64};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
+  std::vector<int> hidden = {32, 32};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
   Activation activation = Activation::kRelu;
   std::string loss_weighting = "inverse_variance";  // or "uniform"
   uint64_t seed = 1;                        // network initialisation

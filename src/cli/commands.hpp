@@ -21,6 +21,7 @@ void register_check(CLI::App& app, Commands& commands);
 void register_eval(CLI::App& app, Commands& commands);
 void register_plot(CLI::App& app, Commands& commands);
 void register_info(CLI::App& app, Commands& commands);
+void register_synth(CLI::App& app, Commands& commands);
 
 // "1.5,-2,3" -> vector; throws std::runtime_error naming `what` on a bad number or wrong count
 // (expected_size < 0: any).

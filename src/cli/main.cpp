@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   andp::cli::register_eval(app, commands);
   andp::cli::register_plot(app, commands);
   andp::cli::register_info(app, commands);
+  andp::cli::register_synth(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
