@@ -1,9 +1,16 @@
 # Micro-benchmarks (Google Benchmark, JSON into results/) and experiment drivers (own timing, tables).
+# micro_sim*.cpp benchmark the simulation layer and are built only with ANDP_BUILD_SIM.
 set(BENCH_OUT ${PROJECT_BINARY_DIR}/bin)
 file(GLOB MICRO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/micro_*.cpp)
 foreach(src ${MICRO_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^micro_sim" AND NOT TARGET andp_sim)
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE andp benchmark::benchmark)
+  if(name MATCHES "^micro_sim")
+    target_link_libraries(${name} PRIVATE andp_sim)
+  endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${BENCH_OUT})
 endforeach()

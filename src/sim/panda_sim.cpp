@@ -1,0 +1,117 @@
+#include "sim/panda_sim.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace andp::sim {
+
+std::string to_string(const PandaSimConfig& c) {
+  std::ostringstream ss;
+  ss << "PandaSimConfig{control_dt=" << c.control_dt
+     << ", gravity_compensation=" << (c.gravity_compensation ? "true" : "false")
+     << ", controller=" << to_string(c.controller) << "}";
+  return ss.str();
+}
+
+PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
+    : scene_(scene),
+      m_(scene.model()),
+      d_(scene.data()),
+      config_(config),
+      idx_(PandaIndices::find(scene)),
+      controller_(scene.model(), idx_, config.controller) {
+  const double dt = m_->opt.timestep;
+  const double ratio = config.control_dt / dt;
+  if (!(config.control_dt > 0) || !std::isfinite(ratio) || std::abs(ratio - std::round(ratio)) > 1e-6 ||
+      std::round(ratio) < 1)
+    throw std::runtime_error("PandaSimConfig.control_dt = " + std::to_string(config.control_dt) +
+                             " s is not a positive multiple of the timestep " + std::to_string(dt) +
+                             " s of scene '" + scene.path() + "'");
+  substeps_ = static_cast<int>(std::round(ratio));
+  for (int i = 0; i < kPandaDof; ++i) {
+    const int a = idx_.actuator[i];
+    const double kp = m_->actuator_gainprm[a * mjNGAIN];
+    const double kv = -m_->actuator_biasprm[a * mjNBIAS + 2];
+    if (m_->actuator_biastype[a] != mjBIAS_AFFINE || !(kp > 0) ||
+        std::abs(m_->actuator_biasprm[a * mjNBIAS + 1] + kp) > 1e-9 * kp)
+      throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
+                               " is not a position servo (general, biastype affine, biasprm 0 -kp -kv)");
+    feedforward_[i] = (kv + m_->dof_damping[idx_.dof[i]]) / kp;
+  }
+  reset();
+}
+
+void PandaSim::reset(const JointArray& q) {
+  mj_resetData(m_, d_);
+  for (int i = 0; i < kPandaDof; ++i) d_->qpos[idx_.qpos[i]] = q[i];
+  q_ref_ = to_vector(q);
+  qd_cmd_.setZero();
+  for (int i = 0; i < kPandaDof; ++i) d_->ctrl[idx_.actuator[i]] = q_ref_[i];
+  kinematics_current_ = false;
+  observe();
+  controller_.reset(d_);
+}
+
+void PandaSim::observe() {
+  if (kinematics_current_) return;
+  mj_step1(m_, d_);  // position and velocity stages (kinematics, cvel, qfrc_bias) of the current state
+  kinematics_current_ = true;
+}
+
+void PandaSim::physics_substep(bool already_step1) {
+  if (!already_step1) mj_step1(m_, d_);
+  const double dt = m_->opt.timestep;
+  for (int i = 0; i < kPandaDof; ++i) {
+    q_ref_[i] += qd_cmd_[i] * dt;
+    d_->ctrl[idx_.actuator[i]] = q_ref_[i] + feedforward_[i] * qd_cmd_[i];
+  }
+  if (config_.gravity_compensation) mju_copy(d_->qfrc_applied, d_->qfrc_bias, m_->nv);
+  if (perturbation_) perturbation_->apply(m_, d_, idx_.hand_body, d_->time);
+  mj_step2(m_, d_);
+}
+
+void PandaSim::control_step(const Vector6d& twist) {
+  observe();
+  qd_cmd_ = controller_.compute(d_, twist, config_.control_dt);
+  for (int k = 0; k < substeps_; ++k) physics_substep(k == 0);
+  kinematics_current_ = false;
+}
+
+void PandaSim::control_step(const Eigen::Vector3d& linear_velocity) {
+  Vector6d twist;
+  twist << linear_velocity, 0, 0, 0;
+  control_step(twist);
+}
+
+Vector7d PandaSim::joint_positions() const {
+  Vector7d q;
+  for (int i = 0; i < kPandaDof; ++i) q[i] = d_->qpos[idx_.qpos[i]];
+  return q;
+}
+
+Vector7d PandaSim::joint_velocities() const {
+  Vector7d v;
+  for (int i = 0; i < kPandaDof; ++i) v[i] = d_->qvel[idx_.dof[i]];
+  return v;
+}
+
+Eigen::Vector3d PandaSim::tcp_position() const {
+  return Eigen::Map<const Eigen::Vector3d>(d_->site_xpos + 3 * idx_.tcp_site);
+}
+
+Eigen::Matrix3d PandaSim::tcp_rotation() const {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d_->site_xmat + 9 * idx_.tcp_site);
+}
+
+Eigen::Quaterniond PandaSim::tcp_orientation() const { return Eigen::Quaterniond(tcp_rotation()); }
+
+Vector6d PandaSim::tcp_velocity() const {
+  mjtNum v[6];  // [angular; linear], world-oriented, about the site
+  mj_objectVelocity(m_, d_, mjOBJ_SITE, idx_.tcp_site, v, 0);
+  Vector6d out;
+  out << v[3], v[4], v[5], v[0], v[1], v[2];
+  return out;
+}
+
+}  // namespace andp::sim

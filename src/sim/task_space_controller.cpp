@@ -1,0 +1,127 @@
+#include "sim/task_space_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+
+namespace andp::sim {
+namespace {
+
+std::string join(const JointArray& a) {
+  std::ostringstream ss;
+  for (size_t i = 0; i < a.size(); ++i) ss << (i ? " " : "") << a[i];
+  return ss.str();
+}
+
+// Rotation vector of R (log map), no allocation.
+Eigen::Vector3d log_map(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Rotation matrix of the rotation vector w (exp map).
+Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+}  // namespace
+
+std::string to_string(const TaskSpaceControllerConfig& c) {
+  std::ostringstream ss;
+  ss << "TaskSpaceControllerConfig{mode=" << (c.mode == TaskMode::kPosition ? "position" : "twist")
+     << ", damping=" << c.damping << ", position_gain=" << c.position_gain
+     << ", orientation_gain=" << c.orientation_gain << ", nullspace_gain=" << c.nullspace_gain
+     << ", nullspace_posture=[" << join(c.nullspace_posture) << "], velocity_limits=[" << join(c.velocity_limits)
+     << "], max_linear_speed=" << c.max_linear_speed << ", max_angular_speed=" << c.max_angular_speed
+     << ", joint_limit_margin=" << c.joint_limit_margin << "}";
+  return ss.str();
+}
+
+TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
+                                         const TaskSpaceControllerConfig& config)
+    : model_(model), idx_(indices), config_(config), jacp_(3 * model->nv), jacr_(3 * model->nv) {
+  if (!(config.damping >= 0) || !std::isfinite(config.damping))
+    throw std::runtime_error("TaskSpaceControllerConfig.damping must be finite and >= 0, got " +
+                             std::to_string(config.damping));
+  for (double g : {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
+                   config.max_angular_speed, config.joint_limit_margin})
+    if (!(g >= 0) || !std::isfinite(g))
+      throw std::runtime_error("TaskSpaceControllerConfig: gains, speeds and margin must be finite and >= 0");
+  for (int i = 0; i < kPandaDof; ++i) {
+    if (!(config.velocity_limits[i] > 0))
+      throw std::runtime_error("TaskSpaceControllerConfig.velocity_limits[" + std::to_string(i) + "] must be > 0");
+    const int j = idx_.joint[i];
+    lower_[i] = model->jnt_range[2 * j] + config.joint_limit_margin;
+    upper_[i] = model->jnt_range[2 * j + 1] - config.joint_limit_margin;
+    vmax_[i] = config.velocity_limits[i];
+    posture_[i] = config.nullspace_posture[i];
+  }
+}
+
+void TaskSpaceController::reset(const mjData* d) {
+  const int s = idx_.tcp_site;
+  p_ref_ = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * s);
+  R_ref_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
+  xdot_.setZero();
+  qd_.setZero();
+}
+
+const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& twist, double dt) {
+  const int s = idx_.tcp_site;
+  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->site_xmat + 9 * s);
+
+  // Clamp the command to the Cartesian limits, keeping its direction.
+  Eigen::Vector3d v = twist.head<3>();
+  Eigen::Vector3d w = config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
+  if (!v.allFinite() || !w.allFinite()) {  // never integrate NaN into the reference: hold position instead
+    v.setZero();
+    w.setZero();
+  }
+  const double vn = v.norm(), wn = w.norm();
+  if (vn > config_.max_linear_speed) v *= config_.max_linear_speed / vn;
+  if (wn > config_.max_angular_speed) w *= config_.max_angular_speed / wn;
+
+  xdot_.head<3>() = v + config_.position_gain * (p_ref_ - p);
+  const Eigen::Matrix3d R_err = R_ref_ * R.transpose();
+  xdot_.tail<3>() = w + config_.orientation_gain * log_map(R_err);
+
+  mj_jacSite(model_, d, jacp_.data(), jacr_.data(), s);
+  const int nv = model_->nv;
+  for (int i = 0; i < kPandaDof; ++i) {
+    const int c = idx_.dof[i];
+    for (int r = 0; r < 3; ++r) {
+      J_(r, i) = jacp_[r * nv + c];
+      J_(r + 3, i) = jacr_[r * nv + c];
+    }
+  }
+  A_.noalias() = J_ * J_.transpose();
+  A_.diagonal().array() += config_.damping * config_.damping;
+  J_pinv_.noalias() = J_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+
+  Vector7d q;
+  for (int i = 0; i < kPandaDof; ++i) q[i] = d->qpos[idx_.qpos[i]];
+  const Vector7d posture = config_.nullspace_gain * (posture_ - q);
+  qd_.noalias() = J_pinv_ * xdot_;
+  qd_.noalias() += posture - J_pinv_ * (J_ * posture);
+
+  // Velocity limits: uniform scaling keeps the task-space direction.
+  const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
+  if (scale > 1) qd_ /= scale;
+  // Position limits: never command a step past the range (minus margin).
+  if (dt > 0) {
+    for (int i = 0; i < kPandaDof; ++i)
+      qd_[i] = std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
+  }
+
+  p_ref_ += v * dt;
+  if (config_.mode == TaskMode::kTwist) R_ref_ = exp_map(w * dt) * R_ref_;
+  return qd_;
+}
+
+}  // namespace andp::sim

@@ -1,0 +1,75 @@
+#pragma once
+// Task-space velocity control of the Panda's TCP: a desired twist -> joint velocities, by damped least
+// squares on the site Jacobian (mj_jacSite), with feedback on an integrated reference pose.
+//
+//   xdot = [v + Kp (p_ref - p) ; w + Kr log(R_ref R^T)]        (world frame, linear first)
+//   qd   = J^+ xdot + (I - J^+ J) Kn (q_posture - q),  J^+ = J^T (J J^T + lambda^2 I)^-1
+//
+// then uniformly scaled into the joint velocity limits and clipped so that q stays inside the joint range
+// (minus a margin) over one control period. The reference integrates the commanded twist (p_ref += v dt),
+// so the feedback removes drift and lag without changing the commanded velocity field.
+// kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
+// reset()). kTwist mode: the full 6-D twist [v; w] is commanded and R_ref integrates w.
+// compute() does not allocate (fixed-size Eigen, buffers sized in the constructor).
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <mujoco/mujoco.h>
+
+#include "sim/panda.hpp"
+
+namespace andp::sim {
+
+enum class TaskMode { kPosition, kTwist };
+
+struct TaskSpaceControllerConfig {
+  TaskMode mode = TaskMode::kPosition;
+  double damping = 0.05;           // lambda of the damped least squares (m, rad); 0.1 in the paper
+  double position_gain = 5.0;      // Kp, 1/s, on p_ref - p
+  double orientation_gain = 5.0;   // Kr, 1/s, on the log-map orientation error
+  double nullspace_gain = 1.0;     // Kn, 1/s, posture term toward nullspace_posture
+  JointArray nullspace_posture = kStartPose;
+  JointArray velocity_limits = kVelocityLimits;  // rad/s
+  double max_linear_speed = kMaxLinearSpeed;     // m/s, clamp of the commanded linear velocity
+  double max_angular_speed = kMaxAngularSpeed;   // rad/s, clamp of the commanded angular velocity
+  double joint_limit_margin = 0.02;              // rad kept from each joint limit
+};
+std::string to_string(const TaskSpaceControllerConfig& config);
+
+class TaskSpaceController {
+ public:
+  TaskSpaceController(const mjModel* model, const PandaIndices& indices, const TaskSpaceControllerConfig& config);
+
+  const TaskSpaceControllerConfig& config() const { return config_; }
+
+  // Captures the current TCP pose as the reference. `data` must have its kinematics computed.
+  void reset(const mjData* data);
+
+  // Joint velocities for `twist` ([v; w], world frame, m/s and rad/s; w ignored in kPosition mode) held over
+  // the next `dt` seconds. Reads q and the TCP pose from `data` (kinematics must be current), then advances
+  // the reference by the (clamped) twist times dt. Returns a reference to an internal vector.
+  const Vector7d& compute(const mjData* data, const Vector6d& twist, double dt);
+
+  const Eigen::Vector3d& reference_position() const { return p_ref_; }
+  const Eigen::Matrix3d& reference_orientation() const { return R_ref_; }
+  const Vector6d& last_task_velocity() const { return xdot_; }  // v + feedback, w + feedback
+  const Vector7d& last_joint_velocity() const { return qd_; }
+
+ private:
+  const mjModel* model_;
+  PandaIndices idx_;
+  TaskSpaceControllerConfig config_;
+  Vector7d lower_, upper_, vmax_, posture_;
+  std::vector<mjtNum> jacp_, jacr_;  // 3 x nv, row-major, sized once
+  Eigen::Matrix<double, 6, 7> J_;
+  Eigen::Matrix<double, 7, 6> J_pinv_;
+  Eigen::Matrix<double, 6, 6> A_;
+  Eigen::Vector3d p_ref_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_ref_ = Eigen::Matrix3d::Identity();
+  Vector6d xdot_ = Vector6d::Zero();
+  Vector7d qd_ = Vector7d::Zero();
+};
+
+}  // namespace andp::sim
