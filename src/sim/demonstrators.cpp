@@ -71,7 +71,7 @@ Demonstration run_demonstration(PandaSim& sim, DemoMotion motion, const Demonstr
     demo.commanded_velocity.col(k) = v;
     demo.measured_velocity.col(k) = sim.tcp_velocity().head<3>();
     if (callback) callback(k, sim.model(), sim.data());
-    sim.control_step(v);
+    sim.control_step_linear(v);
   }
   return demo;
 }

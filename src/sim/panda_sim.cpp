@@ -78,7 +78,7 @@ void PandaSim::control_step(const Vector6d& twist) {
   kinematics_current_ = false;
 }
 
-void PandaSim::control_step(const Eigen::Vector3d& linear_velocity) {
+void PandaSim::control_step_linear(const Eigen::Vector3d& linear_velocity) {
   Vector6d twist;
   twist << linear_velocity, 0, 0, 0;
   control_step(twist);

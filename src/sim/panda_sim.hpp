@@ -53,7 +53,7 @@ class PandaSim {
   void observe();
   // One control period with the twist held: [v; w] world frame (w ignored in kPosition mode).
   void control_step(const Vector6d& twist);
-  void control_step(const Eigen::Vector3d& linear_velocity);
+  void control_step_linear(const Eigen::Vector3d& linear_velocity);  // twist [v; 0]
 
   double time() const { return d_->time; }
   Vector7d joint_positions() const;

@@ -26,7 +26,11 @@ enum class TaskMode { kPosition, kTwist };
 
 struct TaskSpaceControllerConfig {
   TaskMode mode = TaskMode::kPosition;
-  double damping = 0.05;           // lambda of the damped least squares (m, rad); 0.1 in the paper
+  // lambda of the damped least squares. The damping scales the commanded motion by s^2 / (s^2 + lambda^2)
+  // along a Jacobian singular direction s (s ~ 0.2 at the start pose): the feedback then trails by that
+  // fraction of v / Kp. Measured on a 0.16 m/s circle: lambda 0.1 (the paper's) 6.2 mm RMS, 0.05 1.6 mm,
+  // 0.01 0.13 mm. Near singularities the joint velocity clamp bounds the result.
+  double damping = 0.01;
   double position_gain = 5.0;      // Kp, 1/s, on p_ref - p
   double orientation_gain = 5.0;   // Kr, 1/s, on the log-map orientation error
   double nullspace_gain = 1.0;     // Kn, 1/s, posture term toward nullspace_posture

@@ -1,0 +1,237 @@
+// Task-space control on the simulated Panda: tracking, push recovery, determinism, limits.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sim/panda_sim.hpp"
+#include "sim/perturbation.hpp"
+#include "sim/scene.hpp"
+#include "sim_test_support.hpp"
+
+namespace andp::sim {
+namespace {
+
+using test::model_path;
+
+struct CircleResult {
+  double rms_to_circle = 0;     // m, achieved TCP vs the analytic circle
+  double rms_to_reference = 0;  // m, achieved TCP vs the controller's integrated reference
+  double max_orientation_error = 0;  // rad
+};
+
+// A 0.1 m radius horizontal circle at 0.16 m/s from the start pose (centre 0.1 m toward the robot), one
+// full turn (~3.9 s) plus 1 s. (A vertical circle of that size reaches the top of the workspace.)
+CircleResult track_circle(const PandaSimConfig& config) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene, config);
+  const double r = 0.1, speed = 0.16, w = speed / r, dt = config.control_dt;
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  const Eigen::Matrix3d R0 = sim.tcp_rotation();
+  const int steps = static_cast<int>((2 * kPi / w + 1.0) / dt);
+  double sum_c = 0, sum_r = 0, max_rot = 0;
+  for (int k = 0; k < steps; ++k) {
+    sim.observe();
+    const double t = sim.time();
+    const Eigen::Vector3d desired = p0 + r * Eigen::Vector3d(std::cos(w * t) - 1, std::sin(w * t), 0);
+    const Eigen::Vector3d p = sim.tcp_position();
+    sum_c += (p - desired).squaredNorm();
+    sum_r += (p - sim.controller().reference_position()).squaredNorm();
+    max_rot = std::max(max_rot, Eigen::AngleAxisd(sim.tcp_rotation() * R0.transpose()).angle());
+    // The velocity averaged over the coming hold interval (midpoint), so the held command integrates to
+    // the circle.
+    const double tm = t + dt / 2;
+    sim.control_step_linear(Eigen::Vector3d(-r * w * std::sin(w * tm), r * w * std::cos(w * tm), 0));
+  }
+  return {std::sqrt(sum_c / steps), std::sqrt(sum_r / steps), max_rot};
+}
+
+TEST(TaskSpaceController, TracksCircleAt16cmPerSecond) {
+  const CircleResult res = track_circle(PandaSimConfig{});
+  std::printf("circle 0.16 m/s, 100 Hz control: RMS to circle %.3f mm, to reference %.3f mm, max rot %.4f deg\n",
+              1e3 * res.rms_to_circle, 1e3 * res.rms_to_reference, res.max_orientation_error * 180 / kPi);
+  EXPECT_LT(res.rms_to_circle, 2e-3);
+  EXPECT_LT(res.rms_to_reference, 2e-3);
+  EXPECT_LT(res.max_orientation_error, 0.5 * kPi / 180);
+}
+
+TEST(TaskSpaceController, FullTwistModeTracksCircleAndRotation) {
+  Scene scene(model_path("panda.xml"));
+  PandaSimConfig cfg;
+  cfg.controller.mode = TaskMode::kTwist;
+  PandaSim sim(scene, cfg);
+  const Eigen::Matrix3d R0 = sim.tcp_rotation();
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  // 0.3 rad/s about world z for 1 s, with 0.05 m/s along x.
+  Vector6d twist;
+  twist << 0.05, 0, 0, 0, 0, 0.3;
+  for (int k = 0; k < 100; ++k) sim.control_step(twist);
+  twist.setZero();
+  for (int k = 0; k < 50; ++k) sim.control_step(twist);
+  sim.observe();
+  const Eigen::Matrix3d expected = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R0;
+  EXPECT_LT(Eigen::AngleAxisd(sim.tcp_rotation() * expected.transpose()).angle(), 2e-3);
+  EXPECT_LT((sim.tcp_position() - (p0 + Eigen::Vector3d(0.05, 0, 0))).norm(), 2e-3);
+}
+
+TEST(TaskSpaceController, PushDisplacesAndControllerRecovers) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  PerturbationConfig pc;
+  pc.pushes = {Push{0.5, 0.7, Eigen::Vector3d(-50, -100, -80), Eigen::Vector3d::Zero()}};  // the paper's first
+  Perturbation perturbation(pc);
+  sim.set_perturbation(&perturbation);
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  double max_disp = 0, disp_after = 0;
+  while (sim.time() < 0.7 + 2.0 - 1e-9) {
+    sim.control_step_linear(Eigen::Vector3d::Zero());
+    sim.observe();
+    max_disp = std::max(max_disp, (sim.tcp_position() - p0).norm());
+  }
+  disp_after = (sim.tcp_position() - p0).norm();
+  std::printf("push [-50,-100,-80] N for 0.2 s: max displacement %.1f mm, 2 s after %.3f mm\n", 1e3 * max_disp,
+              1e3 * disp_after);
+  EXPECT_GT(max_disp, 0.01);
+  EXPECT_LT(disp_after, 2e-3);
+}
+
+TEST(TaskSpaceController, RunsAreBitIdentical) {
+  auto run = [] {
+    Scene scene(model_path("panda.xml"));
+    PandaSim sim(scene);
+    PerturbationConfig pc;
+    pc.pushes = paper_pushes(0.0);
+    Perturbation perturbation(pc);
+    sim.set_perturbation(&perturbation);
+    std::vector<double> trace;
+    for (int k = 0; k < 300; ++k) {
+      sim.control_step_linear(Eigen::Vector3d(0.05 * std::sin(0.01 * k), 0.03, -0.02));
+      for (int i = 0; i < sim.model()->nq; ++i) trace.push_back(sim.data()->qpos[i]);
+      for (int i = 0; i < sim.model()->nv; ++i) trace.push_back(sim.data()->qvel[i]);
+    }
+    return trace;
+  };
+  const std::vector<double> a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
+
+TEST(TaskSpaceController, ResetRestoresTheSameRun) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  auto run = [&] {
+    sim.reset();
+    for (int k = 0; k < 100; ++k) sim.control_step_linear(Eigen::Vector3d(0.1, -0.05, 0.02));
+    return sim.joint_positions();
+  };
+  const Vector7d a = run(), b = run();
+  EXPECT_EQ(a, b);
+}
+
+TEST(TaskSpaceController, RespectsJointVelocityLimits) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  // A huge command is clamped: no joint faster than its limit (plus servo transient margin).
+  for (int k = 0; k < 50; ++k) {
+    sim.control_step_linear(Eigen::Vector3d(5.0, 5.0, 5.0));
+    const Vector7d& qd = sim.controller().last_joint_velocity();
+    for (int i = 0; i < kPandaDof; ++i) EXPECT_LE(std::abs(qd[i]), kVelocityLimits[i] + 1e-12);
+  }
+}
+
+TEST(TaskSpaceController, StaysInsideJointLimits) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  // Drive far out of the workspace for 3 s: the joints stop at their limits (minus margin), never beyond.
+  for (int k = 0; k < 300; ++k) {
+    sim.control_step_linear(Eigen::Vector3d(0.5, 0, 0.5));
+    const Vector7d q = sim.joint_positions();
+    for (int i = 0; i < kPandaDof; ++i) {
+      const int j = sim.indices().joint[i];
+      EXPECT_GE(q[i], sim.model()->jnt_range[2 * j] - 0.01) << "joint " << i + 1;
+      EXPECT_LE(q[i], sim.model()->jnt_range[2 * j + 1] + 0.01) << "joint " << i + 1;
+    }
+  }
+}
+
+TEST(TaskSpaceController, NanCommandHoldsPosition) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  for (int k = 0; k < 50; ++k) sim.control_step_linear(Eigen::Vector3d(std::nan(""), 0, 0));
+  sim.observe();
+  EXPECT_TRUE(sim.tcp_position().allFinite());
+  EXPECT_LT((sim.tcp_position() - p0).norm(), 1e-3);
+}
+
+TEST(TaskSpaceController, GravityCompensationHoldsStill) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  for (int k = 0; k < 100; ++k) sim.control_step_linear(Eigen::Vector3d::Zero());
+  sim.observe();
+  EXPECT_LT((sim.tcp_position() - p0).norm(), 1e-5);
+}
+
+TEST(TaskSpaceController, RejectsBadConfig) {
+  Scene scene(model_path("panda.xml"));
+  PandaSimConfig cfg;
+  cfg.control_dt = 0.0105;  // not a multiple of 1 ms
+  EXPECT_THROW(PandaSim(scene, cfg), std::runtime_error);
+  cfg = PandaSimConfig{};
+  cfg.controller.damping = std::nan("");
+  EXPECT_THROW(PandaSim(scene, cfg), std::runtime_error);
+  cfg = PandaSimConfig{};
+  cfg.controller.velocity_limits[3] = 0;
+  EXPECT_THROW(PandaSim(scene, cfg), std::runtime_error);
+  EXPECT_NE(to_string(PandaSimConfig{}).find("position_gain=5"), std::string::npos);
+}
+
+TEST(Perturbation, PushActsOnlyInsideItsWindow) {
+  Scene scene(model_path("panda.xml"));
+  PerturbationConfig pc;
+  pc.pushes = paper_pushes(0.0);
+  Perturbation p(pc);
+  const int hand = scene.body_id("hand");
+  p.apply(scene.model(), scene.data(), hand, 0.1);
+  EXPECT_EQ(scene.data()->xfrc_applied[6 * hand + 1], -100);
+  p.apply(scene.model(), scene.data(), hand, 0.2);  // end is exclusive
+  EXPECT_EQ(scene.data()->xfrc_applied[6 * hand + 1], 0);
+  p.apply(scene.model(), scene.data(), hand, 4.1);
+  EXPECT_EQ(scene.data()->xfrc_applied[6 * hand + 2], 100);
+  pc.pushes = {Push{1.0, 0.5, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+  EXPECT_THROW(Perturbation{pc}, std::runtime_error);
+  pc.pushes.clear();
+  pc.position_noise_std = -1;
+  EXPECT_THROW(Perturbation{pc}, std::runtime_error);
+}
+
+TEST(Perturbation, NoiseIsReproducibleForASeedAndHasTheRequestedStd) {
+  PerturbationConfig pc;
+  pc.position_noise_std = 0.01;
+  pc.seed = 42;
+  Perturbation a(pc), b(pc);
+  const Eigen::Vector3d p(0.5, 0, 0.5);
+  double sum = 0, sum2 = 0;
+  const int n = 20000;
+  std::vector<Eigen::Vector3d> first;
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d x = a.observe_position(p), y = b.observe_position(p);
+    ASSERT_EQ(x, y);
+    if (k < 5) first.push_back(x);
+    sum += x.x() - p.x();
+    sum2 += (x.x() - p.x()) * (x.x() - p.x());
+  }
+  EXPECT_NEAR(sum / n, 0.0, 5e-4);
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.01, 3e-4);
+  a.reseed();
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(a.observe_position(p), first[k]);
+  pc.seed = 43;
+  Perturbation c(pc);
+  EXPECT_NE(c.observe_position(p), first[0]);
+}
+
+}  // namespace
+}  // namespace andp::sim
