@@ -8,9 +8,12 @@ namespace andp::sim {
 
 const char* motion_name(DemoMotion motion) {
   switch (motion) {
-    case DemoMotion::kCurve: return "curve";
-    case DemoMotion::kLine: return "line";
-    case DemoMotion::kSine: return "sine";
+    case DemoMotion::kCurve:
+      return "curve";
+    case DemoMotion::kLine:
+      return "line";
+    case DemoMotion::kSine:
+      return "sine";
   }
   return "?";
 }

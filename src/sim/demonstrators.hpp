@@ -12,21 +12,21 @@
 #include <functional>
 #include <string>
 
-#include <Eigen/Core>
 #include <mujoco/mujoco.h>
+#include <Eigen/Core>
 
 #include "sim/panda_sim.hpp"
 
 namespace andp::sim {
 
 enum class DemoMotion { kCurve, kLine, kSine };
-const char* motion_name(DemoMotion motion);                // "curve", "line", "sine"
-DemoMotion motion_from_name(const std::string& name);      // throws on an unknown name
+const char* motion_name(DemoMotion motion);            // "curve", "line", "sine"
+DemoMotion motion_from_name(const std::string& name);  // throws on an unknown name
 
 struct DemonstratorConfig {
   Eigen::Vector3d goal = Eigen::Vector3d(0.55, 0.404, 0.52);  // m
-  int steps = 1300;                                            // control steps (13 s at 100 Hz)
-  bool reset_to_start = true;                                  // sim.reset(start_pose) first
+  int steps = 1300;                                           // control steps (13 s at 100 Hz)
+  bool reset_to_start = true;                                 // sim.reset(start_pose) first
   JointArray start_pose = kStartPose;
 };
 std::string to_string(const DemonstratorConfig& config);
@@ -37,10 +37,10 @@ Eigen::Vector3d demo_velocity(DemoMotion motion, int step, double t, const Eigen
 
 struct Demonstration {
   DemoMotion motion = DemoMotion::kLine;
-  Eigen::RowVectorXd time;             // 1 x T, s
-  Eigen::Matrix3Xd position;           // 3 x T, m
-  Eigen::Matrix3Xd commanded_velocity; // 3 x T, m/s
-  Eigen::Matrix3Xd measured_velocity;  // 3 x T, m/s
+  Eigen::RowVectorXd time;              // 1 x T, s
+  Eigen::Matrix3Xd position;            // 3 x T, m
+  Eigen::Matrix3Xd commanded_velocity;  // 3 x T, m/s
+  Eigen::Matrix3Xd measured_velocity;   // 3 x T, m/s
 };
 
 // Called at step k with the model and data at instant t_k (kinematics current), before the command.

@@ -5,14 +5,14 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <mujoco/mujoco.h>
+#include <Eigen/Core>
 
 namespace andp::sim {
 
 struct Push {
-  double start = 0;  // s, inclusive
-  double end = 0;    // s, exclusive
+  double start = 0;                                  // s, inclusive
+  double end = 0;                                    // s, exclusive
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   // N, world frame
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // Nm, world frame
 };

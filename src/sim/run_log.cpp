@@ -1,6 +1,7 @@
 #include "sim/run_log.hpp"
 
 #include <sstream>
+#include <stdexcept>
 
 #include "andp/run_info.hpp"
 #include "sim/panda_sim.hpp"
@@ -49,6 +50,12 @@ std::string RunLog::to_csv() const {
   return ss.str();
 }
 
-void RunLog::write_csv(const std::string& path) const { andp::write_file_atomic(path, to_csv()); }
+void RunLog::write_csv(const std::string& path) const {
+  try {
+    andp::write_file_atomic(path, to_csv());
+  } catch (const std::exception& e) {  // the filesystem error may name only the parent folder
+    throw std::runtime_error("RunLog: cannot write '" + path + "': " + e.what());
+  }
+}
 
 }  // namespace andp::sim

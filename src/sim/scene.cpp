@@ -26,7 +26,8 @@ void log_mujoco_warning(const char* msg) {
 
 std::string read_text(const std::filesystem::path& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
+  if (!in)
+    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -48,13 +49,13 @@ void check_referenced_files(const std::filesystem::path& main_file) {
   for (size_t i = 0; i < files.size(); ++i) {
     texts.push_back(read_text(files[i], i == 0 ? "scene file" : "included file"));
     const std::regex include_re("<include\\b[^>]*\\bfile\\s*=\\s*\"([^\"]*)\"");
-    for (auto it = std::sregex_iterator(texts[i].begin(), texts[i].end(), include_re); it != std::sregex_iterator();
-         ++it) {
+    for (auto it = std::sregex_iterator(texts[i].begin(), texts[i].end(), include_re);
+         it != std::sregex_iterator(); ++it) {
       const fs::path inc = base / (*it)[1].str();
       if (!fs::exists(inc))
         throw std::runtime_error("scene '" + main_file.string() + "': included file '" + (*it)[1].str() +
-                                 "' (referenced in '" + files[i].string() + "', resolved as '" + inc.string() +
-                                 "') does not exist");
+                                 "' (referenced in '" + files[i].string() + "', resolved as '" +
+                                 inc.string() + "') does not exist");
       files.push_back(inc);
     }
   }
@@ -71,12 +72,13 @@ void check_referenced_files(const std::filesystem::path& main_file) {
                                        std::pair<std::string, std::string>{"mesh", meshdir},
                                        std::pair<std::string, std::string>{"hfield", assetdir}}) {
       const std::regex re("<" + element + "\\b[^>]*\\bfile\\s*=\\s*\"([^\"]*)\"");
-      for (auto it = std::sregex_iterator(texts[i].begin(), texts[i].end(), re); it != std::sregex_iterator(); ++it) {
+      for (auto it = std::sregex_iterator(texts[i].begin(), texts[i].end(), re); it != std::sregex_iterator();
+           ++it) {
         const fs::path f = base / dir / (*it)[1].str();
         if (!fs::exists(f))
-          throw std::runtime_error("scene '" + main_file.string() + "': " + element + " file '" + (*it)[1].str() +
-                                   "' (referenced in '" + files[i].string() + "', resolved as '" + f.string() +
-                                   "') does not exist");
+          throw std::runtime_error("scene '" + main_file.string() + "': " + element + " file '" +
+                                   (*it)[1].str() + "' (referenced in '" + files[i].string() +
+                                   "', resolved as '" + f.string() + "') does not exist");
       }
     }
   }
@@ -84,15 +86,24 @@ void check_referenced_files(const std::filesystem::path& main_file) {
 
 const char* type_name(mjtObj type) {
   switch (type) {
-    case mjOBJ_BODY: return "body";
-    case mjOBJ_SITE: return "site";
-    case mjOBJ_CAMERA: return "camera";
-    case mjOBJ_JOINT: return "joint";
-    case mjOBJ_GEOM: return "geom";
-    case mjOBJ_MATERIAL: return "material";
-    case mjOBJ_ACTUATOR: return "actuator";
-    case mjOBJ_TEXTURE: return "texture";
-    default: return "object";
+    case mjOBJ_BODY:
+      return "body";
+    case mjOBJ_SITE:
+      return "site";
+    case mjOBJ_CAMERA:
+      return "camera";
+    case mjOBJ_JOINT:
+      return "joint";
+    case mjOBJ_GEOM:
+      return "geom";
+    case mjOBJ_MATERIAL:
+      return "material";
+    case mjOBJ_ACTUATOR:
+      return "actuator";
+    case mjOBJ_TEXTURE:
+      return "texture";
+    default:
+      return "object";
   }
 }
 
@@ -114,8 +125,8 @@ void set_mujoco_log_callback(LogCallback callback) {
 
 std::string to_string(const SceneConfig& c) {
   std::ostringstream ss;
-  ss << "SceneConfig{xml_path=" << c.xml_path << ", check_asset_files=" << (c.check_asset_files ? "true" : "false")
-     << "}";
+  ss << "SceneConfig{xml_path=" << c.xml_path
+     << ", check_asset_files=" << (c.check_asset_files ? "true" : "false") << "}";
   return ss.str();
 }
 
@@ -151,7 +162,8 @@ DataPtr Scene::make_data() const {
 int Scene::id(mjtObj type, const std::string& name) const {
   const int i = mj_name2id(model_.get(), type, name.c_str());
   if (i < 0)
-    throw std::runtime_error("scene '" + config_.xml_path + "' has no " + type_name(type) + " named '" + name + "'");
+    throw std::runtime_error("scene '" + config_.xml_path + "' has no " + type_name(type) + " named '" +
+                             name + "'");
   return i;
 }
 

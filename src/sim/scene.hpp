@@ -29,7 +29,7 @@ using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 using DataPtr = std::unique_ptr<mjData, DataDeleter>;
 
 struct SceneConfig {
-  std::string xml_path;          // MJCF file; relative paths inside resolve against its folder
+  std::string xml_path;           // MJCF file; relative paths inside resolve against its folder
   bool check_asset_files = true;  // check texture/mesh/include files exist before MuJoCo parses (names them)
 };
 std::string to_string(const SceneConfig& config);

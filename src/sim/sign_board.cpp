@@ -7,17 +7,20 @@ namespace andp::sim {
 
 const char* sign_name(Sign sign) {
   switch (sign) {
-    case Sign::kSine: return "sine";
-    case Sign::kLine: return "line";
-    case Sign::kCurve: return "curve";
+    case Sign::kSine:
+      return "sine";
+    case Sign::kLine:
+      return "line";
+    case Sign::kCurve:
+      return "curve";
   }
   return "?";
 }
 
 std::string to_string(const SignBoardConfig& c) {
   std::ostringstream ss;
-  ss << "SignBoardConfig{geom=" << c.geom << ", materials=[" << c.materials[0] << ", " << c.materials[1] << ", "
-     << c.materials[2] << "]}";
+  ss << "SignBoardConfig{geom=" << c.geom << ", materials=[" << c.materials[0] << ", " << c.materials[1]
+     << ", " << c.materials[2] << "]}";
   return ss.str();
 }
 

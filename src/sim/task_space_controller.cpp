@@ -34,27 +34,35 @@ Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
 std::string to_string(const TaskSpaceControllerConfig& c) {
   std::ostringstream ss;
   ss << "TaskSpaceControllerConfig{mode=" << (c.mode == TaskMode::kPosition ? "position" : "twist")
-     << ", damping=" << c.damping << ", position_gain=" << c.position_gain
+     << ", damping=" << c.damping << ", singular_threshold=" << c.singular_threshold
+     << ", max_damping=" << c.max_damping << ", max_position_error=" << c.max_position_error
+     << ", max_orientation_error=" << c.max_orientation_error << ", position_gain=" << c.position_gain
      << ", orientation_gain=" << c.orientation_gain << ", nullspace_gain=" << c.nullspace_gain
-     << ", nullspace_posture=[" << join(c.nullspace_posture) << "], velocity_limits=[" << join(c.velocity_limits)
-     << "], max_linear_speed=" << c.max_linear_speed << ", max_angular_speed=" << c.max_angular_speed
-     << ", joint_limit_margin=" << c.joint_limit_margin << "}";
+     << ", nullspace_posture=[" << join(c.nullspace_posture) << "], velocity_limits=["
+     << join(c.velocity_limits) << "], max_linear_speed=" << c.max_linear_speed
+     << ", max_angular_speed=" << c.max_angular_speed << ", joint_limit_margin=" << c.joint_limit_margin
+     << "}";
   return ss.str();
 }
 
 TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
                                          const TaskSpaceControllerConfig& config)
     : model_(model), idx_(indices), config_(config), jacp_(3 * model->nv), jacr_(3 * model->nv) {
+  if (!(config.max_position_error > 0) || !(config.max_orientation_error > 0))
+    throw std::runtime_error(
+        "TaskSpaceControllerConfig: max_position_error and max_orientation_error must be > 0");
   if (!(config.damping >= 0) || !std::isfinite(config.damping))
     throw std::runtime_error("TaskSpaceControllerConfig.damping must be finite and >= 0, got " +
                              std::to_string(config.damping));
-  for (double g : {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
-                   config.max_angular_speed, config.joint_limit_margin})
+  for (double g :
+       {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
+        config.max_angular_speed, config.joint_limit_margin, config.singular_threshold, config.max_damping})
     if (!(g >= 0) || !std::isfinite(g))
       throw std::runtime_error("TaskSpaceControllerConfig: gains, speeds and margin must be finite and >= 0");
   for (int i = 0; i < kPandaDof; ++i) {
     if (!(config.velocity_limits[i] > 0))
-      throw std::runtime_error("TaskSpaceControllerConfig.velocity_limits[" + std::to_string(i) + "] must be > 0");
+      throw std::runtime_error("TaskSpaceControllerConfig.velocity_limits[" + std::to_string(i) +
+                               "] must be > 0");
     const int j = idx_.joint[i];
     lower_[i] = model->jnt_range[2 * j] + config.joint_limit_margin;
     upper_[i] = model->jnt_range[2 * j + 1] - config.joint_limit_margin;
@@ -78,7 +86,8 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
 
   // Clamp the command to the Cartesian limits, keeping its direction.
   Eigen::Vector3d v = twist.head<3>();
-  Eigen::Vector3d w = config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
+  Eigen::Vector3d w =
+      config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
   if (!v.allFinite() || !w.allFinite()) {  // never integrate NaN into the reference: hold position instead
     v.setZero();
     w.setZero();
@@ -87,9 +96,10 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   if (vn > config_.max_linear_speed) v *= config_.max_linear_speed / vn;
   if (wn > config_.max_angular_speed) w *= config_.max_angular_speed / wn;
 
-  xdot_.head<3>() = v + config_.position_gain * (p_ref_ - p);
-  const Eigen::Matrix3d R_err = R_ref_ * R.transpose();
-  xdot_.tail<3>() = w + config_.orientation_gain * log_map(R_err);
+  const Eigen::Vector3d e_p = p_ref_ - p;
+  const Eigen::Vector3d e_r = log_map(R_ref_ * R.transpose());
+  xdot_.head<3>() = v + config_.position_gain * e_p;
+  xdot_.tail<3>() = w + config_.orientation_gain * e_r;
 
   mj_jacSite(model_, d, jacp_.data(), jacr_.data(), s);
   const int nv = model_->nv;
@@ -101,7 +111,14 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
     }
   }
   A_.noalias() = J_ * J_.transpose();
-  A_.diagonal().array() += config_.damping * config_.damping;
+  eig_.compute(A_, Eigen::EigenvaluesOnly);
+  s_min_ = std::sqrt(std::max(0.0, eig_.eigenvalues()[0]));
+  double lambda2 = config_.damping * config_.damping;
+  if (s_min_ < config_.singular_threshold) {
+    const double r = s_min_ / config_.singular_threshold;
+    lambda2 += config_.max_damping * config_.max_damping * (1 - r * r);
+  }
+  A_.diagonal().array() += lambda2;
   J_pinv_.noalias() = J_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
 
   Vector7d q;
@@ -116,11 +133,21 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   // Position limits: never command a step past the range (minus margin).
   if (dt > 0) {
     for (int i = 0; i < kPandaDof; ++i)
-      qd_[i] = std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
+      qd_[i] =
+          std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
   }
 
-  p_ref_ += v * dt;
-  if (config_.mode == TaskMode::kTwist) R_ref_ = exp_map(w * dt) * R_ref_;
+  // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
+  // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
+  // behind; a push (the arm moving away from the reference) is still fully corrected.
+  const Eigen::Vector3d p_next = p_ref_ + v * dt;
+  const double e_next = (p_next - p).norm();
+  if (e_next <= config_.max_position_error || e_next <= e_p.norm()) p_ref_ = p_next;
+  if (config_.mode == TaskMode::kTwist) {
+    const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
+    const double r_next = log_map(R_next * R.transpose()).norm();
+    if (r_next <= config_.max_orientation_error || r_next <= e_r.norm()) R_ref_ = R_next;
+  }
   return qd_;
 }
 

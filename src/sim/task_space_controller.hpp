@@ -7,16 +7,18 @@
 //
 // then uniformly scaled into the joint velocity limits and clipped so that q stays inside the joint range
 // (minus a margin) over one control period. The reference integrates the commanded twist (p_ref += v dt),
-// so the feedback removes drift and lag without changing the commanded velocity field.
+// so the feedback removes drift and lag without changing the commanded velocity field; it stops advancing
+// while the arm trails it by more than max_position_error (anti-windup).
 // kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
 // reset()). kTwist mode: the full 6-D twist [v; w] is commanded and R_ref integrates w.
 // compute() does not allocate (fixed-size Eigen, buffers sized in the constructor).
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <mujoco/mujoco.h>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "sim/panda.hpp"
 
@@ -31,9 +33,19 @@ struct TaskSpaceControllerConfig {
   // fraction of v / Kp. Measured on a 0.16 m/s circle: lambda 0.1 (the paper's) 6.2 mm RMS, 0.05 1.6 mm,
   // 0.01 0.13 mm. Near singularities the joint velocity clamp bounds the result.
   double damping = 0.01;
-  double position_gain = 5.0;      // Kp, 1/s, on p_ref - p
-  double orientation_gain = 5.0;   // Kr, 1/s, on the log-map orientation error
-  double nullspace_gain = 1.0;     // Kn, 1/s, posture term toward nullspace_posture
+  // Near singularities (smallest singular value s_min of J below singular_threshold) the damping rises
+  // smoothly: lambda^2 = damping^2 + max_damping^2 (1 - (s_min / singular_threshold)^2) (Maciejewski).
+  // The curve demonstration passes s_min = 0.012 near the workspace boundary; the demo goals sit at s_min
+  // ~0.03-0.04, where a larger threshold (0.06) left a 3.7 mm offset at the goal.
+  double singular_threshold = 0.02;
+  double max_damping = 0.05;
+  // Anti-windup: the reference stops advancing once it is this far (m / rad) ahead of the achieved pose, so
+  // a command the arm cannot follow leaves no offset behind (pushes are still corrected in full).
+  double max_position_error = 0.02;
+  double max_orientation_error = 0.2;
+  double position_gain = 5.0;     // Kp, 1/s, on p_ref - p
+  double orientation_gain = 5.0;  // Kr, 1/s, on the log-map orientation error
+  double nullspace_gain = 1.0;    // Kn, 1/s, posture term toward nullspace_posture
   JointArray nullspace_posture = kStartPose;
   JointArray velocity_limits = kVelocityLimits;  // rad/s
   double max_linear_speed = kMaxLinearSpeed;     // m/s, clamp of the commanded linear velocity
@@ -44,7 +56,8 @@ std::string to_string(const TaskSpaceControllerConfig& config);
 
 class TaskSpaceController {
  public:
-  TaskSpaceController(const mjModel* model, const PandaIndices& indices, const TaskSpaceControllerConfig& config);
+  TaskSpaceController(const mjModel* model, const PandaIndices& indices,
+                      const TaskSpaceControllerConfig& config);
 
   const TaskSpaceControllerConfig& config() const { return config_; }
 
@@ -60,6 +73,7 @@ class TaskSpaceController {
   const Eigen::Matrix3d& reference_orientation() const { return R_ref_; }
   const Vector6d& last_task_velocity() const { return xdot_; }  // v + feedback, w + feedback
   const Vector7d& last_joint_velocity() const { return qd_; }
+  double last_min_singular_value() const { return s_min_; }
 
  private:
   const mjModel* model_;
@@ -70,10 +84,12 @@ class TaskSpaceController {
   Eigen::Matrix<double, 6, 7> J_;
   Eigen::Matrix<double, 7, 6> J_pinv_;
   Eigen::Matrix<double, 6, 6> A_;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig_;
   Eigen::Vector3d p_ref_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_ref_ = Eigen::Matrix3d::Identity();
   Vector6d xdot_ = Vector6d::Zero();
   Vector7d qd_ = Vector7d::Zero();
+  double s_min_ = 0;
 };
 
 }  // namespace andp::sim

@@ -17,8 +17,8 @@ namespace {
 using test::model_path;
 
 struct CircleResult {
-  double rms_to_circle = 0;     // m, achieved TCP vs the analytic circle
-  double rms_to_reference = 0;  // m, achieved TCP vs the controller's integrated reference
+  double rms_to_circle = 0;          // m, achieved TCP vs the analytic circle
+  double rms_to_reference = 0;       // m, achieved TCP vs the controller's integrated reference
   double max_orientation_error = 0;  // rad
 };
 
@@ -50,8 +50,9 @@ CircleResult track_circle(const PandaSimConfig& config) {
 
 TEST(TaskSpaceController, TracksCircleAt16cmPerSecond) {
   const CircleResult res = track_circle(PandaSimConfig{});
-  std::printf("circle 0.16 m/s, 100 Hz control: RMS to circle %.3f mm, to reference %.3f mm, max rot %.4f deg\n",
-              1e3 * res.rms_to_circle, 1e3 * res.rms_to_reference, res.max_orientation_error * 180 / kPi);
+  std::printf(
+      "circle 0.16 m/s, 100 Hz control: RMS to circle %.3f mm, to reference %.3f mm, max rot %.4f deg\n",
+      1e3 * res.rms_to_circle, 1e3 * res.rms_to_reference, res.max_orientation_error * 180 / kPi);
   EXPECT_LT(res.rms_to_circle, 2e-3);
   EXPECT_LT(res.rms_to_reference, 2e-3);
   EXPECT_LT(res.max_orientation_error, 0.5 * kPi / 180);
@@ -80,7 +81,8 @@ TEST(TaskSpaceController, PushDisplacesAndControllerRecovers) {
   Scene scene(model_path("panda.xml"));
   PandaSim sim(scene);
   PerturbationConfig pc;
-  pc.pushes = {Push{0.5, 0.7, Eigen::Vector3d(-50, -100, -80), Eigen::Vector3d::Zero()}};  // the paper's first
+  pc.pushes = {
+      Push{0.5, 0.7, Eigen::Vector3d(-50, -100, -80), Eigen::Vector3d::Zero()}};  // the paper's first
   Perturbation perturbation(pc);
   sim.set_perturbation(&perturbation);
   const Eigen::Vector3d p0 = sim.tcp_position();
@@ -91,8 +93,8 @@ TEST(TaskSpaceController, PushDisplacesAndControllerRecovers) {
     max_disp = std::max(max_disp, (sim.tcp_position() - p0).norm());
   }
   disp_after = (sim.tcp_position() - p0).norm();
-  std::printf("push [-50,-100,-80] N for 0.2 s: max displacement %.1f mm, 2 s after %.3f mm\n", 1e3 * max_disp,
-              1e3 * disp_after);
+  std::printf("push [-50,-100,-80] N for 0.2 s: max displacement %.1f mm, 2 s after %.3f mm\n",
+              1e3 * max_disp, 1e3 * disp_after);
   EXPECT_GT(max_disp, 0.01);
   EXPECT_LT(disp_after, 2e-3);
 }

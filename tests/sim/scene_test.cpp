@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "sim/panda.hpp"
 #include "sim/scene.hpp"
@@ -121,7 +121,8 @@ TEST(Scene, MissingFileErrorNamesTheFile) {
 
 TEST(Scene, MalformedXmlErrorNamesTheFileAndLine) {
   TempDir dir;
-  const std::string path = dir.write("broken.xml", "<mujoco>\n  <worldbody>\n    <body name=\"a\">\n  </worldbody>\n");
+  const std::string path =
+      dir.write("broken.xml", "<mujoco>\n  <worldbody>\n    <body name=\"a\">\n  </worldbody>\n");
   try {
     Scene scene(path);
     FAIL() << "no exception";
@@ -131,8 +132,9 @@ TEST(Scene, MalformedXmlErrorNamesTheFileAndLine) {
     for (char& c : msg) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     EXPECT_NE(msg.find("line"), std::string::npos) << msg;
   }
-  const std::string bad_attr = dir.write("bad_attr.xml", "<mujoco><worldbody><geom type=\"sphere\" size=\"x\"/>"
-                                                         "</worldbody></mujoco>");
+  const std::string bad_attr = dir.write("bad_attr.xml",
+                                         "<mujoco><worldbody><geom type=\"sphere\" size=\"x\"/>"
+                                         "</worldbody></mujoco>");
   try {
     Scene scene(bad_attr);
     FAIL() << "no exception";
@@ -143,11 +145,12 @@ TEST(Scene, MalformedXmlErrorNamesTheFileAndLine) {
 
 TEST(Scene, MissingTextureErrorNamesTheTextureFile) {
   TempDir dir;
-  const std::string path = dir.write(
-      "tex.xml",
-      "<mujoco><asset><texture name=\"t\" type=\"2d\" file=\"textures/absent_sign.png\"/>"
-      "<material name=\"m\" texture=\"t\"/></asset><worldbody><geom type=\"box\" size=\"1 1 1\" material=\"m\"/>"
-      "</worldbody></mujoco>");
+  const std::string path =
+      dir.write("tex.xml",
+                "<mujoco><asset><texture name=\"t\" type=\"2d\" file=\"textures/absent_sign.png\"/>"
+                "<material name=\"m\" texture=\"t\"/></asset><worldbody><geom type=\"box\" size=\"1 1 1\" "
+                "material=\"m\"/>"
+                "</worldbody></mujoco>");
   for (bool check : {true, false}) {
     try {
       Scene scene(SceneConfig{path, check});

@@ -8,7 +8,9 @@
 
 namespace andp::sim::test {
 
-inline std::string model_path(const std::string& name) { return std::string(ANDP_SOURCE_DIR) + "/models/" + name; }
+inline std::string model_path(const std::string& name) {
+  return std::string(ANDP_SOURCE_DIR) + "/models/" + name;
+}
 
 inline bool textures_present() {
   return std::filesystem::exists(model_path("textures/sign_sine.png")) &&

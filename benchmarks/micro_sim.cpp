@@ -1,0 +1,58 @@
+// Physics + task-space controller speed of the simulated Panda (models/panda.xml, 1 ms implicit steps,
+// 100 Hz control). Counter `real_time_factor` = simulated seconds per wall second on one core (goal >= 40).
+#include <cmath>
+
+#include <benchmark/benchmark.h>
+
+#include "sim/panda_sim.hpp"
+
+namespace {
+
+using andp::sim::PandaSim;
+using andp::sim::PandaSimConfig;
+using andp::sim::Scene;
+
+void run(benchmark::State& state, const PandaSimConfig& cfg) {
+  Scene scene(std::string(ANDP_SOURCE_DIR) + "/models/panda.xml");
+  PandaSim sim(scene, cfg);
+  long control_steps = 0;
+  for (auto _ : state) {
+    // A 0.1 m circle at 0.16 m/s; restart from the start pose every 4 s of simulated time.
+    if (sim.time() > 4.0) sim.reset();
+    const double t = sim.time(), w = 1.6;
+    sim.control_step_linear(Eigen::Vector3d(-0.16 * std::sin(w * t), 0.16 * std::cos(w * t), 0));
+    benchmark::DoNotOptimize(sim.data()->qpos[0]);
+    ++control_steps;
+  }
+  const double simulated = control_steps * cfg.control_dt;
+  state.counters["real_time_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["physics_steps_per_s"] =
+      benchmark::Counter(control_steps * sim.physics_steps_per_control(), benchmark::Counter::kIsRate);
+}
+
+void BM_PandaSimControlStep(benchmark::State& state) { run(state, PandaSimConfig{}); }
+BENCHMARK(BM_PandaSimControlStep)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_PandaSimTwistMode(benchmark::State& state) {
+  PandaSimConfig cfg;
+  cfg.controller.mode = andp::sim::TaskMode::kTwist;
+  run(state, cfg);
+}
+BENCHMARK(BM_PandaSimTwistMode)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// Physics alone (mj_step, servos holding the start pose), for comparison.
+void BM_PhysicsOnly(benchmark::State& state) {
+  Scene scene(std::string(ANDP_SOURCE_DIR) + "/models/panda.xml");
+  PandaSim sim(scene);
+  long steps = 0;
+  for (auto _ : state) {
+    mj_step(scene.model(), scene.data());
+    ++steps;
+  }
+  state.counters["real_time_factor"] =
+      benchmark::Counter(steps * scene.model()->opt.timestep, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PhysicsOnly)->UseRealTime();
+
+}  // namespace
+BENCHMARK_MAIN();
