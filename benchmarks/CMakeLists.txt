@@ -1,8 +1,12 @@
 # Micro-benchmarks (Google Benchmark, JSON into results/) and experiment drivers (own timing, tables).
+# micro_sim*.cpp and micro_render*.cpp benchmark the simulation layer: built only with ANDP_BUILD_SIM.
 set(BENCH_OUT ${PROJECT_BINARY_DIR}/bin)
 file(GLOB MICRO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/micro_*.cpp)
 foreach(src ${MICRO_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^micro_(sim|render)" AND NOT TARGET andp_sim)
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE andp benchmark::benchmark)
   if(TARGET andp_sim)

@@ -1,0 +1,154 @@
+#include "sim/task_space_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+
+namespace andp::sim {
+namespace {
+
+std::string join(const JointArray& a) {
+  std::ostringstream ss;
+  for (size_t i = 0; i < a.size(); ++i) ss << (i ? " " : "") << a[i];
+  return ss.str();
+}
+
+// Rotation vector of R (log map), no allocation.
+Eigen::Vector3d log_map(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Rotation matrix of the rotation vector w (exp map).
+Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+}  // namespace
+
+std::string to_string(const TaskSpaceControllerConfig& c) {
+  std::ostringstream ss;
+  ss << "TaskSpaceControllerConfig{mode=" << (c.mode == TaskMode::kPosition ? "position" : "twist")
+     << ", damping=" << c.damping << ", singular_threshold=" << c.singular_threshold
+     << ", max_damping=" << c.max_damping << ", max_position_error=" << c.max_position_error
+     << ", max_orientation_error=" << c.max_orientation_error << ", position_gain=" << c.position_gain
+     << ", orientation_gain=" << c.orientation_gain << ", nullspace_gain=" << c.nullspace_gain
+     << ", nullspace_posture=[" << join(c.nullspace_posture) << "], velocity_limits=["
+     << join(c.velocity_limits) << "], max_linear_speed=" << c.max_linear_speed
+     << ", max_angular_speed=" << c.max_angular_speed << ", joint_limit_margin=" << c.joint_limit_margin
+     << "}";
+  return ss.str();
+}
+
+TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
+                                         const TaskSpaceControllerConfig& config)
+    : model_(model), idx_(indices), config_(config), jacp_(3 * model->nv), jacr_(3 * model->nv) {
+  if (!(config.max_position_error > 0) || !(config.max_orientation_error > 0))
+    throw std::runtime_error(
+        "TaskSpaceControllerConfig: max_position_error and max_orientation_error must be > 0");
+  if (!(config.damping >= 0) || !std::isfinite(config.damping))
+    throw std::runtime_error("TaskSpaceControllerConfig.damping must be finite and >= 0, got " +
+                             std::to_string(config.damping));
+  for (double g :
+       {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
+        config.max_angular_speed, config.joint_limit_margin, config.singular_threshold, config.max_damping})
+    if (!(g >= 0) || !std::isfinite(g))
+      throw std::runtime_error("TaskSpaceControllerConfig: gains, speeds and margin must be finite and >= 0");
+  for (int i = 0; i < kPandaDof; ++i) {
+    if (!(config.velocity_limits[i] > 0))
+      throw std::runtime_error("TaskSpaceControllerConfig.velocity_limits[" + std::to_string(i) +
+                               "] must be > 0");
+    const int j = idx_.joint[i];
+    lower_[i] = model->jnt_range[2 * j] + config.joint_limit_margin;
+    upper_[i] = model->jnt_range[2 * j + 1] - config.joint_limit_margin;
+    vmax_[i] = config.velocity_limits[i];
+    posture_[i] = config.nullspace_posture[i];
+  }
+}
+
+void TaskSpaceController::reset(const mjData* d) {
+  const int s = idx_.tcp_site;
+  p_ref_ = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * s);
+  R_ref_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
+  xdot_.setZero();
+  qd_.setZero();
+}
+
+const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& twist, double dt) {
+  const int s = idx_.tcp_site;
+  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->site_xmat + 9 * s);
+
+  // Clamp the command to the Cartesian limits, keeping its direction.
+  Eigen::Vector3d v = twist.head<3>();
+  Eigen::Vector3d w =
+      config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
+  if (!v.allFinite() || !w.allFinite()) {  // never integrate NaN into the reference: hold position instead
+    v.setZero();
+    w.setZero();
+  }
+  const double vn = v.norm(), wn = w.norm();
+  if (vn > config_.max_linear_speed) v *= config_.max_linear_speed / vn;
+  if (wn > config_.max_angular_speed) w *= config_.max_angular_speed / wn;
+
+  const Eigen::Vector3d e_p = p_ref_ - p;
+  const Eigen::Vector3d e_r = log_map(R_ref_ * R.transpose());
+  xdot_.head<3>() = v + config_.position_gain * e_p;
+  xdot_.tail<3>() = w + config_.orientation_gain * e_r;
+
+  mj_jacSite(model_, d, jacp_.data(), jacr_.data(), s);
+  const int nv = model_->nv;
+  for (int i = 0; i < kPandaDof; ++i) {
+    const int c = idx_.dof[i];
+    for (int r = 0; r < 3; ++r) {
+      J_(r, i) = jacp_[r * nv + c];
+      J_(r + 3, i) = jacr_[r * nv + c];
+    }
+  }
+  A_.noalias() = J_ * J_.transpose();
+  eig_.compute(A_, Eigen::EigenvaluesOnly);
+  s_min_ = std::sqrt(std::max(0.0, eig_.eigenvalues()[0]));
+  double lambda2 = config_.damping * config_.damping;
+  if (s_min_ < config_.singular_threshold) {
+    const double r = s_min_ / config_.singular_threshold;
+    lambda2 += config_.max_damping * config_.max_damping * (1 - r * r);
+  }
+  A_.diagonal().array() += lambda2;
+  J_pinv_.noalias() = J_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+
+  Vector7d q;
+  for (int i = 0; i < kPandaDof; ++i) q[i] = d->qpos[idx_.qpos[i]];
+  const Vector7d posture = config_.nullspace_gain * (posture_ - q);
+  qd_.noalias() = J_pinv_ * xdot_;
+  qd_.noalias() += posture - J_pinv_ * (J_ * posture);
+
+  // Velocity limits: uniform scaling keeps the task-space direction.
+  const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
+  if (scale > 1) qd_ /= scale;
+  // Position limits: never command a step past the range (minus margin).
+  if (dt > 0) {
+    for (int i = 0; i < kPandaDof; ++i)
+      qd_[i] =
+          std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
+  }
+
+  // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
+  // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
+  // behind; a push (the arm moving away from the reference) is still fully corrected.
+  const Eigen::Vector3d p_next = p_ref_ + v * dt;
+  const double e_next = (p_next - p).norm();
+  if (e_next <= config_.max_position_error || e_next <= e_p.norm()) p_ref_ = p_next;
+  if (config_.mode == TaskMode::kTwist) {
+    const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
+    const double r_next = log_map(R_next * R.transpose()).norm();
+    if (r_next <= config_.max_orientation_error || r_next <= e_r.norm()) R_ref_ = R_next;
+  }
+  return qd_;
+}
+
+}  // namespace andp::sim
