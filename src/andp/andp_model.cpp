@@ -51,11 +51,11 @@ void AndpModel::set_params(const Vec& params) {
   matrices_.build(params_.data(), a_all_);
 }
 
-void AndpModel::initialize(double rate, std::mt19937_64& rng) {
+void AndpModel::initialize(double rate, double eps_fraction, std::mt19937_64& rng) {
   if (!(rate > 0.0) || !std::isfinite(rate)) rate = 1.0;
-  // The floor is a small fraction of the data's rate scale: large enough for a certificate with margin,
-  // small enough not to bias slow segments of the motion.
-  cfg_.eps = 1e-2 * rate;
+  if (!(eps_fraction > 0.0) || eps_fraction >= 1.0)
+    throw std::invalid_argument("andp: eps_fraction must be in (0, 1)");
+  cfg_.eps = eps_fraction * rate;
   matrices_ = StableMatrices(cfg_.controlled_dim, cfg_.num_systems, cfg_.eps);
   Vec p(num_params());
   matrices_.init_params(p.data(), rate, 0.05, rng);

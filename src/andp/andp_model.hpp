@@ -62,8 +62,9 @@ class AndpModel {
   const Mat& system_matrices() const { return a_all_; }
   Mat system_matrix(int i) const { return a_all_.middleCols(i * cfg_.controlled_dim, cfg_.controlled_dim); }
 
-  // Sets eps and initial A_i ~ rate I from the data (rate ~ median |v| / |x* - x|), random network weights.
-  void initialize(double rate, std::mt19937_64& rng);
+  // Sets eps = eps_fraction * rate and initial A_i ~ rate I (rate ~ median |v| / |x* - x| of the data),
+  // random network weights.
+  void initialize(double rate, double eps_fraction, std::mt19937_64& rng);
 
   // Batched forward with the model's own parameters: xc (d_c x n), net_in (input_dim x n) -> ws.velocity.
   void forward(const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;

@@ -27,7 +27,7 @@ std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
 
 nlohmann::json to_json(const LearnerConfig& c) {
   return {{"num_systems", c.num_systems}, {"hidden", c.hidden}, {"activation", to_string(c.activation)},
-          {"loss_weighting", c.loss_weighting}, {"seed", c.seed}};
+          {"loss_weighting", c.loss_weighting}, {"eps_fraction", c.eps_fraction}, {"seed", c.seed}};
 }
 
 LearnerConfig learner_config_from_json(const nlohmann::json& j) {
@@ -36,6 +36,7 @@ LearnerConfig learner_config_from_json(const nlohmann::json& j) {
   if (j.contains("hidden")) c.hidden = j.at("hidden").get<std::vector<int>>();
   if (j.contains("activation")) c.activation = activation_from_string(j.at("activation").get<std::string>());
   if (j.contains("loss_weighting")) c.loss_weighting = j.at("loss_weighting").get<std::string>();
+  if (j.contains("eps_fraction")) c.eps_fraction = j.at("eps_fraction").get<double>();
   if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
   return c;
 }
@@ -44,7 +45,7 @@ std::string describe(const LearnerConfig& c) {
   std::ostringstream os;
   os << "num_systems=" << c.num_systems << " hidden=[";
   for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
-  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " seed=" << c.seed;
+  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " eps_fraction=" << c.eps_fraction << " seed=" << c.seed;
   return os.str();
 }
 
@@ -64,7 +65,7 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
   std::mt19937_64 rng(lc.seed);
   const Mat xc = x.topRows(dc);
-  model->initialize(estimate_convergence_rate(xc, xdot, attractor), rng);
+  model->initialize(estimate_convergence_rate(xc, xdot, attractor), lc.eps_fraction, rng);
   if (log) *log << "[andp] " << describe(lc) << " params=" << model->num_params() << " eps=" << model->config().eps
                 << "\n[andp] " << describe(tc) << "\n";
   AndpObjective objective(*model, xc, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));

@@ -18,6 +18,10 @@ struct LearnerConfig {
   std::vector<int> hidden = {32, 32};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
   Activation activation = Activation::kRelu;
   std::string loss_weighting = "inverse_variance";  // or "uniform"
+  // Floor of every symmetric part, as a fraction of the data's convergence rate: the slowest the policy can
+  // ever approach the attractor (time constant 1 / (eps_fraction * rate)). Higher = faster guaranteed
+  // convergence far from the data, less freedom to follow slow segments.
+  double eps_fraction = 0.1;
   uint64_t seed = 1;                        // network initialisation
 };
 

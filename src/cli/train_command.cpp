@@ -94,6 +94,8 @@ void register_train(CLI::App& app, Commands& commands) {
   cmd->add_option("--attractor", o->attractor, "Attractor x* as comma-separated values (default: mean demo end point)");
   cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")->capture_default_str();
   cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")->delimiter(',');
+  cmd->add_option("--eps-fraction", o->learner.eps_fraction, "Floor of the symmetric parts, fraction of the data's rate")
+      ->capture_default_str();
   cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")->capture_default_str();
   cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")->capture_default_str();
   cmd->add_option("--optimizer", o->trainer.optimizer, "adam, lbfgs or adam+lbfgs")->capture_default_str();
