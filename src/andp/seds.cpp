@@ -276,12 +276,15 @@ Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& cov
 struct OptContext {
   seds_detail::MseObjective* objective = nullptr;
   int evals = 0;
+  int max_evals = 0;
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
 };
 
 double nlopt_objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   auto* c = static_cast<OptContext*>(data);
+  // NLopt's maxeval may allow one evaluation more; the budget is a hard limit here.
+  if (c->evals >= c->max_evals) throw nlopt::forced_stop();
   const double f = c->objective->evaluate(x.data(), grad.empty() ? nullptr : grad.data());
   ++c->evals;
   if (std::isfinite(f) && f < c->best) {
@@ -638,6 +641,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   if (cfg.max_evals > 0) {
     OptContext ctx;
     ctx.objective = &objective;
+    ctx.max_evals = cfg.max_evals;
     nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(p.size()));
     opt.set_min_objective(nlopt_objective, &ctx);
     opt.set_maxeval(cfg.max_evals);
@@ -651,6 +655,8 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
                         : code == nlopt::FTOL_REACHED  ? "lbfgs: converged (ftol)"
                         : code == nlopt::XTOL_REACHED  ? "lbfgs: converged (xtol)"
                                                        : "lbfgs: converged";
+    } catch (const nlopt::forced_stop&) {
+      res.stop_reason = "lbfgs: max evaluations";
     } catch (const nlopt::roundoff_limited&) {
       res.stop_reason = "lbfgs: roundoff limited";
     } catch (const std::runtime_error& e) {

@@ -60,7 +60,7 @@ const Demos& demos() {
   return data;
 }
 
-// Every 5th sample (800 samples), as the LASA protocols subsample.
+// Every step-th sample (the fit uses x5: 800 samples, between the LASA protocols' x2 and x10, for speed).
 Mat subsample(const Mat& m, int step) {
   Mat out(m.rows(), (m.cols() + step - 1) / step);
   for (Eigen::Index t = 0; t < out.cols(); ++t) out.col(t) = m.col(t * step);
