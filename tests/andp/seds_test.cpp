@@ -92,6 +92,9 @@ TEST(Seds, EveryComponentSatisfiesTheSedsConstraint) {
   const Fitted& f = fitted();
   ASSERT_EQ(f.model->num_components(), 6);
   EXPECT_TRUE(f.result.feasible);
+  // The parameterisation is feasible by construction and the margin is mapped to the normalised units
+  // exactly, so the round-off projection must not have been needed (it would hide a scaling bug).
+  EXPECT_EQ(f.result.projected_components, 0);
   const Vec lam = f.model->max_symmetric_eigenvalues();
   for (int k = 0; k < f.model->num_components(); ++k) {
     // Closed-form largest eigenvalue of the symmetric 2x2 S = A + A^T, independent of the accessor.
