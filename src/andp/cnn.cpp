@@ -22,7 +22,7 @@ struct CnnWorkspace final : NetworkWorkspace {
   Mat grad_head;            // dL/d head_in
   std::unique_ptr<NetworkWorkspace> head;
   // One-image scratch, sized for the largest layer and viewed through Maps.
-  Vec cols, conv, dcols, dinput, dact;
+  Vec cols, conv, dinput, dact;
   int max_batch() const override { return capacity; }
 };
 
@@ -54,20 +54,23 @@ void im2col(const double* in, int ch, int h, int w, int k, int oh, int ow, doubl
       }
 }
 
-// Adjoint of im2col: accumulates the P x (C k k) column gradient into C zeroed planes.
-void col2im(const double* dcols, int ch, int h, int w, int k, int oh, int ow, double* din) {
-  const int p = oh * ow;
-  for (int c = 0; c < ch; ++c)
-    for (int ky = 0; ky < k; ++ky)
-      for (int kx = 0; kx < k; ++kx) {
-        const double* col = dcols + static_cast<std::ptrdiff_t>((c * k + ky) * k + kx) * p;
-        double* dst = din + c * h * w + ky * w + kx;
-        for (int r = 0; r < oh; ++r) {
-          double* d = dst + r * w;
-          const double* s = col + r * ow;
-          for (int x = 0; x < ow; ++x) d[x] += s[x];
-        }
-      }
+// Backward of one conv output with gradient g: gw += g * patch, and din[patch] += g * w (when din is set).
+// K > 0 fixes the kernel width at compile time so that the short rows unroll; K = 0 is the generic case.
+template <int K>
+void accumulate_patch(double g, const double* in, const double* w, int in_ch, int in_plane, int in_w, int k,
+                      double* gw, double* din) {
+  const int kw = K > 0 ? K : k;
+  for (int ci = 0; ci < in_ch; ++ci)
+    for (int ky = 0; ky < kw; ++ky) {
+      const int row = ci * in_plane + ky * in_w, tap = (ci * kw + ky) * kw;
+      for (int kx = 0; kx < kw; ++kx) gw[tap + kx] += g * in[row + kx];
+    }
+  if (!din) return;
+  for (int ci = 0; ci < in_ch; ++ci)
+    for (int ky = 0; ky < kw; ++ky) {
+      const int row = ci * in_plane + ky * in_w, tap = (ci * kw + ky) * kw;
+      for (int kx = 0; kx < kw; ++kx) din[row + kx] += g * w[tap + kx];
+    }
 }
 
 // Floor-mode max pooling (window = stride = pool) of the P x C conv output, then ReLU. arg gets the flat
@@ -255,7 +258,6 @@ std::unique_ptr<NetworkWorkspace> Cnn::make_workspace(int max_batch) const {
   ws->grad_head.resize(num_features_ + cfg_.controlled_dim, max_batch);
   ws->head = head_.make_workspace(max_batch);
   ws->cols.resize(max_cols);
-  ws->dcols.resize(max_cols);
   ws->conv.resize(max_conv);
   ws->dinput.resize(max_in);
   ws->dact.resize(std::max(max_in, max_out));
@@ -312,31 +314,43 @@ void Cnn::backward(const double* params, const ConstMatRef& grad_out, NetworkWor
               ws.dact.data());
     for (int l = n_layers - 1; l >= 0; --l) {
       const auto& L = layers_[l];
-      const int p = L.conv_h * L.conv_w, kk = L.in_ch * k2, outs = L.out_ch * L.out_h * L.out_w;
-      // Unpool through the ReLU into the P x C conv gradient.
-      MapMat dconv(ws.conv.data(), p, L.out_ch);
-      dconv.setZero();
+      // Only the pooled maxima with an active ReLU carry gradient (<= 1/pool^2 of the conv outputs), so the
+      // weight and input gradients are accumulated patch by patch from those alone: ~8x fewer multiply-adds
+      // than the dense cols^T dconv and dconv W^T products, and no im2col/col2im in backward.
+      const int plane = L.conv_h * L.conv_w, in_plane = L.in_h * L.in_w, kk = L.in_ch * k2;
+      const int outs = L.out_ch * L.out_h * L.out_w;
+      const bool want_input = l > 0 || grad_in;
       const double* act = ws.act[l].col(s).data();
       const int* arg = ws.arg[l].col(s).data();
-      for (int o = 0; o < outs; ++o)
-        if (act[o] > 0.0) dconv.data()[arg[o]] = ws.dact[o];
-      Eigen::Map<Eigen::RowVectorXd>(grad + L.bias_offset, L.out_ch) += dconv.colwise().sum();
-      // Rebuild the columns (cheaper than caching 25-125 copies of every image) for dL/dW = cols^T dconv.
       const double* layer_in = l == 0 ? ws.pixels.col(s).data() : ws.act[l - 1].col(s).data();
-      im2col(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, ws.cols.data());
-      ConstMapMat cols(ws.cols.data(), p, kk), w(params + L.weight_offset, kk, L.out_ch);
-      MapMat(grad + L.weight_offset, kk, L.out_ch).noalias() += cols.transpose() * dconv;
-      if (l == 0 && !grad_in) break;
-      MapMat dcols(ws.dcols.data(), p, kk);
-      dcols.noalias() = dconv * w.transpose();
-      const int in_size = L.in_ch * L.in_h * L.in_w;
-      std::fill(ws.dinput.data(), ws.dinput.data() + in_size, 0.0);
-      col2im(dcols.data(), L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, ws.dinput.data());
-      if (l > 0) {
-        std::copy(ws.dinput.data(), ws.dinput.data() + in_size, ws.dact.data());
-      } else {
-        grad_in->col(s).head(hw) = ws.dinput.head(hw) * (1.0 / pixel_std_);
+      const double* w = params + L.weight_offset;
+      double* gw = grad + L.weight_offset;
+      double* gb = grad + L.bias_offset;
+      double* din = ws.dinput.data();
+      if (want_input) std::fill(din, din + L.in_ch * in_plane, 0.0);
+      for (int o = 0; o < outs; ++o) {
+        const double g = ws.dact[o];
+        if (!(act[o] > 0.0) || g == 0.0) continue;
+        const int c = arg[o] / plane, pos = arg[o] - c * plane;
+        const int corner = (pos / L.conv_w) * L.in_w + pos % L.conv_w;  // top-left input pixel of the patch
+        gb[c] += g;
+        double* gwc = gw + c * kk;
+        const double* wc = w + c * kk;
+        if (k == 5)
+          accumulate_patch<5>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
+                              want_input ? din + corner : nullptr);
+        else if (k == 3)
+          accumulate_patch<3>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
+                              want_input ? din + corner : nullptr);
+        else
+          accumulate_patch<0>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
+                              want_input ? din + corner : nullptr);
       }
+      if (!want_input) break;
+      if (l > 0)
+        std::copy(din, din + L.in_ch * in_plane, ws.dact.data());
+      else
+        grad_in->col(s).head(hw) = ws.dinput.head(hw) * (1.0 / pixel_std_);
     }
   }
   if (grad_in) grad_in->bottomRows(dc) = grad_head.bottomRows(dc);

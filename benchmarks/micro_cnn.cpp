@@ -1,0 +1,109 @@
+// Cost of the paper's image weight network (64x64 grey, conv 1->5->10 k5, fc 1693-512-256-128-64-8, d_c = 3)
+// in double precision on one core: a training step (forward + backward) on a batch of 64 -- the libtorch
+// reference is ~25 ms -- and single-image inference as in the 100 Hz control loop. The fully connected head
+// alone is timed too, so that conv cost = step - head.
+#include <random>
+
+#include <benchmark/benchmark.h>
+
+#include "andp/andp_model.hpp"
+#include "andp/cnn.hpp"
+
+namespace {
+
+struct Setup {
+  explicit Setup(int batch) : cnn(andp::CnnConfig{}), in(cnn.input_dim(), batch), params(cnn.num_params()) {
+    std::mt19937_64 rng(1);
+    cnn.init_params(params.data(), rng);
+    std::uniform_real_distribution<double> pix(0.0, 255.0);
+    for (int k = 0; k < in.size(); ++k) in.data()[k] = pix(rng);
+    in.bottomRows(3).setConstant(0.5);
+    cnn.fit_normalization(in);
+    grad_out = andp::Mat::Random(cnn.output_dim(), batch);
+  }
+  andp::Cnn cnn;
+  andp::Mat in, grad_out;
+  andp::Vec params;
+};
+
+void BM_CnnTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  auto ws = s.cnn.make_workspace(batch);
+  andp::Mat out(s.cnn.output_dim(), batch);
+  andp::Vec grad = andp::Vec::Zero(s.cnn.num_params());
+  for (auto _ : state) {
+    s.cnn.forward(s.params.data(), s.in, *ws, out);
+    s.cnn.backward(s.params.data(), s.grad_out, *ws, grad.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(BM_CnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+
+void BM_CnnForward(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  auto ws = s.cnn.make_workspace(batch);
+  andp::Mat out(s.cnn.output_dim(), batch);
+  for (auto _ : state) {
+    s.cnn.forward(s.params.data(), s.in, *ws, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(BM_CnnForward)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CnnForward)->Arg(1)->Unit(benchmark::kMicrosecond);  // control-loop inference
+
+// The fully connected head alone (1693-512-256-128-64-8), forward + backward.
+void BM_CnnHeadTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  const andp::Mlp& head = s.cnn.head();
+  auto ws = head.make_workspace(batch);
+  andp::Mat in = andp::Mat::Random(head.input_dim(), batch).cwiseAbs();
+  andp::Mat out(head.output_dim(), batch), gin(head.input_dim(), batch);
+  andp::MatRef gref(gin);
+  andp::Vec grad = andp::Vec::Zero(head.num_params());
+  const double* p = s.params.data() + s.cnn.head_offset();
+  for (auto _ : state) {
+    head.forward(p, in, *ws, out);
+    head.backward(p, s.grad_out, *ws, grad.data(), &gref);
+    benchmark::DoNotOptimize(grad.data());
+  }
+}
+BENCHMARK(BM_CnnHeadTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+
+// A whole ANDP step (softmax mixing of 8 stable systems on top of the CNN), forward_train + backward_train.
+void BM_AndpCnnTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  andp::AndpConfig cfg;
+  cfg.state_dim = 3;
+  cfg.controlled_dim = 3;
+  cfg.num_systems = 8;
+  andp::AndpModel model(cfg, s.cnn.clone(), andp::Vec::Constant(3, 0.5));
+  std::mt19937_64 rng(2);
+  model.initialize(1.0, rng);
+  // initialize() may start the head's output at zero (uniform weights, no gradient into the convs): perturb
+  // it so that the timing includes the whole backward pass.
+  andp::Vec p0 = model.params();
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (int k = 0; k < p0.size(); ++k) p0[k] += noise(rng);
+  model.set_params(p0);
+  andp::AndpWorkspace ws(model, batch);
+  const andp::Mat xc = s.in.bottomRows(3), gv = andp::Mat::Random(3, batch);
+  const andp::Vec p = model.params();
+  andp::Vec grad = andp::Vec::Zero(p.size());
+  for (auto _ : state) {
+    model.forward_train(p, xc, s.in, ws);
+    model.backward_train(p, gv, ws, grad.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(BM_AndpCnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
