@@ -13,6 +13,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ANDP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ANDP_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks and the experiment drivers" ON)
 option(ANDP_BUILD_SIM "Build the MuJoCo simulation layer" ON)
+# The CNN's GEMMs are 2.7x faster with the host's vector units (AVX2/AVX-512) than with baseline SSE2
+# (measured: 40 vs 107 ms per training step of 64 images). Binaries are built where they run; turn this off
+# to build portable binaries for another machine.
+option(ANDP_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" ON)
 
 # Every dependency is a Debian 12 package (scripts/install_deps.sh); nothing is downloaded at build time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -37,6 +41,10 @@ if(ANDP_BUILD_SIM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(ANDP_NATIVE_ARCH)
+  # GCC 12 reports a false -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen uses them.
+  add_compile_options(-march=native -Wno-maybe-uninitialized)
+endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
