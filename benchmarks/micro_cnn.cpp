@@ -84,7 +84,7 @@ void BM_AndpCnnTrainStep(benchmark::State& state) {
   cfg.num_systems = 8;
   andp::AndpModel model(cfg, s.cnn.clone(), andp::Vec::Constant(3, 0.5));
   std::mt19937_64 rng(2);
-  model.initialize(1.0, rng);
+  model.initialize(1.0, 0.1, rng);
   // initialize() may start the head's output at zero (uniform weights, no gradient into the convs): perturb
   // it so that the timing includes the whole backward pass.
   andp::Vec p0 = model.params();

@@ -360,7 +360,7 @@ TEST(Cnn, AndpModelFullGradientMatchesFiniteDifferences) {
   ac.eps = 0.05;
   AndpModel model(ac, std::move(cnn), Vec::LinSpaced(dc, 0.5, 0.3));
   std::mt19937_64 rng(41);
-  model.initialize(1.5, rng);
+  model.initialize(1.5, 0.1, rng);
   Vec p = model.params();
   std::normal_distribution<double> g(0.0, 0.1);
   for (int k = 0; k < p.size(); ++k) p[k] += g(rng);
