@@ -42,8 +42,9 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(ANDP_NATIVE_ARCH)
-  # GCC 12 reports a false -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen uses them.
-  add_compile_options(-march=native -Wno-maybe-uninitialized)
+  # GCC 12 reports false -Wmaybe-uninitialized and -Warray-bounds inside its own AVX-512 intrinsics when
+  # Eigen uses them on fixed-size vectors.
+  add_compile_options(-march=native -Wno-maybe-uninitialized -Wno-array-bounds)
 endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
