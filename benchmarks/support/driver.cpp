@@ -1,0 +1,116 @@
+#include "support/driver.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "andp/run_info.hpp"
+
+namespace andp::bench {
+namespace {
+
+std::string shard_file(const std::string& dir, const std::string& name, int i, int n) {
+  return dir + "/shards/" + name + ".shard-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json";
+}
+
+void parse_shard(const std::string& text, DriverOptions& o) {
+  const auto slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    o.shard_index = std::stoi(text.substr(0, slash));
+    o.shard_count = std::stoi(text.substr(slash + 1));
+  } catch (const std::exception&) {
+    throw CLI::ValidationError("--shard", "expected i/n, e.g. 0/4, got '" + text + "'");
+  }
+  if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
+    throw CLI::ValidationError("--shard", "need 0 <= i < n, got '" + text + "'");
+}
+
+}  // namespace
+
+int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
+               const std::function<DriverSpec(const DriverOptions&)>& make_spec) {
+  std::string shard;
+  app.add_flag("--quick", o.quick, "Reduced configuration (CI and scripts/bench.sh --quick)");
+  app.add_option("--out", o.out_dir, "Results folder (default: results/<driver>)");
+  app.add_option("--seed", o.seed, "Base seed")->capture_default_str();
+  app.add_option("--shard", shard, "Run only jobs k with k % n == i, e.g. --shard 0/4 (job arrays)");
+  app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
+  app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+    if (!shard.empty()) parse_shard(shard, o);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    DriverSpec spec = make_spec(o);
+    if (o.out_dir.empty()) o.out_dir = std::string(ANDP_SOURCE_DIR) + "/results/" + spec.name;
+    std::filesystem::create_directories(o.out_dir);
+    if (o.verbose)
+      std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
+                << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";
+    std::vector<nlohmann::json> records(spec.num_jobs);
+    double job_seconds = 0;
+    if (o.merge) {
+      // Every shard file must be present and agree on the config: a partial merge would be a silent hole.
+      for (int k = 0; k < spec.num_jobs; ++k) records[k] = nullptr;
+      int n = -1;
+      for (const auto& entry : std::filesystem::directory_iterator(o.out_dir + "/shards")) {
+        const std::string file = entry.path().string();
+        if (file.find("/" + spec.name + ".shard-") == std::string::npos) continue;
+        std::ifstream in(file);
+        nlohmann::json j;
+        try {
+          j = nlohmann::json::parse(in);
+        } catch (const std::exception& e) {
+          throw std::runtime_error(file + ": not a valid shard file: " + e.what());
+        }
+        if (j.at("config") != spec.config) throw std::runtime_error(file + ": written with a different config");
+        if (n >= 0 && j.at("shard_count").get<int>() != n) throw std::runtime_error(file + ": shard count differs");
+        n = j.at("shard_count").get<int>();
+        job_seconds += j.value("wall_seconds", 0.0);
+        for (const auto& r : j.at("records")) records.at(r.at("job").get<int>()) = r.at("record");
+      }
+      for (int k = 0; k < spec.num_jobs; ++k)
+        if (records[k].is_null())
+          throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir + "/shards");
+    } else {
+      nlohmann::json mine = nlohmann::json::array();
+      for (int k = 0; k < spec.num_jobs; ++k) {
+        if (k % o.shard_count != o.shard_index) continue;
+        const auto tj = std::chrono::steady_clock::now();
+        records[k] = spec.run_job(k);
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tj).count();
+        if (o.verbose) std::cerr << "[" << spec.name << "] job " << k + 1 << "/" << spec.num_jobs << " done in " << s << " s\n";
+        mine.push_back({{"job", k}, {"record", records[k]}});
+      }
+      if (o.shard_count > 1) {
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const nlohmann::json j = {{"config", spec.config}, {"shard_index", o.shard_index},
+                                  {"shard_count", o.shard_count}, {"wall_seconds", wall},
+                                  {"provenance", to_json(collect_run_info())}, {"records", mine}};
+        const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
+        write_file_atomic(file, j.dump() + "\n");
+        std::cout << "wrote " << file << " (" << mine.size() << " jobs); run --merge once every shard is done\n";
+        return 0;
+      }
+    }
+    Report report(o.out_dir, spec.name, spec.title, spec.config);
+    report.set_seed(o.seed);
+    spec.summarize(records, report);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report.set_wall_seconds(o.merge ? job_seconds : wall);
+    report.write();
+    std::cout << "wrote " << o.out_dir << "/" << spec.name << ".md (" << wall << " s)\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << argv[0] << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace andp::bench

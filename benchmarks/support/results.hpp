@@ -1,0 +1,64 @@
+#pragma once
+// Result tables and reports: Markdown for people, CSV for scripts, JSON for provenance. All files are
+// written atomically, so an interrupted run never replaces a good table with half of one.
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace andp::bench {
+
+using Cell = std::variant<std::string, double, long long>;
+
+class Table {
+ public:
+  Table(std::string title, std::vector<std::string> columns);
+  void add_row(std::vector<Cell> row);  // must have one cell per column
+  const std::string& title() const { return title_; }
+  const std::vector<std::string>& columns() const { return columns_; }
+  const std::vector<std::vector<Cell>>& rows() const { return rows_; }
+  std::string to_markdown(int significant_digits = 4) const;
+  std::string to_csv() const;  // full precision
+  nlohmann::json to_json() const;
+
+ private:
+  std::string title_;
+  std::vector<std::string> columns_;
+  std::vector<std::vector<Cell>> rows_;
+};
+
+// Formats a double with `digits` significant digits; inf/NaN as "inf"/"nan".
+std::string format_number(double v, int digits = 4);
+
+// One experiment's output: <dir>/<name>.md (tables, notes, figures, provenance), <name>.csv per table
+// (<name>.csv for the first, <name>_<k>.csv after), and <name>.json (config, provenance, all tables).
+class Report {
+ public:
+  Report(std::string dir, std::string name, std::string title, nlohmann::json config);
+  void add_table(const Table& table);
+  void add_note(const std::string& markdown);
+  void add_figure(const std::string& file_name, const std::string& caption);  // file in dir
+  const std::string& dir() const { return dir_; }
+  std::string path(const std::string& file_name) const;  // dir/file_name
+  void set_wall_seconds(double s) { wall_seconds_ = s; }
+  void set_seed(unsigned long long seed) { seed_ = seed; }
+  void write() const;
+
+ private:
+  std::string dir_, name_, title_;
+  nlohmann::json config_;
+  std::vector<Table> tables_;
+  std::vector<std::string> blocks_;  // notes and figures in order, as Markdown
+  double wall_seconds_ = 0;
+  unsigned long long seed_ = 0;
+};
+
+// Row helpers for percentile tables: "p25 / median / p75" of values.
+struct Percentiles {
+  double p25, median, p75;
+  int count;
+};
+Percentiles percentiles_of(const std::vector<double>& values);
+
+}  // namespace andp::bench
