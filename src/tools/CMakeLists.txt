@@ -1,4 +1,13 @@
-# Small command-line tools that generate assets; built into build/bin.
+# Small command-line tools that generate assets and data sets; built into build/bin.
 add_executable(make_sign_textures make_sign_textures.cpp)
 target_link_libraries(make_sign_textures PRIVATE andp_sim CLI11::CLI11)
 set_target_properties(make_sign_textures PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# Code that needs both the learner's data formats (andp) and the simulation (andp_sim): the data-set recorder.
+add_library(andp_tools STATIC multitask_dataset.cpp)
+target_include_directories(andp_tools PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(andp_tools PUBLIC andp andp_sim)
+
+add_executable(make_multitask_dataset make_multitask_dataset.cpp)
+target_link_libraries(make_multitask_dataset PRIVATE andp_tools CLI11::CLI11)
+set_target_properties(make_multitask_dataset PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,350 @@
+#include "tools/multitask_dataset.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "andp/demonstrations.hpp"
+#include "andp/image_dataset.hpp"
+#include "andp/run_info.hpp"
+#include "sim/demonstrators.hpp"
+#include "sim/offscreen_renderer.hpp"
+#include "sim/panda_sim.hpp"
+#include "sim/scene.hpp"
+#include "sim/sign_board.hpp"
+#include "sim/video_writer.hpp"
+
+namespace andp::tools {
+namespace fs = std::filesystem;
+
+namespace {
+
+int sign_index(const std::string& task) {
+  for (int i = 0; i < sim::kNumSigns; ++i)
+    if (task == sim::sign_name(static_cast<sim::Sign>(i))) return i;
+  throw std::invalid_argument("MultitaskRecorderConfig.tasks: unknown task '" + task +
+                              "' (expected sine, line or curve)");
+}
+
+void validate(const MultitaskRecorderConfig& c) {
+  const std::string where = "MultitaskRecorderConfig: ";
+  if (c.image_size <= 0) throw std::invalid_argument(where + "image_size must be > 0");
+  if (c.steps < 2) throw std::invalid_argument(where + "steps must be >= 2 (a demo needs 2 samples)");
+  if (!(c.start_jitter >= 0) || !std::isfinite(c.start_jitter))
+    throw std::invalid_argument(where + "start_jitter must be finite and >= 0");
+  if (c.tasks.empty()) throw std::invalid_argument(where + "tasks is empty");
+  for (const auto& t : c.tasks) sign_index(t);
+  if (!c.video_path.empty() && (c.video_width <= 0 || c.video_height <= 0 || c.video_stride <= 0))
+    throw std::invalid_argument(where + "video size and stride must be > 0");
+}
+
+std::uintmax_t folder_bytes(const fs::path& dir) {
+  std::uintmax_t bytes = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) bytes += e.file_size();
+  return bytes;
+}
+
+double mean_abs_diff(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  return cv::mean(diff)[0];
+}
+
+// Moves the finished folder onto `out`, keeping the old data set until the new one is in place.
+void replace_folder(const fs::path& tmp, const fs::path& out) {
+  std::error_code ec;
+  if (!fs::exists(out)) {
+    fs::rename(tmp, out, ec);
+    if (ec)
+      throw std::runtime_error(out.string() + ": cannot rename " + tmp.string() +
+                               " onto it: " + ec.message());
+    return;
+  }
+  const fs::path old = out.string() + ".old";
+  fs::remove_all(old);
+  fs::rename(out, old, ec);
+  if (ec)
+    throw std::runtime_error(out.string() + ": cannot move the previous data set aside: " + ec.message());
+  fs::rename(tmp, out, ec);
+  if (ec) {
+    std::error_code ec2;
+    fs::rename(old, out, ec2);  // put the good one back
+    throw std::runtime_error(out.string() + ": cannot rename " + tmp.string() + " onto it: " + ec.message());
+  }
+  fs::remove_all(old, ec);
+}
+
+}  // namespace
+
+std::string image_relative_path(int demo_id, int step) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%04d.png", step);
+  return "images/" + std::to_string(demo_id) + "/" + name;
+}
+
+std::string to_string(const MultitaskRecorderConfig& c) {
+  std::ostringstream ss;
+  ss << "MultitaskRecorderConfig{scene='" << c.scene << "', camera='" << c.camera
+     << "', image_size=" << c.image_size << ", steps=" << c.steps << ", seed=" << c.seed
+     << ", start_jitter=" << c.start_jitter << ", tasks=[";
+  for (size_t i = 0; i < c.tasks.size(); ++i) ss << (i ? "," : "") << c.tasks[i];
+  ss << "], video_path='" << c.video_path << "', video=" << c.video_width << "x" << c.video_height
+     << " every " << c.video_stride << " steps}";
+  return ss.str();
+}
+
+namespace {
+
+MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
+                                   const MultitaskRecorderConfig& config);
+
+}  // namespace
+
+MultitaskRecordSummary record_multitask_dataset(const std::string& out_dir,
+                                                const MultitaskRecorderConfig& config) {
+  validate(config);
+  if (out_dir.empty()) throw std::invalid_argument("record_multitask_dataset: empty output folder");
+  fs::path out = fs::path(out_dir);
+  if (!out.has_filename()) out = out.parent_path();  // "dir/" -> "dir", so "dir.tmp" is a sibling
+  if (fs::exists(out) && !(fs::is_directory(out) && fs::exists(out / "dataset.json")))
+    throw std::runtime_error(out.string() +
+                             ": exists and is not a multi-task data set (no dataset.json); "
+                             "refusing to replace it");
+  const fs::path tmp = out.string() + ".tmp";
+  fs::remove_all(tmp);  // left over from an interrupted run
+  fs::create_directories(tmp / "images");
+  try {
+    return record_into(tmp, out, config);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);  // the previous data set (if any) is untouched
+    throw;
+  }
+}
+
+namespace {
+
+MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
+                                   const MultitaskRecorderConfig& config) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const RunInfo run_info = collect_run_info();
+
+  setenv("EGL_PLATFORM", "surfaceless", 0);
+  sim::Scene scene(config.scene);
+  sim::PandaSim sim(scene);
+  sim::SignBoard board(scene);
+  const int cam = scene.camera_id(config.camera);
+  const mjModel* m = scene.model();
+  const int S = config.image_size, T = config.steps, nq = m->nq;
+  if (S > m->vis.global.offwidth || S > m->vis.global.offheight)
+    throw std::invalid_argument("MultitaskRecorderConfig.image_size " + std::to_string(S) +
+                                " exceeds the offscreen buffer of " + config.scene + " (" +
+                                std::to_string(m->vis.global.offwidth) + "x" +
+                                std::to_string(m->vis.global.offheight) + ")");
+  sim::OffscreenRenderer camera(m, S, S);
+
+  std::unique_ptr<sim::OffscreenRenderer> video_cam;
+  std::unique_ptr<sim::VideoWriter> video;
+  cv::Mat video_frame;
+  if (!config.video_path.empty()) {
+    video_cam = std::make_unique<sim::OffscreenRenderer>(m, config.video_width, config.video_height);
+    sim::FreeCamera fc;  // behind and to the right of the robot, looking at it and the sign
+    fc.lookat[0] = 1.4;
+    fc.lookat[1] = 0.1;
+    fc.lookat[2] = 0.7;
+    fc.distance = 3.2;
+    fc.azimuth = 25;
+    fc.elevation = -18;
+    video_cam->set_free_camera(fc);
+    sim::VideoWriterConfig vc;
+    vc.fps = 1.0 / (sim.config().control_dt * config.video_stride);
+    video =
+        std::make_unique<sim::VideoWriter>(config.video_path, config.video_width, config.video_height, vc);
+  }
+
+  // Per-demo buffers, allocated once: the callback only renders into them.
+  cv::Mat frames(T * S, S, CV_8UC1);
+  std::vector<cv::Mat> frame(static_cast<size_t>(T));
+  for (int k = 0; k < T; ++k) frame[static_cast<size_t>(k)] = frames.rowRange(k * S, (k + 1) * S);
+  Mat qpos(nq, T);
+  std::vector<cv::Mat> first_images;
+
+  DemoSet demos, joints;
+  demos.state_names = {"x", "y", "z"};
+  demos.has_image_column = true;
+  demos.source = (tmp / "demos.csv").string();
+  for (int i = 0; i < nq; ++i) joints.state_names.push_back("qpos" + std::to_string(i));
+  joints.source = (tmp / "joint_states.csv").string();
+
+  std::mt19937_64 rng(config.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  nlohmann::json demos_json = nlohmann::json::array();
+  double render_ms_sum = 0;
+  long renders = 0;
+  sim::DemonstratorConfig dcfg;
+  dcfg.steps = T;
+  for (size_t di = 0; di < config.tasks.size(); ++di) {
+    const std::string& task = config.tasks[di];
+    const int id = static_cast<int>(di) + 1;
+    const sim::DemoMotion motion = sim::motion_from_name(task);
+    board.set_sign(sign_index(task));
+    dcfg.start_pose = sim::kStartPose;
+    if (config.start_jitter > 0)
+      for (auto& q : dcfg.start_pose) q += config.start_jitter * normal(rng);
+
+    const auto callback = [&](int k, const mjModel*, const mjData* d) {
+      camera.render_grey(d, cam, frame[static_cast<size_t>(k)]);
+      render_ms_sum += camera.last_render_ms();
+      ++renders;
+      for (int i = 0; i < nq; ++i) qpos(i, k) = d->qpos[i];
+      if (video && k % config.video_stride == 0) {
+        video_cam->render_rgb(d, -1, video_frame);
+        char label[64];
+        std::snprintf(label, sizeof(label), "demo %d: %s   t = %5.2f s", id, task.c_str(), d->time);
+        cv::putText(video_frame, label, cv::Point(12, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8,
+                    cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
+        video->write(video_frame);
+      }
+    };
+    const sim::Demonstration run = sim::run_demonstration(sim, motion, dcfg, callback);
+    if (!run.position.allFinite())
+      throw std::runtime_error("demo " + std::to_string(id) + " (" + task +
+                               "): "
+                               "the simulation produced non-finite positions");
+
+    const fs::path image_dir = tmp / "images" / std::to_string(id);
+    fs::create_directories(image_dir);
+    Demonstration demo;
+    demo.id = id;
+    demo.t = run.time.transpose();
+    demo.x = run.position;
+    demo.images.resize(static_cast<size_t>(T));
+    const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 6};
+    for (int k = 0; k < T; ++k) {
+      demo.images[static_cast<size_t>(k)] = image_relative_path(id, k);
+      const std::string path = (tmp / demo.images[static_cast<size_t>(k)]).string();
+      if (!cv::imwrite(path, frame[static_cast<size_t>(k)], png))
+        throw std::runtime_error(path + ": cannot write");
+    }
+    first_images.push_back(frame[0].clone());
+    demos.demos.push_back(demo);
+    Demonstration jd;
+    jd.id = id;
+    jd.t = demo.t;
+    jd.x = qpos;
+    joints.demos.push_back(std::move(jd));
+
+    demos_json.push_back(
+        {{"id", id},
+         {"task", task},
+         {"sign", task},
+         {"motion", sim::motion_name(motion)},
+         {"samples", T},
+         {"start_pose", std::vector<double>(dcfg.start_pose.begin(), dcfg.start_pose.end())},
+         {"final_position", {run.position(0, T - 1), run.position(1, T - 1), run.position(2, T - 1)}}});
+  }
+
+  MultitaskRecordSummary summary;
+  if (video) {
+    video->close();
+    summary.video_path = video->path();
+  }
+  for (size_t a = 0; a < first_images.size(); ++a)
+    for (size_t b = a + 1; b < first_images.size(); ++b)
+      summary.first_image_mean_abs_diff.push_back(mean_abs_diff(first_images[a], first_images[b]));
+
+  save_demo_csv(demos.source, demos);
+  save_demo_csv(joints.source, joints);
+  std::vector<std::string> qpos_names(static_cast<size_t>(nq));
+  for (int j = 0; j < m->njnt; ++j) {
+    const char* name = mj_id2name(m, mjOBJ_JOINT, j);
+    const int adr = m->jnt_qposadr[j];
+    const int width = m->jnt_type[j] == mjJNT_FREE ? 7 : m->jnt_type[j] == mjJNT_BALL ? 4 : 1;
+    for (int w = 0; w < width; ++w)
+      qpos_names[static_cast<size_t>(adr + w)] = std::string(name ? name : "joint" + std::to_string(j)) +
+                                                 (width > 1 ? "[" + std::to_string(w) + "]" : "");
+  }
+  summary.render_ms_mean = renders ? render_ms_sum / renders : 0.0;
+  nlohmann::json info = {
+      {"format", kMultitaskFormat},
+      {"version", kMultitaskFormatVersion},
+      {"description",
+       "ANDP multi-task demonstrations: TCP position and hand-camera image per 100 Hz control step, "
+       "all of the same instant (docs/multitask_dataset.md)"},
+      {"files",
+       {{"states", "demos.csv"},
+        {"joint_states", "joint_states.csv"},
+        {"images", "images/<demo>/<step:04d>.png"}}},
+      {"image",
+       {{"width", S},
+        {"height", S},
+        {"channels", 1},
+        {"camera", config.camera},
+        {"fovy_deg", m->cam_fovy[cam]},
+        {"grey", "0.299 R + 0.587 G + 0.114 B, 8 bit"},
+        {"row0", "top"},
+        {"instant", "rendered at the sample's state, before that step's command is applied"}}},
+      {"units", {{"t", "s"}, {"x,y,z", "m, world frame, TCP site"}}},
+      {"control_dt", sim.config().control_dt},
+      {"physics_dt", m->opt.timestep},
+      {"steps", T},
+      {"seed", config.seed},
+      {"demos", demos_json},
+      {"qpos_names", qpos_names},
+      {"first_image_mean_abs_diff_grey_levels", summary.first_image_mean_abs_diff},
+      {"config",
+       {{"recorder", to_string(config)},
+        {"demonstrator", sim::to_string(dcfg)},
+        {"sim", sim::to_string(sim.config())},
+        {"scene", config.scene}}},
+      {"renderer",
+       {{"gl_renderer", camera.gl_context().gl_renderer()},
+        {"platform", camera.gl_context().platform()},
+        {"render_ms_mean", summary.render_ms_mean}}},
+      {"video", summary.video_path},
+      {"run_info", to_json(run_info)},
+  };
+  info["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  write_file_atomic((tmp / "dataset.json").string(), info.dump(2) + "\n");
+
+  // Read back through the learner's reader before it may replace anything: a data set we cannot load is not
+  // a data set. The pixels must be exactly what was rendered.
+  const MultitaskDataset check = load_multitask_dataset(tmp.string());
+  long col = 0;
+  for (size_t di = 0; di < check.demos.demos.size(); ++di) col += check.demos.demos[di].samples();
+  if (col != static_cast<long>(config.tasks.size()) * T || check.images.pixels.cols() != col)
+    throw std::runtime_error(tmp.string() + ": read back " + std::to_string(check.images.pixels.cols()) +
+                             " images, wrote " + std::to_string(config.tasks.size() * T));
+  for (size_t di = 0; di < first_images.size(); ++di) {
+    const cv::Mat& img = first_images[di];
+    for (int r = 0; r < S; ++r)
+      for (int c = 0; c < S; ++c)
+        if (std::lround(check.images.pixels(r * S + c, static_cast<long>(di) * T) * 255) !=
+            img.at<unsigned char>(r, c))
+          throw std::runtime_error(tmp.string() + ": image of demo " + std::to_string(di + 1) +
+                                   " step 0 reads back different pixels");
+  }
+
+  replace_folder(tmp, out);
+  summary.dir = out.string();
+  summary.demos = static_cast<int>(config.tasks.size());
+  summary.samples = col;
+  summary.bytes = folder_bytes(out);
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return summary;
+}
+
+}  // namespace
+}  // namespace andp::tools
