@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("--image-size", cfg.image_size, "hand-camera image side (pixels)")
       ->capture_default_str()
       ->check(CLI::Range(1, 480));
+  app.add_option("--offsamples", cfg.offsamples, "MSAA samples of the camera (-1 = the scene's)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 16));
   app.add_option("--seed", cfg.seed, "random seed (start-pose jitter)")->capture_default_str();
   app.add_option("--steps", cfg.steps, "control steps per demo (100 Hz)")
       ->capture_default_str()

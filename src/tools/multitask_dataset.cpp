@@ -43,6 +43,8 @@ void validate(const MultitaskRecorderConfig& c) {
   if (c.steps < 2) throw std::invalid_argument(where + "steps must be >= 2 (a demo needs 2 samples)");
   if (!(c.start_jitter >= 0) || !std::isfinite(c.start_jitter))
     throw std::invalid_argument(where + "start_jitter must be finite and >= 0");
+  if (c.offsamples < -1 || c.offsamples > 16)
+    throw std::invalid_argument(where + "offsamples must be -1 .. 16");
   if (c.tasks.empty()) throw std::invalid_argument(where + "tasks is empty");
   for (const auto& t : c.tasks) sign_index(t);
   if (!c.video_path.empty() && (c.video_width <= 0 || c.video_height <= 0 || c.video_stride <= 0))
@@ -97,8 +99,8 @@ std::string image_relative_path(int demo_id, int step) {
 std::string to_string(const MultitaskRecorderConfig& c) {
   std::ostringstream ss;
   ss << "MultitaskRecorderConfig{scene='" << c.scene << "', camera='" << c.camera
-     << "', image_size=" << c.image_size << ", steps=" << c.steps << ", seed=" << c.seed
-     << ", start_jitter=" << c.start_jitter << ", tasks=[";
+     << "', image_size=" << c.image_size << ", offsamples=" << c.offsamples << ", steps=" << c.steps
+     << ", seed=" << c.seed << ", start_jitter=" << c.start_jitter << ", tasks=[";
   for (size_t i = 0; i < c.tasks.size(); ++i) ss << (i ? "," : "") << c.tasks[i];
   ss << "], video_path='" << c.video_path << "', video=" << c.video_width << "x" << c.video_height
      << " every " << c.video_stride << " steps}";
@@ -143,6 +145,7 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
 
   setenv("EGL_PLATFORM", "surfaceless", 0);
   sim::Scene scene(config.scene);
+  if (config.offsamples >= 0) scene.model()->vis.quality.offsamples = config.offsamples;
   sim::PandaSim sim(scene);
   sim::SignBoard board(scene);
   const int cam = scene.camera_id(config.camera);
@@ -161,12 +164,12 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
   if (!config.video_path.empty()) {
     video_cam = std::make_unique<sim::OffscreenRenderer>(m, config.video_width, config.video_height);
     sim::FreeCamera fc;  // behind and to the right of the robot, looking at it and the sign
-    fc.lookat[0] = 1.4;
-    fc.lookat[1] = 0.1;
-    fc.lookat[2] = 0.7;
-    fc.distance = 3.2;
-    fc.azimuth = 25;
-    fc.elevation = -18;
+    fc.lookat[0] = 1.5;
+    fc.lookat[1] = 0.3;
+    fc.lookat[2] = 0.6;
+    fc.distance = 4.3;
+    fc.azimuth = 30;
+    fc.elevation = -20;
     video_cam->set_free_camera(fc);
     sim::VideoWriterConfig vc;
     vc.fps = 1.0 / (sim.config().control_dt * config.video_stride);
@@ -293,6 +296,7 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
         {"channels", 1},
         {"camera", config.camera},
         {"fovy_deg", m->cam_fovy[cam]},
+        {"offsamples", m->vis.quality.offsamples},
         {"grey", "0.299 R + 0.587 G + 0.114 B, 8 bit"},
         {"row0", "top"},
         {"instant", "rendered at the sample's state, before that step's command is applied"}}},

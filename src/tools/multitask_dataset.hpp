@@ -19,8 +19,11 @@ struct MultitaskRecorderConfig {
   std::string scene = std::string(ANDP_SOURCE_DIR) + "/models/multitask_scene.xml";
   std::string camera = "hand_cam";  // model camera of the images
   int image_size = 64;              // square, pixels; <= the scene's offscreen buffer (480)
-  int steps = 1300;                 // control steps per demo (13 s at 100 Hz, the paper's)
-  std::uint64_t seed = 1;           // drives start_jitter (std::mt19937_64 + std::normal_distribution)
+  // MSAA samples of the offscreen buffer; -1 = the scene's (<visual><quality offsamples>, MuJoCo default 4).
+  // Policies must see images rendered the same way at run time; 0 makes frames ~3x cheaper on llvmpipe.
+  int offsamples = -1;
+  int steps = 1300;           // control steps per demo (13 s at 100 Hz, the paper's)
+  std::uint64_t seed = 1;     // drives start_jitter (std::mt19937_64 + std::normal_distribution)
   double start_jitter = 0.0;  // rad: std of Gaussian noise on the 7 start joint angles; 0 = paper's pose
   std::vector<std::string> tasks = {"sine", "line", "curve"};  // demo ids 1, 2, ... in this order
   // Third-person MP4 of all demos (free camera, task name drawn in); empty = none.
