@@ -12,6 +12,9 @@
 
   <visual>
     <global offwidth="640" offheight="480"/>
+    <!-- No multisampling: at 64x64 it tripled the hand camera's cost (4.0 vs 1.35 ms per frame) and kept the
+         camera loop below 15x real time. Images for training and for closed-loop runs both come from here. -->
+    <quality offsamples="0"/>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5" specular="0 0 0"/>
   </visual>
 
