@@ -29,6 +29,8 @@ struct DriverSpec {
   nlohmann::json config;          // everything that determines the results (written into every file)
   int num_jobs = 0;
   // Runs job k and returns its record (any JSON object). Must depend only on k, the config and the seed.
+  // Jobs may write files (figures) into options.out_dir, which is set (default results/<name>) before
+  // the first job runs: capture the options by reference.
   std::function<nlohmann::json(int job)> run_job;
   // Turns all records (in job order) into the report.
   std::function<void(const std::vector<nlohmann::json>& records, Report& report)> summarize;

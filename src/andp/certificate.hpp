@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/andp_model.hpp"
+#include "andp/rollout.hpp"
 
 namespace andp {
 
@@ -34,6 +35,9 @@ struct StabilityCheckConfig {
   double dt = 0;                 // Euler step; 0 = half the certified bound if max_steps allow (ANDP), else 0.01 s
   double converge_fraction = 0.01;  // converged if |x_c - x*| < converge_fraction * data extent at the end
   int max_steps = 5000;
+  // RK4 follows the continuous flow, so monotonicity of V tests the continuous-time guarantee at any dt;
+  // certify() switches to Euler when dt is inside the certified Euler bound (then it tests that bound).
+  Integrator integrator = Integrator::kRk4;
   uint64_t seed = 1;
 };
 

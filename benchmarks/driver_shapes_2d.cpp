@@ -1,0 +1,210 @@
+// 2-D benchmark on synthetic LASA-like shapes: ANDP against the behaviour-cloning baseline and SEDS.
+// Each job trains one method on 4 demos of one shape (one seed), scores it on the training demos and on 3
+// held-out demos of the same shape, and rolls it out from random starts in a box 3x the data's extent.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "andp/certificate.hpp"
+#include "andp/evaluation.hpp"
+#include "andp/learner.hpp"
+#include "andp/plot.hpp"
+#include "andp/seds.hpp"
+#include "andp/synthetic_shapes.hpp"
+#include "support/driver.hpp"
+
+using namespace andp;
+using andp::bench::Table;
+
+namespace {
+
+struct Job {
+  std::string shape, method;
+  int seed;
+};
+
+struct Settings {
+  std::vector<std::string> shapes;
+  std::vector<std::string> methods = {"andp", "bc", "seds"};
+  int seeds = 3;
+  int far_starts = 500;
+  double far_horizon = 40.0;  // s: 10x a demo's duration
+  LearnerConfig learner;
+  TrainerConfig trainer;
+  SedsConfig seds;
+  int seds_subsample = 2;  // as in the LPV-DS protocol
+};
+
+nlohmann::json settings_json(const Settings& s) {
+  return {{"shapes", s.shapes}, {"methods", s.methods}, {"seeds", s.seeds}, {"far_starts", s.far_starts},
+          {"far_horizon_s", s.far_horizon}, {"learner", to_json(s.learner)}, {"trainer", to_json(s.trainer)},
+          {"seds", {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
+          {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};
+}
+
+nlohmann::json score_json(const EvaluationReport& r) {
+  return {{"seds_error", r.seds_error}, {"velocity_rmse", r.velocity_rmse}, {"dtw_per_point", r.dtw_per_point},
+          {"frechet", r.frechet}, {"final_distance", r.final_distance}, {"converged", r.converged},
+          {"demos", r.demos.size()}};
+}
+
+double get(const nlohmann::json& j, const char* a, const char* b) { return j.at(a).at(b).get<double>(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"2-D benchmark on synthetic shapes: ANDP vs behaviour cloning vs SEDS"};
+  bench::DriverOptions options;
+  return bench::run_driver(argc, argv, app, options, [&](const bench::DriverOptions& o) {
+    auto s = std::make_shared<Settings>();
+    s->shapes = synthetic_shape_names();
+    if (o.quick) {
+      s->shapes = {"angle", "sine"};
+      s->seeds = 1;
+      s->far_starts = 100;
+      s->trainer.epochs = 100;
+      s->trainer.lbfgs_max_evals = 150;
+      s->seds.max_evals = 300;
+    }
+    s->trainer.log_every = 0;
+    auto jobs = std::make_shared<std::vector<Job>>();
+    for (const auto& shape : s->shapes)
+      for (int seed = 0; seed < s->seeds; ++seed)
+        for (const auto& m : s->methods) jobs->push_back({shape, m, seed});
+
+    bench::DriverSpec spec;
+    spec.name = "shapes_2d";
+    spec.title = "2-D synthetic shapes: ANDP vs behaviour cloning vs SEDS";
+    spec.config = settings_json(*s);
+    spec.num_jobs = static_cast<int>(jobs->size());
+    spec.run_job = [s, jobs, &o](int k) {
+      const Job& job = (*jobs)[k];
+      const uint64_t seed = o.seed + 1000 * job.seed;
+      ShapeConfig sc;
+      sc.name = job.shape;
+      sc.seed = seed;
+      DemoSet train_set = make_synthetic_shape(sc);
+      sc.demos = 3;
+      sc.seed = seed + 500;  // held-out demos of the same shape
+      DemoSet test_set = make_synthetic_shape(sc);
+      const Vec attractor = mean_final_point(train_set, 2);
+      VelocityConfig vc;
+      estimate_velocities(train_set, 2, vc);
+      estimate_velocities(test_set, 2, vc);
+      const TrainingData data = stack(train_set, 2);
+
+      std::unique_ptr<VelocityField> policy;
+      double seconds = 0;
+      nlohmann::json extra = nlohmann::json::object();
+      LearnerConfig lc = s->learner;
+      lc.seed = seed;
+      TrainerConfig tc = s->trainer;
+      tc.seed = seed;
+      if (job.method == "andp") {
+        auto learned = train_andp(data.x, data.xdot, attractor, lc, tc, nullptr);
+        seconds = learned.result.seconds;
+        const MatrixCertificate mc = certify_matrices(*learned.model);
+        extra = {{"positive_definite", mc.positive_definite}, {"mu", mc.mu}, {"euler_step_bound", mc.euler_step_bound}};
+        policy = std::make_unique<AndpStatePolicy>(learned.model);
+      } else if (job.method == "bc") {
+        auto learned = train_bc(data.x, data.xdot, attractor, lc, tc, nullptr);
+        seconds = learned.result.seconds;
+        policy = std::make_unique<BcPolicy>(learned.model);
+      } else {
+        const int m = static_cast<int>((data.x.cols() + s->seds_subsample - 1) / s->seds_subsample);
+        Mat xs(2, m), vs(2, m);
+        for (int c = 0; c < m; ++c) {
+          xs.col(c) = data.x.col(c * s->seds_subsample);
+          vs.col(c) = data.xdot.col(c * s->seds_subsample);
+        }
+        SedsConfig cfg = s->seds;
+        cfg.seed = seed;
+        SedsResult result;
+        auto model = std::make_shared<SedsModel>(SedsModel::fit(xs, vs, attractor, cfg, &result));
+        seconds = result.seconds;
+        extra = {{"feasible", result.feasible}};
+        policy = std::make_unique<SedsPolicy>(model);
+      }
+      EvaluationConfig ec;
+      const EvaluationReport on_train = evaluate_on_demos(*policy, train_set, attractor, ec);
+      const EvaluationReport on_test = evaluate_on_demos(*policy, test_set, attractor, ec);
+      StabilityCheckConfig scfg;
+      scfg.starts = s->far_starts;
+      scfg.horizon = s->far_horizon;
+      scfg.dt = 0.01;
+      scfg.seed = seed;
+      const StabilityCheck far = check_stability(*policy, data.x, attractor, scfg);
+      if (job.seed == 0) {
+        std::vector<Mat> demos, rollouts;
+        for (size_t d = 0; d < test_set.demos.size(); ++d) {
+          demos.push_back(test_set.demos[d].x);
+          rollouts.push_back(on_test.demos[d].rollout);
+        }
+        plot::FieldPlotConfig pc;
+        pc.width = 600;
+        pc.height = 540;
+        pc.title = job.shape + ": " + job.method + " (held-out demos, rollouts)";
+        plot::save_png(o.out_dir + "/field_" + job.shape + "_" + job.method + ".png",
+                       plot::plot_field(*policy, demos, rollouts, pc));
+      }
+      return nlohmann::json{{"shape", job.shape},       {"method", job.method},
+                            {"seed", seed},             {"train_seconds", seconds},
+                            {"train", score_json(on_train)}, {"test", score_json(on_test)},
+                            {"far", to_json(far)},      {"extra", extra}};
+    };
+    spec.summarize = [s](const std::vector<nlohmann::json>& records, bench::Report& report) {
+      report.add_note(
+          "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored on "
+          "them (train) and on 3 held-out demonstrations of the same shape (test). Velocity metrics at the demo "
+          "states; DTW/N and Frechet between the rollout from each demo's start and that demo. *far conv.* is "
+          "the fraction of " + std::to_string(s->far_starts) + " rollouts (Euler, dt 0.01 s, " +
+          bench::format_number(s->far_horizon) +
+          " s) from random starts in a box 3x the data's extent that end within 1 % of the extent of the "
+          "attractor; *V mono.* the fraction along which |x - x*| never increased. Medians over " +
+          std::to_string(s->seeds) + " seed(s). s_shape moves away from its goal mid-way, which no quadratic "
+          "Lyapunov function (ANDP, SEDS) allows: read its row as the cost of the guarantee.");
+      Table per_shape("Per shape (median over seeds)",
+                      {"shape", "method", "SEDS err train", "SEDS err test", "DTW/N test", "Frechet test",
+                       "demos conv.", "far conv. %", "V mono. %", "train s"});
+      Table overall("All shapes: percentiles (p25 / median / p75) over shapes and seeds",
+                    {"method", "SEDS err test", "DTW/N test", "far conv. %", "train s", "runs"});
+      for (const auto& method : s->methods) {
+        std::vector<double> all_err, all_dtw, all_far, all_time;
+        for (const auto& shape : s->shapes) {
+          std::vector<double> e_tr, e_te, dtw, fr, conv, far, mono, secs;
+          for (const auto& r : records) {
+            if (r.at("shape") != shape || r.at("method") != method) continue;
+            e_tr.push_back(get(r, "train", "seds_error"));
+            e_te.push_back(get(r, "test", "seds_error"));
+            dtw.push_back(get(r, "test", "dtw_per_point"));
+            fr.push_back(get(r, "test", "frechet"));
+            conv.push_back((get(r, "train", "converged") + get(r, "test", "converged")) /
+                           (get(r, "train", "demos") + get(r, "test", "demos")));
+            far.push_back(100.0 * get(r, "far", "converged") / get(r, "far", "starts"));
+            mono.push_back(100.0 * get(r, "far", "monotone") / get(r, "far", "starts"));
+            secs.push_back(r.at("train_seconds").get<double>());
+          }
+          auto med = [](const std::vector<double>& v) { return bench::percentiles_of(v).median; };
+          per_shape.add_row({shape, method, med(e_tr), med(e_te), med(dtw), med(fr),
+                             bench::format_number(100 * med(conv), 3) + " %", med(far), med(mono), med(secs)});
+          all_err.insert(all_err.end(), e_te.begin(), e_te.end());
+          all_dtw.insert(all_dtw.end(), dtw.begin(), dtw.end());
+          all_far.insert(all_far.end(), far.begin(), far.end());
+          all_time.insert(all_time.end(), secs.begin(), secs.end());
+        }
+        auto pct = [](const std::vector<double>& v) {
+          const auto p = bench::percentiles_of(v);
+          return bench::format_number(p.p25, 3) + " / " + bench::format_number(p.median, 3) + " / " +
+                 bench::format_number(p.p75, 3);
+        };
+        overall.add_row({method, pct(all_err), pct(all_dtw), pct(all_far), pct(all_time),
+                         static_cast<long long>(all_err.size())});
+      }
+      report.add_table(overall);
+      report.add_table(per_shape);
+      for (const auto& method : s->methods)
+        report.add_figure("field_" + s->shapes.front() + "_" + method + ".png",
+                          s->shapes.front() + ", " + method + ": streamlines, held-out demos (blue), rollouts (red)");
+    };
+    return spec;
+  });
+}
