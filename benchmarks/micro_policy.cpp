@@ -1,0 +1,128 @@
+// Micro-benchmarks of the ANDP core: single-sample evaluation (the control-loop call), batched evaluation,
+// one training epoch, and training a 2-D shape to its plateau. Results: scripts/bench.sh writes the JSON to
+// results/micro_policy.json. Allocation counts are measured by replacing malloc in this binary.
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cstdlib>
+
+#include "andp/learner.hpp"
+#include "andp/mlp.hpp"
+#include "andp/synthetic_shapes.hpp"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+}
+namespace {
+std::atomic<long> g_mallocs{0};
+}
+extern "C" void* malloc(std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+
+namespace {
+
+using namespace andp;
+
+std::shared_ptr<AndpModel> make_model(int d, int n, std::vector<int> hidden) {
+  MlpConfig mc;
+  mc.layers = {d};
+  mc.layers.insert(mc.layers.end(), hidden.begin(), hidden.end());
+  mc.layers.push_back(n);
+  AndpConfig ac;
+  ac.state_dim = d;
+  ac.controlled_dim = d;
+  ac.num_systems = n;
+  auto model = std::make_shared<AndpModel>(ac, std::make_unique<Mlp>(mc), Vec::Zero(d));
+  std::mt19937_64 rng(1);
+  model->initialize(1.0, 0.1, rng);
+  return model;
+}
+
+// The reference case: d = 2, N = 8, MLP 2-64-64-8, double.
+void BM_SingleSampleEvaluation(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  auto model = make_model(2, 8, {width, width});
+  AndpStatePolicy policy(model);
+  Vec x(2), xdot(2);
+  x << 0.3, -0.7;
+  policy.evaluate(x, xdot);
+  const long before = g_mallocs.load();
+  for (auto _ : state) {
+    policy.evaluate(x, xdot);
+    benchmark::DoNotOptimize(xdot.data());
+    x[0] += 1e-9;
+  }
+  state.counters["allocations_per_call"] =
+      static_cast<double>(g_mallocs.load() - before) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_SingleSampleEvaluation)->Arg(64)->Arg(32)->Unit(benchmark::kMicrosecond);
+
+void BM_BatchedEvaluation(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  auto model = make_model(2, 8, {64, 64});
+  AndpWorkspace ws(*model, batch);
+  Mat x = Mat::Random(2, batch);
+  for (auto _ : state) {
+    model->forward(x, x, ws);
+    benchmark::DoNotOptimize(ws.velocity.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(batch) * state.iterations(),
+                                                       benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BatchedEvaluation)->Arg(64)->Arg(1024)->Unit(benchmark::kMicrosecond);
+
+struct ShapeData {
+  Mat x, xdot;
+  Vec attractor;
+};
+
+const ShapeData& shape_data() {
+  static const ShapeData data = [] {
+    ShapeConfig sc;
+    sc.name = "angle";
+    DemoSet set = make_synthetic_shape(sc);
+    ShapeData d;
+    d.attractor = mean_final_point(set, 2);
+    estimate_velocities(set, 2, VelocityConfig{});
+    const TrainingData td = stack(set, 2);
+    d.x = td.x;
+    d.xdot = td.xdot;
+    return d;
+  }();
+  return data;
+}
+
+// One Adam epoch over 4 demos x 1000 samples (batch 64), default learner (2-32-32-8).
+void BM_TrainingEpoch(benchmark::State& state) {
+  const auto& d = shape_data();
+  LearnerConfig lc;
+  lc.hidden = {static_cast<int>(state.range(0)), static_cast<int>(state.range(0))};
+  TrainerConfig tc;
+  tc.optimizer = "adam";
+  tc.epochs = 1;
+  tc.validation_fraction = 0;
+  tc.log_every = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr));
+}
+BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
+
+// The default recipe (Adam 300 epochs with early stopping, then L-BFGS 400 evaluations) to its plateau.
+void BM_TrainToPlateau(benchmark::State& state) {
+  const auto& d = shape_data();
+  LearnerConfig lc;
+  TrainerConfig tc;
+  tc.log_every = 0;
+  double loss = 0;
+  for (auto _ : state) {
+    auto learned = train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr);
+    loss = learned.result.validation_loss;
+  }
+  state.counters["validation_loss"] = loss;
+}
+BENCHMARK(BM_TrainToPlateau)->Iterations(1)->Repetitions(3)->Unit(benchmark::kSecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# The main job: installs missing Debian packages, builds, runs every micro-benchmark and experiment driver,
+# and regenerates the tables under results/.
+#   scripts/bench.sh            full paper settings
+#   scripts/bench.sh --quick    reduced settings (about 2 minutes)
+#   scripts/bench.sh --only shapes_2d,micro_policy   selected drivers / benchmarks
+#   scripts/bench.sh --list     print what would run
+# Drivers are build/bin/driver_<name>; the LASA driver runs when ANDP_LASA_DIR points at the data set.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+quick="" only="" list=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick="--quick" ;;
+    --only) only="$2"; shift ;;
+    --only=*) only="${1#--only=}" ;;
+    --list) list=1 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+[ $list -eq 1 ] || "$root/scripts/install_deps.sh"
+[ $list -eq 1 ] || "$root/scripts/build.sh"
+bin=${ANDP_BUILD_DIR:-$root/build}/bin
+export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
+export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
+
+wanted() {  # wanted NAME: true if --only is empty or lists NAME
+  [ -z "$only" ] && return 0
+  case ",$only," in *",$1,"*) return 0 ;; esac
+  return 1
+}
+
+jobs=()
+for exe in "$bin"/micro_*; do [ -x "$exe" ] && wanted "$(basename "$exe")" && jobs+=("$exe"); done
+for exe in "$bin"/driver_*; do
+  name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
+  [ -x "$exe" ] && wanted "$name" && jobs+=("$exe")
+done
+if [ $list -eq 1 ]; then printf '%s\n' "${jobs[@]##*/}"; exit 0; fi
+[ ${#jobs[@]} -gt 0 ] || { echo "bench.sh: nothing matches --only '$only'" >&2; exit 2; }
+
+mkdir -p "$root/results/micro"
+failed=() t_all=$(date +%s)
+for k in "${!jobs[@]}"; do
+  exe=${jobs[$k]} name=$(basename "$exe") t0=$(date +%s)
+  echo "== [$((k + 1))/${#jobs[@]}] $name"
+  status=0
+  case "$name" in
+    micro_*)
+      min_time=$([ -n "$quick" ] && echo 0.05 || echo 0.5)
+      "$exe" --benchmark_min_time="$min_time" --benchmark_out="$root/results/micro/$name.json" \
+        --benchmark_out_format=json --benchmark_counters_tabular=true || status=$?
+      ;;
+    driver_lasa)
+      if [ -z "${ANDP_LASA_DIR:-}" ]; then
+        echo "   skipped: set ANDP_LASA_DIR to your copy of the LASA handwriting data set's DataSet/ folder"
+        echo "   (free for non-commercial academic use; it may not be redistributed, so it is not shipped here)"
+        continue
+      fi
+      "$exe" $quick --data "$ANDP_LASA_DIR" || status=$?
+      ;;
+    *) "$exe" $quick || status=$? ;;
+  esac
+  echo "   $name: $([ $status -eq 0 ] && echo ok || echo "FAILED ($status)") in $(( $(date +%s) - t0 )) s"
+  [ $status -eq 0 ] || failed+=("$name")
+done
+if [ -x "$bin/collect_results" ]; then "$bin/collect_results" --root "$root"; fi
+echo "== done in $(( $(date +%s) - t_all )) s"
+if [ ${#failed[@]} -gt 0 ]; then echo "failed: ${failed[*]}" >&2; exit 1; fi
