@@ -64,7 +64,13 @@ nlohmann::json to_json(const RunInfo& info) {
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  if (target.has_parent_path()) {
+    std::error_code dir_ec;
+    fs::create_directories(target.parent_path(), dir_ec);
+    if (dir_ec)
+      throw std::runtime_error(path + ": cannot create folder " + target.parent_path().string() + ": " +
+                               dir_ec.message());
+  }
   const fs::path tmp = target.string() + ".tmp." + std::to_string(getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# End-to-end test of the `andp` command line as a user runs it: the worked example of the README, then
+# every kind of bad input, each of which must exit non-zero with a message naming the input.
+set -uo pipefail
+andp=${1:?usage: cli_test.sh path/to/andp}
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fails=0 passes=0
+ok() { passes=$((passes + 1)); }
+bad() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
+
+# expect_error "description" "text the message must contain" cmd...
+expect_error() {
+  local what=$1 needle=$2; shift 2
+  local out status
+  out=$("$@" 2>&1); status=$?
+  if [ $status -eq 0 ]; then bad "$what: exited 0"; return; fi
+  if [ $status -ge 128 ]; then bad "$what: crashed (status $status)"; return; fi
+  case "$out" in *"$needle"*) ok ;; *) bad "$what: message lacks '$needle': $out" ;; esac
+}
+expect_ok() {
+  local what=$1; shift
+  if "$@" >"$dir/out.txt" 2>&1; then ok; else bad "$what: $(tail -5 "$dir/out.txt")"; fi
+}
+
+# The worked example.
+expect_ok "synth" "$andp" synth --shape angle --samples 300 -o "$dir/demos.csv"
+expect_ok "train" "$andp" train --demos "$dir/demos.csv" -o "$dir/model.json" --epochs 40 --lbfgs-evals 60 -q
+expect_ok "info" "$andp" info -m "$dir/model.json"
+expect_ok "check" "$andp" check -m "$dir/model.json" --starts 100 --json "$dir/cert.json"
+grep -q '"passed": true' "$dir/cert.json" && ok || bad "certificate JSON does not say passed"
+expect_ok "eval" "$andp" eval -m "$dir/model.json" --demos "$dir/demos.csv" --json "$dir/eval.json"
+grep -q '"converged": 4' "$dir/eval.json" && ok || bad "not every demo rollout converged: $(cat "$dir/eval.json" | head -20)"
+expect_ok "rollout" "$andp" rollout -m "$dir/model.json" --start 40,40 --steps 500 -o "$dir/roll.csv"
+[ "$(grep -vc '^#' "$dir/roll.csv")" -eq 502 ] && ok || bad "rollout CSV should hold a header and 501 samples"
+expect_ok "plot" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" -o "$dir/field.png"
+[ -s "$dir/field.png" ] && ok || bad "plot wrote no PNG"
+expect_ok "plot time series" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --time-series -o "$dir/ts.png"
+expect_ok "train bc" "$andp" train --model bc --demos "$dir/demos.csv" -o "$dir/bc.json" --epochs 20 --lbfgs-evals 20 -q
+"$andp" check -m "$dir/bc.json" --starts 50 >/dev/null 2>&1; [ $? -ne 0 ] && ok || bad "bc check should not pass"
+
+# Bad input: each exits non-zero, names the input, and never crashes.
+expect_error "missing demo file" "nope.csv" "$andp" train --demos "$dir/nope.csv" -o "$dir/x.json"
+: >"$dir/empty.csv"
+expect_error "empty demo file" "empty.csv" "$andp" train --demos "$dir/empty.csv" -o "$dir/x.json"
+printf 'demo,t,x,y\n1,0,1,2\n1,0.1,1,2,3\n' >"$dir/cols.csv"
+expect_error "wrong column count" "cols.csv:3" "$andp" train --demos "$dir/cols.csv" -o "$dir/x.json"
+printf 'demo,t,x,y\n1,0,1,2\n1,0.1,nan,2\n1,0.2,0,0\n' >"$dir/nan.csv"
+expect_error "NaN in demos" "nan.csv:3" "$andp" train --demos "$dir/nan.csv" -o "$dir/x.json"
+printf 'demo,t,x,y\n1,0,1,2\n1,0.1,inf,2\n' >"$dir/inf.csv"
+expect_error "Inf in demos" "inf.csv:3" "$andp" train --demos "$dir/inf.csv" -o "$dir/x.json"
+printf 'demo,t,x,y\n1,0,1,2\n2,0,1,2\n2,0.1,0,0\n' >"$dir/one.csv"
+expect_error "one-sample demo" "1 sample" "$andp" train --demos "$dir/one.csv" -o "$dir/x.json"
+printf 'demo,t,x,y,z\n1,0,1,2,3\n1,0.1,0,1,0\n1,0.2,0,0,0\n' >"$dir/3d.csv"
+expect_error "state dimension mismatch" "3 state columns but the model expects 2" \
+  "$andp" eval -m "$dir/model.json" --demos "$dir/3d.csv"
+expect_error "controlled dim too large" "--controlled-dim 5" \
+  "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --controlled-dim 5
+expect_error "missing model" "absent.json" "$andp" check -m "$dir/absent.json"
+head -c 300 "$dir/model.json" >"$dir/trunc.json"
+expect_error "truncated model" "trunc.json: not valid JSON" "$andp" info -m "$dir/trunc.json"
+sed 's/"version": 1/"version": 9/' "$dir/model.json" >"$dir/v9.json"
+expect_error "wrong model version" "unsupported version 9" "$andp" info -m "$dir/v9.json"
+expect_error "bad start vector" "--start" "$andp" rollout -m "$dir/model.json" --start 1,abc -o "$dir/r.csv"
+expect_error "start of wrong size" "expected 2" "$andp" rollout -m "$dir/model.json" --start 1,2,3 -o "$dir/r.csv"
+expect_error "bad attractor" "--attractor" "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --attractor 1
+expect_error "unknown optimizer" "unknown optimizer" \
+  "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --optimizer sgd -q
+expect_error "unwritable output" "x.json" "$andp" train --demos "$dir/demos.csv" -o "$dir/model.json/x.json" -q \
+  --epochs 1 --lbfgs-evals 1
+expect_error "no subcommand" "subcommand" "$andp"
+
+echo "cli: $passes passed, $fails failed"
+[ $fails -eq 0 ]
