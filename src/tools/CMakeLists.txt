@@ -11,3 +11,8 @@ target_link_libraries(andp_tools PUBLIC andp andp_sim)
 add_executable(make_multitask_dataset make_multitask_dataset.cpp)
 target_link_libraries(make_multitask_dataset PRIVATE andp_tools CLI11::CLI11)
 set_target_properties(make_multitask_dataset PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# Collects results/*/*.json into results/README.md and the README's results section.
+add_executable(collect_results collect_results.cpp)
+target_link_libraries(collect_results PRIVATE andp CLI11::CLI11)
+set_target_properties(collect_results PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,139 @@
+// Regenerates results/README.md and the README's results section (between the results:begin/end markers)
+// from the JSON files the drivers and micro-benchmarks wrote. Only reads results; never runs anything.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "andp/run_info.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error(p.string() + ": cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  try {
+    return nlohmann::json::parse(read_text(p));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(p.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+std::string cell(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_integer()) return std::to_string(v.get<long long>());
+  if (v.is_number()) {
+    std::ostringstream os;
+    os.precision(4);
+    os << v.get<double>();
+    return os.str();
+  }
+  return v.dump();
+}
+
+std::string table_markdown(const nlohmann::json& t) {
+  std::ostringstream os;
+  os << "|";
+  for (const auto& c : t.at("columns")) os << " " << c.get<std::string>() << " |";
+  os << "\n|";
+  for (size_t k = 0; k < t.at("columns").size(); ++k) os << (k ? " ---: |" : " --- |");
+  os << "\n";
+  for (const auto& row : t.at("rows")) {
+    os << "|";
+    for (const auto& c : row) os << " " << cell(c) << " |";
+    os << "\n";
+  }
+  return os.str();
+}
+
+// Google Benchmark JSON: one row per benchmark (medians when repetitions ran), times in the file's unit.
+std::string micro_markdown(const std::string& name, const nlohmann::json& j) {
+  std::ostringstream os;
+  os << "**" << name << "** (" << j.at("context").value("date", "") << ", "
+     << j.at("context").value("num_cpus", 0) << " CPUs)\n\n| benchmark | wall | CPU | counters |\n| --- | ---: | ---: | --- |\n";
+  for (const auto& b : j.at("benchmarks")) {
+    const std::string agg = b.value("aggregate_name", "");
+    if (!agg.empty() && agg != "median") continue;
+    std::ostringstream counters;
+    static const std::vector<std::string> standard = {"name", "family_index", "per_family_instance_index",
+        "run_name", "run_type", "repetitions", "repetition_index", "threads", "iterations", "real_time", "cpu_time",
+        "time_unit", "aggregate_name", "aggregate_unit", "label", "error_occurred", "error_message"};
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (std::find(standard.begin(), standard.end(), it.key()) == standard.end() && it->is_number())
+        counters << it.key() << "=" << cell(*it) << " ";
+    const std::string unit = b.value("time_unit", "ns");
+    os << "| " << b.at("name").get<std::string>() << " | " << cell(b.at("real_time")) << " " << unit << " | "
+       << cell(b.at("cpu_time")) << " " << unit << " | " << counters.str() << b.value("label", "") << " |\n";
+  }
+  return os.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Collect results/*.json into results/README.md and the README's results section"};
+  std::string root = ANDP_SOURCE_DIR;
+  app.add_option("--root", root, "Project root")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const fs::path results = fs::path(root) / "results";
+    std::ostringstream summary, index;
+    std::vector<fs::path> reports, micros;
+    if (fs::exists(results))
+      for (const auto& e : fs::recursive_directory_iterator(results)) {
+        if (e.path().extension() != ".json" || e.path().string().find("/shards/") != std::string::npos) continue;
+        if (e.path().parent_path().filename() == "micro") micros.push_back(e.path());
+        else if (e.path().stem() == e.path().parent_path().filename()) reports.push_back(e.path());
+      }
+    std::sort(reports.begin(), reports.end());
+    std::sort(micros.begin(), micros.end());
+    for (const auto& p : reports) {
+      const auto j = read_json(p);
+      // "@@/" stands for the folder the link is read from: results/ in the README, nothing in results/README.md.
+      const std::string rel = "@@/" + fs::relative(p.parent_path(), results).string() + "/" + p.stem().string() + ".md";
+      summary << "### [" << j.value("title", p.stem().string()) << "](" << rel << ")\n\n";
+      if (!j.at("tables").empty()) {
+        summary << "*" << j.at("tables")[0].value("title", "") << "*\n\n" << table_markdown(j.at("tables")[0]) << "\n";
+      }
+      summary << "wall time " << cell(j.value("wall_seconds", 0.0)) << " s, seed " << j.value("seed", 0)
+              << ", git " << j.at("provenance").value("git_revision", "?") << "\n\n";
+    }
+    for (const auto& p : micros) summary << micro_markdown(p.stem().string(), read_json(p)) << "\n";
+    auto with_prefix = [](std::string text, const std::string& prefix) {
+      for (size_t pos = text.find("@@/"); pos != std::string::npos; pos = text.find("@@/", pos + prefix.size()))
+        text.replace(pos, 3, prefix);
+      return text;
+    };
+    index << "# Results\n\nGenerated by `build/bin/collect_results` from the JSON files in this folder; "
+             "regenerate everything with `scripts/bench.sh`.\n\n" << with_prefix(summary.str(), "");
+    andp::write_file_atomic((results / "README.md").string(), index.str());
+
+    const fs::path readme = fs::path(root) / "README.md";
+    std::string text = read_text(readme);
+    const std::string begin = "<!-- results:begin -->", end = "<!-- results:end -->";
+    const auto b = text.find(begin), e = text.find(end);
+    if (b == std::string::npos || e == std::string::npos || e < b)
+      throw std::runtime_error(readme.string() + ": results markers not found");
+    // Paths in the README are relative to the root; in results/README.md relative to results/.
+    const std::string section = with_prefix(summary.str(), "results/");
+    text = text.substr(0, b + begin.size()) + "\n" + section + text.substr(e);
+    andp::write_file_atomic(readme.string(), text);
+    std::cout << "collected " << reports.size() << " reports and " << micros.size() << " micro-benchmarks\n";
+    return 0;
+  } catch (const std::exception& ex) {
+    std::cerr << "collect_results: error: " << ex.what() << "\n";
+    return 1;
+  }
+}
