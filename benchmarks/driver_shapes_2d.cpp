@@ -199,6 +199,23 @@ int main(int argc, char** argv) {
         overall.add_row({method, pct(all_err), pct(all_dtw), pct(all_far), pct(all_time),
                          static_cast<long long>(all_err.size())});
       }
+      // What CI guards (benchmarks/regression_thresholds.json): the guarantee, per run.
+      for (const auto& method : s->methods) {
+        double far_min = 1, mono_min = 1, demos_min = 1, pd_min = 1;
+        for (const auto& r : records) {
+          if (r.at("method") != method) continue;
+          far_min = std::min(far_min, get(r, "far", "converged") / get(r, "far", "starts"));
+          mono_min = std::min(mono_min, get(r, "far", "monotone") / get(r, "far", "starts"));
+          demos_min = std::min(demos_min, (get(r, "train", "converged") + get(r, "test", "converged")) /
+                                              (get(r, "train", "demos") + get(r, "test", "demos")));
+          if (r.at("extra").contains("positive_definite"))
+            pd_min = std::min(pd_min, r.at("extra").at("positive_definite").get<bool>() ? 1.0 : 0.0);
+        }
+        report.add_metric(method + ".far_converged_fraction_min", far_min);
+        report.add_metric(method + ".far_monotone_fraction_min", mono_min);
+        report.add_metric(method + ".demo_rollouts_converged_fraction_min", demos_min);
+        if (method == "andp") report.add_metric("andp.certificate_positive_definite_min", pd_min);
+      }
       report.add_table(overall);
       report.add_table(per_shape);
       for (const auto& method : s->methods)

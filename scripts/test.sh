@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs missing packages, builds, and runs the whole test suite with ctest.
+# Installs missing packages, builds, runs the whole test suite with ctest, then the quick benchmark suite and
+# the stability regression check against benchmarks/regression_thresholds.json.
+#   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # ctest only
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install_deps.sh"
@@ -8,5 +10,26 @@ build=${ANDP_BUILD_DIR:-$root/build}
 # Offscreen rendering in tests goes through EGL; on a CPU machine that is Mesa's surfaceless platform.
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
-cd "$build"
-ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 900
+(cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 900)
+
+[ "${ANDP_SKIP_QUICK_SUITE:-0}" = 1 ] && exit 0
+# The quick suite writes into the build folder, never over the committed results/.
+quick="$build/quick_results"
+rm -rf "$quick"
+mkdir -p "$quick"
+failed=()
+for exe in "$build"/bin/driver_*; do
+  [ -x "$exe" ] || continue
+  name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
+  if [ "$name" = lasa ]; then echo "quick suite: lasa skipped (needs the LASA data set)"; continue; fi
+  t0=$(date +%s)
+  if "$exe" --quick --verbose 0 --out "$quick/$name" >"$quick/$name.log" 2>&1; then
+    echo "quick suite: $name ok in $(( $(date +%s) - t0 )) s"
+  else
+    echo "quick suite: $name FAILED; log:"; tail -20 "$quick/$name.log"; failed+=("$name")
+  fi
+done
+status=0
+"$build/bin/check_regression" --results "$quick" || status=$?
+[ ${#failed[@]} -eq 0 ] || { echo "quick suite failed: ${failed[*]}"; exit 1; }
+exit $status

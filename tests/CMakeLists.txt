@@ -21,3 +21,5 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
   add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:andp_cli>)
 endif()
+add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
+         $<TARGET_FILE:check_regression>)

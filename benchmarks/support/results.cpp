@@ -108,6 +108,12 @@ void Report::write() const {
   std::ostringstream md;
   md << "# " << title_ << "\n\n";
   for (const auto& b : blocks_) md << b << "\n";
+  if (!metrics_.empty()) {
+    md << "## Regression metrics\n\n| metric | value |\n| --- | ---: |\n";
+    for (auto it = metrics_.begin(); it != metrics_.end(); ++it)
+      md << "| " << it.key() << " | " << format_number(it.value().get<double>(), 6) << " |\n";
+    md << "\n";
+  }
   md << "## Provenance\n\n"
      << "- git revision: `" << info.git_revision << "`\n"
      << "- machine: " << info.machine << "\n"
@@ -117,7 +123,7 @@ void Report::write() const {
      << "- config:\n\n```json\n"
      << config_.dump(2) << "\n```\n";
   nlohmann::json j = {{"title", title_}, {"config", config_}, {"seed", seed_}, {"wall_seconds", wall_seconds_},
-                      {"provenance", to_json(info)}, {"tables", nlohmann::json::array()}};
+                      {"provenance", to_json(info)}, {"metrics", metrics_}, {"tables", nlohmann::json::array()}};
   for (size_t k = 0; k < tables_.size(); ++k) {
     j["tables"].push_back(tables_[k].to_json());
     const std::string csv = k == 0 ? name_ + ".csv" : name_ + "_" + std::to_string(k) + ".csv";

@@ -41,6 +41,9 @@ class Report {
   void add_figure(const std::string& file_name, const std::string& caption);  // file in dir
   const std::string& dir() const { return dir_; }
   std::string path(const std::string& file_name) const;  // dir/file_name
+  // A named scalar that CI compares with the thresholds in benchmarks/regression_thresholds.json
+  // (e.g. "andp.far_converged_fraction_min"). Written to <name>.json under "metrics".
+  void add_metric(const std::string& name, double value) { metrics_[name] = value; }
   void set_wall_seconds(double s) { wall_seconds_ = s; }
   void set_seed(unsigned long long seed) { seed_ = seed; }
   void write() const;
@@ -50,6 +53,7 @@ class Report {
   nlohmann::json config_;
   std::vector<Table> tables_;
   std::vector<std::string> blocks_;  // notes and figures in order, as Markdown
+  nlohmann::json metrics_ = nlohmann::json::object();
   double wall_seconds_ = 0;
   unsigned long long seed_ = 0;
 };
