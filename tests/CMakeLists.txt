@@ -23,3 +23,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
 endif()
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
          $<TARGET_FILE:check_regression>)
+if(TARGET driver_shapes_2d)
+  add_test(NAME driver_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
+           $<TARGET_FILE:driver_shapes_2d>)
+endif()
