@@ -56,14 +56,15 @@ if(ANDP_BUILD_SIM)
 endif()
 add_subdirectory(src/cli)
 
+# Benchmarks before tests: some tests run the drivers (sharding, quick regression).
+if(ANDP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()
+
 if(ANDP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   include(GoogleTest)
   add_subdirectory(tests)
-endif()
-
-if(ANDP_BUILD_BENCHMARKS)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(benchmarks)
 endif()
