@@ -24,7 +24,9 @@ struct Job {
 
 struct Settings {
   std::vector<std::string> shapes;
-  std::vector<std::string> methods = {"andp", "bc", "seds"};
+  // "andp_eps0.01": the same ANDP with a 10x lower floor on its convergence rate, to measure what the
+  // default eps_fraction (0.1) buys far from the data and costs on it.
+  std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds"};
   int seeds = 3;
   int far_starts = 500;
   double far_horizon = 40.0;  // s: 10x a demo's duration
@@ -99,7 +101,8 @@ int main(int argc, char** argv) {
       lc.seed = seed;
       TrainerConfig tc = s->trainer;
       tc.seed = seed;
-      if (job.method == "andp") {
+      if (job.method == "andp" || job.method == "andp_eps0.01") {
+        if (job.method == "andp_eps0.01") lc.eps_fraction = 0.01;
         auto learned = train_andp(data.x, data.xdot, attractor, lc, tc, nullptr);
         seconds = learned.result.seconds;
         const MatrixCertificate mc = certify_matrices(*learned.model);
@@ -214,13 +217,13 @@ int main(int argc, char** argv) {
         report.add_metric(method + ".far_converged_fraction_min", far_min);
         report.add_metric(method + ".far_monotone_fraction_min", mono_min);
         report.add_metric(method + ".demo_rollouts_converged_fraction_min", demos_min);
-        if (method == "andp") report.add_metric("andp.certificate_positive_definite_min", pd_min);
+        if (method.rfind("andp", 0) == 0) report.add_metric(method + ".certificate_positive_definite_min", pd_min);
       }
       report.add_table(overall);
       report.add_table(per_shape);
-      for (const auto& method : s->methods)
+      for (const auto& method : {"andp", "bc", "seds"})
         report.add_figure("field_" + s->shapes.front() + "_" + method + ".png",
-                          s->shapes.front() + ", " + method + ": streamlines, held-out demos (blue), rollouts (red)");
+                          s->shapes.front() + ", " + std::string(method) + ": streamlines, held-out demos (blue), rollouts (red)");
     };
     return spec;
   });
