@@ -1,7 +1,8 @@
 # tests/ mirrors src/: one GoogleTest binary per library, test files globbed.
 file(GLOB ANDP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/andp/*.cpp)
 add_executable(andp_tests ${ANDP_TEST_SOURCES})
-target_link_libraries(andp_tests PRIVATE andp GTest::gtest_main GTest::gmock)
+# The LASA loader tests write synthetic MAT files with libmatio.
+target_link_libraries(andp_tests PRIVATE andp GTest::gtest_main GTest::gmock PkgConfig::MATIO)
 gtest_discover_tests(andp_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
 
 if(ANDP_BUILD_SIM)

@@ -6,3 +6,8 @@ target_link_libraries(andp PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} PRIVATE NLopt::nlopt)
 # OpenCV is public: plot.hpp returns cv::Mat.
 target_include_directories(andp SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# libmatio (Debian libmatio-dev) reads the LASA handwriting data set's MAT v5 files; it ships a pkg-config file
+# only, no CMake config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
+target_link_libraries(andp PRIVATE PkgConfig::MATIO)

@@ -18,8 +18,8 @@ Vec read_vector(const nlohmann::json& j, const std::string& field, int expected_
   const auto& a = j.at(field);
   if (!a.is_array()) throw std::runtime_error("field '" + field + "' must be an array of numbers");
   if (expected_size >= 0 && static_cast<int>(a.size()) != expected_size)
-    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) + " numbers, found " +
-                             std::to_string(a.size()));
+    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) +
+                             " numbers, found " + std::to_string(a.size()));
   Vec v(a.size());
   for (size_t k = 0; k < a.size(); ++k) {
     if (!a[k].is_number() || !std::isfinite(a[k].get<double>()))
@@ -37,13 +37,29 @@ int read_int(const nlohmann::json& j, const std::string& field) {
 
 }  // namespace
 
-int ModelFile::state_dim() const { return andp ? andp->config().state_dim : bc->state_dim(); }
-int ModelFile::controlled_dim() const { return andp ? andp->config().controlled_dim : bc->controlled_dim(); }
-Vec ModelFile::attractor() const { return andp ? andp->attractor() : bc->attractor(); }
+int ModelFile::state_dim() const {
+  if (andp) return andp->config().state_dim;
+  if (bc) return bc->state_dim();
+  if (seds) return seds->dim();
+  throw std::runtime_error("model file holds no model");
+}
+int ModelFile::controlled_dim() const {
+  if (andp) return andp->config().controlled_dim;
+  if (bc) return bc->controlled_dim();
+  if (seds) return seds->dim();  // SEDS has no non-controlled state
+  throw std::runtime_error("model file holds no model");
+}
+Vec ModelFile::attractor() const {
+  if (andp) return andp->attractor();
+  if (bc) return bc->attractor();
+  if (seds) return seds->attractor();
+  throw std::runtime_error("model file holds no model");
+}
 
 std::unique_ptr<VelocityField> ModelFile::make_policy() const {
   if (andp) return std::make_unique<AndpStatePolicy>(andp);
   if (bc) return std::make_unique<BcPolicy>(bc);
+  if (seds) return std::make_unique<SedsPolicy>(seds);
   throw std::runtime_error("model file holds no model");
 }
 
@@ -69,6 +85,9 @@ nlohmann::json model_to_json(const ModelFile& m) {
     j["network"] = b.network().to_json();
     j["num_params"] = b.num_params();
     j["params"] = to_vector(b.params());
+  } else if (m.kind == "seds") {
+    if (!m.seds) throw std::runtime_error("model kind 'seds' but no SEDS model set");
+    j["seds"] = m.seds->to_json();
   } else {
     throw std::runtime_error("model kind '" + m.kind + "' cannot be saved");
   }
@@ -80,19 +99,35 @@ nlohmann::json model_to_json(const ModelFile& m) {
 ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
   try {
     if (!j.is_object() || j.value("format", "") != kModelFormat)
-      throw std::runtime_error("not an ANDP model file (field 'format' must be \"" + std::string(kModelFormat) + "\")");
+      throw std::runtime_error("not an ANDP model file (field 'format' must be \"" +
+                               std::string(kModelFormat) + "\")");
     const int version = read_int(j, "version");
     if (version != kModelFormatVersion)
-      throw std::runtime_error("unsupported version " + std::to_string(version) + " (this build reads version " +
-                               std::to_string(kModelFormatVersion) + ")");
+      throw std::runtime_error("unsupported version " + std::to_string(version) +
+                               " (this build reads version " + std::to_string(kModelFormatVersion) + ")");
     ModelFile m;
     m.kind = j.at("kind").get<std::string>();
     const int d = read_int(j, "state_dim"), dc = read_int(j, "controlled_dim");
-    if (d < 1 || dc < 1 || dc > d) throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
+    if (d < 1 || dc < 1 || dc > d)
+      throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
     if (j.contains("state_names")) m.state_names = j.at("state_names").get<std::vector<std::string>>();
     if (!m.state_names.empty() && static_cast<int>(m.state_names.size()) != d)
       throw std::runtime_error("field 'state_names' has " + std::to_string(m.state_names.size()) +
                                " entries, state_dim is " + std::to_string(d));
+    if (m.kind == "seds") {
+      // A SEDS model is a GMM-based DS, no network: its parameters are the "seds" object.
+      if (d != dc)
+        throw std::runtime_error(
+            "a seds model controls its whole state: state_dim must equal controlled_dim");
+      if (!j.contains("seds")) throw std::runtime_error("missing field 'seds'");
+      m.seds = std::make_shared<SedsModel>(SedsModel::from_json(j.at("seds")));
+      if (m.seds->dim() != d)
+        throw std::runtime_error("field 'seds.dim' is " + std::to_string(m.seds->dim()) +
+                                 " but state_dim is " + std::to_string(d));
+      if (j.contains("training")) m.training = j.at("training");
+      if (j.contains("provenance")) m.provenance = j.at("provenance");
+      return m;
+    }
     if (!j.contains("network")) throw std::runtime_error("missing field 'network'");
     auto network = weight_network_from_json(j.at("network"));
     const int num_params = read_int(j, "num_params");
@@ -108,18 +143,20 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
       const Vec attractor = read_vector(a, "attractor", dc);
       m.andp = std::make_shared<AndpModel>(cfg, std::move(network), attractor);
       if (m.andp->num_params() != num_params)
-        throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) + " but the architecture has " +
-                                 std::to_string(m.andp->num_params()));
+        throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) +
+                                 " but the architecture has " + std::to_string(m.andp->num_params()));
       m.andp->set_params(params);
     } else if (m.kind == "bc") {
       const auto& b = j.at("bc");
       const auto* mlp = dynamic_cast<const Mlp*>(network.get());
       if (!mlp) throw std::runtime_error("a bc model needs an mlp network");
-      m.bc = std::make_shared<BcModel>(d, dc, *mlp, read_vector(b, "output_scale", dc), read_vector(b, "attractor", dc));
-      if (m.bc->num_params() != num_params) throw std::runtime_error("field 'num_params' does not match the network");
+      m.bc = std::make_shared<BcModel>(d, dc, *mlp, read_vector(b, "output_scale", dc),
+                                       read_vector(b, "attractor", dc));
+      if (m.bc->num_params() != num_params)
+        throw std::runtime_error("field 'num_params' does not match the network");
       m.bc->set_params(params);
     } else {
-      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp or bc)");
+      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp, bc or seds)");
     }
     if (j.contains("training")) m.training = j.at("training");
     if (j.contains("provenance")) m.provenance = j.at("provenance");

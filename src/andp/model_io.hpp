@@ -11,6 +11,7 @@
 
 #include "andp/andp_model.hpp"
 #include "andp/bc_model.hpp"
+#include "andp/seds.hpp"
 
 namespace andp {
 
@@ -18,17 +19,19 @@ inline constexpr const char* kModelFormat = "andp-model";
 inline constexpr int kModelFormatVersion = 1;
 
 struct ModelFile {
-  std::string kind;                     // "andp" or "bc"
-  std::shared_ptr<AndpModel> andp;      // set when kind == "andp"
-  std::shared_ptr<BcModel> bc;          // set when kind == "bc"
-  std::vector<std::string> state_names; // optional, from the demo file's header
-  nlohmann::json training;              // learner/trainer configs, data source, result summary
-  nlohmann::json provenance;            // git revision, machine, time
+  std::string kind;                      // "andp", "bc" or "seds"
+  std::shared_ptr<AndpModel> andp;       // set when kind == "andp"
+  std::shared_ptr<BcModel> bc;           // set when kind == "bc"
+  std::shared_ptr<SedsModel> seds;       // set when kind == "seds" (field "seds": SedsModel::to_json())
+  std::vector<std::string> state_names;  // optional, from the demo file's header
+  nlohmann::json training;               // learner/trainer configs, data source, result summary
+  nlohmann::json provenance;             // git revision, machine, time
 
   int state_dim() const;
   int controlled_dim() const;
   Vec attractor() const;
-  // A fresh policy (own workspace) for the control loop. ANDP models need a state network (not a CNN).
+  // A fresh policy (own workspace) for the control loop: AndpStatePolicy, BcPolicy or SedsPolicy. ANDP models
+  // need a state network (not a CNN).
   std::unique_ptr<VelocityField> make_policy() const;
 };
 

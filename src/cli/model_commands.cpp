@@ -243,6 +243,9 @@ int run_info(const ModelOptions& o) {
     const MatrixCertificate c = certify_matrices(a);
     std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu << " (positive definite: "
               << (c.positive_definite ? "yes" : "NO") << "), Euler step bound " << c.euler_step_bound << " s\n";
+  } else if (m.seds) {
+    std::cout << "  SEDS components: " << m.seds->num_components()
+              << "\n  max lambda_max(A_k + A_k^T): " << m.seds->max_symmetric_eigenvalues().maxCoeff() << "\n";
   } else {
     std::cout << "  parameters: " << m.bc->num_params() << "\n  network: "
               << m.bc->network().to_json().at("layers").dump() << "\n";
