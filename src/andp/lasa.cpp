@@ -135,7 +135,9 @@ Shape load_shape(const std::string& path) {
   if (!mat) throw std::runtime_error(path + ": not a MAT file (libmatio cannot open it)" + matio_detail());
   const mat_ft version = Mat_GetVersion(mat.get());
   if (version != MAT_FT_MAT5 && version != MAT_FT_MAT73)
-    throw std::runtime_error(path + ": not a MATLAB v5 (or v7.3) MAT file; the LASA files are v5");
+    throw std::runtime_error(path +
+                             ": not a MAT file in MATLAB v5 (or v7.3) format (libmatio sees v4 or nothing); "
+                             "the LASA files are v5");
   Shape shape;
   shape.path = path;
   shape.name = fs::path(path).stem().string();

@@ -1,0 +1,425 @@
+// LASA handwriting benchmark: ANDP, SEDS and the behaviour-cloning baseline on the user's copy of the data
+// set (it may not be redistributed; lasa.hpp says where to get it), under the two protocols of the
+// literature (/work/shared/notes/metrics-and-lasa.md):
+//  - LPV-DS (Figueroa & Billard 2018): the 26 single-pattern shapes, demos 1-4 train / 5-7 test, positions
+//    and stored velocities subsampled x2; mean RMSE / e-dot / DTWD on the test demos beside the published
+//    anchors. DTWD: Euler rollout from sample 20 of the subsampled test demo, dt 0.01 s, <= 3000 steps,
+//    stopping within 0.1 of the target, unnormalised DTW (no window) against the whole subsampled demo.
+//  - ANDP journal: all 35 ways of choosing 4 training demos of 7 (split 0 = demos 1-4 is the LPV-DS split),
+//    SEDS error on the 3 held-out demos.
+// Jobs are (shape, split, method), so --shard i/n spreads them over a job array. BendedLine, Leaf_1 and
+// DoubleBendedLine (distance to the target grows along the demos: no quadratic Lyapunov function follows
+// them) are reported separately and left out of the "QLF-compatible" means; the published anchors are means
+// over all 26.
+//
+// Without the data the driver exits with status 77 (the "skipped" convention of ctest / automake) and says
+// where to get it. --write-synthetic DIR writes synthetic shapes in the LASA MAT format under LASA names,
+// so the whole pipeline can be tried (and is tested) without the data; numbers on them are not LASA numbers.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <set>
+#include <sstream>
+
+#include "andp/andp_model.hpp"
+#include "andp/bc_model.hpp"
+#include "andp/evaluation.hpp"
+#include "andp/lasa.hpp"
+#include "andp/learner.hpp"
+#include "andp/metrics.hpp"
+#include "andp/rollout.hpp"
+#include "andp/seds.hpp"
+#include "andp/statistics.hpp"
+#include "andp/synthetic_shapes.hpp"
+#include "support/driver.hpp"
+#include "support/recipe.hpp"
+
+namespace andp::bench {
+namespace {
+
+const std::vector<std::string>& kMethods = recipe_methods();
+constexpr int kSubsample = 2;
+
+// The 35 ways of choosing 4 of the 7 demos (indices 0..6), lexicographic: split 0 = {0, 1, 2, 3}.
+std::vector<std::vector<int>> all_splits() {
+  std::vector<std::vector<int>> out;
+  for (int a = 0; a < 7; ++a)
+    for (int b = a + 1; b < 7; ++b)
+      for (int c = b + 1; c < 7; ++c)
+        for (int d = c + 1; d < 7; ++d) out.push_back({a, b, c, d});
+  return out;
+}
+
+struct Settings {
+  std::vector<std::string> shapes;
+  int splits = 35;
+  Recipe recipe;
+};
+
+nlohmann::json settings_json(const Settings& s) {
+  return {{"shapes", s.shapes},
+          {"splits", s.splits},
+          {"subsample", kSubsample},
+          {"methods", kMethods},
+          {"recipe", to_json(s.recipe)},
+          {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}}};
+}
+
+// Records hold +inf as the JSON number it is not: the harness's JSON writes null for it (nlohmann), and
+// here a null means "infinite" (a rollout that blew up), never "missing".
+double number_of(const nlohmann::json& j) {
+  return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
+}
+
+// One (shape, split, method) job: train on the split's 4 demos, score on the other 3.
+nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t seed, int job, int verbose) {
+  const int methods = static_cast<int>(kMethods.size());
+  const int method = job % methods, split = (job / methods) % s.splits, shape = job / (methods * s.splits);
+  const std::string& name = s.shapes[shape];
+  static std::map<std::string, DemoSet> cache;  // jobs run one after another; a shape is read once
+  if (!cache.count(name))
+    cache[name] = lasa::subsample(lasa::load_shape(folder.path(name)).demos, kSubsample);
+  const DemoSet& all = cache[name];
+  if (all.demos.size() != 7)
+    throw std::runtime_error(folder.path(name) + ": demos: the protocols need 7 demos, found " +
+                             std::to_string(all.demos.size()));
+  const std::vector<int> train_idx = all_splits()[split];
+  DemoSet train = all, test = all;
+  train.demos.clear();
+  test.demos.clear();
+  for (int k = 0; k < 7; ++k)
+    (std::count(train_idx.begin(), train_idx.end(), k) ? train : test).demos.push_back(all.demos[k]);
+  const Vec attractor = mean_final_point(train, 2);
+  const TrainingData data = stack(train, 2);
+
+  const Trained fit = train_method(kMethods[method], data.x, data.xdot, attractor, s.recipe,
+                                   seed + static_cast<uint64_t>(split));
+  VelocityField& policy = *fit.policy;
+  const double train_seconds = fit.seconds;
+
+  // Shared metrics (evaluation.hpp): velocity errors at the test states, rollout from each demo's start. A
+  // rollout that blows up to Inf/NaN (behaviour cloning can) makes rollout() throw: its rollout metrics are
+  // then +inf and the velocity metrics are computed here the same way (non-zero demo velocities only).
+  nlohmann::json m;
+  int converged = 0;
+  bool blew_up = false;
+  try {
+    const EvaluationReport ev = evaluate_on_demos(policy, test, attractor, EvaluationConfig{});
+    m = to_json(ev).at("mean");
+    converged = ev.converged;
+  } catch (const std::runtime_error&) {
+    blew_up = true;
+    const int n = static_cast<int>(test.demos.size());
+    double e = 0, rmse = 0, edot = 0;
+    Vec out(2);
+    for (const auto& demo : test.demos) {
+      std::vector<int> moving;
+      for (int k = 0; k < demo.samples(); ++k)
+        if (demo.xdot.col(k).norm() > 0) moving.push_back(k);
+      Mat v(2, moving.size()), p(2, moving.size());
+      for (size_t k = 0; k < moving.size(); ++k) {
+        policy.evaluate(demo.x.col(moving[k]), out);
+        v.col(k) = demo.xdot.col(moving[k]);
+        p.col(k) = out;
+      }
+      e += metrics::seds_error(v, p) / n;
+      rmse += metrics::velocity_rmse(v, p) / n;
+      edot += metrics::cosine_error(v, p) / n;
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    m = {{"seds_error", e},
+         {"velocity_rmse", rmse},
+         {"cosine_error", edot},
+         {"dtw_per_point", inf},
+         {"final_distance", inf}};
+  }
+  // LPV-DS DTWD.
+  double dtwd = 0;
+  RolloutConfig rc;
+  rc.dt = 0.01;
+  rc.max_steps = 3000;
+  rc.stop_radius = 0.1;
+  for (const auto& demo : test.demos) {
+    const int start = std::min(19, demo.samples() - 1);
+    try {
+      const Rollout r = rollout(policy, demo.x.col(start), rc);
+      dtwd += metrics::dtw(r.x, demo.x) / static_cast<double>(test.demos.size());
+    } catch (const std::runtime_error&) {
+      dtwd = std::numeric_limits<double>::infinity();
+      blew_up = true;
+    }
+  }
+  if (verbose > 1)
+    std::cerr << "  " << name << " split " << split << " " << kMethods[method] << ": RMSE "
+              << m.at("velocity_rmse") << ", DTWD " << dtwd << ", " << train_seconds << " s\n";
+  return {{"shape", name},
+          {"split", split},
+          {"method", kMethods[method]},
+          {"train_samples", data.x.cols()},
+          {"train_seconds", train_seconds},
+          {"seds_error", m.at("seds_error")},
+          {"rmse", m.at("velocity_rmse")},
+          {"edot", m.at("cosine_error")},
+          {"dtwd", dtwd},
+          {"dtw_per_point", m.at("dtw_per_point")},
+          {"final_distance", m.at("final_distance")},
+          {"converged", converged},
+          {"rollout_blew_up", blew_up},
+          {"test_demos", static_cast<int>(test.demos.size())},
+          {"fit", fit.fit}};
+}
+
+double mean_of(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+const std::vector<std::string> kMetricKeys = {"seds_error",    "rmse",           "edot",         "dtwd",
+                                              "dtw_per_point", "final_distance", "train_seconds"};
+const std::vector<std::string> kMetricColumns = {"SEDS error", "RMSE",       "e-dot",    "DTWD",
+                                                 "DTW/N",      "final dist", "train [s]"};
+
+std::vector<Cell> metric_cells(const std::vector<const nlohmann::json*>& recs) {
+  std::vector<Cell> row;
+  for (const auto& key : kMetricKeys) {
+    std::vector<double> v;
+    for (const auto* r : recs) v.push_back(number_of(r->at(key)));
+    row.push_back(mean_of(v));
+  }
+  return row;
+}
+
+void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
+  const bool full_set = s.shapes == lasa::single_pattern_names();
+  auto select = [&](const std::string& method, int split,
+                    const std::function<bool(const std::string&)>& keep) {
+    std::vector<const nlohmann::json*> out;
+    for (const auto& r : records)
+      if (r.at("method") == method && (split < 0 || r.at("split").get<int>() == split) &&
+          keep(r.at("shape").get<std::string>()))
+        out.push_back(&r);
+    return out;
+  };
+  auto all = [](const std::string&) { return true; };
+  auto qlf = [](const std::string& n) { return !lasa::violates_quadratic_lyapunov(n); };
+  auto bad = [](const std::string& n) { return lasa::violates_quadratic_lyapunov(n); };
+
+  // 1. LPV-DS protocol, overall, beside the published anchors.
+  std::vector<std::string> cols = {"method", "shapes"};
+  cols.insert(cols.end(), kMetricColumns.begin(), kMetricColumns.end());
+  Table overall(
+      "LPV-DS protocol (demos 1-4 train, 5-7 test, x2 subsampled): mean over shapes of the test-set "
+      "metrics",
+      cols);
+  for (const auto& method : kMethods) {
+    const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
+        {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
+    for (const auto& [label, keep] : groups) {
+      const auto recs = select(method, 0, keep);
+      if (recs.empty()) continue;
+      std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size()) + ")"};
+      const auto m = metric_cells(recs);
+      row.insert(row.end(), m.begin(), m.end());
+      overall.add_row(row);
+    }
+  }
+  const double nan = std::nan("");
+  const struct {
+    const char* name;
+    double rmse, edot, dtwd;
+  } anchors[] = {{"published: SEDS", 6.34, 0.099, 3954},
+                 {"published: LPV-DS QLF", 5.79, 0.097, 2941},
+                 {"published: LPV-DS P-QLF", 5.19, 0.062, 1749}};
+  for (const auto& a : anchors)
+    overall.add_row({std::string(a.name), std::string("all (26)"), std::string("-"), a.rmse, a.edot, a.dtwd,
+                     std::string("-"), std::string("-"), std::string("-")});
+  report.add_table(overall);
+  report.add_note(
+      std::string(
+          "Published anchors: Figueroa & Billard 2018, test set, mean over the 26 single-pattern shapes "
+          "(10 repetitions there, one fit per shape here). Compare them with the 'all (26)' rows. ") +
+      (full_set ? ""
+                : "**This run did not use the 26 single-pattern shapes, so its means are not comparable "
+                  "with the anchors.** ") +
+      "RMSE, e-dot and SEDS error are evaluated at the test demos' states whose stored velocity is non-zero "
+      "(evaluation.hpp; only the last sample of each demo is left out). DTW/N and final distance come from a "
+      "rollout started at each test demo's first state (evaluation.hpp, Euler at the demo's sample time, 3x "
+      "its duration); DTWD from the LPV-DS rollout described in the driver's header.");
+
+  // 2. LPV-DS protocol, per shape.
+  std::vector<std::string> pcols = {"shape", "method"};
+  pcols.insert(pcols.end(), kMetricColumns.begin(), kMetricColumns.end());
+  pcols.push_back("converged");
+  Table per_shape("LPV-DS protocol per shape (test demos 5-7)", pcols);
+  Table separate("BendedLine, Leaf_1, DoubleBendedLine (no quadratic Lyapunov function follows their demos)",
+                 pcols);
+  for (const auto& shape : s.shapes)
+    for (const auto& method : kMethods) {
+      const auto recs = select(method, 0, [&](const std::string& n) { return n == shape; });
+      if (recs.empty()) continue;
+      std::vector<Cell> row = {shape, method};
+      const auto m = metric_cells(recs);
+      row.insert(row.end(), m.begin(), m.end());
+      row.push_back(std::to_string(recs[0]->at("converged").get<int>()) + "/" +
+                    std::to_string(recs[0]->at("test_demos").get<int>()));
+      per_shape.add_row(row);
+      if (lasa::violates_quadratic_lyapunov(shape)) separate.add_row(row);
+    }
+  report.add_table(per_shape);
+  if (!separate.rows().empty()) report.add_table(separate);
+
+  // 3. ANDP-journal protocol: SEDS error over all splits.
+  Table journal("ANDP-journal protocol (" + std::to_string(s.splits) +
+                    " of the 35 4-train/3-test splits): SEDS error on the held-out demos",
+                {"method", "shapes", "fits", "mean", "p25", "median", "p75", "mean RMSE", "mean train [s]"});
+  for (const auto& method : kMethods) {
+    const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
+        {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
+    for (const auto& [label, keep] : groups) {
+      const auto recs = select(method, -1, keep);
+      if (recs.empty()) continue;
+      std::vector<double> e, rmse, t;
+      std::set<std::string> shapes;
+      for (const auto* r : recs) {
+        e.push_back(number_of(r->at("seds_error")));
+        rmse.push_back(number_of(r->at("rmse")));
+        t.push_back(r->at("train_seconds").get<double>());
+        shapes.insert(r->at("shape").get<std::string>());
+      }
+      const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
+      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0} : percentiles_of(e);
+      journal.add_row({method, label + " (" + std::to_string(shapes.size()) + ")",
+                       static_cast<long long>(recs.size()), mean_of(e), p.p25, p.median, p.p75, mean_of(rmse),
+                       mean_of(t)});
+    }
+  }
+  report.add_table(journal);
+  Table journal_shape("ANDP-journal protocol per shape: SEDS error over the splits",
+                      {"shape", "method", "mean", "p25", "median", "p75"});
+  for (const auto& shape : s.shapes)
+    for (const auto& method : kMethods) {
+      const auto recs = select(method, -1, [&](const std::string& n) { return n == shape; });
+      if (recs.empty()) continue;
+      std::vector<double> e;
+      for (const auto* r : recs) e.push_back(number_of(r->at("seds_error")));
+      const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
+      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0} : percentiles_of(e);
+      journal_shape.add_row({shape, method, mean_of(e), p.p25, p.median, p.p75});
+    }
+  report.add_table(journal_shape);
+}
+
+// Synthetic stand-ins under LASA names (7 demos x 1000 samples, ~4 s, ending at the origin).
+int write_synthetic(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  const std::pair<const char*, const char*> shapes[] = {
+      {"Angle", "angle"}, {"CShape", "c_shape"}, {"Sine", "sine"}};
+  for (const auto& [lasa_name, synthetic] : shapes) {
+    ShapeConfig cfg;
+    cfg.name = synthetic;
+    cfg.demos = 7;
+    cfg.samples = 1000;
+    cfg.seed = 7;
+    const std::string path = dir + "/" + lasa_name + ".mat";
+    lasa::save_shape(path, make_synthetic_shape(cfg));
+    std::cout << "wrote " << path << " (synthetic '" << synthetic << "', NOT LASA data)\n";
+  }
+  return 0;
+}
+
+std::string find_data_arg(int argc, char** argv) {
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--data" && k + 1 < argc) return argv[k + 1];
+    if (a.rfind("--data=", 0) == 0) return a.substr(7);
+  }
+  const char* env = std::getenv("ANDP_LASA_DIR");
+  return env ? env : "";
+}
+
+}  // namespace
+}  // namespace andp::bench
+
+int main(int argc, char** argv) {
+  using namespace andp;
+  using namespace andp::bench;
+  for (int k = 1; k + 1 < argc; ++k)
+    if (std::string(argv[k]) == "--write-synthetic") {
+      try {
+        return write_synthetic(argv[k + 1]);
+      } catch (const std::exception& e) {
+        std::cerr << argv[0] << ": error: " << e.what() << "\n";
+        return 1;
+      }
+    }
+  bool help = false;
+  for (int k = 1; k < argc; ++k)
+    help = help || std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h";
+  if (!help) {
+    // Checked before the harness runs so that a missing data set is a skip (77), not a failure.
+    try {
+      lasa::open_folder(find_data_arg(argc, argv));
+    } catch (const std::exception& e) {
+      std::cerr << argv[0] << ": skipped: " << e.what() << "\n";
+      return 77;
+    }
+  }
+  CLI::App app{
+      "LASA handwriting benchmark: ANDP, SEDS and behaviour cloning under the LPV-DS and ANDP-journal "
+      "protocols (needs the user's copy of the data set)"};
+  DriverOptions options;
+  std::string data, write_dir, shapes_arg;
+  int splits = 0;
+  app.add_option("--data", data, "The data set's DataSet/ folder (default: $ANDP_LASA_DIR)");
+  app.add_option("--shapes", shapes_arg,
+                 "Comma-separated shapes (default: the 26 single-pattern ones; quick: 2)");
+  app.add_option("--splits", splits, "Number of the 35 train/test splits, in order (default 35; quick 1)")
+      ->check(CLI::Range(1, 35));
+  app.add_option("--write-synthetic", write_dir,
+                 "Write synthetic shapes in the LASA format into this folder and exit (to try the driver)");
+  return run_driver(argc, argv, app, options, [&](const DriverOptions& o) {
+    if (data.empty()) data = find_data_arg(0, nullptr);
+    const lasa::Folder folder = lasa::open_folder(data);
+    Settings s;
+    if (!shapes_arg.empty()) {
+      std::stringstream ss(shapes_arg);
+      for (std::string n; std::getline(ss, n, ',');)
+        if (!n.empty()) s.shapes.push_back(n);
+    } else if (o.quick) {
+      for (const auto& n : lasa::single_pattern_names())
+        if (std::count(folder.names.begin(), folder.names.end(), n) && s.shapes.size() < 2)
+          s.shapes.push_back(n);
+    } else {
+      s.shapes = lasa::single_pattern_names();
+    }
+    std::string missing;
+    for (const auto& n : s.shapes)
+      if (!std::count(folder.names.begin(), folder.names.end(), n))
+        missing += (missing.empty() ? "" : ", ") + n;
+    if (!missing.empty() || s.shapes.empty())
+      throw std::runtime_error(folder.dir + ": shape file(s) missing: " +
+                               (missing.empty() ? "(none selected)" : missing) + ". " + lasa::data_help());
+    s.splits = splits > 0 ? splits : (o.quick ? 1 : 35);
+    s.recipe = standard_recipe(o.quick);
+    DriverSpec spec;
+    spec.name = "lasa";
+    spec.title = "LASA handwriting data set: ANDP, SEDS and behaviour cloning";
+    spec.config = settings_json(s);
+    spec.config["quick"] = o.quick;
+    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(kMethods.size());
+    const uint64_t seed = o.seed;
+    const int verbose = o.verbose;
+    spec.run_job = [folder, s, seed, verbose](int job) { return run_job(folder, s, seed, job, verbose); };
+    spec.summarize = [s, folder](const std::vector<nlohmann::json>& records, Report& report) {
+      summarize(s, records, report);
+      report.add_note("Data: " + folder.dir +
+                      " (the user's copy; the LASA data set is not part of this project).");
+    };
+    return spec;
+  });
+}

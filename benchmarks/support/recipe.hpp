@@ -1,0 +1,102 @@
+#pragma once
+// The training recipe the 2-D experiment drivers share (LASA, stability sweep): one place that says how ANDP,
+// the behaviour-cloning baseline and SEDS are trained, so their tables compare the same fits.
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "andp/andp_model.hpp"
+#include "andp/bc_model.hpp"
+#include "andp/learner.hpp"
+#include "andp/seds.hpp"
+
+namespace andp::bench {
+
+inline const std::vector<std::string>& recipe_methods() {
+  static const std::vector<std::string> m = {"andp", "seds", "bc"};
+  return m;
+}
+
+struct Recipe {
+  LearnerConfig learner;  // defaults: N = 8 systems, hidden 32x32, ReLU, inverse-variance loss weighting
+  TrainerConfig trainer;  // Adam then L-BFGS, 10 % validation split, early stopping
+  SedsConfig seds;        // 6 components, MSE objective
+};
+
+// quick: CI-sized budgets (seconds per fit); full: the paper setting.
+inline Recipe standard_recipe(bool quick) {
+  Recipe r;
+  r.trainer.epochs = quick ? 20 : 150;
+  r.trainer.lbfgs_max_evals = quick ? 40 : 300;
+  r.trainer.patience = 30;
+  r.trainer.log_every = 0;
+  r.seds.components = 6;
+  r.seds.max_evals = quick ? 100 : 1000;
+  return r;
+}
+
+inline nlohmann::json to_json(const Recipe& r) {
+  return {{"learner", to_json(r.learner)},
+          {"trainer", to_json(r.trainer)},
+          {"seds",
+           {{"components", r.seds.components},
+            {"em_iterations", r.seds.em_iterations},
+            {"max_evals", r.seds.max_evals},
+            {"min_eigen_margin", r.seds.min_eigen_margin},
+            {"objective", r.seds.objective}}}};
+}
+
+struct Trained {
+  std::string method;
+  std::shared_ptr<AndpModel> andp;  // set for "andp"
+  std::shared_ptr<BcModel> bc;      // set for "bc"
+  std::shared_ptr<SedsModel> seds;  // set for "seds"
+  std::unique_ptr<VelocityField> policy;
+  double seconds = 0;  // wall clock of the fit
+  nlohmann::json fit;  // loss / stop reason / feasibility
+};
+
+// Trains `method` ("andp", "seds" or "bc") on x (2 x M states) / xdot (velocities) towards `attractor`; every
+// seed of the recipe is replaced by `seed`.
+inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
+                            const Recipe& recipe, uint64_t seed) {
+  LearnerConfig lc = recipe.learner;
+  TrainerConfig tc = recipe.trainer;
+  SedsConfig sc = recipe.seds;
+  lc.seed = tc.seed = sc.seed = seed;
+  Trained t;
+  t.method = method;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (method == "andp") {
+    auto learned = train_andp(x, xdot, attractor, lc, tc, nullptr);
+    t.andp = learned.model;
+    t.policy = std::make_unique<AndpStatePolicy>(t.andp);
+    t.fit = {{"train_loss", learned.result.train_loss},
+             {"validation_loss", learned.result.validation_loss},
+             {"stop", learned.result.stop_reason}};
+  } else if (method == "bc") {
+    auto learned = train_bc(x, xdot, attractor, lc, tc, nullptr);
+    t.bc = learned.model;
+    t.policy = std::make_unique<BcPolicy>(t.bc);
+    t.fit = {{"train_loss", learned.result.train_loss},
+             {"validation_loss", learned.result.validation_loss},
+             {"stop", learned.result.stop_reason}};
+  } else if (method == "seds") {
+    SedsResult r;
+    t.seds = std::make_shared<SedsModel>(SedsModel::fit(x, xdot, attractor, sc, &r));
+    t.policy = std::make_unique<SedsPolicy>(t.seds);
+    t.fit = {{"train_mse", r.final_mse},
+             {"feasible", r.feasible},
+             {"stop", r.stop_reason},
+             {"evaluations", r.evaluations}};
+  } else {
+    throw std::invalid_argument("unknown method '" + method + "' (expected andp, seds or bc)");
+  }
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return t;
+}
+
+}  // namespace andp::bench
