@@ -98,8 +98,31 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
   const Vec attractor = mean_final_point(train, 2);
   const TrainingData data = stack(train, 2);
 
-  const Trained fit = train_method(kMethods[method], data.x, data.xdot, attractor, s.recipe,
-                                   seed + static_cast<uint64_t>(split));
+  Trained fit;
+  try {
+    fit = train_method(kMethods[method], data.x, data.xdot, attractor, s.recipe,
+                       seed + static_cast<uint64_t>(split));
+  } catch (const std::exception& e) {
+    // A failed fit is a result (every metric +inf, the message kept), not a reason to lose the other jobs.
+    std::cerr << "[lasa] " << name << " split " << split << " " << kMethods[method]
+              << ": fit failed: " << e.what() << "\n";
+    const double inf = std::numeric_limits<double>::infinity();
+    return {{"shape", name},
+            {"split", split},
+            {"method", kMethods[method]},
+            {"train_samples", data.x.cols()},
+            {"train_seconds", inf},
+            {"seds_error", inf},
+            {"rmse", inf},
+            {"edot", inf},
+            {"dtwd", inf},
+            {"dtw_per_point", inf},
+            {"final_distance", inf},
+            {"converged", 0},
+            {"rollout_blew_up", false},
+            {"test_demos", static_cast<int>(test.demos.size())},
+            {"fit_error", e.what()}};
+  }
   VelocityField& policy = *fit.policy;
   const double train_seconds = fit.seconds;
 

@@ -44,7 +44,15 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
   const Vec attractor = mean_final_point(set, 2);
   estimate_velocities(set, 2, VelocityConfig{});
   const TrainingData data = stack(set, 2);
-  const Trained t = train_method(method, data.x, data.xdot, attractor, s.recipe, seed);
+  Trained t;
+  try {
+    t = train_method(method, data.x, data.xdot, attractor, s.recipe, seed);
+  } catch (const std::exception& e) {
+    // A fit that fails is a result of the sweep, not a reason to lose the other models.
+    std::cerr << "[stability_sweep] " << shape << " seed " << seed << " " << method
+              << ": fit failed: " << e.what() << "\n";
+    return {{"shape", shape}, {"seed", seed}, {"method", method}, {"fit_error", e.what()}};
+  }
   StabilityCheckConfig cfg = s.check;
   cfg.seed = seed;
   nlohmann::json rec = {
@@ -89,6 +97,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                   {"shape", "method", "seed", "converged", "monotone V", "diverged", "worst final dist",
                    "radius", "worst V increase", "certificate", "train [s]"});
   for (const auto& r : records) {
+    if (r.contains("fit_error")) continue;
     const auto& c = r.at("check");
     std::string cert = "-";
     if (r.contains("certificate")) cert = r.at("certificate").at("passed").get<bool>() ? "passed" : "FAILED";
@@ -99,15 +108,19 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                        as_double(c.at("worst_v_increase")), cert, r.at("train_seconds").get<double>()});
   }
   Table per_method("Per method (over shapes and seeds)",
-                   {"method", "models", "all starts converged", "min converged fraction",
+                   {"method", "models", "failed fits", "all starts converged", "min converged fraction",
                     "mean converged fraction", "min monotone fraction", "diverged rollouts",
                     "worst final dist / radius", "worst V increase", "certificates passed"});
   for (const auto& method : recipe_methods()) {
-    int models = 0, all_conv = 0, diverged = 0, certs = 0, cert_models = 0;
+    int models = 0, all_conv = 0, diverged = 0, certs = 0, cert_models = 0, failed = 0;
     double min_conv = 1, sum_conv = 0, min_mono = 1, worst_ratio = 0,
            worst_v = -std::numeric_limits<double>::infinity();
     for (const auto& r : records) {
       if (r.at("method") != method) continue;
+      if (r.contains("fit_error")) {
+        ++failed;
+        continue;
+      }
       const auto& c = r.at("check");
       ++models;
       const double conv = c.at("converged_fraction").get<double>();
@@ -124,14 +137,22 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         certs += r.at("certificate").at("passed").get<bool>();
       }
     }
-    if (!models) continue;
+    if (!models && !failed) continue;
+    if (!models) min_conv = min_mono = 0;
     per_method.add_row(
-        {method, static_cast<long long>(models), static_cast<long long>(all_conv), min_conv,
-         sum_conv / models, min_mono, static_cast<long long>(diverged), worst_ratio, worst_v,
+        {method, static_cast<long long>(models), static_cast<long long>(failed),
+         static_cast<long long>(all_conv), min_conv, models ? sum_conv / models : 0.0, min_mono,
+         static_cast<long long>(diverged), worst_ratio, worst_v,
          cert_models ? std::to_string(certs) + "/" + std::to_string(cert_models) : std::string("-")});
   }
   report.add_table(per_method);
   report.add_table(per_model);
+  for (const auto& r : records)
+    if (r.contains("fit_error"))
+      report.add_note("Fit failed: " + r.at("shape").get<std::string>() + ", " +
+                      r.at("method").get<std::string>() + ", seed " +
+                      std::to_string(r.at("seed").get<long long>()) + ": " +
+                      r.at("fit_error").get<std::string>());
   report.add_note(
       "Converged: |x_c - x*| < " + format_number(s.check.converge_fraction, 3) +
       " x the demos' extent at the end of the rollout. Monotone V: V = |x_c - x*|^2 never increased from one "
