@@ -11,6 +11,7 @@
 #include "andp/seds.hpp"
 #include "andp/synthetic_shapes.hpp"
 #include "support/driver.hpp"
+#include "support/recipe.hpp"
 
 using namespace andp;
 using andp::bench::Table;
@@ -59,15 +60,16 @@ int main(int argc, char** argv) {
   return bench::run_driver(argc, argv, app, options, [&](const bench::DriverOptions& o) {
     auto s = std::make_shared<Settings>();
     s->shapes = synthetic_shape_names();
+    // The same fits as the LASA and stability-sweep drivers (support/recipe.hpp).
+    const bench::Recipe recipe = bench::standard_recipe(o.quick);
+    s->learner = recipe.learner;
+    s->trainer = recipe.trainer;
+    s->seds = recipe.seds;
     if (o.quick) {
       s->shapes = {"angle", "sine"};
       s->seeds = 1;
       s->far_starts = 100;
-      s->trainer.epochs = 100;
-      s->trainer.lbfgs_max_evals = 150;
-      s->seds.max_evals = 300;
     }
-    s->trainer.log_every = 0;
     auto jobs = std::make_shared<std::vector<Job>>();
     for (const auto& shape : s->shapes)
       for (int seed = 0; seed < s->seeds; ++seed)

@@ -139,6 +139,11 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     }
     if (!models && !failed) continue;
     if (!models) min_conv = min_mono = 0;
+    // What CI guards (benchmarks/regression_thresholds.json).
+    report.add_metric(method + ".min_converged_fraction", min_conv);
+    report.add_metric(method + ".min_monotone_fraction", min_mono);
+    report.add_metric(method + ".failed_fits", failed);
+    if (cert_models) report.add_metric(method + ".certificates_passed_fraction", double(certs) / cert_models);
     per_method.add_row(
         {method, static_cast<long long>(models), static_cast<long long>(failed),
          static_cast<long long>(all_conv), min_conv, models ? sum_conv / models : 0.0, min_mono,
@@ -189,7 +194,8 @@ int main(int argc, char** argv) {
     s.recipe = standard_recipe(o.quick);
     s.check.starts = starts > 0 ? starts : (o.quick ? 200 : 2000);
     s.check.box_scale = 3.0;
-    // The same horizon and step for every method: 5x the nominal 4 s demo, Euler at 10 ms.
+    // The same horizon and step for every method: 5x the nominal 4 s demo, RK4 at 10 ms (it follows the
+    // continuous flow, so a V increase is the field's, not the integrator's).
     s.check.horizon = 20.0;
     s.check.dt = 0.01;
     s.check.max_steps = 2000;
@@ -208,7 +214,8 @@ int main(int argc, char** argv) {
                      {"horizon", s.check.horizon},
                      {"dt", s.check.dt},
                      {"max_steps", s.check.max_steps},
-                     {"converge_fraction", s.check.converge_fraction}}},
+                     {"converge_fraction", s.check.converge_fraction},
+                     {"integrator", s.check.integrator == Integrator::kRk4 ? "rk4" : "euler"}}},
                    {"quick", o.quick}};
     spec.num_jobs = static_cast<int>(s.shapes.size()) * s.seeds * static_cast<int>(recipe_methods().size());
     const uint64_t seed = o.seed;

@@ -63,6 +63,7 @@ for k in "${!jobs[@]}"; do
       ;;
     *) "$exe" $quick || status=$? ;;
   esac
+  if [ $status -eq 77 ]; then echo "   $name: skipped (see its message above)"; continue; fi
   echo "   $name: $([ $status -eq 0 ] && echo ok || echo "FAILED ($status)") in $(( $(date +%s) - t0 )) s"
   [ $status -eq 0 ] || failed+=("$name")
 done
