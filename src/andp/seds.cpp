@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -636,6 +637,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
     return SedsModel(attractor, std::move(comps));
   };
   res.initial_mse = mean_squared_error(to_model(p, nullptr), x, xdot);
+  const Vec p_initial = p;
 
   // ---- constrained SEDS optimisation (constraints hold by construction of the parameterisation)
   if (cfg.max_evals > 0) {
@@ -668,7 +670,23 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
     res.stop_reason = "no optimisation (max_evals = 0): EM initialisation projected onto the constraints";
   }
 
-  SedsModel model = to_model(p, &res.projected_components);
+  // On nearly collinear data (a straight line) the optimiser can drive a covariance to a degenerate one;
+  // the EM initialisation (already inside the constraints) is then the best valid model we have.
+  int projected = 0;
+  std::optional<SedsModel> fitted;
+  try {
+    fitted.emplace(to_model(p, &projected));
+    if (!std::isfinite(mean_squared_error(*fitted, x, xdot))) fitted.reset();
+  } catch (const std::invalid_argument&) {
+    fitted.reset();
+  }
+  if (!fitted) {
+    projected = 0;
+    fitted.emplace(to_model(p_initial, &projected));
+    res.stop_reason += "; optimised covariance degenerate: kept the EM initialisation";
+  }
+  res.projected_components = projected;
+  SedsModel model = std::move(*fitted);
   if (res.projected_components > 0)
     res.stop_reason += "; " + std::to_string(res.projected_components) +
                        " component(s) projected to feasibility (symmetric part shifted)";
