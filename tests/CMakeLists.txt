@@ -17,3 +17,13 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
   add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:andp_cli>)
 endif()
+
+# The pouring experiment end to end in its quick setting (12 spheres, 2 replicates, short training): every
+# ANDP rollout must converge and put at least 75 % of the spheres into the bowl (see tests/README or
+# results/pouring for the measured margin).
+if(ANDP_BUILD_SIM AND ANDP_BUILD_BENCHMARKS)
+  add_test(NAME pouring_quick
+           COMMAND driver_sim_pouring --quick --no-video --verbose 0 --out ${CMAKE_BINARY_DIR}/test_pouring
+                   --require-fraction 0.75 --require-converged)
+  set_tests_properties(pouring_quick PROPERTIES LABELS sim TIMEOUT 120)
+endif()

@@ -1,5 +1,6 @@
 #include "sim/scene.hpp"
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -148,6 +149,31 @@ Scene::Scene(const SceneConfig& config) : config_(config) {
     throw std::runtime_error("failed to load scene '" + config_.xml_path + "': " + e.what());
   }
   if (!m) throw std::runtime_error("failed to load scene '" + config_.xml_path + "': " + error);
+  model_.reset(m);
+  data_ = make_data();
+  mj_forward(model_.get(), data_.get());
+}
+
+Scene::Scene(const XmlText& xml) : config_{xml.label, false} {
+  install_mujoco_handlers();
+  if (xml.text.empty()) throw std::runtime_error("scene '" + xml.label + "': empty MJCF text");
+  // mjVFS holds 2000 file names inline (~2 MB): heap, not stack.
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "generated_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.text.size())) != 0)
+    throw std::runtime_error("scene '" + xml.label + "': cannot allocate the in-memory file");
+  std::memcpy(vfs->filedata[vfs->nfile - 1], xml.text.data(), xml.text.size());
+  char error[1024] = "";
+  mjModel* m = nullptr;
+  try {
+    m = mj_loadXML(name, vfs.get(), error, sizeof(error));
+  } catch (const std::exception& e) {
+    mj_deleteVFS(vfs.get());
+    throw std::runtime_error("failed to load scene generated from '" + xml.label + "': " + e.what());
+  }
+  mj_deleteVFS(vfs.get());
+  if (!m) throw std::runtime_error("failed to load scene generated from '" + xml.label + "': " + error);
   model_.reset(m);
   data_ = make_data();
   mj_forward(model_.get(), data_.get());

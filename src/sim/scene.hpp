@@ -34,11 +34,20 @@ struct SceneConfig {
 };
 std::string to_string(const SceneConfig& config);
 
+// A scene given as MJCF text rather than a file (a generated scene). It must be self-contained (no
+// <include>, no asset files): it is parsed from an in-memory virtual file system. `label` names it in
+// error messages (say, the template file it was generated from).
+struct XmlText {
+  std::string text;
+  std::string label;
+};
+
 // One loaded scene: the model and one mjData for it. Not copyable (owns C resources), movable.
 class Scene {
  public:
   explicit Scene(const std::string& xml_path);
   explicit Scene(const SceneConfig& config);
+  explicit Scene(const XmlText& xml);
 
   mjModel* model() { return model_.get(); }
   const mjModel* model() const { return model_.get(); }

@@ -1,0 +1,64 @@
+#pragma once
+// Orientation coordinates for 6-D pose policies (pouring), relative to a fixed attractor orientation R*.
+//
+// A pose (p, R) becomes x_c = [p; r] with r = phi(R*^T R), 3 numbers that are 0 exactly at R = R*, so the ANDP
+// guarantee (x_c -> x*_c = [p*; 0]) means R -> R*. Two charts phi:
+//   kRotationVector: r = log(R*^T R) (axis * angle, |r| < pi). Smooth everywhere except |r| = pi.
+//   kEulerXyz:       R*^T R = Rx(a) Ry(b) Rz(c), r = (a, b, c) (the paper's representation). Singular at
+//                    b = +-pi/2 (gimbal lock).
+// A policy outputs rdot; the controller needs the world-frame angular velocity w (Rdot = [w]x R):
+//   rotation vector: w = R* J_l(r) rdot, J_l the left Jacobian of SO(3) (d/dt exp(r) = [J_l(r) rdot]x exp(r));
+//                    equivalently w = R J_r(r) rdot with J_r(r) = J_l(-r) = J_l(r)^T.
+//   Euler XYZ:       w = R* E(r) rdot, E = [[1,0,sin b],[0,cos a,-sin a cos b],[0,sin a,cos a cos b]].
+// Units: radians, rad/s. All functions are allocation-free (fixed-size Eigen); the series below small angles
+// keep them accurate to double precision near r = 0.
+#include <string>
+
+#include <Eigen/Core>
+
+namespace andp {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+enum class OrientationChart { kRotationVector, kEulerXyz };
+std::string to_string(OrientationChart chart);                  // "rotation_vector", "euler_xyz"
+OrientationChart orientation_chart_from_string(const std::string& s);  // throws std::invalid_argument
+
+// [w]x, the cross-product matrix.
+Mat3 skew(const Vec3& w);
+// SO(3) exponential and logarithm. log returns |r| <= pi; near pi the axis is recovered from the symmetric
+// part. `R` must be a rotation (orthonormal, det 1) to about 1e-9.
+Mat3 so3_exp(const Vec3& r);
+Vec3 so3_log(const Mat3& R);
+// Left and right Jacobians of SO(3) and their inverses:
+//   J_l(r) = I + (1 - cos t)/t^2 [r]x + (t - sin t)/t^3 [r]x^2,  t = |r|;  J_r(r) = J_l(-r).
+// The inverses are singular at t = 2 pi (fine for |r| <= pi).
+Mat3 so3_left_jacobian(const Vec3& r);
+Mat3 so3_right_jacobian(const Vec3& r);
+Mat3 so3_left_jacobian_inverse(const Vec3& r);
+Mat3 so3_right_jacobian_inverse(const Vec3& r);
+
+// Euler XYZ (intrinsic, R = Rx(a) Ry(b) Rz(c)) and back; b in [-pi/2, pi/2], a, c in (-pi, pi].
+Mat3 euler_xyz_to_matrix(const Vec3& e);
+Vec3 matrix_to_euler_xyz(const Mat3& R);
+// E(e): world angular velocity of R(e) = E(e) edot.
+Mat3 euler_xyz_rate_matrix(const Vec3& e);
+
+// Chart coordinates of R relative to R_star, and back.
+Vec3 orientation_coordinates(const Mat3& R, const Mat3& R_star, OrientationChart chart);
+Mat3 orientation_from_coordinates(const Vec3& r, const Mat3& R_star, OrientationChart chart);
+// The matrix M(r) with w_world = M(r) rdot (R* J_l(r) or R* E(r)).
+Mat3 coordinate_rate_to_angular_velocity(const Vec3& r, const Mat3& R_star, OrientationChart chart);
+Vec3 angular_velocity_from_coordinate_rate(const Vec3& r, const Vec3& rdot, const Mat3& R_star,
+                                           OrientationChart chart);
+// The inverse map rdot = M(r)^-1 w (demo velocities, tests). Throws std::domain_error at the Euler
+// singularity (|cos b| < 1e-9).
+Vec3 coordinate_rate_from_angular_velocity(const Vec3& r, const Vec3& w_world, const Mat3& R_star,
+                                           OrientationChart chart);
+
+// Rotation closest to M in the Frobenius norm (polar factor, det +1): the chordal mean of rotations is
+// nearest_rotation(sum R_i).
+Mat3 nearest_rotation(const Mat3& M);
+
+}  // namespace andp

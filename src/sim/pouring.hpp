@@ -1,0 +1,151 @@
+#pragma once
+// The simulated pouring task: scene generation with N free spheres, particle placement in the cup, the
+// in-bowl count, a scripted "human-like" pouring expert, and a closed-loop episode runner for any 6-D policy.
+//
+// Frames and units: world frame, metres, radians, seconds. A pose is the TCP site's (p, R) (models/panda.xml);
+// the cup is rigid on the hand (models/pouring_scene.xml), so TCP pose and cup pose map one to one. A twist
+// is [v; w], world frame, about the TCP, as andp::sim::PandaSim::control_step takes it (kTwist mode).
+// Knows nothing of learning: policies come in as a callback.
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sim/panda_sim.hpp"
+#include "sim/scene.hpp"
+
+namespace andp::sim {
+
+struct PouringSceneConfig {
+  std::string template_path = std::string(ANDP_SOURCE_DIR) + "/models/pouring_scene.xml";
+  int num_particles = 30;          // 1..200 (20-50 measured stable and fast)
+  double particle_radius = 0.006;  // m
+  double particle_mass = 0.001;    // kg
+  double particle_friction = 0.6;
+  double particle_solref_timeconst = 0.004;  // s (>= 2 dt)
+  // Move each servo's kv (actuator bias damping, integrated explicitly by Euler) into the joint damping
+  // (integrated implicitly by Euler). Off: the template's integrator must then be `implicit`.
+  bool joint_damping_servos = true;
+};
+std::string to_string(const PouringSceneConfig& config);
+
+// The generated MJCF text (self-contained: panda.xml inlined, the cup inside the hand, N particle bodies).
+// Throws std::runtime_error naming the template (or panda.xml) file when it is missing, unreadable, or lacks
+// a marker the generator needs (include, cup:begin/cup:end, particles, the tcp site), or for bad parameters.
+std::string build_pouring_xml(const PouringSceneConfig& config);
+
+struct BowlGeometry {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // bowl body origin (bottom of its base), world
+  double half_x = 0, half_y = 0;                      // inner half-widths (m)
+  double rim_height = 0;                              // rim above origin (m)
+};
+
+// The scene with its particles. Owns the Scene (PandaSim works on it).
+class PouringScene {
+ public:
+  explicit PouringScene(const PouringSceneConfig& config = {});
+  PouringScene(const PouringScene&) = delete;
+  PouringScene& operator=(const PouringScene&) = delete;
+
+  Scene& scene() { return scene_; }
+  const Scene& scene() const { return scene_; }
+  const PouringSceneConfig& config() const { return config_; }
+  int num_particles() const { return static_cast<int>(particle_qpos_.size()); }
+  const BowlGeometry& bowl() const { return bowl_; }
+  int cup_body() const { return cup_body_; }
+
+  // Puts the particles on a grid inside the cup (cup frame layers, 1 mm gaps) at rest. Reads the cup pose
+  // from d's kinematics (must be current), then runs mj_forward so the kinematics match the new state.
+  // Throws if the cup cannot hold that many particles in its depth.
+  void place_particles_in_cup(mjData* d) const;
+  // Particles inside the bowl: within the inner walls (|dx| < half_x, |dy| < half_y) and between the
+  // bowl's base and its rim. Reads qpos (no kinematics needed).
+  int count_in_bowl(const mjData* d) const;
+  // Particles still in the cup (inside its walls and below its rim, cup frame). Needs current kinematics.
+  int count_in_cup(const mjData* d) const;
+  Eigen::Vector3d particle_position(const mjData* d, int k) const;
+
+ private:
+  PouringSceneConfig config_;
+  Scene scene_;
+  std::vector<int> particle_qpos_, particle_dof_;
+  BowlGeometry bowl_;
+  int cup_body_ = -1;
+  double cup_inner_half_ = 0.028, cup_depth_ = 0.07;
+};
+
+// The scripted expert: transport to a pre-pour pose above the bowl while still nearly upright, then tilt
+// about world x into the pour pose, with minimum-jerk timing, a path bump and a slow tremor (human-like).
+// Phases overlap (the tilt starts before the transport ends), as people blend motions.
+struct PouringExpertConfig {
+  Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.41);  // TCP at the end (m)
+  double pour_tilt = 2.1;          // rad about world x from the upright (hand-down) orientation; < 0: +y side
+  double pre_pour_tilt = 0.25;     // rad, reached at the end of the transport
+  Eigen::Vector3d pre_pour_offset = Eigen::Vector3d(0, -0.04, 0.06);  // pre-pour TCP = pour_position + this
+  double transport_time = 3.0;     // s
+  double pour_time = 2.5;          // s
+  double overlap = 0.4;            // s the pour starts before the transport ends
+  double hold_time = 1.5;          // s at the final pose (recorded, trimmed by the learner side)
+  Eigen::Vector3d path_bump = Eigen::Vector3d(0.0, 0.0, 0.04);  // m, sin(pi s) added along the transport
+  double tremor_amplitude = 0.0015;  // m, slow wobble of the hand (two sines)
+  double tremor_frequency = 0.7;     // Hz
+  double tremor_phase = 0;           // rad
+  double feedback_gain = 3.0;        // 1/s, on the expert's own tracking error
+};
+
+// A pose trajectory recorded at the control rate: sample k at t_k (s), TCP position and rotation.
+struct PoseTrajectory {
+  std::vector<double> time;
+  std::vector<Eigen::Vector3d> position;
+  std::vector<Eigen::Matrix3d> rotation;
+  int size() const { return static_cast<int>(time.size()); }
+};
+
+// The upright (hand straight down, cup axis up) orientation of the start pose kStartPose.
+Eigen::Matrix3d upright_orientation();
+// The expert's final orientation: Rx(pour_tilt) * upright_orientation().
+Eigen::Matrix3d pour_orientation(double pour_tilt);
+
+struct PouringEpisodeConfig {
+  JointArray start = kStartPose;
+  double settle_time = 0.3;   // s with zero twist after the particles are placed (they fall into the cup)
+  double duration = 10.0;     // s of policy control
+  double drain_time = 1.0;    // s with zero twist at the end before counting (spheres in flight land)
+  bool record = true;         // fill PouringEpisode::trajectory (at the control rate)
+};
+
+struct PouringEpisode {
+  PoseTrajectory trajectory;  // policy phase only, t = 0 at its start
+  int in_bowl = 0, in_cup = 0, particles = 0;
+  double fraction_in_bowl = 0;  // in_bowl / particles
+  Eigen::Vector3d final_position = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d final_rotation = Eigen::Matrix3d::Identity();
+  double min_singular_value = 1e9;  // smallest Jacobian singular value met (controller)
+  double wall_seconds = 0;
+  bool finite = true;               // false: the policy returned NaN/Inf (the command was replaced by 0)
+};
+
+// The command at control step k (t s since the policy phase began) from the current TCP pose.
+using PosePolicy = std::function<Vector6d(int step, double t, const Eigen::Vector3d& p, const Eigen::Matrix3d& R)>;
+// Called after each control step (e.g. to render a video frame); may be empty.
+using EpisodeObserver = std::function<void(int step, const mjModel* m, const mjData* d)>;
+
+// Resets `sim` to config.start, places the particles, settles, runs `policy` for duration at the control
+// rate, drains, counts. `sim` must be built on `scene.scene()` in TaskMode::kTwist.
+PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const PosePolicy& policy,
+                                   const PouringEpisodeConfig& config, const EpisodeObserver& observer = {});
+
+// The expert as a PosePolicy for an episode starting at (p0, R0): desired pose and its derivative at t,
+// tracked with feedback. Its nominal motion lasts transport + pour - overlap; then it holds.
+PosePolicy make_expert_policy(const PouringExpertConfig& config, const Eigen::Vector3d& p0,
+                              const Eigen::Matrix3d& R0);
+double expert_duration(const PouringExpertConfig& config);
+
+// Random variation of an expert config (durations x [0.8, 1.25], final pose +-1 cm / +-0.05 rad, bump,
+// overlap, tremor phase), drawn from `rng`.
+PouringExpertConfig vary_expert(const PouringExpertConfig& base, std::mt19937_64& rng);
+
+}  // namespace andp::sim
