@@ -31,7 +31,7 @@
 -->
 <mujoco model="pouring_scene">
   <include file="panda.xml"/>
-  <option timestep="0.002" integrator="Euler" solver="CG" iterations="30" tolerance="1e-6"/>
+  <option timestep="0.002" integrator="implicit" solver="CG" iterations="30" tolerance="1e-6"/>
   <size nconmax="400" njmax="1600"/>
 
   <visual>

@@ -66,7 +66,9 @@ void PandaSim::physics_substep(bool already_step1) {
     q_ref_[i] += qd_cmd_[i] * dt;
     d_->ctrl[idx_.actuator[i]] = q_ref_[i] + feedforward_[i] * qd_cmd_[i];
   }
-  if (config_.gravity_compensation) mju_copy(d_->qfrc_applied, d_->qfrc_bias, m_->nv);
+  // Only the arm's joints: other bodies of the scene (free objects, particles) must feel gravity.
+  if (config_.gravity_compensation)
+    for (int i = 0; i < kPandaDof; ++i) d_->qfrc_applied[idx_.dof[i]] = d_->qfrc_bias[idx_.dof[i]];
   if (perturbation_) perturbation_->apply(m_, d_, idx_.hand_body, d_->time);
   mj_step2(m_, d_);
 }

@@ -26,7 +26,7 @@ namespace andp::sim {
 
 struct PandaSimConfig {
   double control_dt = 0.01;          // s; must be a whole multiple of the model's timestep
-  bool gravity_compensation = true;  // qfrc_applied = qfrc_bias (gravity + Coriolis)
+  bool gravity_compensation = true;  // qfrc_applied = qfrc_bias (gravity + Coriolis) on the 7 arm dofs only
   TaskSpaceControllerConfig controller;
 };
 std::string to_string(const PandaSimConfig& config);

@@ -28,7 +28,7 @@ struct PouringSceneConfig {
   double particle_solref_timeconst = 0.004;  // s (>= 2 dt)
   // Move each servo's kv (actuator bias damping, integrated explicitly by Euler) into the joint damping
   // (integrated implicitly by Euler). Off: the template's integrator must then be `implicit`.
-  bool joint_damping_servos = true;
+  bool joint_damping_servos = false;
 };
 std::string to_string(const PouringSceneConfig& config);
 
@@ -81,9 +81,9 @@ class PouringScene {
 // about world x into the pour pose, with minimum-jerk timing, a path bump and a slow tremor (human-like).
 // Phases overlap (the tilt starts before the transport ends), as people blend motions.
 struct PouringExpertConfig {
-  Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.41);  // TCP at the end (m)
-  double pour_tilt = 2.1;          // rad about world x from the upright (hand-down) orientation; < 0: +y side
-  double pre_pour_tilt = 0.25;     // rad, reached at the end of the transport
+  Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.44);  // TCP at the end (m)
+  double pour_tilt = -2.1;         // rad about world x from the upright (hand-down) orientation; < 0: +y side
+  double pre_pour_tilt = -0.25;    // rad (same sign as pour_tilt), reached at the end of the transport
   Eigen::Vector3d pre_pour_offset = Eigen::Vector3d(0, -0.04, 0.06);  // pre-pour TCP = pour_position + this
   double transport_time = 3.0;     // s
   double pour_time = 2.5;          // s
