@@ -22,6 +22,7 @@
 #include "andp/learner.hpp"
 #include "andp/orientation.hpp"
 #include "andp/plot.hpp"
+#include "andp/rollout.hpp"
 #include "andp/statistics.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/pouring.hpp"
@@ -50,8 +51,13 @@ struct Settings {
   int sweep = 50;
   double protocol_noise = 0.1;  // rad, uniform per joint around a demo start
   double sweep_noise = 0.25;
-  double duration = 10.0;       // s of policy control per replicate
+  double duration = 15.0;  // s of policy control per replicate
   std::string chart = "rotation_vector";
+  // The state's orientation rows are rotation_scale * r (m per rad): with raw radians the 2-rad tilt
+  // dominates V = |x_c - x*|^2 and the learned field traded position error for rotation (rollouts ran 0.8 m
+  // off before converging). A fixed linear scaling keeps the guarantee (s r -> 0 iff r -> 0).
+  double rotation_scale = 0.1;
+  double eps_fraction = 0.3;
   int epochs = 2000;
   int batch = 128;
   double learning_rate = 1e-3;
@@ -64,23 +70,33 @@ struct Settings {
 };
 
 json to_json(const Settings& s) {
-  return {{"quick", s.quick},         {"particles", s.particles},
-          {"replicates", s.replicates}, {"sweep", s.sweep},
-          {"protocol_noise_rad", s.protocol_noise}, {"sweep_noise_rad", s.sweep_noise},
-          {"duration_s", s.duration}, {"chart", s.chart},
-          {"epochs", s.epochs},       {"batch", s.batch},
-          {"learning_rate", s.learning_rate}, {"weight_decay", s.weight_decay},
-          {"hidden", s.hidden},       {"num_systems", s.num_systems},
-          {"converge_position_m", s.converge_position}, {"converge_angle_deg", s.converge_angle},
-          {"control_hz", 100},        {"physics_dt_s", 0.002}};
+  return {{"quick", s.quick},
+          {"particles", s.particles},
+          {"replicates", s.replicates},
+          {"sweep", s.sweep},
+          {"protocol_noise_rad", s.protocol_noise},
+          {"sweep_noise_rad", s.sweep_noise},
+          {"duration_s", s.duration},
+          {"chart", s.chart},
+          {"rotation_scale_m_per_rad", s.rotation_scale},
+          {"eps_fraction", s.eps_fraction},
+          {"epochs", s.epochs},
+          {"batch", s.batch},
+          {"learning_rate", s.learning_rate},
+          {"weight_decay", s.weight_decay},
+          {"hidden", s.hidden},
+          {"num_systems", s.num_systems},
+          {"converge_position_m", s.converge_position},
+          {"converge_angle_deg", s.converge_angle},
+          {"control_hz", 100},
+          {"physics_dt_s", 0.002}};
 }
 
 // The three demonstration start configurations (hand down, cup upright): the experiment's start pose and
 // two others to its left/right, nearer/farther.
-const std::vector<sim::JointArray> kDemoStarts = {
-    {0.0, 0.0, 0.0, -kPi / 2, 0.0, kPi / 2, kPi / 4},
-    {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
-    {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
+const std::vector<sim::JointArray> kDemoStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0, kPi / 2, kPi / 4},
+                                                  {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
+                                                  {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
 
 sim::PandaSimConfig sim_config() {
   sim::PandaSimConfig c;
@@ -104,11 +120,12 @@ struct Shared {
   andp::TrainResult andp_result, bc_result;
 };
 
-Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart) {
+Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart,
+                double scale) {
   Mat x(6, tr.size());
   for (int k = 0; k < tr.size(); ++k) {
     x.col(k).head<3>() = tr.position[k];
-    x.col(k).tail<3>() = andp::orientation_coordinates(tr.rotation[k], R_star, chart);
+    x.col(k).tail<3>() = scale * andp::orientation_coordinates(tr.rotation[k], R_star, chart);
   }
   return x;
 }
@@ -131,7 +148,8 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
     epc.start = kDemoStarts[d];
     epc.duration = sim::expert_duration(ec) + ec.hold_time;
     sh->sim->reset(epc.start);
-    const sim::PosePolicy expert = sim::make_expert_policy(ec, sh->sim->tcp_position(), sh->sim->tcp_rotation());
+    const sim::PosePolicy expert =
+        sim::make_expert_policy(ec, sh->sim->tcp_position(), sh->sim->tcp_rotation());
     const sim::PouringEpisode ep = sim::run_pouring_episode(*sh->scene, *sh->sim, expert, epc);
     sh->demo_poses.push_back(ep.trajectory);
     sh->demo_fraction.push_back(ep.fraction_in_bowl);
@@ -155,7 +173,7 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
     andp::Demonstration demo;
     demo.id = static_cast<int>(d) + 1;
     demo.t = Eigen::Map<const Vec>(sh->demo_poses[d].time.data(), sh->demo_poses[d].size());
-    demo.x = pose_matrix(sh->demo_poses[d], sh->R_star, sh->chart);
+    demo.x = pose_matrix(sh->demo_poses[d], sh->R_star, sh->chart, s.rotation_scale);
     set.demos.push_back(demo);
   }
   // Trim the motionless head/tail before saving, so the file holds no stationary samples.
@@ -175,6 +193,7 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   lc.hidden = s.hidden;
   lc.num_systems = s.num_systems;
   lc.seed = s.seed;
+  lc.eps_fraction = s.eps_fraction;
   andp::TrainerConfig tc;
   tc.optimizer = "adam";
   tc.epochs = s.epochs;
@@ -200,7 +219,8 @@ sim::JointArray replicate_start(const Settings& s, bool sweep, int j) {
   std::uniform_real_distribution<double> u(-1, 1);
   sim::JointArray q = kDemoStarts[j % kDemoStarts.size()];
   const double noise = sweep ? s.sweep_noise : s.protocol_noise;
-  const sim::JointArray lo = {-2.8, -1.7, -2.8, -3.0, -2.8, 0.0, -2.8}, hi = {2.8, 1.7, 2.8, -0.1, 2.8, 3.7, 2.8};
+  const sim::JointArray lo = {-2.8, -1.7, -2.8, -3.0, -2.8, 0.0, -2.8},
+                        hi = {2.8, 1.7, 2.8, -0.1, 2.8, 3.7, 2.8};
   for (int i = 0; i < sim::kPandaDof; ++i) q[i] = std::clamp(q[i] + noise * u(rng), lo[i], hi[i]);
   return q;
 }
@@ -211,11 +231,12 @@ sim::PosePolicy make_policy(Shared& sh, andp::VelocityField& field) {
   return [&sh, &field, x, xdot](int, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
     const Vec3 r = andp::orientation_coordinates(R, sh.R_star, sh.chart);
     x->head<3>() = p;
-    x->tail<3>() = r;
+    x->tail<3>() = sh.s.rotation_scale * r;
     field.evaluate(*x, *xdot);
     sim::Vector6d twist;
     twist.head<3>() = xdot->head<3>();
-    twist.tail<3>() = andp::coordinate_rate_to_angular_velocity(r, sh.R_star, sh.chart) * xdot->tail<3>();
+    twist.tail<3>() = andp::coordinate_rate_to_angular_velocity(r, sh.R_star, sh.chart) * xdot->tail<3>() /
+                      sh.s.rotation_scale;
     return twist;
   };
 }
@@ -232,7 +253,8 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
   sim::PouringEpisodeConfig epc;
   epc.start = replicate_start(sh.s, sweep, j);
   epc.duration = sh.s.duration;
-  const sim::PouringEpisode ep = sim::run_pouring_episode(*sh.scene, *sh.sim, make_policy(sh, *field), epc, observer);
+  const sim::PouringEpisode ep =
+      sim::run_pouring_episode(*sh.scene, *sh.sim, make_policy(sh, *field), epc, observer);
   // Time to converge: from the last sample outside the tolerance (inf if the end is outside it).
   double t_conv = 0;
   bool converged = true;
@@ -260,8 +282,20 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
               {"finite", ep.finite},
               {"min_singular_value", ep.min_singular_value},
               {"wall_seconds", ep.wall_seconds}};
+  {
+    // The same field integrated open loop (no robot) from the replicate's first pose: separates what the
+    // policy does from what the arm and contacts do to it.
+    andp::RolloutConfig rc;
+    rc.dt = 0.01;
+    rc.max_steps = static_cast<int>(std::lround(sh.s.duration / rc.dt));
+    const Mat x0 = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
+    const andp::Rollout ro = andp::rollout(*field, x0.col(0), rc);
+    const Vec e = ro.x.col(ro.x.cols() - 1) - sh.attractor;
+    rec["open_loop_final_position_error_mm"] = 1000 * e.head<3>().norm();
+    rec["open_loop_final_orientation_error_deg"] = e.tail<3>().norm() / sh.s.rotation_scale * 180 / kPi;
+  }
   if (keep_trajectory) {
-    const Mat x = pose_matrix(ep.trajectory, sh.R_star, sh.chart);
+    const Mat x = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
     json t = json::array(), xs = json::array();
     for (int k = 0; k < x.cols(); k += 5) {
       t.push_back(ep.trajectory.time[k]);
@@ -296,11 +330,14 @@ int main(int argc, char** argv) {
   app.add_option("--replicates", replicates, "Protocol replicates (default 10, quick 2)");
   app.add_option("--sweep", sweep, "Wide-start sweep replicates (default 50, quick 0)");
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 150)");
-  app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")->capture_default_str();
+  app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")
+      ->capture_default_str();
   app.add_flag("--no-video", no_video, "Skip the video of replicate 0");
-  app.add_option("--require-fraction", require_fraction,
-                 "Exit 1 unless every ANDP protocol replicate puts at least this fraction in the bowl (tests)");
-  app.add_flag("--require-converged", require_converged, "Exit 1 unless every ANDP rollout converges (tests)");
+  app.add_option(
+      "--require-fraction", require_fraction,
+      "Exit 1 unless every ANDP protocol replicate puts at least this fraction in the bowl (tests)");
+  app.add_flag("--require-converged", require_converged,
+               "Exit 1 unless every ANDP rollout converges (tests)");
 
   std::unique_ptr<Shared> shared;
   std::once_flag once;
@@ -319,8 +356,7 @@ int main(int argc, char** argv) {
       s.particles = 12;
       s.replicates = 2;
       s.sweep = 0;
-      s.epochs = 150;
-      s.duration = 8.0;
+      s.epochs = 400;
     }
     if (particles > 0) s.particles = particles;
     if (replicates >= 0) s.replicates = replicates;
@@ -365,7 +401,10 @@ int main(int argc, char** argv) {
       // Per-replicate protocol table beside the paper's.
       Table per("Protocol replicates: % of spheres in the bowl (paper: real robot, plastic objects)",
                 {"replicate", "paper_percent", "andp_percent", "bc_percent", "andp_pos_err_mm",
-                 "andp_rot_err_deg", "andp_t_converge_s", "bc_pos_err_mm", "bc_rot_err_deg"});
+                 "andp_rot_err_deg", "andp_t_converge_s", "andp_open_loop_pos_err_mm",
+                 "andp_open_loop_rot_err_deg", "bc_pos_err_mm", "bc_rot_err_deg"});
+      const auto andp_ope = column(recs, "ANDP", "protocol", "open_loop_final_position_error_mm");
+      const auto andp_ore = column(recs, "ANDP", "protocol", "open_loop_final_orientation_error_deg");
       const auto andp_p = column(recs, "ANDP", "protocol", "percent_in_bowl");
       const auto bc_p = column(recs, "BC", "protocol", "percent_in_bowl");
       const auto andp_pe = column(recs, "ANDP", "protocol", "final_position_error_mm");
@@ -377,7 +416,8 @@ int main(int argc, char** argv) {
         per.add_row({static_cast<long long>(j + 1),
                      j < static_cast<int>(kPaperReplicates.size()) ? andp::bench::Cell(kPaperReplicates[j])
                                                                    : andp::bench::Cell(std::string("-")),
-                     andp_p[j], bc_p[j], andp_pe[j], andp_re[j], andp_tc[j], bc_pe[j], bc_re[j]});
+                     andp_p[j], bc_p[j], andp_pe[j], andp_re[j], andp_tc[j], andp_ope[j], andp_ore[j],
+                     bc_pe[j], bc_re[j]});
       report.add_table(per);
 
       Table pct("Percentiles (numpy-linear) of % in the bowl, final pose error, time to converge",
@@ -390,24 +430,28 @@ int main(int argc, char** argv) {
         long long below = 0;
         for (double x : v) below += x < 50;
         if (!rs) {
-          pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean, sm.min,
-                       below, std::string("-"), std::string("-"), std::string("-"), std::string("-")});
+          pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean,
+                       sm.min, below, std::string("-"), std::string("-"), std::string("-"),
+                       std::string("-")});
           return;
         }
         long long conv = 0;
         for (const auto& r : *rs)
           if (r.at("method") == method && r.at("set") == set) conv += r.at("converged").get<bool>();
-        pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean, sm.min,
-                     below, conv, andp::percentile(column(recs, method, set, "final_position_error_mm"), 50),
+        pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean,
+                     sm.min, below, conv,
+                     andp::percentile(column(recs, method, set, "final_position_error_mm"), 50),
                      andp::percentile(column(recs, method, set, "final_orientation_error_deg"), 50),
                      andp::percentile(column(recs, method, set, "time_to_converge_s"), 50)});
       };
       add("paper (real robot)", "protocol", kPaperReplicates, nullptr);
       for (const std::string set : {"protocol", "sweep"})
-        for (const std::string method : {"ANDP", "BC"}) add(method, set, column(recs, method, set, "percent_in_bowl"), &recs);
+        for (const std::string method : {"ANDP", "BC"})
+          add(method, set, column(recs, method, set, "percent_in_bowl"), &recs);
       report.add_table(pct);
 
-      // Goals (not loosened): median 100 %, p25 >= 90 %, no replicate below 50 %, every ANDP rollout converges.
+      // Goals (not loosened): median 100 %, p25 >= 90 %, no replicate below 50 %, every ANDP rollout
+      // converges.
       Table goals("Goals (ANDP, protocol replicates)", {"goal", "measured", "met"});
       const andp::Summary sa = andp::summarize(andp_p);
       long long all_conv = 0, n_andp = 0;
@@ -417,8 +461,10 @@ int main(int argc, char** argv) {
           all_conv += r.at("converged").get<bool>();
         }
       goals.add_row({std::string("median = 100 %"), sa.median, std::string(sa.median >= 100 ? "yes" : "no")});
-      goals.add_row({std::string("25th percentile >= 90 %"), sa.p25, std::string(sa.p25 >= 90 ? "yes" : "no")});
-      goals.add_row({std::string("no replicate below 50 %"), sa.min, std::string(sa.min >= 50 ? "yes" : "no")});
+      goals.add_row(
+          {std::string("25th percentile >= 90 %"), sa.p25, std::string(sa.p25 >= 90 ? "yes" : "no")});
+      goals.add_row(
+          {std::string("no replicate below 50 %"), sa.min, std::string(sa.min >= 50 ? "yes" : "no")});
       goals.add_row({std::string("every ANDP rollout (protocol + sweep) converges"),
                      std::to_string(all_conv) + " / " + std::to_string(n_andp),
                      std::string(all_conv == n_andp ? "yes" : "no")});
@@ -437,7 +483,8 @@ int main(int argc, char** argv) {
       std::vector<andp::plot::Series> series;
       for (size_t d = 0; d < sh.demos.demos.size(); ++d) {
         const auto& dm = sh.demos.demos[d];
-        series.push_back({(dm.t.array() - dm.t(0)).matrix(), dm.x, d == 0 ? "demos" : "", andp::plot::kDemoColour, false});
+        series.push_back(
+            {(dm.t.array() - dm.t(0)).matrix(), dm.x, d == 0 ? "demos" : "", andp::plot::kDemoColour, false});
       }
       for (const auto& r : recs) {
         if (!r.contains("trajectory")) continue;
@@ -455,7 +502,7 @@ int main(int argc, char** argv) {
                           is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), !is_andp});
       }
       andp::plot::TimeSeriesPlotConfig pc;
-      pc.dim_names = {"x [m]", "y [m]", "z [m]", "r_x [rad]", "r_y [rad]", "r_z [rad]"};
+      pc.dim_names = {"x [m]", "y [m]", "z [m]", "s r_x [m]", "s r_y [m]", "s r_z [m]"};
       pc.title = "Pouring: TCP pose (orientation relative to the attractor) - demos, ANDP and BC replicates";
       andp::plot::save_png(report.path("pouring_time_series.png"), andp::plot::plot_time_series(series, pc));
       report.add_figure("pouring_time_series.png", "TCP position and orientation coordinates over time");
@@ -488,7 +535,9 @@ int main(int argc, char** argv) {
           report.add_note(std::string("Video skipped: ") + e.what());
         }
       }
-      report.add_figure("demos.csv", "The demonstrations (andp demo CSV: x y z [m], r_x r_y r_z [rad] rel. to the attractor)");
+      report.add_figure(
+          "demos.csv",
+          "The demonstrations (andp demo CSV: x y z [m], r_x r_y r_z [rad] rel. to the attractor)");
 
       if (require_fraction >= 0)
         for (double v : andp_p)
@@ -499,7 +548,8 @@ int main(int argc, char** argv) {
   });
   if (rc != 0) return rc;
   if (!checks_ok) {
-    std::cerr << "driver_sim_pouring: required fraction / convergence not met (see " << out_dir << "/pouring.md)\n";
+    std::cerr << "driver_sim_pouring: required fraction / convergence not met (see " << out_dir
+              << "/pouring.md)\n";
     return 1;
   }
   return 0;

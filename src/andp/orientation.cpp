@@ -21,10 +21,10 @@ void left_jacobian_coefficients(double t, double& a, double& b) {
     b = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0;
   } else if (t < 1e-2) {
     // (t - sin t) / t^3 still cancels 4-5 digits at 1e-2: one more series term keeps 1e-16.
-    a = (1 - std::cos(t)) / t2;
+    a = 2 * std::pow(std::sin(t / 2), 2) / t2;  // = (1 - cos t) / t^2 without cancellation
     b = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0 - t2 * t2 * t2 / 362880.0;
   } else {
-    a = (1 - std::cos(t)) / t2;
+    a = 2 * std::pow(std::sin(t / 2), 2) / t2;
     b = (t - std::sin(t)) / (t2 * t);
   }
 }
@@ -45,7 +45,8 @@ std::string to_string(OrientationChart chart) {
 OrientationChart orientation_chart_from_string(const std::string& s) {
   if (s == "rotation_vector") return OrientationChart::kRotationVector;
   if (s == "euler_xyz") return OrientationChart::kEulerXyz;
-  throw std::invalid_argument("unknown orientation chart '" + s + "' (expected rotation_vector or euler_xyz)");
+  throw std::invalid_argument("unknown orientation chart '" + s +
+                              "' (expected rotation_vector or euler_xyz)");
 }
 
 Mat3 skew(const Vec3& w) {
@@ -64,7 +65,7 @@ Mat3 so3_exp(const Vec3& r) {
     c = 0.5 - t2 / 24.0 + t2 * t2 / 720.0;
   } else {
     s = std::sin(t) / t;
-    c = (1 - std::cos(t)) / (t * t);
+    c = 2 * std::pow(std::sin(t / 2), 2) / (t * t);
   }
   return Mat3::Identity() + s * K + c * K * K;
 }
@@ -138,7 +139,8 @@ Mat3 orientation_from_coordinates(const Vec3& r, const Mat3& R_star, Orientation
 }
 
 Mat3 coordinate_rate_to_angular_velocity(const Vec3& r, const Mat3& R_star, OrientationChart chart) {
-  return R_star * (chart == OrientationChart::kRotationVector ? so3_left_jacobian(r) : euler_xyz_rate_matrix(r));
+  return R_star *
+         (chart == OrientationChart::kRotationVector ? so3_left_jacobian(r) : euler_xyz_rate_matrix(r));
 }
 
 Vec3 angular_velocity_from_coordinate_rate(const Vec3& r, const Vec3& rdot, const Mat3& R_star,

@@ -1,13 +1,14 @@
 #pragma once
 // Orientation coordinates for 6-D pose policies (pouring), relative to a fixed attractor orientation R*.
 //
-// A pose (p, R) becomes x_c = [p; r] with r = phi(R*^T R), 3 numbers that are 0 exactly at R = R*, so the ANDP
-// guarantee (x_c -> x*_c = [p*; 0]) means R -> R*. Two charts phi:
+// A pose (p, R) becomes x_c = [p; r] with r = phi(R*^T R), 3 numbers that are 0 exactly at R = R*, so the
+// ANDP guarantee (x_c -> x*_c = [p*; 0]) means R -> R*. Two charts phi:
 //   kRotationVector: r = log(R*^T R) (axis * angle, |r| < pi). Smooth everywhere except |r| = pi.
 //   kEulerXyz:       R*^T R = Rx(a) Ry(b) Rz(c), r = (a, b, c) (the paper's representation). Singular at
 //                    b = +-pi/2 (gimbal lock).
 // A policy outputs rdot; the controller needs the world-frame angular velocity w (Rdot = [w]x R):
-//   rotation vector: w = R* J_l(r) rdot, J_l the left Jacobian of SO(3) (d/dt exp(r) = [J_l(r) rdot]x exp(r));
+//   rotation vector: w = R* J_l(r) rdot, J_l the left Jacobian of SO(3) (d/dt exp(r) = [J_l(r) rdot]x
+//   exp(r));
 //                    equivalently w = R J_r(r) rdot with J_r(r) = J_l(-r) = J_l(r)^T.
 //   Euler XYZ:       w = R* E(r) rdot, E = [[1,0,sin b],[0,cos a,-sin a cos b],[0,sin a,cos a cos b]].
 // Units: radians, rad/s. All functions are allocation-free (fixed-size Eigen); the series below small angles
@@ -22,7 +23,7 @@ using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
 enum class OrientationChart { kRotationVector, kEulerXyz };
-std::string to_string(OrientationChart chart);                  // "rotation_vector", "euler_xyz"
+std::string to_string(OrientationChart chart);                         // "rotation_vector", "euler_xyz"
 OrientationChart orientation_chart_from_string(const std::string& s);  // throws std::invalid_argument
 
 // [w]x, the cross-product matrix.

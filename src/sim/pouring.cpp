@@ -15,7 +15,8 @@ namespace {
 
 std::string read_file(const std::filesystem::path& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
+  if (!in)
+    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -25,11 +26,11 @@ std::string read_file(const std::filesystem::path& path, const std::string& what
 std::string mujoco_body(const std::string& text, const std::string& file) {
   const std::regex open_re("<mujoco\\b[^>]*>");
   std::smatch m;
-  if (!std::regex_search(text, m, open_re))
-    throw std::runtime_error("'" + file + "': no <mujoco> element");
+  if (!std::regex_search(text, m, open_re)) throw std::runtime_error("'" + file + "': no <mujoco> element");
   const size_t begin = m.position(0) + m.length(0);
   const size_t end = text.rfind("</mujoco>");
-  if (end == std::string::npos || end < begin) throw std::runtime_error("'" + file + "': no closing </mujoco>");
+  if (end == std::string::npos || end < begin)
+    throw std::runtime_error("'" + file + "': no closing </mujoco>");
   return text.substr(begin, end - begin);
 }
 
@@ -57,9 +58,9 @@ std::string to_string(const PouringSceneConfig& c) {
   std::ostringstream ss;
   ss << "PouringSceneConfig{template_path=" << c.template_path << ", num_particles=" << c.num_particles
      << ", particle_radius=" << c.particle_radius << ", particle_mass=" << c.particle_mass
-     << ", particle_friction=" << c.particle_friction << ", particle_solref_timeconst="
-     << c.particle_solref_timeconst << ", joint_damping_servos=" << (c.joint_damping_servos ? "true" : "false")
-     << "}";
+     << ", particle_friction=" << c.particle_friction
+     << ", particle_solref_timeconst=" << c.particle_solref_timeconst
+     << ", joint_damping_servos=" << (c.joint_damping_servos ? "true" : "false") << "}";
   return ss.str();
 }
 
@@ -81,25 +82,27 @@ std::string build_pouring_xml(const PouringSceneConfig& c) {
   const std::regex include_re("<include\\s+file\\s*=\\s*\"([^\"]+)\"\\s*/>");
   std::smatch inc;
   if (!std::regex_search(text.cbegin() + root, text.cend(), inc, include_re))
-    throw std::runtime_error("pouring scene template '" + tpl_path + "': no <include file=\"...\"/> of the Panda");
+    throw std::runtime_error("pouring scene template '" + tpl_path +
+                             "': no <include file=\"...\"/> of the Panda");
   const fs::path panda_path = fs::path(tpl_path).parent_path() / inc[1].str();
   const size_t inc_pos = root + inc.position(0), inc_len = inc.length(0);
-  std::string panda = mujoco_body(read_file(panda_path, "Panda model (included by '" + tpl_path + "')"),
-                                  panda_path.string());
+  std::string panda =
+      mujoco_body(read_file(panda_path, "Panda model (included by '" + tpl_path + "')"), panda_path.string());
   // The template's <option> governs (particle settings); MJCF would otherwise merge both.
   panda = std::regex_replace(panda, std::regex("<option\\b[^>]*/>"), "");
 
   const std::string cup_begin = "<!-- cup:begin", cup_end = "<!-- cup:end -->";
   const size_t cb = text.find(cup_begin, root), ce = text.find(cup_end, root);
   if (cb == std::string::npos || ce == std::string::npos || ce < cb)
-    throw std::runtime_error("pouring scene template '" + tpl_path + "': no '" + cup_begin + " ... " + cup_end +
-                             "' block");
+    throw std::runtime_error("pouring scene template '" + tpl_path + "': no '" + cup_begin + " ... " +
+                             cup_end + "' block");
   const size_t cb_end = text.find("-->", cb);
   const std::string cup = text.substr(cb_end + 3, ce - cb_end - 3);
   const std::regex tcp_re("<site\\s+name\\s*=\\s*\"tcp\"[^>]*/>");
   std::smatch tcp;
   if (!std::regex_search(panda, tcp, tcp_re))
-    throw std::runtime_error("Panda model '" + panda_path.string() + "': no <site name=\"tcp\" .../> in the hand");
+    throw std::runtime_error("Panda model '" + panda_path.string() +
+                             "': no <site name=\"tcp\" .../> in the hand");
   panda.insert(tcp.position(0) + tcp.length(0), "\n" + cup);
 
   std::ostringstream particles;
@@ -123,7 +126,8 @@ std::string build_pouring_xml(const PouringSceneConfig& c) {
                              "' marker after the cup block");
   text.replace(pm, marker.size(), particles.str());
   text.erase(cb, ce + cup_end.size() - cb);
-  if (inc_pos > cb) throw std::runtime_error("pouring scene template '" + tpl_path + "': include after the cup");
+  if (inc_pos > cb)
+    throw std::runtime_error("pouring scene template '" + tpl_path + "': include after the cup");
   text.replace(inc_pos, inc_len, panda);
   return text;
 }
@@ -226,7 +230,8 @@ Eigen::Matrix3d pour_orientation(double pour_tilt) { return rot_x(pour_tilt) * u
 
 double expert_duration(const PouringExpertConfig& c) { return c.transport_time + c.pour_time - c.overlap; }
 
-PosePolicy make_expert_policy(const PouringExpertConfig& c, const Eigen::Vector3d& p0, const Eigen::Matrix3d& R0) {
+PosePolicy make_expert_policy(const PouringExpertConfig& c, const Eigen::Vector3d& p0,
+                              const Eigen::Matrix3d& R0) {
   if (!(c.transport_time > 0) || !(c.pour_time > 0) || c.overlap < 0 || c.overlap > c.transport_time)
     throw std::invalid_argument("PouringExpertConfig: times must be > 0 and 0 <= overlap <= transport_time");
   const Eigen::Vector3d p_pre = c.pour_position + c.pre_pour_offset;

@@ -2,10 +2,10 @@
 // The simulated pouring task: scene generation with N free spheres, particle placement in the cup, the
 // in-bowl count, a scripted "human-like" pouring expert, and a closed-loop episode runner for any 6-D policy.
 //
-// Frames and units: world frame, metres, radians, seconds. A pose is the TCP site's (p, R) (models/panda.xml);
-// the cup is rigid on the hand (models/pouring_scene.xml), so TCP pose and cup pose map one to one. A twist
-// is [v; w], world frame, about the TCP, as andp::sim::PandaSim::control_step takes it (kTwist mode).
-// Knows nothing of learning: policies come in as a callback.
+// Frames and units: world frame, metres, radians, seconds. A pose is the TCP site's (p, R)
+// (models/panda.xml); the cup is rigid on the hand (models/pouring_scene.xml), so TCP pose and cup pose map
+// one to one. A twist is [v; w], world frame, about the TCP, as andp::sim::PandaSim::control_step takes it
+// (kTwist mode). Knows nothing of learning: policies come in as a callback.
 #include <functional>
 #include <random>
 #include <string>
@@ -39,8 +39,8 @@ std::string build_pouring_xml(const PouringSceneConfig& config);
 
 struct BowlGeometry {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // bowl body origin (bottom of its base), world
-  double half_x = 0, half_y = 0;                      // inner half-widths (m)
-  double rim_height = 0;                              // rim above origin (m)
+  double half_x = 0, half_y = 0;                     // inner half-widths (m)
+  double rim_height = 0;                             // rim above origin (m)
 };
 
 // The scene with its particles. Owns the Scene (PandaSim works on it).
@@ -82,18 +82,18 @@ class PouringScene {
 // Phases overlap (the tilt starts before the transport ends), as people blend motions.
 struct PouringExpertConfig {
   Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.44);  // TCP at the end (m)
-  double pour_tilt = -2.1;         // rad about world x from the upright (hand-down) orientation; < 0: +y side
-  double pre_pour_tilt = -0.25;    // rad (same sign as pour_tilt), reached at the end of the transport
+  double pour_tilt = -2.1;       // rad about world x from the upright (hand-down) orientation; < 0: +y side
+  double pre_pour_tilt = -0.25;  // rad (same sign as pour_tilt), reached at the end of the transport
   Eigen::Vector3d pre_pour_offset = Eigen::Vector3d(0, -0.04, 0.06);  // pre-pour TCP = pour_position + this
-  double transport_time = 3.0;     // s
-  double pour_time = 2.5;          // s
-  double overlap = 0.4;            // s the pour starts before the transport ends
-  double hold_time = 1.5;          // s at the final pose (recorded, trimmed by the learner side)
+  double transport_time = 3.0;                                        // s
+  double pour_time = 2.5;                                             // s
+  double overlap = 0.4;    // s the pour starts before the transport ends
+  double hold_time = 1.5;  // s at the final pose (recorded, trimmed by the learner side)
   Eigen::Vector3d path_bump = Eigen::Vector3d(0.0, 0.0, 0.04);  // m, sin(pi s) added along the transport
-  double tremor_amplitude = 0.0015;  // m, slow wobble of the hand (two sines)
-  double tremor_frequency = 0.7;     // Hz
-  double tremor_phase = 0;           // rad
-  double feedback_gain = 3.0;        // 1/s, on the expert's own tracking error
+  double tremor_amplitude = 0.0015;                             // m, slow wobble of the hand (two sines)
+  double tremor_frequency = 0.7;                                // Hz
+  double tremor_phase = 0;                                      // rad
+  double feedback_gain = 3.0;                                   // 1/s, on the expert's own tracking error
 };
 
 // A pose trajectory recorded at the control rate: sample k at t_k (s), TCP position and rotation.
@@ -111,10 +111,10 @@ Eigen::Matrix3d pour_orientation(double pour_tilt);
 
 struct PouringEpisodeConfig {
   JointArray start = kStartPose;
-  double settle_time = 0.3;   // s with zero twist after the particles are placed (they fall into the cup)
-  double duration = 10.0;     // s of policy control
-  double drain_time = 1.0;    // s with zero twist at the end before counting (spheres in flight land)
-  bool record = true;         // fill PouringEpisode::trajectory (at the control rate)
+  double settle_time = 0.3;  // s with zero twist after the particles are placed (they fall into the cup)
+  double duration = 10.0;    // s of policy control
+  double drain_time = 1.0;   // s with zero twist at the end before counting (spheres in flight land)
+  bool record = true;        // fill PouringEpisode::trajectory (at the control rate)
 };
 
 struct PouringEpisode {
@@ -125,11 +125,12 @@ struct PouringEpisode {
   Eigen::Matrix3d final_rotation = Eigen::Matrix3d::Identity();
   double min_singular_value = 1e9;  // smallest Jacobian singular value met (controller)
   double wall_seconds = 0;
-  bool finite = true;               // false: the policy returned NaN/Inf (the command was replaced by 0)
+  bool finite = true;  // false: the policy returned NaN/Inf (the command was replaced by 0)
 };
 
 // The command at control step k (t s since the policy phase began) from the current TCP pose.
-using PosePolicy = std::function<Vector6d(int step, double t, const Eigen::Vector3d& p, const Eigen::Matrix3d& R)>;
+using PosePolicy =
+    std::function<Vector6d(int step, double t, const Eigen::Vector3d& p, const Eigen::Matrix3d& R)>;
 // Called after each control step (e.g. to render a video frame); may be empty.
 using EpisodeObserver = std::function<void(int step, const mjModel* m, const mjData* d)>;
 

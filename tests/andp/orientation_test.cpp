@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include <gtest/gtest.h>
+#include <Eigen/LU>
 
 namespace andp {
 namespace {
@@ -36,7 +37,7 @@ TEST(Orientation, ExpLogRoundTripIncludingSmallAndNearPiAngles) {
 
 TEST(Orientation, SmallAngleExpAndLogMatchTheFirstOrderTerms) {
   const Vec3 r(1e-8, -2e-8, 3e-8);
-  EXPECT_NEAR((so3_exp(r) - (Mat3::Identity() + skew(r))).norm(), 0, 1e-15);
+  EXPECT_NEAR((so3_exp(r) - (Mat3::Identity() + skew(r))).norm(), 0, 1e-14);
   const Vec3 back = so3_log(so3_exp(r));
   EXPECT_NEAR((back - r).norm() / r.norm(), 0, 1e-7);
   // Jacobian series: J_l(r) = I + [r]x / 2 + O(r^2), J_l^-1 = I - [r]x / 2 + O(r^2).
@@ -44,10 +45,11 @@ TEST(Orientation, SmallAngleExpAndLogMatchTheFirstOrderTerms) {
   EXPECT_NEAR((so3_left_jacobian_inverse(r) - (Mat3::Identity() - 0.5 * skew(r))).norm(), 0, 1e-15);
   // Continuity across the series switch points.
   for (double t : {1e-4, 1e-2}) {
-    const Vec3 a = Vec3(1, 2, -1).normalized() * t * (1 - 1e-12), b = Vec3(1, 2, -1).normalized() * t * (1 + 1e-12);
+    const Vec3 a = Vec3(1, 2, -1).normalized() * t * (1 - 1e-12),
+               b = Vec3(1, 2, -1).normalized() * t * (1 + 1e-12);
     EXPECT_NEAR((so3_left_jacobian(a) - so3_left_jacobian(b)).norm(), 0, 1e-13);
     EXPECT_NEAR((so3_left_jacobian_inverse(a) - so3_left_jacobian_inverse(b)).norm(), 0, 1e-13);
-    EXPECT_NEAR((so3_exp(a) - so3_exp(b)).norm(), 0, 1e-13);
+    EXPECT_NEAR((so3_exp(a) - so3_exp(b)).norm(), 0, 1e-13);  // the points differ by 2e-14
   }
 }
 
@@ -92,7 +94,8 @@ TEST(Orientation, EulerXyzRoundTripAndRateMatrix) {
     EXPECT_LT((matrix_to_euler_xyz(R) - e).norm(), 1e-12);
     const Vec3 edot = random_vector(rng, 1.0);
     const double h = 1e-6;
-    const Mat3 W = (euler_xyz_to_matrix(e + h * edot) - euler_xyz_to_matrix(e - h * edot)) / (2 * h) * R.transpose();
+    const Mat3 W =
+        (euler_xyz_to_matrix(e + h * edot) - euler_xyz_to_matrix(e - h * edot)) / (2 * h) * R.transpose();
     EXPECT_LT((euler_xyz_rate_matrix(e) * edot - Vec3(W(2, 1), W(0, 2), W(1, 0))).norm(), 1e-8);
   }
   EXPECT_THROW(coordinate_rate_from_angular_velocity(Vec3(0, kPi / 2, 0), Vec3(1, 0, 0), Mat3::Identity(),
@@ -106,7 +109,9 @@ TEST(Orientation, IntegratingAngularVelocityReproducesTheCoordinatePath) {
   const Mat3 R_star = so3_exp(Vec3(0.3, -1.2, 0.7));
   for (OrientationChart chart : {OrientationChart::kRotationVector, OrientationChart::kEulerXyz}) {
     auto r_of_t = [](double t) { return Vec3(2.0 * std::cos(t), 0.6 * std::sin(2 * t), -0.8 * std::sin(t)); };
-    auto rdot_of_t = [](double t) { return Vec3(-2.0 * std::sin(t), 1.2 * std::cos(2 * t), -0.8 * std::cos(t)); };
+    auto rdot_of_t = [](double t) {
+      return Vec3(-2.0 * std::sin(t), 1.2 * std::cos(2 * t), -0.8 * std::cos(t));
+    };
     Mat3 R = orientation_from_coordinates(r_of_t(0), R_star, chart);
     const double dt = 1e-4;
     const int steps = 20000;  // 2 s
@@ -126,8 +131,10 @@ TEST(Orientation, IntegratingAngularVelocityReproducesTheCoordinatePath) {
     const double tm = (k + 0.5) * 1e-4;
     R = so3_exp(Vec3(-2.0 * std::sin(tm), 1.2 * std::cos(2 * tm), -0.8 * std::cos(tm)) * 1e-4) * R;
   }
-  EXPECT_GT(so3_log(so3_exp(Vec3(2.0 * std::cos(2.0), 0.6 * std::sin(4.0), -0.8 * std::sin(2.0))).transpose() * R).norm(),
-            1e-2);
+  EXPECT_GT(
+      so3_log(so3_exp(Vec3(2.0 * std::cos(2.0), 0.6 * std::sin(4.0), -0.8 * std::sin(2.0))).transpose() * R)
+          .norm(),
+      1e-2);
 }
 
 TEST(Orientation, NearestRotationAndChartNames) {

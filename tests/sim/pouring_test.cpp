@@ -32,14 +32,17 @@ TEST(PouringScene, GeneratesTheRequestedParticlesAndMovesServoDampingIntoJoints)
   const mjModel* m = ps.scene().model();
   EXPECT_EQ(ps.num_particles(), 7);
   EXPECT_EQ(m->nq, 7 + 7 * 7);  // arm hinges + one free joint per sphere
-  EXPECT_EQ(m->opt.integrator, mjINT_EULER);
+  EXPECT_EQ(m->opt.integrator, mjINT_IMPLICIT);
   EXPECT_EQ(m->opt.solver, mjSOL_CG);
   EXPECT_NEAR(m->opt.timestep, 0.002, 1e-12);
   // The cup is a child of the hand (rigid), not a free body.
   EXPECT_EQ(m->body_parentid[ps.cup_body()], ps.scene().body_id("hand"));
   const PandaIndices idx = PandaIndices::find(ps.scene());
-  EXPECT_EQ(m->actuator_biasprm[idx.actuator[0] * mjNBIAS + 2], 0.0);
-  EXPECT_NEAR(m->dof_damping[idx.dof[0]], 1 + 450, 1e-9);
+  EXPECT_EQ(m->actuator_biasprm[idx.actuator[0] * mjNBIAS + 2], -450.0);  // implicit: servo kv kept
+  c.joint_damping_servos = true;  // the Euler variant: kv moved into the joint damping
+  PouringScene moved(c);
+  EXPECT_EQ(moved.scene().model()->actuator_biasprm[idx.actuator[0] * mjNBIAS + 2], 0.0);
+  EXPECT_NEAR(moved.scene().model()->dof_damping[idx.dof[0]], 1 + 450, 1e-9);
   EXPECT_NEAR(ps.bowl().half_x, 0.075, 1e-12);
 }
 
@@ -104,7 +107,7 @@ TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
   }
   {
     std::string t = good;
-    t.replace(t.find("panda.xml"), 9, "missing_panda.xml");
+    t.replace(t.rfind("file=\"panda.xml\""), 16, "file=\"missing_panda.xml\"");
     c.template_path = dir.write("no_panda.xml", t);
     try {
       PouringScene ps(c);
@@ -115,7 +118,7 @@ TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
   }
   {
     std::string t = good;
-    t.replace(t.find("size=\"0.085 0.085 0.01\""), 23, "size=\"0.085 oops 0.01\"");
+    t.replace(t.find("</worldbody>"), 12, "</worldbodyx>");
     c.template_path = dir.write("bad_value.xml", t);
     try {
       PouringScene ps(c);
