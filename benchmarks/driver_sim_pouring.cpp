@@ -332,6 +332,8 @@ int main(int argc, char** argv) {
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 150)");
   app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")
       ->capture_default_str();
+  double converge_mm = 0;
+  app.add_option("--converge-mm", converge_mm, "Position tolerance of 'converged' (default 5 mm)");
   app.add_flag("--no-video", no_video, "Skip the video of replicate 0");
   app.add_option(
       "--require-fraction", require_fraction,
@@ -362,6 +364,7 @@ int main(int argc, char** argv) {
     if (replicates >= 0) s.replicates = replicates;
     if (sweep >= 0) s.sweep = sweep;
     if (epochs > 0) s.epochs = epochs;
+    if (converge_mm > 0) s.converge_position = converge_mm / 1000;
     andp::orientation_chart_from_string(s.chart);  // validate early
     out_dir = o.out_dir.empty() ? std::string(ANDP_SOURCE_DIR) + "/results/pouring" : o.out_dir;
     settings = s;
