@@ -54,6 +54,32 @@ void im2col(const double* in, int ch, int h, int w, int k, int oh, int ow, doubl
       }
 }
 
+// Direct valid convolution of C planes into out_ch planes (conv output layout: plane o at out + o * oh ow),
+// bias included. For one input channel this beats im2col + GEMM: the GEMM has only out_ch (5) columns, and
+// im2col copies every pixel k^2 times; here each tap is one fused multiply-add over a contiguous row.
+void conv_direct(const double* in, int ch, int h, int w, int k, int oh, int ow, const double* weights,
+                 const double* bias, int out_ch, double* out) {
+  const int kk = ch * k * k;
+  for (int o = 0; o < out_ch; ++o) {
+    double* plane = out + static_cast<std::ptrdiff_t>(o) * oh * ow;
+    std::fill(plane, plane + oh * ow, bias[o]);
+    const double* wo = weights + o * kk;
+    for (int c = 0; c < ch; ++c)
+      for (int r = 0; r < oh; ++r) {
+        double* dst = plane + r * ow;
+        for (int ky = 0; ky < k; ++ky) {
+          const double* src = in + (c * h + r + ky) * w;
+          const double* wr = wo + (c * k + ky) * k;
+          for (int kx = 0; kx < k; ++kx) {
+            const double wv = wr[kx];
+            const double* s = src + kx;
+            for (int col = 0; col < ow; ++col) dst[col] += wv * s[col];
+          }
+        }
+      }
+  }
+}
+
 // Backward of one conv output with gradient g: gw += g * patch, and din[patch] += g * w (when din is set).
 // K > 0 fixes the kernel width at compile time so that the short rows unroll; K = 0 is the generic case.
 template <int K>
@@ -264,6 +290,47 @@ std::unique_ptr<NetworkWorkspace> Cnn::make_workspace(int max_batch) const {
   return ws;
 }
 
+void Cnn::run_trunk(const double* params, const ConstMatRef& pixels, NetworkWorkspace& base_ws) const {
+  auto& ws = static_cast<CnnWorkspace&>(base_ws);
+  const int n = static_cast<int>(pixels.cols()), k = cfg_.kernel, k2 = k * k;
+  ws.batch = n;
+  ws.pixels.leftCols(n) = (pixels.array() - pixel_mean_) * (1.0 / pixel_std_);
+  if (!ws.pixels.leftCols(n).allFinite()) throw std::runtime_error("cnn: input pixels contain NaN or Inf");
+  for (int s = 0; s < n; ++s) {
+    const double* layer_in = ws.pixels.col(s).data();
+    for (size_t l = 0; l < layers_.size(); ++l) {
+      const auto& L = layers_[l];
+      const int p = L.conv_h * L.conv_w, kk = L.in_ch * k2;
+      MapMat conv(ws.conv.data(), p, L.out_ch);
+      if (L.in_ch == 1) {
+        conv_direct(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, params + L.weight_offset,
+                    params + L.bias_offset, L.out_ch, conv.data());
+      } else {
+        im2col(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, ws.cols.data());
+        ConstMapMat cols(ws.cols.data(), p, kk), w(params + L.weight_offset, kk, L.out_ch);
+        gemm_chunked(cols, w, conv);
+        conv.rowwise() += Eigen::Map<const Eigen::RowVectorXd>(params + L.bias_offset, L.out_ch);
+      }
+      pool_relu(conv.data(), L.out_ch, L.conv_h, L.conv_w, cfg_.pool, L.out_h, L.out_w,
+                ws.act[l].col(s).data(), ws.arg[l].col(s).data());
+      layer_in = ws.act[l].col(s).data();
+    }
+  }
+}
+
+void Cnn::features(const double* params, const ConstMatRef& pixels, NetworkWorkspace& base_ws,
+                   MatRef out) const {
+  auto& ws = static_cast<CnnWorkspace&>(base_ws);
+  const int n = static_cast<int>(pixels.cols());
+  if (pixels.rows() != cfg_.height * cfg_.width || n > ws.capacity || out.rows() != num_features_ ||
+      out.cols() != n)
+    throw std::invalid_argument("cnn: features dimensions do not match (pixels " +
+                                std::to_string(pixels.rows()) + "x" + std::to_string(n) + ", expected " +
+                                std::to_string(cfg_.height * cfg_.width) + " rows)");
+  run_trunk(params, pixels, ws);
+  out = ws.act.back().leftCols(n);
+}
+
 void Cnn::forward(const double* params, const ConstMatRef& in, NetworkWorkspace& base_ws, MatRef out) const {
   auto& ws = static_cast<CnnWorkspace&>(base_ws);
   const int n = static_cast<int>(in.cols());
@@ -271,26 +338,9 @@ void Cnn::forward(const double* params, const ConstMatRef& in, NetworkWorkspace&
     throw std::invalid_argument("cnn: forward dimensions do not match (input " + std::to_string(in.rows()) +
                                 "x" + std::to_string(n) + ", expected " + std::to_string(input_dim()) +
                                 " rows)");
-  const int hw = cfg_.height * cfg_.width, dc = cfg_.controlled_dim, k = cfg_.kernel, k2 = k * k;
-  ws.batch = n;
-  ws.pixels.leftCols(n) = (in.topRows(hw).array() - pixel_mean_) * (1.0 / pixel_std_);
-  if (!ws.pixels.leftCols(n).allFinite()) throw std::runtime_error("cnn: input pixels contain NaN or Inf");
+  const int hw = cfg_.height * cfg_.width, dc = cfg_.controlled_dim;
+  run_trunk(params, in.topRows(hw), ws);
   ws.head_in.block(num_features_, 0, dc, n) = in.bottomRows(dc);
-  for (int s = 0; s < n; ++s) {
-    const double* layer_in = ws.pixels.col(s).data();
-    for (size_t l = 0; l < layers_.size(); ++l) {
-      const auto& L = layers_[l];
-      const int p = L.conv_h * L.conv_w, kk = L.in_ch * k2;
-      im2col(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, ws.cols.data());
-      ConstMapMat cols(ws.cols.data(), p, kk), w(params + L.weight_offset, kk, L.out_ch);
-      MapMat conv(ws.conv.data(), p, L.out_ch);
-      gemm_chunked(cols, w, conv);
-      conv.rowwise() += Eigen::Map<const Eigen::RowVectorXd>(params + L.bias_offset, L.out_ch);
-      pool_relu(conv.data(), L.out_ch, L.conv_h, L.conv_w, cfg_.pool, L.out_h, L.out_w,
-                ws.act[l].col(s).data(), ws.arg[l].col(s).data());
-      layer_in = ws.act[l].col(s).data();
-    }
-  }
   ws.head_in.topLeftCorner(num_features_, n) = ws.act.back().leftCols(n);
   head_.forward(params + head_offset_, ws.head_in.leftCols(n), *ws.head, out);
 }

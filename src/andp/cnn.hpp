@@ -64,6 +64,12 @@ class Cnn final : public WeightNetwork {
                 MatRef* grad_in = nullptr) const override;
   nlohmann::json to_json() const override;
   std::unique_ptr<WeightNetwork> clone() const override { return std::make_unique<Cnn>(*this); }
+
+  // The convolutional trunk alone: pixels (H*W x n, raw units as in the network input) -> flattened
+  // features (num_features() x n), the head's first inputs. `ws` from make_workspace(); no allocation for
+  // n == 1. With head(): forward(in) == head().forward([features(pixels); x_c]) -- what lets an image
+  // policy run the trunk once per camera frame and only the head per control step.
+  void features(const double* params, const ConstMatRef& pixels, NetworkWorkspace& ws, MatRef out) const;
   // Throws std::runtime_error naming the field on missing, mistyped or inconsistent data.
   static Cnn from_json(const nlohmann::json& j);
 
@@ -86,6 +92,7 @@ class Cnn final : public WeightNetwork {
   const std::vector<ConvLayer>& layers() const { return layers_; }
 
  private:
+  void run_trunk(const double* params, const ConstMatRef& pixels, NetworkWorkspace& ws) const;
   CnnConfig cfg_;
   std::vector<ConvLayer> layers_;
   int num_features_ = 0;

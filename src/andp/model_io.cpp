@@ -18,8 +18,8 @@ Vec read_vector(const nlohmann::json& j, const std::string& field, int expected_
   const auto& a = j.at(field);
   if (!a.is_array()) throw std::runtime_error("field '" + field + "' must be an array of numbers");
   if (expected_size >= 0 && static_cast<int>(a.size()) != expected_size)
-    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) + " numbers, found " +
-                             std::to_string(a.size()));
+    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) +
+                             " numbers, found " + std::to_string(a.size()));
   Vec v(a.size());
   for (size_t k = 0; k < a.size(); ++k) {
     if (!a[k].is_number() || !std::isfinite(a[k].get<double>()))
@@ -37,14 +37,33 @@ int read_int(const nlohmann::json& j, const std::string& field) {
 
 }  // namespace
 
-int ModelFile::state_dim() const { return andp ? andp->config().state_dim : bc->state_dim(); }
-int ModelFile::controlled_dim() const { return andp ? andp->config().controlled_dim : bc->controlled_dim(); }
-Vec ModelFile::attractor() const { return andp ? andp->attractor() : bc->attractor(); }
+int ModelFile::state_dim() const {
+  return andp ? andp->config().state_dim : bc ? bc->state_dim() : cnn_bc->state_dim();
+}
+int ModelFile::controlled_dim() const {
+  return andp ? andp->config().controlled_dim : bc ? bc->controlled_dim() : cnn_bc->controlled_dim();
+}
+Vec ModelFile::attractor() const {
+  return andp ? andp->attractor() : bc ? bc->attractor() : cnn_bc->attractor();
+}
+
+bool ModelFile::needs_image() const { return cnn_bc || (andp && andp->network().kind() == "cnn"); }
 
 std::unique_ptr<VelocityField> ModelFile::make_policy() const {
+  if (needs_image())
+    throw std::runtime_error("model kind '" + kind +
+                             "' with a cnn network needs camera images: it cannot run "
+                             "as a state-only policy (use make_image_policy and set_image)");
   if (andp) return std::make_unique<AndpStatePolicy>(andp);
   if (bc) return std::make_unique<BcPolicy>(bc);
   throw std::runtime_error("model file holds no model");
+}
+
+std::unique_ptr<ImageVelocityField> ModelFile::make_image_policy() const {
+  if (!needs_image())
+    throw std::runtime_error("model kind '" + kind + "' has no image network: use make_policy");
+  if (andp) return std::make_unique<AndpImagePolicy>(andp);
+  return std::make_unique<CnnBcPolicy>(cnn_bc);
 }
 
 nlohmann::json model_to_json(const ModelFile& m) {
@@ -69,6 +88,12 @@ nlohmann::json model_to_json(const ModelFile& m) {
     j["network"] = b.network().to_json();
     j["num_params"] = b.num_params();
     j["params"] = to_vector(b.params());
+  } else if (m.kind == "cnn_bc") {
+    const auto& b = *m.cnn_bc;
+    j["cnn_bc"] = {{"output_scale", to_vector(b.output_scale())}, {"attractor", to_vector(b.attractor())}};
+    j["network"] = b.network().to_json();
+    j["num_params"] = b.num_params();
+    j["params"] = to_vector(b.params());
   } else {
     throw std::runtime_error("model kind '" + m.kind + "' cannot be saved");
   }
@@ -80,15 +105,17 @@ nlohmann::json model_to_json(const ModelFile& m) {
 ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
   try {
     if (!j.is_object() || j.value("format", "") != kModelFormat)
-      throw std::runtime_error("not an ANDP model file (field 'format' must be \"" + std::string(kModelFormat) + "\")");
+      throw std::runtime_error("not an ANDP model file (field 'format' must be \"" +
+                               std::string(kModelFormat) + "\")");
     const int version = read_int(j, "version");
     if (version != kModelFormatVersion)
-      throw std::runtime_error("unsupported version " + std::to_string(version) + " (this build reads version " +
-                               std::to_string(kModelFormatVersion) + ")");
+      throw std::runtime_error("unsupported version " + std::to_string(version) +
+                               " (this build reads version " + std::to_string(kModelFormatVersion) + ")");
     ModelFile m;
     m.kind = j.at("kind").get<std::string>();
     const int d = read_int(j, "state_dim"), dc = read_int(j, "controlled_dim");
-    if (d < 1 || dc < 1 || dc > d) throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
+    if (d < 1 || dc < 1 || dc > d)
+      throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
     if (j.contains("state_names")) m.state_names = j.at("state_names").get<std::vector<std::string>>();
     if (!m.state_names.empty() && static_cast<int>(m.state_names.size()) != d)
       throw std::runtime_error("field 'state_names' has " + std::to_string(m.state_names.size()) +
@@ -108,18 +135,33 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
       const Vec attractor = read_vector(a, "attractor", dc);
       m.andp = std::make_shared<AndpModel>(cfg, std::move(network), attractor);
       if (m.andp->num_params() != num_params)
-        throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) + " but the architecture has " +
-                                 std::to_string(m.andp->num_params()));
+        throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) +
+                                 " but the architecture has " + std::to_string(m.andp->num_params()));
       m.andp->set_params(params);
     } else if (m.kind == "bc") {
       const auto& b = j.at("bc");
       const auto* mlp = dynamic_cast<const Mlp*>(network.get());
       if (!mlp) throw std::runtime_error("a bc model needs an mlp network");
-      m.bc = std::make_shared<BcModel>(d, dc, *mlp, read_vector(b, "output_scale", dc), read_vector(b, "attractor", dc));
-      if (m.bc->num_params() != num_params) throw std::runtime_error("field 'num_params' does not match the network");
+      m.bc = std::make_shared<BcModel>(d, dc, *mlp, read_vector(b, "output_scale", dc),
+                                       read_vector(b, "attractor", dc));
+      if (m.bc->num_params() != num_params)
+        throw std::runtime_error("field 'num_params' does not match the network");
       m.bc->set_params(params);
+    } else if (m.kind == "cnn_bc") {
+      if (!j.contains("cnn_bc")) throw std::runtime_error("missing field 'cnn_bc'");
+      const auto& b = j.at("cnn_bc");
+      const auto* cnn = dynamic_cast<const Cnn*>(network.get());
+      if (!cnn) throw std::runtime_error("field 'network': a cnn_bc model needs a cnn network");
+      if (d != dc || cnn->config().controlled_dim != dc)
+        throw std::runtime_error(
+            "fields 'state_dim'/'controlled_dim' must both equal the cnn's controlled_dim");
+      m.cnn_bc = std::make_shared<CnnBcModel>(*cnn, read_vector(b, "output_scale", dc),
+                                              read_vector(b, "attractor", dc));
+      if (m.cnn_bc->num_params() != num_params)
+        throw std::runtime_error("field 'num_params' does not match the network");
+      m.cnn_bc->set_params(params);
     } else {
-      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp or bc)");
+      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp, bc or cnn_bc)");
     }
     if (j.contains("training")) m.training = j.at("training");
     if (j.contains("provenance")) m.provenance = j.at("provenance");

@@ -11,6 +11,7 @@
 
 #include "andp/andp_model.hpp"
 #include "andp/bc_model.hpp"
+#include "andp/image_policy.hpp"
 
 namespace andp {
 
@@ -18,18 +19,24 @@ inline constexpr const char* kModelFormat = "andp-model";
 inline constexpr int kModelFormatVersion = 1;
 
 struct ModelFile {
-  std::string kind;                     // "andp" or "bc"
-  std::shared_ptr<AndpModel> andp;      // set when kind == "andp"
-  std::shared_ptr<BcModel> bc;          // set when kind == "bc"
-  std::vector<std::string> state_names; // optional, from the demo file's header
-  nlohmann::json training;              // learner/trainer configs, data source, result summary
-  nlohmann::json provenance;            // git revision, machine, time
+  std::string kind;                      // "andp", "bc" or "cnn_bc"
+  std::shared_ptr<AndpModel> andp;       // set when kind == "andp" (state MLP or image CNN network)
+  std::shared_ptr<BcModel> bc;           // set when kind == "bc"
+  std::shared_ptr<CnnBcModel> cnn_bc;    // set when kind == "cnn_bc" (the image baseline)
+  std::vector<std::string> state_names;  // optional, from the demo file's header
+  nlohmann::json training;               // learner/trainer configs, data source, result summary
+  nlohmann::json provenance;             // git revision, machine, time
 
   int state_dim() const;
   int controlled_dim() const;
   Vec attractor() const;
-  // A fresh policy (own workspace) for the control loop. ANDP models need a state network (not a CNN).
+  // True for models whose network reads an image (an ANDP with a cnn network, or cnn_bc).
+  bool needs_image() const;
+  // A fresh policy (own workspace) for the control loop, for state models only: throws std::runtime_error
+  // for an image model (use make_image_policy).
   std::unique_ptr<VelocityField> make_policy() const;
+  // AndpImagePolicy or CnnBcPolicy; throws std::runtime_error for a state model.
+  std::unique_ptr<ImageVelocityField> make_image_policy() const;
 };
 
 void save_model(const std::string& path, const ModelFile& model);  // atomic

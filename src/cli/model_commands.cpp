@@ -243,6 +243,9 @@ int run_info(const ModelOptions& o) {
     const MatrixCertificate c = certify_matrices(a);
     std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu << " (positive definite: "
               << (c.positive_definite ? "yes" : "NO") << "), Euler step bound " << c.euler_step_bound << " s\n";
+  } else if (m.cnn_bc) {
+    std::cout << "  parameters: " << m.cnn_bc->num_params() << "\n  network: cnn "
+              << m.cnn_bc->network().to_json().dump() << "\n";
   } else {
     std::cout << "  parameters: " << m.bc->num_params() << "\n  network: "
               << m.bc->network().to_json().at("layers").dump() << "\n";
