@@ -1,0 +1,803 @@
+// The paper's image-conditioned multi-task experiments on the simulated Panda (MuJoCo), ANDP against the
+// plain-CNN baseline (same trunk, velocity regressed directly), in four sub-experiments:
+//   multitask  one model, each sign shown in turn, 15 s per run, from several start poses
+//   switch     line sign shown, replaced by the sine sign at t = 1 s
+//   push       pushes on the hand at t = 0 ([-50, -100, -80] N, 0.2 s) and t = 5 s ([0, 100, 100] N, 0.3 s),
+//              plus random pushes (direction uniform on the sphere, magnitude and time uniform in ranges)
+//   noise      Gaussian noise on the observed TCP position, std = 1 % and 3 % of the motion's extent (the
+//              largest side of the demos' bounding box, ~0.40 m: 4 mm and 12 mm per axis)
+// Models are trained once per seed on the multi-task data set (data/multitask, recorded by
+// make_multitask_dataset when missing) and cached in build/multitask_cache.
+//
+// Closed loop: control 100 Hz; the hand camera (64x64 grey, rendered as in the data set) is rendered at
+// camera_hz and fed to set_image(); the policy's DS part runs every control step on the (noisy) observed
+// position; the TCP follows the commanded velocity through the task-space controller.
+// Units: metres, seconds, newtons.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "andp/certificate.hpp"
+#include "andp/demonstrations.hpp"
+#include "andp/image_dataset.hpp"
+#include "andp/image_learner.hpp"
+#include "andp/metrics.hpp"
+#include "andp/model_io.hpp"
+#include "andp/plot.hpp"
+#include "andp/statistics.hpp"
+#include "sim/offscreen_renderer.hpp"
+#include "sim/panda_sim.hpp"
+#include "sim/perturbation.hpp"
+#include "sim/scene.hpp"
+#include "sim/sign_board.hpp"
+#include "sim/video_writer.hpp"
+#include "support/driver.hpp"
+#include "tools/multitask_dataset.hpp"
+
+namespace {
+
+using andp::Mat;
+using andp::Vec;
+using nlohmann::json;
+namespace sim = andp::sim;
+
+struct Config {
+  bool quick = false;
+  int seeds = 2;
+  int starts = 3;                        // start poses per sign: 0 = the paper's, k > 0 = joint jitter
+  double start_jitter = 0.05;            // rad, std per joint
+  int random_pushes = 2;                 // per sign, besides the paper's pair
+  double push_min = 50, push_max = 150;  // N
+  double push_duration = 0.2;            // s
+  double run_seconds = 15;
+  double camera_hz = 25;
+  double switch_time = 1.0;
+  std::vector<double> noise_percent = {1.0, 3.0};
+  double goal_radius = 0.005;  // m: converged / final-distance goal
+  double recover_radius =
+      0.01;               // m: a push is recovered once the TCP is back within this of the unpushed path
+  int image_size = 64;    // network input (the data set's 64x64 is area-downsampled in quick mode)
+  int sample_stride = 2;  // training samples: every k-th 100 Hz sample
+  andp::CnnConfig cnn;    // ANDP trunk + head
+  std::vector<int> bc_fc = {512, 256, 128, 64, 32};
+  int num_systems = 8;
+  andp::TrainerConfig trainer;
+  std::string data_dir;
+
+  json to_json() const {
+    return {{"quick", quick},
+            {"seeds", seeds},
+            {"starts", starts},
+            {"start_jitter_rad", start_jitter},
+            {"random_pushes", random_pushes},
+            {"push_range_N", {push_min, push_max}},
+            {"push_duration_s", push_duration},
+            {"run_seconds", run_seconds},
+            {"camera_hz", camera_hz},
+            {"switch_time_s", switch_time},
+            {"noise_percent", noise_percent},
+            {"goal_radius_m", goal_radius},
+            {"recover_radius_m", recover_radius},
+            {"image_size", image_size},
+            {"sample_stride", sample_stride},
+            {"cnn", andp::to_json(cnn)},
+            {"bc_fc", bc_fc},
+            {"num_systems", num_systems},
+            {"trainer", andp::to_json(trainer)}};
+  }
+};
+
+Config make_config(bool quick) {
+  Config c;
+  c.quick = quick;
+  c.trainer.optimizer = "adam";
+  c.trainer.batch_size = 64;
+  c.trainer.learning_rate = 1e-3;
+  c.trainer.weight_decay = 1e-2;
+  c.trainer.validation_fraction = 0.1;
+  c.trainer.patience = 0;
+  c.trainer.log_every = 10;
+  // Images are area-downsampled from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
+  // features). Measured: the paper-sized 64x64 network (1.04 M parameters) did not learn within a 150 s
+  // budget on this 2-core machine (99 Adam epochs, loss 2.17, worse than predicting zero), while this one
+  // trains a thousand epochs in seconds.
+  c.image_size = 16;
+  c.cnn = andp::CnnConfig{};
+  c.cnn.height = c.cnn.width = 16;
+  c.cnn.channels = {4, 8};
+  c.cnn.kernel = 3;
+  c.trainer.learning_rate = 3e-3;
+  c.trainer.weight_decay = 1e-4;
+  if (quick) {
+    c.seeds = 1;
+    c.starts = 1;
+    c.random_pushes = 1;
+    c.run_seconds = 12;
+    c.noise_percent = {3.0};
+    c.sample_stride = 4;
+    c.cnn.fc_hidden = {32, 32};
+    c.bc_fc = {32, 32};
+    c.num_systems = 4;
+    c.trainer.epochs = 400;
+    c.trainer.max_seconds = 12;
+  } else {
+    c.starts = 2;
+    c.cnn.fc_hidden = {128, 64};
+    c.bc_fc = {128, 64, 32};
+    c.trainer.epochs = 1500;
+    c.trainer.max_seconds = 90;
+  }
+  return c;
+}
+
+// ---- data ------------------------------------------------------------------------------------------
+
+// The network's pixels from an 8-bit grey camera image: / 255 (the data set's units), area-downsampled to
+// size x size when smaller. Training images go through the same function.
+void network_pixels(const cv::Mat& grey8, int size, cv::Mat& scratch_f, cv::Mat& scratch_small, Vec& out) {
+  grey8.convertTo(scratch_f, CV_64F, 1.0 / 255.0);
+  const cv::Mat* src = &scratch_f;
+  if (size != grey8.rows) {
+    cv::resize(scratch_f, scratch_small, cv::Size(size, size), 0, 0, cv::INTER_AREA);
+    src = &scratch_small;
+  }
+  out.resize(size * size);
+  for (int r = 0; r < size; ++r)
+    for (int c = 0; c < size; ++c) out[r * size + c] = src->at<double>(r, c);
+}
+
+struct Data {
+  std::vector<std::string> tasks;  // per demo
+  std::vector<Mat> demo_paths;     // 3 x T recorded positions per demo (untrimmed)
+  std::vector<Vec> demo_times;
+  Mat xc, xdot, pixels;  // training arrays (subsampled)
+  Vec attractor;
+  double extent = 0;  // largest side of the demos' bounding box (m)
+};
+
+Data load_data(const Config& cfg) {
+  if (!std::filesystem::exists(cfg.data_dir + "/dataset.json")) {
+    std::cerr << "[multitask] recording the data set into " << cfg.data_dir << "\n";
+    andp::tools::record_multitask_dataset(cfg.data_dir, andp::tools::MultitaskRecorderConfig{});
+  }
+  andp::MultitaskDataset ds = andp::load_multitask_dataset(cfg.data_dir);
+  Data d;
+  d.tasks = ds.task_names;
+  d.attractor = andp::mean_final_point(ds.demos, 3);  // the recorded ends, before trimming
+  Vec lo = Vec::Constant(3, 1e9), hi = Vec::Constant(3, -1e9);
+  for (const auto& demo : ds.demos.demos) {
+    d.demo_paths.push_back(demo.x);
+    d.demo_times.push_back(demo.t);
+    lo = lo.cwiseMin(demo.x.rowwise().minCoeff());
+    hi = hi.cwiseMax(demo.x.rowwise().maxCoeff());
+  }
+  d.extent = (hi - lo).maxCoeff();
+  andp::DemoSet set = ds.demos;
+  andp::estimate_velocities(set, 3, andp::VelocityConfig{});  // drops the motionless tails (and their images)
+  const andp::ImageMatrix im = andp::load_images(set);        // re-read after trimming: columns match stack()
+  const andp::TrainingData td = andp::stack(set, 3);
+  std::vector<int> keep;
+  for (int s = 0; s < td.x.cols(); s += cfg.sample_stride) keep.push_back(s);
+  const int n = static_cast<int>(keep.size()), px = cfg.image_size * cfg.image_size;
+  d.xc.resize(3, n);
+  d.xdot.resize(3, n);
+  d.pixels.resize(px, n);
+  cv::Mat f, small;
+  Vec col;
+  for (int k = 0; k < n; ++k) {
+    const int s = keep[k];
+    d.xc.col(k) = td.x.col(s).head(3);
+    d.xdot.col(k) = td.xdot.col(s);
+    // Back to 8 bits (the stored values are exactly v / 255) so training and run time share one path.
+    cv::Mat grey(im.height, im.width, CV_8UC1);
+    for (int r = 0; r < im.height; ++r)
+      for (int c = 0; c < im.width; ++c)
+        grey.at<unsigned char>(r, c) =
+            static_cast<unsigned char>(std::lround(im.pixels(r * im.width + c, s) * 255.0));
+    network_pixels(grey, cfg.image_size, f, small, col);
+    d.pixels.col(k) = col;
+  }
+  return d;
+}
+
+// ---- models (trained once per seed, cached) --------------------------------------------------------
+
+struct Models {
+  andp::ModelFile andp, bc;
+  json training;
+};
+
+std::string cache_path(const Config& cfg, const std::string& kind, int seed) {
+  const std::size_t h = std::hash<std::string>{}(cfg.to_json().dump());
+  std::ostringstream os;
+  os << ANDP_SOURCE_DIR << "/build/multitask_cache/" << kind << "_seed" << seed << "_" << std::hex << h
+     << ".json";
+  return os.str();
+}
+
+andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::string& kind, int seed) {
+  const std::string path = cache_path(cfg, kind, seed);
+  if (std::filesystem::exists(path)) return andp::load_model(path);
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  andp::ImageLearnerConfig lc;
+  lc.cnn = cfg.cnn;
+  lc.num_systems = cfg.num_systems;
+  lc.seed = static_cast<uint64_t>(seed);
+  andp::TrainerConfig tc = cfg.trainer;
+  tc.seed = static_cast<uint64_t>(seed);
+  andp::ModelFile file;
+  andp::TrainResult result;
+  if (kind == "andp") {
+    auto learned =
+        andp::train_image_andp(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
+    file.kind = "andp";
+    file.andp = learned.model;
+    result = learned.result;
+  } else {
+    lc.cnn.fc_hidden = cfg.bc_fc;
+    auto learned = andp::train_image_bc(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
+    file.kind = "cnn_bc";
+    file.cnn_bc = learned.model;
+    result = learned.result;
+  }
+  file.state_names = {"x", "y", "z"};
+  file.training = {{"learner", andp::to_json(lc)},
+                   {"trainer", andp::to_json(tc)},
+                   {"samples", data.xc.cols()},
+                   {"result",
+                    {{"train_loss", result.train_loss},
+                     {"validation_loss", result.validation_loss},
+                     {"epochs", result.epochs},
+                     {"seconds", result.seconds},
+                     {"stop_reason", result.stop_reason}}}};
+  andp::save_model(path, file);
+  return file;
+}
+
+// ---- the simulated world ---------------------------------------------------------------------------
+
+struct World {
+  sim::Scene scene;
+  sim::PandaSim sim;
+  sim::SignBoard board;
+  sim::OffscreenRenderer camera;
+  int cam;
+  std::unique_ptr<sim::OffscreenRenderer> video_cam;
+  explicit World(const std::string& xml)
+      : scene(xml),
+        sim(scene),
+        board(scene),
+        camera(scene.model(), 64, 64),
+        cam(scene.camera_id("hand_cam")) {}
+};
+
+// Sign index (sim::Sign) of a task name: the sign shown for a task is the one of the same name.
+int sign_index(const std::string& task) {
+  for (int k = 0; k < sim::kNumSigns; ++k)
+    if (task == sim::sign_name(static_cast<sim::Sign>(k))) return k;
+  throw std::runtime_error("multitask: no sign for task '" + task + "'");
+}
+
+struct RunSpec {
+  std::string experiment;
+  int sign = 0;        // demo index shown first
+  int switch_to = -1;  // demo index shown from switch_time on (-1: none)
+  int start = 0;
+  std::vector<sim::Push> pushes;
+  double noise_std = 0;  // m
+  std::string video;     // path, empty = none
+};
+
+struct RunResult {
+  Vec t;
+  Mat p;  // 3 x T true TCP positions
+  bool finite = true;
+};
+
+sim::JointArray start_pose(const Config& cfg, int seed, int start) {
+  sim::JointArray q = sim::kStartPose;
+  if (start == 0) return q;
+  std::mt19937_64 rng(1000003ULL * seed + start);
+  std::normal_distribution<double> n(0.0, cfg.start_jitter);
+  for (double& v : q) v += n(rng);
+  return q;
+}
+
+RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy, const RunSpec& spec,
+                   const std::vector<std::string>& tasks, int seed) {
+  sim::PerturbationConfig pc;
+  pc.pushes = spec.pushes;
+  pc.position_noise_std = spec.noise_std;
+  pc.seed = 7919ULL * seed + 31ULL * spec.start + spec.sign;
+  sim::Perturbation pert(pc);
+  w.board.set_sign(sign_index(tasks[spec.sign]));
+  w.sim.reset(start_pose(cfg, seed, spec.start));
+  w.sim.set_perturbation(&pert);
+  const double dt = w.sim.config().control_dt;
+  const int steps = static_cast<int>(std::lround(cfg.run_seconds / dt));
+  const int camera_every = std::max(1, static_cast<int>(std::lround(1.0 / (cfg.camera_hz * dt))));
+  std::unique_ptr<sim::VideoWriter> video;
+  cv::Mat frame, hand, hand_big;
+  if (!spec.video.empty()) {
+    if (!w.video_cam) {
+      w.video_cam = std::make_unique<sim::OffscreenRenderer>(w.scene.model(), 320, 240);
+      w.video_cam->set_free_camera(sim::FreeCamera{{0.6, 0.2, 0.45}, 1.6, 200.0, -20.0});
+    }
+    video = std::make_unique<sim::VideoWriter>(spec.video, 320, 240, sim::VideoWriterConfig{25.0, true});
+  }
+  RunResult r;
+  r.t.resize(steps);
+  r.p.resize(3, steps);
+  cv::Mat grey, f, small;
+  Vec pix, v(3);
+  for (int k = 0; k < steps; ++k) {
+    w.sim.observe();
+    const double t = w.sim.time();
+    if (spec.switch_to >= 0 && t >= cfg.switch_time - 1e-9 &&
+        w.board.sign() != sign_index(tasks[spec.switch_to]))
+      w.board.set_sign(sign_index(tasks[spec.switch_to]));
+    if (k % camera_every == 0) {
+      w.camera.render_grey(w.sim.data(), w.cam, grey);
+      network_pixels(grey, cfg.image_size, f, small, pix);
+      policy.set_image_pixels(pix);
+    }
+    const Eigen::Vector3d p = w.sim.tcp_position();
+    const Eigen::Vector3d obs = pert.observe_position(p);
+    r.t[k] = t;
+    r.p.col(k) = p;
+    policy.evaluate(Vec(obs), v);
+    if (!v.allFinite()) {
+      r.finite = false;
+      v.setZero();
+    }
+    if (video && k % 4 == 0) {
+      w.video_cam->render_rgb(w.sim.data(), -1, frame);
+      cv::cvtColor(grey, hand, cv::COLOR_GRAY2BGR);
+      cv::resize(hand, hand_big, cv::Size(96, 96), 0, 0, cv::INTER_NEAREST);
+      hand_big.copyTo(frame(cv::Rect(frame.cols - 100, 4, 96, 96)));
+      cv::putText(
+          frame, spec.experiment + "  sign: " + sim::sign_name(static_cast<sim::Sign>(w.board.sign())),
+          cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+      cv::putText(frame, "t = " + andp::bench::format_number(t, 3) + " s", cv::Point(6, 36),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+      video->write(frame);
+    }
+    w.sim.control_step_linear(v);
+  }
+  w.sim.set_perturbation(nullptr);
+  if (video) video->close();
+  return r;
+}
+
+// ---- metrics -----------------------------------------------------------------------------------------
+
+Mat every(const Mat& a, int k) {
+  Mat out(a.rows(), (a.cols() + k - 1) / k);
+  for (int j = 0; j < out.cols(); ++j) out.col(j) = a.col(j * k);
+  return out;
+}
+
+// Distance of each point of `p` to the polyline vertices of `path` (dense 100 Hz: vertex distance suffices).
+Vec distance_to_path(const Mat& p, const Mat& path) {
+  Vec d(p.cols());
+  for (int k = 0; k < p.cols(); ++k) d[k] = (path.colwise() - p.col(k)).colwise().norm().minCoeff();
+  return d;
+}
+
+json run_metrics(const Config& cfg, const Data& data, const RunResult& r, int shown) {
+  json m;
+  const double inf = std::numeric_limits<double>::infinity();
+  m["finite"] = r.finite;
+  m["final_distance"] = (r.p.col(r.p.cols() - 1) - data.attractor).norm();
+  m["time_to_converge"] = andp::metrics::time_to_converge(r.t, r.p, data.attractor, cfg.goal_radius);
+  std::vector<double> dtw;
+  for (const auto& demo : data.demo_paths)
+    dtw.push_back(andp::metrics::dtw_per_point(every(r.p, 2), every(demo, 2)));
+  m["dtw_per_point"] = dtw[shown];
+  m["dtw_all"] = dtw;
+  m["identified"] = std::min_element(dtw.begin(), dtw.end()) - dtw.begin() == shown;
+  if (!std::isfinite(m["time_to_converge"].get<double>())) m["time_to_converge"] = inf;
+  return m;
+}
+
+json push_metrics(const Config& cfg, const RunResult& pushed, const RunResult& nominal,
+                  const std::vector<sim::Push>& pushes) {
+  const Vec dev = distance_to_path(pushed.p, nominal.p);
+  json out = json::array();
+  for (size_t j = 0; j < pushes.size(); ++j) {
+    const double t0 = pushes[j].start, t1 = pushes[j].end;
+    const double t_next = j + 1 < pushes.size() ? pushes[j + 1].start : 1e9;
+    double peak = 0, recovered_at = -1;
+    for (int k = 0; k < dev.size(); ++k) {
+      const double t = pushed.t[k];
+      if (t < t0 || t >= t_next) continue;
+      peak = std::max(peak, dev[k]);
+      if (t >= t1 && recovered_at < 0 && dev[k] < cfg.recover_radius) recovered_at = t;
+      if (recovered_at >= 0 && dev[k] >= cfg.recover_radius) recovered_at = -1;  // must stay recovered
+    }
+    out.push_back({{"start", t0},
+                   {"force", {pushes[j].force.x(), pushes[j].force.y(), pushes[j].force.z()}},
+                   {"peak_deviation", peak},
+                   {"recovered", recovered_at >= 0},
+                   {"recovery_time", recovered_at >= 0 ? std::max(0.0, recovered_at - t1)
+                                                       : std::numeric_limits<double>::infinity()}});
+  }
+  return out;
+}
+
+json trajectory_json(const RunResult& r) {
+  const Mat p = every(r.p, 5);
+  std::vector<double> t, x, y, z;
+  for (int k = 0; k < p.cols(); ++k) {
+    t.push_back(r.t[k * 5]);
+    x.push_back(p(0, k));
+    y.push_back(p(1, k));
+    z.push_back(p(2, k));
+  }
+  return {{"t", t}, {"x", x}, {"y", y}, {"z", z}};
+}
+
+// ---- jobs --------------------------------------------------------------------------------------------
+
+struct Job {
+  int seed;
+  std::string model;       // "andp" or "cnn_bc"
+  std::string experiment;  // multitask, switch, push, noise
+  int sign = 0, start = 0;
+  double noise_percent = 0;
+};
+
+std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed) {
+  std::vector<Job> jobs;
+  for (int s = 0; s < cfg.seeds; ++s)
+    for (const std::string model : {"andp", "cnn_bc"}) {
+      const int seed = static_cast<int>(base_seed) + s;
+      for (int sign = 0; sign < 3; ++sign)
+        for (int st = 0; st < cfg.starts; ++st) jobs.push_back({seed, model, "multitask", sign, st});
+      for (int st = 0; st < cfg.starts; ++st) jobs.push_back({seed, model, "switch", 1, st});
+      for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "push", sign, 0});
+      for (double pct : cfg.noise_percent)
+        for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "noise", sign, 0, pct});
+    }
+  return jobs;
+}
+
+std::string job_name(const Job& j) {
+  std::ostringstream os;
+  os << j.experiment << " " << j.model << " seed " << j.seed << " sign " << j.sign << " start " << j.start;
+  if (j.noise_percent > 0) os << " noise " << j.noise_percent << "%";
+  return os.str();
+}
+
+// ---- summary -----------------------------------------------------------------------------------------
+
+std::string pct3(const std::vector<double>& v, double scale, int digits = 3) {
+  if (v.empty()) return "-";
+  const auto p = andp::bench::percentiles_of(v);
+  auto f = [&](double x) { return andp::bench::format_number(x * scale, digits); };
+  return f(p.p25) + " / " + f(p.median) + " / " + f(p.p75);
+}
+
+struct Collected {
+  std::vector<double> final_d, ttc, dtw;
+  int ident = 0, within = 0, n = 0;
+  void add(const json& m, double goal) {
+    final_d.push_back(m["final_distance"].get<double>());
+    const auto& t = m["time_to_converge"];
+    ttc.push_back(t.is_number() ? t.get<double>() : std::numeric_limits<double>::infinity());
+    dtw.push_back(m["dtw_per_point"].get<double>());
+    ident += m["identified"].get<bool>();
+    within += final_d.back() <= goal;
+    ++n;
+  }
+};
+
+andp::plot::Series series_of(const json& tr, const std::string& label, const cv::Scalar& colour,
+                             bool dashed) {
+  andp::plot::Series s;
+  const auto t = tr["t"].get<std::vector<double>>();
+  s.t = Eigen::Map<const Vec>(t.data(), t.size());
+  s.x.resize(3, t.size());
+  const char* names[] = {"x", "y", "z"};
+  for (int d = 0; d < 3; ++d) {
+    const auto v = tr[names[d]].get<std::vector<double>>();
+    s.x.row(d) = Eigen::Map<const Eigen::RowVectorXd>(v.data(), v.size());
+  }
+  s.label = label;
+  s.colour = colour;
+  s.dashed = dashed;
+  return s;
+}
+
+void summarize_multitask(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
+  using andp::bench::Table;
+  const double goal = cfg.goal_radius;
+  // Demos for the figures (positions only: cheap).
+  const andp::DemoSet demos = andp::load_demo_csv(cfg.data_dir + "/demos.csv");
+  const andp::MultitaskDataset info_only{};  // (tasks come from the records)
+  (void)info_only;
+  std::map<std::string, Mat> demo_of;
+  std::map<std::string, Vec> demo_t;
+  const std::vector<std::string> order = {"sine", "line", "curve"};
+  for (size_t i = 0; i < demos.demos.size() && i < order.size(); ++i) {
+    demo_of[order[i]] = demos.demos[i].x;
+    demo_t[order[i]] = demos.demos[i].t;
+  }
+
+  Table main("Closed-loop runs: percentiles (25th / median / 75th) over seeds, starts and signs",
+             {"experiment", "model", "runs", "final distance [mm]", "within 5 mm", "time to converge [s]",
+              "DTW/N to shown sign's demo [mm]", "task identified"});
+  Table push("Pushes: deviation from the unpushed run's path, recovery = back within 1 cm of it and staying",
+             {"push", "model", "pushes", "peak deviation [mm]", "recovery time [s]", "recovered",
+              "final within 5 mm"});
+  std::map<std::string, std::map<std::string, Collected>> by;  // experiment -> model -> runs
+  struct PushStats {
+    std::vector<double> peak, rec;
+    int recovered = 0, n = 0, within = 0, runs = 0;
+  };
+  std::map<std::string, std::map<std::string, PushStats>> pushes;
+  std::vector<double> switch_sine, switch_line;
+  bool andp_all_within = true, andp_all_ident = true, andp_all_recovered = true, switch_follows = true;
+  for (const auto& r : records) {
+    const std::string model = r["model"], exp = r["experiment"];
+    std::string key = exp;
+    if (exp == "noise")
+      key = "noise " + andp::bench::format_number(r["noise_percent"].get<double>(), 2) + " %";
+    if (exp == "push") key = "push: unpushed reference";
+    by[key][model].add(r["metrics"], goal);
+    if (model == "andp") {
+      andp_all_within &= r["metrics"]["final_distance"].get<double>() <= goal;
+      andp_all_ident &= r["metrics"]["identified"].get<bool>();
+    }
+    if (exp == "switch" && model == "andp") {
+      const auto all = r["metrics"]["dtw_all"].get<std::vector<double>>();
+      switch_follows &= r["metrics"]["identified"].get<bool>();
+      (void)all;
+    }
+    if (exp == "push")
+      for (const auto& run : r["pushed_runs"]) {
+        const std::string kind = run["kind"];
+        auto& m = run["metrics"];
+        if (model == "andp") andp_all_within &= m["final_distance"].get<double>() <= goal;
+        int idx = 0;
+        for (const auto& p : run["pushes"]) {
+          const std::string name =
+              kind == "paper" ? (idx == 0 ? "paper t = 0 s" : "paper t = 5 s") : "random";
+          auto& st = pushes[name][model];
+          st.peak.push_back(p["peak_deviation"].get<double>());
+          const auto& rt = p["recovery_time"];
+          st.rec.push_back(rt.is_number() ? rt.get<double>() : std::numeric_limits<double>::infinity());
+          st.recovered += p["recovered"].get<bool>();
+          ++st.n;
+          if (idx == 0) {
+            ++st.runs;
+            st.within += m["final_distance"].get<double>() <= goal;
+          }
+          if (model == "andp") andp_all_recovered &= p["recovered"].get<bool>();
+          ++idx;
+        }
+        by["push: pushed runs"][model].add(m, goal);
+      }
+  }
+  for (const auto& [exp, models] : by)
+    for (const auto& [model, c] : models)
+      main.add_row({exp, model, static_cast<long long>(c.n), pct3(c.final_d, 1000),
+                    std::to_string(c.within) + "/" + std::to_string(c.n), pct3(c.ttc, 1), pct3(c.dtw, 1000),
+                    andp::bench::format_number(100.0 * c.ident / std::max(1, c.n), 3) + " %"});
+  for (const auto& [name, models] : pushes)
+    for (const auto& [model, st] : models)
+      push.add_row({name, model, static_cast<long long>(st.n), pct3(st.peak, 1000), pct3(st.rec, 1),
+                    std::to_string(st.recovered) + "/" + std::to_string(st.n),
+                    std::to_string(st.within) + "/" + std::to_string(st.runs)});
+  report.add_table(main);
+  report.add_table(push);
+
+  std::ostringstream goals;
+  goals << "**Goals (ANDP)**: every run ends within 5 mm of the attractor: "
+        << (andp_all_within ? "met" : "NOT met")
+        << "; task identification 100 %: " << (andp_all_ident ? "met" : "NOT met")
+        << "; after the switch the motion follows the sine (closest demo by DTW is the sine's): "
+        << (switch_follows ? "met" : "NOT met")
+        << "; every push recovered: " << (andp_all_recovered ? "met" : "NOT met")
+        << ". The baseline's numbers are in the same tables (model `cnn_bc`).";
+  report.add_note(goals.str());
+  report.add_note(
+      "Definitions: final distance = |p(15 s) - x*| (true TCP position, x* = mean of the demos' recorded end "
+      "points); "
+      "time to converge = first time after which the TCP stays within 5 mm of x* (inf: never); DTW/N = "
+      "dynamic time "
+      "warping distance / warping-path length between the run and the shown sign's recorded demo (both at 50 "
+      "Hz); "
+      "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two (switch: "
+      "the sine's). "
+      "Starts: 0 = the paper's pose, others add N(0, " +
+      andp::bench::format_number(cfg.start_jitter, 2) +
+      " rad) to each joint. Noise: N(0, s^2) per axis on the observed position, s = percent x " +
+      "the largest side of the demos' bounding box. Pushes act on the hand body (world frame). Camera " +
+      andp::bench::format_number(cfg.camera_hz, 3) + " Hz, control 100 Hz.");
+
+  // Figures: first seed, start 0, ANDP vs CNN vs the demo.
+  const int first_seed = records.empty() ? 0 : records.front()["seed"].get<int>();
+  auto figure = [&](const std::string& exp, const std::string& sign, const std::string& demo_sign,
+                    const std::string& file, const std::string& caption, double noise = -1) {
+    std::vector<andp::plot::Series> ss;
+    if (demo_of.count(demo_sign)) {
+      andp::plot::Series s;
+      s.t = demo_t[demo_sign];
+      s.x = demo_of[demo_sign];
+      s.label = "demo (" + demo_sign + ")";
+      s.colour = andp::plot::kDemoColour;
+      s.dashed = true;
+      ss.push_back(s);
+    }
+    for (const auto& r : records) {
+      if (r["seed"].get<int>() != first_seed || r["experiment"] != exp || r["start"].get<int>() != 0 ||
+          r["sign"] != sign)
+        continue;
+      if (noise >= 0 && r.value("noise_percent", 0.0) != noise) continue;
+      const json* tr = exp == "push" ? &r["pushed_runs"][0]["trajectory"] : &r["trajectory"];
+      if (tr->is_null()) continue;
+      const bool is_andp = r["model"] == "andp";
+      ss.push_back(series_of(*tr, is_andp ? "ANDP" : "plain CNN",
+                             is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), false));
+    }
+    if (ss.size() < 2) return;
+    andp::plot::TimeSeriesPlotConfig pc;
+    pc.width = 900;
+    pc.height = 600;
+    pc.dim_names = {"x [m]", "y [m]", "z [m]"};
+    pc.title = caption;
+    andp::plot::save_png(report.path(file), andp::plot::plot_time_series(ss, pc));
+    report.add_figure(file, caption);
+  };
+  for (const std::string s : {"sine", "line", "curve"})
+    figure("multitask", s, s, "multitask_" + s + ".png", "Multi-task: " + s + " sign shown");
+  figure("switch", "line->sine", "sine", "switch.png", "Image switch: line sign, sine sign from t = 1 s");
+  figure("push", "curve", "curve", "push.png", "Pushes at t = 0 and 5 s (curve sign)");
+  figure("noise", "curve", "curve", "noise.png",
+         "Position noise " + andp::bench::format_number(cfg.noise_percent.back(), 2) + " % (curve sign)",
+         cfg.noise_percent.back());
+  for (const auto& r : records)
+    if (r.contains("video"))
+      report.add_note("Video (" + r["experiment"].get<std::string>() + ", ANDP): [" +
+                      r["video"].get<std::string>() + "](" + r["video"].get<std::string>() + ")");
+  // Training summary of the cached models.
+  Table train("Training (cached per seed in build/multitask_cache)",
+              {"model", "seed", "samples", "epochs", "seconds", "train loss", "validation loss"});
+  std::set<std::string> seen;
+  for (const auto& r : records) {
+    const std::string key = r["model"].get<std::string>() + std::to_string(r["seed"].get<int>());
+    if (seen.count(key) || !r.contains("training")) continue;
+    seen.insert(key);
+    const auto& t = r["training"];
+    train.add_row({r["model"].get<std::string>(), static_cast<long long>(r["seed"].get<int>()),
+                   static_cast<long long>(t["samples"].get<int>()),
+                   static_cast<long long>(t["result"]["epochs"].get<int>()),
+                   t["result"]["seconds"].get<double>(), t["result"]["train_loss"].get<double>(),
+                   t["result"]["validation_loss"].get<double>()});
+  }
+  report.add_table(train);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  setenv("EGL_PLATFORM", "surfaceless", 0);
+  setenv("LP_NUM_THREADS", "1", 0);
+  CLI::App app{
+      "Image-conditioned ANDP vs plain CNN on the simulated Panda: multi-task, switch, pushes, noise"};
+  andp::bench::DriverOptions options;
+  std::string data_dir = std::string(ANDP_SOURCE_DIR) + "/data/multitask";
+  app.add_option("--data", data_dir, "Multi-task data set folder (recorded there when missing)");
+  // State shared by the jobs of one process: data, models per seed, the simulated world.
+  auto cfg = std::make_shared<Config>();
+  auto data = std::make_shared<std::unique_ptr<Data>>();
+  auto models = std::make_shared<std::map<std::string, andp::ModelFile>>();
+  auto world = std::make_shared<std::unique_ptr<World>>();
+  auto jobs = std::make_shared<std::vector<Job>>();
+  return andp::bench::run_driver(argc, argv, app, options, [&](const andp::bench::DriverOptions& o) {
+    *cfg = make_config(o.quick);
+    cfg->data_dir = data_dir;
+    *jobs = make_jobs(*cfg, o.seed);
+    andp::bench::DriverSpec spec;
+    spec.name = "multitask";
+    spec.title = "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";
+    spec.config = cfg->to_json();
+    spec.num_jobs = static_cast<int>(jobs->size());
+    spec.run_job = [=, &options](int k) -> json {
+      const Job job = jobs->at(k);
+      if (!*data) *data = std::make_unique<Data>(load_data(*cfg));
+      const Data& d = **data;
+      const std::string key = job.model + std::to_string(job.seed);
+      if (!models->count(key)) models->emplace(key, train_or_load(*cfg, d, job.model, job.seed));
+      const andp::ModelFile& mf = models->at(key);
+      if (!*world)
+        *world = std::make_unique<World>(std::string(ANDP_SOURCE_DIR) + "/models/multitask_scene.xml");
+      World& w = **world;
+      auto policy = mf.make_image_policy();
+      const bool video = !cfg->quick && job.model == "andp" && job.seed == static_cast<int>(options.seed) &&
+                         job.start == 0 && job.sign == (job.experiment == "switch" ? 1 : 2) &&
+                         (job.experiment != "noise" || job.noise_percent == cfg->noise_percent.back());
+      RunSpec spec_run;
+      spec_run.experiment = job.experiment;
+      spec_run.sign = job.sign;
+      spec_run.start = job.start;
+      if (video) spec_run.video = options.out_dir + "/" + job.experiment + ".mp4";
+      json rec = {{"seed", job.seed},
+                  {"model", job.model},
+                  {"experiment", job.experiment},
+                  {"sign", d.tasks[job.sign]},
+                  {"start", job.start}};
+      if (job.experiment == "multitask" || job.experiment == "noise") {
+        if (job.experiment == "noise") {
+          spec_run.noise_std = job.noise_percent / 100.0 * d.extent;
+          rec["noise_percent"] = job.noise_percent;
+          rec["noise_std"] = spec_run.noise_std;
+        }
+        const RunResult r = simulate(w, *cfg, *policy, spec_run, d.tasks, job.seed);
+        rec["metrics"] = run_metrics(*cfg, d, r, job.sign);
+        if (job.start == 0) rec["trajectory"] = trajectory_json(r);
+      } else if (job.experiment == "switch") {
+        const int sine =
+            static_cast<int>(std::find(d.tasks.begin(), d.tasks.end(), "sine") - d.tasks.begin());
+        const int line =
+            static_cast<int>(std::find(d.tasks.begin(), d.tasks.end(), "line") - d.tasks.begin());
+        spec_run.sign = line;
+        spec_run.switch_to = sine;
+        const RunResult r = simulate(w, *cfg, *policy, spec_run, d.tasks, job.seed);
+        rec["sign"] = "line->sine";
+        rec["metrics"] = run_metrics(*cfg, d, r, sine);
+        if (job.start == 0) rec["trajectory"] = trajectory_json(r);
+      } else {  // push: the unpushed run is the reference path
+        RunSpec nominal = spec_run;
+        nominal.video.clear();
+        const RunResult r0 = simulate(w, *cfg, *policy, nominal, d.tasks, job.seed);
+        std::vector<std::vector<sim::Push>> sets;
+        sets.push_back({sim::Push{0.0, 0.2, Eigen::Vector3d(-50, -100, -80)},
+                        sim::Push{5.0, 5.3, Eigen::Vector3d(0, 100, 100)}});
+        std::mt19937_64 rng(99991ULL * job.seed + job.sign);
+        std::normal_distribution<double> nd(0.0, 1.0);
+        std::uniform_real_distribution<double> mag(cfg->push_min, cfg->push_max), when(0.5, 6.0);
+        for (int q = 0; q < cfg->random_pushes; ++q) {
+          Eigen::Vector3d dir(nd(rng), nd(rng), nd(rng));
+          dir.normalize();
+          const double t0 = when(rng);
+          sets.push_back({sim::Push{t0, t0 + cfg->push_duration, mag(rng) * dir}});
+        }
+        json runs = json::array();
+        for (size_t q = 0; q < sets.size(); ++q) {
+          RunSpec ps = spec_run;
+          ps.pushes = sets[q];
+          if (q > 0) ps.video.clear();
+          const RunResult r = simulate(w, *cfg, *policy, ps, d.tasks, job.seed);
+          json one = {{"kind", q == 0 ? "paper" : "random"},
+                      {"metrics", run_metrics(*cfg, d, r, job.sign)},
+                      {"pushes", push_metrics(*cfg, r, r0, ps.pushes)}};
+          if (q == 0) one["trajectory"] = trajectory_json(r);
+          runs.push_back(one);
+        }
+        rec["metrics"] = run_metrics(*cfg, d, r0, job.sign);
+        rec["pushed_runs"] = runs;
+      }
+      rec["training"] = mf.training;
+      if (video) rec["video"] = std::filesystem::path(spec_run.video).filename().string();
+      if (options.verbose)
+        std::cerr << "[multitask] " << job_name(job) << ": final " << rec["metrics"]["final_distance"]
+                  << " m, identified " << rec["metrics"]["identified"] << "\n";
+      return rec;
+    };
+    spec.summarize = [=](const std::vector<json>& records, andp::bench::Report& report) {
+      summarize_multitask(*cfg, records, report);
+    };
+    return spec;
+  });
+}
