@@ -38,29 +38,46 @@ int read_int(const nlohmann::json& j, const std::string& field) {
 }  // namespace
 
 int ModelFile::state_dim() const {
+int ModelFile::state_dim() const {
   if (andp) return andp->config().state_dim;
   if (bc) return bc->state_dim();
   if (seds) return seds->dim();
+  if (cnn_bc) return cnn_bc->state_dim();
   throw std::runtime_error("model file holds no model");
 }
 int ModelFile::controlled_dim() const {
   if (andp) return andp->config().controlled_dim;
   if (bc) return bc->controlled_dim();
   if (seds) return seds->dim();  // SEDS has no non-controlled state
+  if (cnn_bc) return cnn_bc->controlled_dim();
   throw std::runtime_error("model file holds no model");
 }
 Vec ModelFile::attractor() const {
   if (andp) return andp->attractor();
   if (bc) return bc->attractor();
   if (seds) return seds->attractor();
+  if (cnn_bc) return cnn_bc->attractor();
   throw std::runtime_error("model file holds no model");
 }
 
+bool ModelFile::needs_image() const { return cnn_bc || (andp && andp->network().kind() == "cnn"); }
+
 std::unique_ptr<VelocityField> ModelFile::make_policy() const {
+  if (needs_image())
+    throw std::runtime_error("model kind '" + kind +
+                             "' with a cnn network needs camera images: it cannot run "
+                             "as a state-only policy (use make_image_policy and set_image)");
   if (andp) return std::make_unique<AndpStatePolicy>(andp);
   if (bc) return std::make_unique<BcPolicy>(bc);
   if (seds) return std::make_unique<SedsPolicy>(seds);
   throw std::runtime_error("model file holds no model");
+}
+
+std::unique_ptr<ImageVelocityField> ModelFile::make_image_policy() const {
+  if (!needs_image())
+    throw std::runtime_error("model kind '" + kind + "' has no image network: use make_policy");
+  if (andp) return std::make_unique<AndpImagePolicy>(andp);
+  return std::make_unique<CnnBcPolicy>(cnn_bc);
 }
 
 nlohmann::json model_to_json(const ModelFile& m) {
@@ -88,6 +105,12 @@ nlohmann::json model_to_json(const ModelFile& m) {
   } else if (m.kind == "seds") {
     if (!m.seds) throw std::runtime_error("model kind 'seds' but no SEDS model set");
     j["seds"] = m.seds->to_json();
+  } else if (m.kind == "cnn_bc") {
+    const auto& b = *m.cnn_bc;
+    j["cnn_bc"] = {{"output_scale", to_vector(b.output_scale())}, {"attractor", to_vector(b.attractor())}};
+    j["network"] = b.network().to_json();
+    j["num_params"] = b.num_params();
+    j["params"] = to_vector(b.params());
   } else {
     throw std::runtime_error("model kind '" + m.kind + "' cannot be saved");
   }
@@ -155,8 +178,21 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
       if (m.bc->num_params() != num_params)
         throw std::runtime_error("field 'num_params' does not match the network");
       m.bc->set_params(params);
+    } else if (m.kind == "cnn_bc") {
+      if (!j.contains("cnn_bc")) throw std::runtime_error("missing field 'cnn_bc'");
+      const auto& b = j.at("cnn_bc");
+      const auto* cnn = dynamic_cast<const Cnn*>(network.get());
+      if (!cnn) throw std::runtime_error("field 'network': a cnn_bc model needs a cnn network");
+      if (d != dc || cnn->config().controlled_dim != dc)
+        throw std::runtime_error(
+            "fields 'state_dim'/'controlled_dim' must both equal the cnn's controlled_dim");
+      m.cnn_bc = std::make_shared<CnnBcModel>(*cnn, read_vector(b, "output_scale", dc),
+                                              read_vector(b, "attractor", dc));
+      if (m.cnn_bc->num_params() != num_params)
+        throw std::runtime_error("field 'num_params' does not match the network");
+      m.cnn_bc->set_params(params);
     } else {
-      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp, bc or seds)");
+      throw std::runtime_error("unknown model kind '" + m.kind + "' (expected andp, bc, seds or cnn_bc)");
     }
     if (j.contains("training")) m.training = j.at("training");
     if (j.contains("provenance")) m.provenance = j.at("provenance");

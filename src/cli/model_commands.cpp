@@ -246,6 +246,9 @@ int run_info(const ModelOptions& o) {
   } else if (m.seds) {
     std::cout << "  SEDS components: " << m.seds->num_components()
               << "\n  max lambda_max(A_k + A_k^T): " << m.seds->max_symmetric_eigenvalues().maxCoeff() << "\n";
+  } else if (m.cnn_bc) {
+    std::cout << "  parameters: " << m.cnn_bc->num_params() << "\n  network: cnn "
+              << m.cnn_bc->network().to_json().dump() << "\n";
   } else {
     std::cout << "  parameters: " << m.bc->num_params() << "\n  network: "
               << m.bc->network().to_json().at("layers").dump() << "\n";
