@@ -46,7 +46,7 @@ const std::vector<double> kPaperReplicates = {90, 100, 50, 60, 100, 100, 100, 30
 struct Settings {
   bool quick = false;
   uint64_t seed = 1;
-  int particles = 30;
+  int particles = 20;  // the low end of the 20-50: 30 took ~20 s per rollout here
   int replicates = 10;
   int sweep = 50;
   double protocol_noise = 0.1;  // rad, uniform per joint around a demo start
@@ -326,7 +326,7 @@ int main(int argc, char** argv) {
   int particles = 0, replicates = -1, sweep = -1, epochs = 0;
   double require_fraction = -1;
   bool require_converged = false, no_video = false;
-  app.add_option("--particles", particles, "Spheres in the cup (default 30, quick 12)");
+  app.add_option("--particles", particles, "Spheres in the cup (default 20, quick 12)");
   app.add_option("--replicates", replicates, "Protocol replicates (default 10, quick 2)");
   app.add_option("--sweep", sweep, "Wide-start sweep replicates (default 50, quick 0)");
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 150)");

@@ -61,6 +61,23 @@ for k in "${!jobs[@]}"; do
       fi
       "$exe" $quick --data "$ANDP_LASA_DIR" || status=$?
       ;;
+    driver_shapes_2d|driver_stability_sweep|driver_sim_pouring)
+      # Shard-safe drivers (jobs independent, no shared files) run as one shard per core, then merge:
+      # the same --shard/--merge a cluster job array uses.
+      n=${ANDP_BENCH_SHARDS:-$(nproc)}
+      short=${name#driver_}; short=${short#sim_}
+      rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
+      pids=()
+      for ((i = 0; i < n; i++)); do
+        "$exe" $quick --shard "$i/$n" --verbose 0 >"/tmp/andp_bench_${name}_$i.log" 2>&1 & pids+=($!)
+      done
+      for pid in "${pids[@]}"; do wait "$pid" || status=$?; done
+      if [ $status -eq 0 ]; then
+        "$exe" $quick --merge --verbose 0 || status=$?
+        rm -rf "$root/results/$short/shards"
+      else
+        for ((i = 0; i < n; i++)); do tail -5 "/tmp/andp_bench_${name}_$i.log"; done; fi
+      ;;
     *) "$exe" $quick || status=$? ;;
   esac
   if [ $status -eq 77 ]; then echo "   $name: skipped (see its message above)"; continue; fi

@@ -1,5 +1,6 @@
 #include "support/driver.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -54,7 +55,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
       std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
                 << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";
     std::vector<nlohmann::json> records(spec.num_jobs);
-    double job_seconds = 0;
+    double job_seconds = 0, longest_shard = 0;
     if (o.merge) {
       // Every shard file must be present and agree on the config: a partial merge would be a silent hole.
       for (int k = 0; k < spec.num_jobs; ++k) records[k] = nullptr;
@@ -73,6 +74,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         if (n >= 0 && j.at("shard_count").get<int>() != n) throw std::runtime_error(file + ": shard count differs");
         n = j.at("shard_count").get<int>();
         job_seconds += j.value("wall_seconds", 0.0);
+        longest_shard = std::max(longest_shard, j.value("wall_seconds", 0.0));
         for (const auto& r : j.at("records")) records.at(r.at("job").get<int>()) = r.at("record");
       }
       for (int k = 0; k < spec.num_jobs; ++k)
@@ -103,7 +105,11 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     report.set_seed(o.seed);
     spec.summarize(records, report);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    report.set_wall_seconds(o.merge ? job_seconds : wall);
+    // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.
+    report.set_wall_seconds(o.merge ? longest_shard : wall);
+    if (o.merge)
+      report.add_note("Merged from shards: longest shard " + format_number(longest_shard) + " s, all shards together " +
+                      format_number(job_seconds) + " s.");
     report.write();
     std::cout << "wrote " << o.out_dir << "/" << spec.name << ".md (" << wall << " s)\n";
     return 0;

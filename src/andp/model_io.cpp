@@ -38,7 +38,6 @@ int read_int(const nlohmann::json& j, const std::string& field) {
 }  // namespace
 
 int ModelFile::state_dim() const {
-int ModelFile::state_dim() const {
   if (andp) return andp->config().state_dim;
   if (bc) return bc->state_dim();
   if (seds) return seds->dim();
