@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
           "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored on "
           "them (train) and on 3 held-out demonstrations of the same shape (test). Velocity metrics at the demo "
           "states; DTW/N and Frechet between the rollout from each demo's start and that demo. *far conv.* is "
-          "the fraction of " + std::to_string(s->far_starts) + " rollouts (Euler, dt 0.01 s, " +
+          "the fraction of " + std::to_string(s->far_starts) + " rollouts (RK4, dt 0.01 s, " +
           bench::format_number(s->far_horizon) +
           " s) from random starts in a box 3x the data's extent that end within 1 % of the extent of the "
           "attractor; *V mono.* the fraction along which |x - x*| never increased. Medians over " +
