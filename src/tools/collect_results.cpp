@@ -105,7 +105,18 @@ int main(int argc, char** argv) {
       const std::string rel = "@@/" + fs::relative(p.parent_path(), results).string() + "/" + p.stem().string() + ".md";
       summary << "### [" << j.value("title", p.stem().string()) << "](" << rel << ")\n\n";
       if (!j.at("tables").empty()) {
-        summary << "*" << j.at("tables")[0].value("title", "") << "*\n\n" << table_markdown(j.at("tables")[0]) << "\n";
+        // The headline is the first table of percentiles if there is one (that is what the paper reports),
+        // else the first table.
+        nlohmann::json headline = j.at("tables")[0];
+        for (const auto& t : j.at("tables")) {
+          std::string title = t.value("title", "");
+          std::transform(title.begin(), title.end(), title.begin(), ::tolower);
+          if (title.find("percentile") != std::string::npos) {
+            headline = t;
+            break;
+          }
+        }
+        summary << "*" << headline.value("title", "") << "*\n\n" << table_markdown(headline) << "\n";
       }
       summary << "wall time " << cell(j.value("wall_seconds", 0.0)) << " s, seed " << j.value("seed", 0)
               << ", git " << j.at("provenance").value("git_revision", "?") << "\n\n";
