@@ -57,17 +57,8 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   ac.controlled_dim = dc;
   ac.num_systems = lc.num_systems;
   auto model = std::make_shared<AndpModel>(ac, std::move(cnn), attractor);
-  std::mt19937_64 rng(lc.seed);
-  model->initialize(estimate_convergence_rate(xc, xdot, attractor), lc.eps_fraction, rng);
-  if (log)
-    *log << "[image-andp] " << to_json(lc).dump() << " params=" << model->num_params()
-         << " eps=" << model->config().eps << "\n[image-andp] " << describe(tc) << "\n";
-  AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
-  Learned<AndpModel> out;
-  out.result = train(objective, model->params(), tc, log);
-  model->set_params(out.result.params);
-  out.model = model;
-  return out;
+  if (log) *log << "[image-andp] " << to_json(lc).dump() << "\n";
+  return fit_andp(model, xc, net_in, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "image-andp");
 }
 
 Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,

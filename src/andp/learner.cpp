@@ -63,12 +63,19 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   ac.controlled_dim = dc;
   ac.num_systems = lc.num_systems;
   auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
-  std::mt19937_64 rng(lc.seed);
   const Mat xc = x.topRows(dc);
-  model->initialize(estimate_convergence_rate(xc, xdot, attractor), lc.eps_fraction, rng);
-  if (log) *log << "[andp] " << describe(lc) << " params=" << model->num_params() << " eps=" << model->config().eps
-                << "\n[andp] " << describe(tc) << "\n";
-  AndpObjective objective(*model, xc, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  if (log) *log << "[andp] " << describe(lc) << "\n";
+  return fit_andp(model, xc, x, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp");
+}
+
+Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
+                            double eps_fraction, const std::string& loss_weighting, uint64_t seed,
+                            const TrainerConfig& tc, std::ostream* log, const std::string& tag) {
+  std::mt19937_64 rng(seed);
+  model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
+  if (log) *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps
+                << "\n[" << tag << "] " << describe(tc) << "\n";
+  AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
   Learned<AndpModel> out;
   out.result = train(objective, model->params(), tc, log);
   model->set_params(out.result.params);

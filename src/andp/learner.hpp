@@ -35,6 +35,12 @@ struct Learned {
   TrainResult result;
 };
 
+// The part every ANDP learner shares: initialise the systems at the data's rate (eps = eps_fraction x rate),
+// train on (xc, net_in) -> xdot, keep the best parameters. `tag` prefixes the log lines.
+Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
+                            double eps_fraction, const std::string& loss_weighting, uint64_t seed,
+                            const TrainerConfig& tc, std::ostream* log, const std::string& tag);
+
 // x: d x M states, xdot: d_c x M velocities of the first d_c state entries, attractor: d_c.
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
                               const TrainerConfig& tc, std::ostream* log);

@@ -13,15 +13,6 @@
 namespace andp::sim {
 namespace {
 
-std::string read_file(const std::filesystem::path& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // The part of `text` between the end of the <mujoco ...> start tag and </mujoco>.
 std::string mujoco_body(const std::string& text, const std::string& file) {
   const std::regex open_re("<mujoco\\b[^>]*>");
@@ -73,7 +64,7 @@ std::string build_pouring_xml(const PouringSceneConfig& c) {
   if (!(c.particle_radius > 0) || !(c.particle_mass > 0) || !(c.particle_friction > 0) ||
       !(c.particle_solref_timeconst > 0))
     throw std::runtime_error("PouringSceneConfig: particle radius, mass, friction and solref must be > 0");
-  std::string text = read_file(tpl_path, "pouring scene template");
+  std::string text = read_text(tpl_path, "pouring scene template");
 
   // Markers are searched from the root element on: the header comment quotes them.
   const size_t root = text.find("<mujoco");
@@ -87,7 +78,7 @@ std::string build_pouring_xml(const PouringSceneConfig& c) {
   const fs::path panda_path = fs::path(tpl_path).parent_path() / inc[1].str();
   const size_t inc_pos = root + inc.position(0), inc_len = inc.length(0);
   std::string panda =
-      mujoco_body(read_file(panda_path, "Panda model (included by '" + tpl_path + "')"), panda_path.string());
+      mujoco_body(read_text(panda_path, "Panda model (included by '" + tpl_path + "')"), panda_path.string());
   // The template's <option> governs (particle settings); MJCF would otherwise merge both.
   panda = std::regex_replace(panda, std::regex("<option\\b[^>]*/>"), "");
 

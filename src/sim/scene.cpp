@@ -25,14 +25,6 @@ void log_mujoco_warning(const char* msg) {
   if (g_log_callback) g_log_callback(msg);
 }
 
-std::string read_text(const std::filesystem::path& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 std::string attribute(const std::string& text, const std::string& element, const std::string& attr) {
   const std::regex re("<" + element + "\\b[^>]*\\b" + attr + "\\s*=\\s*\"([^\"]*)\"");
@@ -191,6 +183,15 @@ int Scene::id(mjtObj type, const std::string& name) const {
     throw std::runtime_error("scene '" + config_.xml_path + "' has no " + type_name(type) + " named '" +
                              name + "'");
   return i;
+}
+
+std::string read_text(const std::filesystem::path& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace andp::sim

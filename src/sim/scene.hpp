@@ -5,12 +5,16 @@
 // the working folder. Constructing a Scene (or calling install_mujoco_handlers()) replaces both process-wide:
 // errors throw std::runtime_error carrying MuJoCo's message, warnings go to the log callback.
 #include <functional>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include <mujoco/mujoco.h>
 
 namespace andp::sim {
+
+// The whole file as text; throws std::runtime_error "<what> '<path>' cannot be opened" if it cannot be read.
+std::string read_text(const std::filesystem::path& path, const std::string& what);
 
 using LogCallback = std::function<void(const std::string& message)>;
 
