@@ -50,8 +50,11 @@ for k in "${!jobs[@]}"; do
   case "$name" in
     micro_*)
       min_time=$([ -n "$quick" ] && echo 0.05 || echo 0.5)
+      # Google Benchmark records date, host and CPU; the revision goes in as custom context.
+      rev=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
       "$exe" --benchmark_min_time="$min_time" --benchmark_out="$root/results/micro/$name.json" \
-        --benchmark_out_format=json --benchmark_counters_tabular=true || status=$?
+        --benchmark_out_format=json --benchmark_counters_tabular=true \
+        --benchmark_context=git_revision="$rev" --benchmark_context=quick="${quick:+1}" || status=$?
       ;;
     driver_lasa)
       if [ -z "${ANDP_LASA_DIR:-}" ]; then
