@@ -44,7 +44,8 @@ enum class ParseResult { kOk, kInvalid, kOutOfRange };
 
 // Locale-independent and exact (std::from_chars); the whole field must be consumed. A leading '+' is
 // accepted because many tools write one.
-ParseResult parse_double(std::string_view s, double& value) {
+template <typename T>
+ParseResult parse_number(std::string_view s, T& value) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
   if (s.empty() || s.front() == '+') return ParseResult::kInvalid;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
@@ -53,14 +54,8 @@ ParseResult parse_double(std::string_view s, double& value) {
   return ParseResult::kOk;
 }
 
-ParseResult parse_int(std::string_view s, int& value) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty() || s.front() == '+') return ParseResult::kInvalid;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  if (ec == std::errc::result_out_of_range) return ParseResult::kOutOfRange;
-  if (ec != std::errc() || ptr != s.data() + s.size()) return ParseResult::kInvalid;
-  return ParseResult::kOk;
-}
+ParseResult parse_double(std::string_view s, double& value) { return parse_number(s, value); }
+ParseResult parse_int(std::string_view s, int& value) { return parse_number(s, value); }
 
 std::string format_double(double v) {
   char buf[64];

@@ -80,11 +80,7 @@ Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& 
     *log << "[image-bc] " << to_json(lc).dump() << " params=" << model->num_params() << "\n[image-bc] "
          << describe(tc) << "\n";
   CnnBcObjective objective(*model, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
-  Learned<CnnBcModel> out;
-  out.result = train(objective, model->params(), tc, log);
-  model->set_params(out.result.params);
-  out.model = model;
-  return out;
+  return train_model(model, objective, tc, log);
 }
 
 }  // namespace andp

@@ -76,11 +76,7 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
   if (log) *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps
                 << "\n[" << tag << "] " << describe(tc) << "\n";
   AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
-  Learned<AndpModel> out;
-  out.result = train(objective, model->params(), tc, log);
-  model->set_params(out.result.params);
-  out.model = model;
-  return out;
+  return train_model(model, objective, tc, log);
 }
 
 Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
@@ -100,11 +96,7 @@ Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, c
   model->initialize(rng);
   if (log) *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
   BcObjective objective(*model, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
-  Learned<BcModel> out;
-  out.result = train(objective, model->params(), tc, log);
-  model->set_params(out.result.params);
-  out.model = model;
-  return out;
+  return train_model(model, objective, tc, log);
 }
 
 }  // namespace andp

@@ -35,6 +35,17 @@ struct Learned {
   TrainResult result;
 };
 
+// Trains `model` on `objective` from its current parameters and keeps the best ones found.
+template <typename Model>
+Learned<Model> train_model(std::shared_ptr<Model> model, Objective& objective, const TrainerConfig& tc,
+                           std::ostream* log) {
+  Learned<Model> out;
+  out.result = train(objective, model->params(), tc, log);
+  model->set_params(out.result.params);
+  out.model = std::move(model);
+  return out;
+}
+
 // The part every ANDP learner shares: initialise the systems at the data's rate (eps = eps_fraction x rate),
 // train on (xc, net_in) -> xdot, keep the best parameters. `tag` prefixes the log lines.
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,

@@ -12,6 +12,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_helpers.hpp"
+
 namespace {
 
 using andp::Mat;
@@ -42,15 +44,7 @@ Mat random_curve(std::mt19937& rng, int d, int T) {
   return c;
 }
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected std::invalid_argument containing \"" << fragment << "\"";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr(fragment));
-  }
-}
+using andp::test::expect_invalid;
 
 // ---- Brute-force references, written from the definitions --------------------------------------------
 

@@ -9,20 +9,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_helpers.hpp"
+
 namespace {
 
 using ::testing::HasSubstr;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected std::invalid_argument containing \"" << fragment << "\"";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr(fragment));
-  }
-}
+using andp::test::expect_invalid;
 
 TEST(Percentile, PaperPouringNumbers) {
   // The paper's pouring success rates: quartiles 67.5 / 100 / 100 under numpy's default ("linear").
