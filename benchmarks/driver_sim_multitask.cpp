@@ -14,6 +14,7 @@
 // position; the TCP follows the commanded velocity through the task-space controller.
 // Units: metres, seconds, newtons.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -33,6 +34,7 @@
 #include "andp/metrics.hpp"
 #include "andp/model_io.hpp"
 #include "andp/plot.hpp"
+#include "andp/run_info.hpp"
 #include "andp/statistics.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"
@@ -70,6 +72,8 @@ struct Config {
   andp::CnnConfig cnn;    // ANDP trunk + head
   std::vector<int> bc_fc = {512, 256, 128, 64, 32};
   int num_systems = 8;
+  double eps_fraction = 0.1;
+  std::string xc_scaling = "isotropic";  // of the network's x_c input: see andp::Cnn::XcScaling
   andp::TrainerConfig trainer;
   std::string data_dir;
 
@@ -92,6 +96,8 @@ struct Config {
             {"cnn", andp::to_json(cnn)},
             {"bc_fc", bc_fc},
             {"num_systems", num_systems},
+            {"eps_fraction", eps_fraction},
+            {"xc_scaling", xc_scaling},
             {"trainer", andp::to_json(trainer)}};
   }
 };
@@ -231,6 +237,8 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   andp::ImageLearnerConfig lc;
   lc.cnn = cfg.cnn;
   lc.num_systems = cfg.num_systems;
+  lc.eps_fraction = cfg.eps_fraction;
+  lc.xc_scaling = cfg.xc_scaling;
   lc.seed = static_cast<uint64_t>(seed);
   andp::TrainerConfig tc = cfg.trainer;
   tc.seed = static_cast<uint64_t>(seed);
@@ -409,6 +417,22 @@ json run_metrics(const Config& cfg, const Data& data, const RunResult& r, int sh
   return m;
 }
 
+// The switch: does the motion after the new sign appears follow the new sign's demo? The part of the run
+// from switch_time on is matched by open-begin DTW/N against each demo (it may join a demo anywhere, both
+// end at the attractor); identified = the new sign's demo is the closest.
+void add_after_switch_metrics(const Config& cfg, const Data& data, const RunResult& r, int shown, json& m) {
+  int k0 = 0;
+  while (k0 < r.t.size() && r.t[k0] < cfg.switch_time - 1e-9) ++k0;
+  const Mat after = every(r.p.rightCols(r.p.cols() - k0), 2);
+  std::vector<double> dtw;
+  for (const auto& demo : data.demo_paths)
+    dtw.push_back(andp::metrics::dtw_open_begin_per_point(after, every(demo, 2)));
+  m["whole_run_identified"] = m["identified"];
+  m["after_switch_dtw_all"] = dtw;
+  m["dtw_per_point"] = dtw[shown];
+  m["identified"] = std::min_element(dtw.begin(), dtw.end()) - dtw.begin() == shown;
+}
+
 json push_metrics(const Config& cfg, const RunResult& pushed, const RunResult& nominal,
                   const std::vector<sim::Push>& pushes) {
   const Vec dev = distance_to_path(pushed.p, nominal.p);
@@ -444,6 +468,18 @@ json trajectory_json(const RunResult& r) {
     z.push_back(p(2, k));
   }
   return {{"t", t}, {"x", x}, {"y", y}, {"z", z}};
+}
+
+// --verbose 2: every run's TCP path as CSV (t, x, y, z) for diagnosis; not part of the results.
+void dump_trajectory(const std::string& dir, const std::string& name, const RunResult& r) {
+  std::filesystem::create_directories(dir);
+  std::ostringstream os;
+  os << "t,x,y,z\n";
+  for (int k = 0; k < r.t.size(); k += 5)
+    os << r.t[k] << "," << r.p(0, k) << "," << r.p(1, k) << "," << r.p(2, k) << "\n";
+  std::string file = name;
+  std::replace(file.begin(), file.end(), ' ', '_');
+  andp::write_file_atomic(dir + "/" + file + ".csv", os.str());
 }
 
 // ---- jobs --------------------------------------------------------------------------------------------
@@ -518,6 +554,28 @@ andp::plot::Series series_of(const json& tr, const std::string& label, const cv:
   return s;
 }
 
+// Every closed-loop run, one row each (the percentile tables above are computed from these).
+andp::bench::Table per_run_table(const std::vector<json>& records) {
+  andp::bench::Table t("Every run",
+                       {"experiment", "model", "seed", "sign", "start", "noise [%]", "pushes",
+                        "final distance [mm]", "time to converge [s]", "DTW/N [mm]", "identified"});
+  auto row = [&](const json& r, const json& m, const std::string& pushes) {
+    const auto& ttc = m["time_to_converge"];
+    t.add_row({r["experiment"].get<std::string>(), r["model"].get<std::string>(),
+               static_cast<long long>(r["seed"].get<int>()), r["sign"].get<std::string>(),
+               static_cast<long long>(r["start"].get<int>()), r.value("noise_percent", 0.0), pushes,
+               1000 * m["final_distance"].get<double>(),
+               ttc.is_number() ? ttc.get<double>() : std::numeric_limits<double>::infinity(),
+               1000 * m["dtw_per_point"].get<double>(), m["identified"].get<bool>() ? "yes" : "no"});
+  };
+  for (const auto& r : records) {
+    row(r, r["metrics"], "none");
+    if (r.contains("pushed_runs"))
+      for (const auto& run : r["pushed_runs"]) row(r, run["metrics"], run["kind"].get<std::string>());
+  }
+  return t;
+}
+
 void summarize_multitask(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
   using andp::bench::Table;
   const double goal = cfg.goal_radius;
@@ -578,10 +636,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
           st.rec.push_back(rt.is_number() ? rt.get<double>() : std::numeric_limits<double>::infinity());
           st.recovered += p["recovered"].get<bool>();
           ++st.n;
-          if (idx == 0) {
-            ++st.runs;
-            st.within += m["final_distance"].get<double>() <= goal;
-          }
+          ++st.runs;  // the run this push belongs to
+          st.within += m["final_distance"].get<double>() <= goal;
           if (model == "andp") andp_all_recovered &= p["recovered"].get<bool>();
           ++idx;
         }
@@ -600,6 +656,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
                     std::to_string(st.within) + "/" + std::to_string(st.runs)});
   report.add_table(main);
   report.add_table(push);
+  report.add_table(per_run_table(records));
 
   std::ostringstream goals;
   goals << "**Goals (ANDP)**: every run ends within 5 mm of the attractor: "
@@ -617,8 +674,10 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
       "dynamic time "
       "warping distance / warping-path length between the run and the shown sign's recorded demo (both at 50 "
       "Hz); "
-      "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two (switch: "
-      "the sine's). "
+      "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two; switch: "
+      "the part of the run from t = " + andp::bench::format_number(cfg.switch_time, 3) +
+      " s on is closer to the sine's demo by open-begin DTW/N (it may join each demo anywhere; the DTW/N "
+      "column is this distance). "
       "Starts: 0 = the paper's pose, others add N(0, " +
       andp::bench::format_number(cfg.start_jitter, 2) +
       " rad) to each joint. Noise: N(0, s^2) per axis on the observed position, s = percent x " +
@@ -698,6 +757,10 @@ int main(int argc, char** argv) {
   andp::bench::DriverOptions options;
   std::string data_dir = std::string(ANDP_SOURCE_DIR) + "/data/multitask";
   app.add_option("--data", data_dir, "Multi-task data set folder (recorded there when missing)");
+  std::string xc_scaling;
+  double eps_fraction = -1;
+  app.add_option("--xc-scaling", xc_scaling, "Ablation: isotropic | per_dimension (default: isotropic)");
+  app.add_option("--eps-fraction", eps_fraction, "Ablation: ANDP eps floor fraction (default: 0.1)");
   // State shared by the jobs of one process: data, models per seed, the simulated world.
   auto cfg = std::make_shared<Config>();
   auto data = std::make_shared<std::unique_ptr<Data>>();
@@ -706,6 +769,8 @@ int main(int argc, char** argv) {
   auto jobs = std::make_shared<std::vector<Job>>();
   return andp::bench::run_driver(argc, argv, app, options, [&](const andp::bench::DriverOptions& o) {
     *cfg = make_config(o.quick);
+    if (!xc_scaling.empty()) cfg->xc_scaling = xc_scaling;
+    if (eps_fraction > 0) cfg->eps_fraction = eps_fraction;
     cfg->data_dir = data_dir;
     *jobs = make_jobs(*cfg, o.seed);
     andp::bench::DriverSpec spec;
@@ -744,6 +809,7 @@ int main(int argc, char** argv) {
           rec["noise_std"] = spec_run.noise_std;
         }
         const RunResult r = simulate(w, *cfg, *policy, spec_run, d.tasks, job.seed);
+        if (options.verbose >= 2) dump_trajectory(options.out_dir + "/trajectories", job_name(job), r);
         rec["metrics"] = run_metrics(*cfg, d, r, job.sign);
         if (job.start == 0) rec["trajectory"] = trajectory_json(r);
       } else if (job.experiment == "switch") {
@@ -754,8 +820,10 @@ int main(int argc, char** argv) {
         spec_run.sign = line;
         spec_run.switch_to = sine;
         const RunResult r = simulate(w, *cfg, *policy, spec_run, d.tasks, job.seed);
+        if (options.verbose >= 2) dump_trajectory(options.out_dir + "/trajectories", job_name(job), r);
         rec["sign"] = "line->sine";
         rec["metrics"] = run_metrics(*cfg, d, r, sine);
+        add_after_switch_metrics(*cfg, d, r, sine, rec["metrics"]);
         if (job.start == 0) rec["trajectory"] = trajectory_json(r);
       } else {  // push: the unpushed run is the reference path
         RunSpec nominal = spec_run;

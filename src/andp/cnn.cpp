@@ -221,7 +221,7 @@ void Cnn::set_normalization(double pixel_mean, double pixel_std, const Vec& xc_m
   head_.set_input_normalization(shift, scale);
 }
 
-void Cnn::fit_normalization(const ConstMatRef& data) {
+void Cnn::fit_normalization(const ConstMatRef& data, XcScaling scaling) {
   const int hw = cfg_.height * cfg_.width, dc = cfg_.controlled_dim;
   if (data.rows() != input_dim() || data.cols() < 1)
     throw std::runtime_error("cnn: normalisation data has " + std::to_string(data.rows()) + " rows and " +
@@ -238,8 +238,10 @@ void Cnn::fit_normalization(const ConstMatRef& data) {
   for (int d = 0; d < dc; ++d) {
     const auto row = data.row(hw + d);
     xm[d] = row.mean();
-    xs[d] = safe_std(std::sqrt((row.array() - xm[d]).square().mean()), xm[d]);
+    xs[d] = std::sqrt((row.array() - xm[d]).square().mean());
   }
+  if (scaling == XcScaling::kIsotropic && dc > 0) xs.setConstant(xs.maxCoeff());
+  for (int d = 0; d < dc; ++d) xs[d] = safe_std(xs[d], xm[d]);
   set_normalization(pm, safe_std(ps, pm), xm, xs);
 }
 

@@ -47,10 +47,16 @@ class Cnn final : public WeightNetwork {
 
   // Pixel map (p - mean) / std and per-dimension x_c map (x - mean) / std; std must be positive and finite.
   void set_normalization(double pixel_mean, double pixel_std, const Vec& xc_mean, const Vec& xc_std);
+  // How x_c is scaled by fit_normalization. kPerDimension divides each coordinate by its own std; with
+  // demos that barely move along one axis (the multi-task x: std ~5 mm) that turns millimetres of sensor
+  // noise or start offset into whole standard deviations of network input. kIsotropic divides every
+  // coordinate by the largest per-dimension std, which keeps the geometry (a 1 cm offset is the same input
+  // change in every direction).
+  enum class XcScaling { kPerDimension, kIsotropic };
   // Fits both maps on data columns laid out as the network input (input_dim x n, n >= 1): scalar mean/std
-  // over all pixels of all images, per-dimension mean/std of x_c; std floored at 1e-8 of its scale (constant
-  // data).
-  void fit_normalization(const ConstMatRef& data);
+  // over all pixels of all images, per-dimension mean of x_c and the std chosen by `scaling`; a (near-)
+  // constant quantity keeps std 1 (only centred).
+  void fit_normalization(const ConstMatRef& data, XcScaling scaling = XcScaling::kPerDimension);
 
   std::string kind() const override { return "cnn"; }
   int input_dim() const override { return cfg_.height * cfg_.width + cfg_.controlled_dim; }

@@ -25,6 +25,13 @@ void check_image_data(const Mat& xc, const Mat& pixels, const Mat& xdot, const V
     throw std::invalid_argument("image learner: the data contain NaN or Inf");
 }
 
+Cnn::XcScaling xc_scaling_of(const std::string& name) {
+  if (name == "isotropic") return Cnn::XcScaling::kIsotropic;
+  if (name == "per_dimension") return Cnn::XcScaling::kPerDimension;
+  throw std::invalid_argument("image learner: xc_scaling must be \"isotropic\" or \"per_dimension\", not \"" +
+                              name + "\"");
+}
+
 }  // namespace
 
 nlohmann::json to_json(const CnnConfig& c) {
@@ -38,6 +45,7 @@ nlohmann::json to_json(const ImageLearnerConfig& c) {
           {"num_systems", c.num_systems},
           {"loss_weighting", c.loss_weighting},
           {"eps_fraction", c.eps_fraction},
+          {"xc_scaling", c.xc_scaling},
           {"seed", c.seed}};
 }
 
@@ -51,7 +59,7 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   cc.outputs = lc.num_systems;
   const Mat net_in = image_network_input(pixels, xc);
   auto cnn = std::make_unique<Cnn>(cc);
-  cnn->fit_normalization(net_in);
+  cnn->fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   AndpConfig ac;
   ac.state_dim = dc;  // the image is an input of the network, not part of the state
   ac.controlled_dim = dc;
@@ -70,7 +78,7 @@ Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& 
   cc.outputs = dc;
   const Mat net_in = image_network_input(pixels, xc);
   Cnn cnn(cc);
-  cnn.fit_normalization(net_in);
+  cnn.fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
   scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
   auto model = std::make_shared<CnnBcModel>(cnn, scale, attractor);

@@ -22,6 +22,9 @@ struct ImageLearnerConfig {
   int num_systems = 8;                              // N (ANDP only)
   std::string loss_weighting = "inverse_variance";  // or "uniform"
   double eps_fraction = 0.1;                        // see LearnerConfig
+  // x_c scaling of the network input: "isotropic" (one scale, the widest axis's std) or "per_dimension".
+  // Isotropic by default: see Cnn::XcScaling for the measured reason.
+  std::string xc_scaling = "isotropic";
   uint64_t seed = 1;                                // network initialisation
 };
 

@@ -144,7 +144,7 @@ double v_rmse(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& att
 namespace {
 
 // dtw_with_path_length(), reporting errors as fn.
-DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b) {
+DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b, bool open_begin = false) {
   check_matrix(fn, "a", a);
   check_matrix(fn, "b", b);
   check_same_rows(fn, "a", a, "b", b);
@@ -158,7 +158,7 @@ DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b) {
       const double cost = (a.col(i) - b.col(j)).norm();
       double best_c;
       int best_l;
-      if (i == 0 && j == 0) {
+      if (i == 0 && (j == 0 || open_begin)) {  // open begin: a_0 may start the path at any b_j
         best_c = 0.0;
         best_l = 0;
       } else {
@@ -194,6 +194,15 @@ double dtw(const Mat& a, const Mat& b) { return dtw_impl("dtw", a, b).distance; 
 
 double dtw_per_point(const Mat& a, const Mat& b) {
   const DtwResult r = dtw_impl("dtw_per_point", a, b);
+  return r.distance / static_cast<double>(r.path_length);
+}
+
+DtwResult dtw_open_begin(const Mat& query, const Mat& reference) {
+  return dtw_impl("dtw_open_begin", query, reference, true);
+}
+
+double dtw_open_begin_per_point(const Mat& query, const Mat& reference) {
+  const DtwResult r = dtw_impl("dtw_open_begin_per_point", query, reference, true);
   return r.distance / static_cast<double>(r.path_length);
 }
 

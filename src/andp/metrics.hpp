@@ -57,6 +57,13 @@ DtwResult dtw_with_path_length(const Mat& a, const Mat& b);
 // matched distance, comparable across sampling rates.
 double dtw_per_point(const Mat& a, const Mat& b);
 
+// Open-begin (subsequence-start) DTW: the whole of `query` is matched against a suffix of `reference`
+// starting at any column, both ending at their last columns. Equals min over j0 of
+// dtw_with_path_length(query, reference.middleCols(j0, ...)) (cost first, then the shorter path). Used to ask
+// whether the motion after an event (the sign switch) follows a demo from wherever it joins it.
+DtwResult dtw_open_begin(const Mat& query, const Mat& reference);
+double dtw_open_begin_per_point(const Mat& query, const Mat& reference);
+
 // n >= 2 points equally spaced in arc length along the polyline through the columns of a, by linear
 // interpolation. The first and last columns are kept exactly. Repeated consecutive points (zero-length
 // segments) are skipped; if the whole curve has zero length (incl. a single column), the result is n

@@ -278,6 +278,27 @@ TEST(Cnn, NormalizationIsFittedAndApplied) {
   EXPECT_THROW(cnn.fit_normalization(data.topRows(100)), std::runtime_error);
 }
 
+TEST(Cnn, IsotropicScalingUsesTheWidestAxisForEveryCoordinate) {
+  const CnnConfig cfg = small_cnn_config(2, 4);
+  const int hw = cfg.height * cfg.width;
+  Mat data = random_inputs(cfg, 40, 23);
+  data.row(hw) = data.row(hw) * 0.01;  // a narrow axis (the multi-task x) ...
+  data.row(hw + 1) = data.row(hw + 1) * 2.0;
+  Cnn per_dim(cfg), iso(cfg);
+  per_dim.fit_normalization(data, Cnn::XcScaling::kPerDimension);
+  iso.fit_normalization(data, Cnn::XcScaling::kIsotropic);
+  const Vec s = per_dim.xc_std();
+  EXPECT_LT(s[0], 0.1 * s[1]);
+  EXPECT_EQ(iso.xc_std()[0], s.maxCoeff());  // ... is no longer blown up to unit spread
+  EXPECT_EQ(iso.xc_std()[1], s.maxCoeff());
+  EXPECT_LT((iso.xc_mean() - per_dim.xc_mean()).norm(), 1e-15);
+  // A constant coordinate does not make the scale 1 when another coordinate varies.
+  data.row(hw).setConstant(0.3);
+  iso.fit_normalization(data, Cnn::XcScaling::kIsotropic);
+  EXPECT_EQ(iso.xc_std()[0], iso.xc_std()[1]);
+  EXPECT_NE(iso.xc_std()[0], 1.0);
+}
+
 TEST(Cnn, DecayMaskSeparatesWeightsFromBiases) {
   Cnn cnn = small_cnn();
   Vec mask = Vec::Constant(cnn.num_params(), -1.0);

@@ -230,6 +230,27 @@ TEST(Dtw, PathLengthWithinBounds) {
   EXPECT_DOUBLE_EQ(m::dtw_per_point(a, b), r.distance / r.path_length);
 }
 
+TEST(Dtw, OpenBeginEqualsTheBestSuffixOfTheReference) {
+  std::mt19937 rng(13);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Mat q = random_curve(rng, 3, 5 + trial % 7), ref = random_curve(rng, 3, 8 + trial % 11);
+    m::DtwResult best{std::numeric_limits<double>::infinity(), 0};
+    for (Eigen::Index j0 = 0; j0 < ref.cols(); ++j0) {
+      const auto r = m::dtw_with_path_length(q, ref.middleCols(j0, ref.cols() - j0));
+      if (r.distance < best.distance || (r.distance == best.distance && r.path_length < best.path_length))
+        best = r;
+    }
+    const auto open = m::dtw_open_begin(q, ref);
+    EXPECT_NEAR(open.distance, best.distance, 1e-10) << trial;
+    EXPECT_EQ(open.path_length, best.path_length) << trial;
+    EXPECT_LE(open.distance, m::dtw(q, ref) + 1e-12);
+  }
+  // A query that is exactly the second half of the reference matches it at zero cost.
+  const Mat ref = random_curve(rng, 2, 30);
+  EXPECT_EQ(m::dtw_open_begin_per_point(ref.rightCols(12), ref), 0.0);
+  EXPECT_THROW(m::dtw_open_begin(ref, Mat(3, 4)), std::invalid_argument);
+}
+
 // ---- Resampling ----------------------------------------------------------------------------------
 
 TEST(Resample, KeepsEndpointsAndSpacesEquallyAroundACorner) {
