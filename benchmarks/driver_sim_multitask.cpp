@@ -29,6 +29,7 @@
 
 #include "andp/certificate.hpp"
 #include "andp/demonstrations.hpp"
+#include "andp/image_augmentation.hpp"
 #include "andp/image_dataset.hpp"
 #include "andp/image_learner.hpp"
 #include "andp/metrics.hpp"
@@ -74,6 +75,9 @@ struct Config {
   int num_systems = 8;
   double eps_fraction = 0.1;
   std::string xc_scaling = "isotropic";  // of the network's x_c input: see andp::Cnn::XcScaling
+  // Shifted/turned copies of the training pictures (andp/image_augmentation.hpp), warped at the data set's
+  // 64x64 before downsampling: the hand turns by up to ~6 deg (7 px) at a jittered start.
+  andp::ImageAugmentationConfig augment;
   andp::TrainerConfig trainer;
   std::string data_dir;
 
@@ -98,6 +102,11 @@ struct Config {
             {"num_systems", num_systems},
             {"eps_fraction", eps_fraction},
             {"xc_scaling", xc_scaling},
+            {"augment",
+             {{"copies", augment.copies},
+              {"max_shift_px", augment.max_shift},
+              {"max_rotation_deg", augment.max_rotation_deg},
+              {"seed", augment.seed}}},
             {"trainer", andp::to_json(trainer)}};
   }
 };
@@ -123,6 +132,9 @@ Config make_config(bool quick) {
   c.cnn.kernel = 3;
   c.trainer.learning_rate = 3e-3;
   c.trainer.weight_decay = 1e-4;
+  c.augment.copies = 3;
+  c.augment.max_shift = 6.0;
+  c.augment.max_rotation_deg = 4.0;
   if (quick) {
     c.seeds = 1;
     c.starts = 1;
@@ -139,7 +151,7 @@ Config make_config(bool quick) {
     c.starts = 2;
     c.cnn.fc_hidden = {128, 64};
     c.bc_fc = {128, 64, 32};
-    c.trainer.epochs = 1500;
+    c.trainer.epochs = 500;  // x4 samples with the augmented copies
     c.trainer.max_seconds = 90;
   }
   return c;
@@ -194,23 +206,34 @@ Data load_data(const Config& cfg) {
   std::vector<int> keep;
   for (int s = 0; s < td.x.cols(); s += cfg.sample_stride) keep.push_back(s);
   const int n = static_cast<int>(keep.size()), px = cfg.image_size * cfg.image_size;
-  d.xc.resize(3, n);
-  d.xdot.resize(3, n);
-  d.pixels.resize(px, n);
-  cv::Mat f, small;
+  andp::validate(cfg.augment);
+  const int total = n * (1 + cfg.augment.copies);  // originals first, then copy 1 of every sample, ...
+  d.xc.resize(3, total);
+  d.xdot.resize(3, total);
+  d.pixels.resize(px, total);
+  std::mt19937_64 rng(cfg.augment.seed);
+  cv::Mat f, small, warped;
   Vec col;
   for (int k = 0; k < n; ++k) {
     const int s = keep[k];
-    d.xc.col(k) = td.x.col(s).head(3);
-    d.xdot.col(k) = td.xdot.col(s);
     // Back to 8 bits (the stored values are exactly v / 255) so training and run time share one path.
     cv::Mat grey(im.height, im.width, CV_8UC1);
     for (int r = 0; r < im.height; ++r)
       for (int c = 0; c < im.width; ++c)
         grey.at<unsigned char>(r, c) =
             static_cast<unsigned char>(std::lround(im.pixels(r * im.width + c, s) * 255.0));
-    network_pixels(grey, cfg.image_size, f, small, col);
-    d.pixels.col(k) = col;
+    for (int copy = 0; copy <= cfg.augment.copies; ++copy) {
+      const int j = copy * n + k;
+      d.xc.col(j) = td.x.col(s).head(3);
+      d.xdot.col(j) = td.xdot.col(s);
+      if (copy == 0) {
+        network_pixels(grey, cfg.image_size, f, small, col);
+      } else {
+        andp::random_rigid_warp(grey, cfg.augment, rng, warped);
+        network_pixels(warped, cfg.image_size, f, small, col);
+      }
+      d.pixels.col(j) = col;
+    }
   }
   return d;
 }
@@ -308,6 +331,8 @@ struct RunSpec {
 struct RunResult {
   Vec t;
   Mat p;  // 3 x T true TCP positions
+  Mat q;  // 7 x T joint positions (diagnosis: --verbose 2 dumps them)
+  Vec s_min;  // smallest singular value of the TCP Jacobian per step
   bool finite = true;
 };
 
@@ -328,7 +353,13 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   pc.seed = 7919ULL * seed + 31ULL * spec.start + spec.sign;
   sim::Perturbation pert(pc);
   w.board.set_sign(sign_index(tasks[spec.sign]));
+  // The demos hold the start pose's hand orientation (kPosition mode); a jittered start turns back to it,
+  // so that the task (and the camera's view direction) stays the demonstrated one.
+  w.sim.reset(sim::kStartPose);
+  w.sim.observe();
+  const Eigen::Matrix3d demo_orientation = w.sim.tcp_rotation();
   w.sim.reset(start_pose(cfg, seed, spec.start));
+  w.sim.set_orientation_reference(demo_orientation);
   w.sim.set_perturbation(&pert);
   const double dt = w.sim.config().control_dt;
   const int steps = static_cast<int>(std::lround(cfg.run_seconds / dt));
@@ -345,6 +376,8 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   RunResult r;
   r.t.resize(steps);
   r.p.resize(3, steps);
+  r.q.resize(7, steps);
+  r.s_min.resize(steps);
   cv::Mat grey, f, small;
   Vec pix, v(3);
   for (int k = 0; k < steps; ++k) {
@@ -362,6 +395,8 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
     const Eigen::Vector3d obs = pert.observe_position(p);
     r.t[k] = t;
     r.p.col(k) = p;
+    r.q.col(k) = w.sim.joint_positions();
+    r.s_min[k] = w.sim.controller().last_min_singular_value();
     policy.evaluate(Vec(obs), v);
     if (!v.allFinite()) {
       r.finite = false;
@@ -474,9 +509,12 @@ json trajectory_json(const RunResult& r) {
 void dump_trajectory(const std::string& dir, const std::string& name, const RunResult& r) {
   std::filesystem::create_directories(dir);
   std::ostringstream os;
-  os << "t,x,y,z\n";
-  for (int k = 0; k < r.t.size(); k += 5)
-    os << r.t[k] << "," << r.p(0, k) << "," << r.p(1, k) << "," << r.p(2, k) << "\n";
+  os << "t,x,y,z,q1,q2,q3,q4,q5,q6,q7,s_min\n";
+  for (int k = 0; k < r.t.size(); k += 5) {
+    os << r.t[k] << "," << r.p(0, k) << "," << r.p(1, k) << "," << r.p(2, k);
+    for (int j = 0; j < 7; ++j) os << "," << r.q(j, k);
+    os << "," << r.s_min[k] << "\n";
+  }
   std::string file = name;
   std::replace(file.begin(), file.end(), ' ', '_');
   andp::write_file_atomic(dir + "/" + file + ".csv", os.str());

@@ -46,6 +46,8 @@ class PandaSim {
 
   // mj_resetData, q = `q`, zero velocity, time 0, servo targets = q, controller reference = current pose.
   void reset(const JointArray& q = kStartPose);
+  // After reset(): the hand orientation the controller holds (kPosition mode), instead of the start pose's.
+  void set_orientation_reference(const Eigen::Matrix3d& R) { controller_.set_orientation_reference(R); }
   // Pushes applied each physics step (nullptr: none). Not owned.
   void set_perturbation(const Perturbation* perturbation) { perturbation_ = perturbation; }
 

@@ -79,6 +79,13 @@ void TaskSpaceController::reset(const mjData* d) {
   qd_.setZero();
 }
 
+void TaskSpaceController::set_orientation_reference(const Eigen::Matrix3d& R) {
+  if (!R.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      R.determinant() < 0)
+    throw std::invalid_argument("task-space controller: the orientation reference is not a rotation matrix");
+  R_ref_ = R;
+}
+
 const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& twist, double dt) {
   const int s = idx_.tcp_site;
   const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);

@@ -63,6 +63,10 @@ class TaskSpaceController {
 
   // Captures the current TCP pose as the reference. `data` must have its kinematics computed.
   void reset(const mjData* data);
+  // Replaces the orientation reference (kPosition mode holds it): a task whose hand orientation is fixed
+  // (the multi-task camera) starts from a perturbed pose and turns back to it. Throws std::invalid_argument
+  // unless R is a rotation (orthonormal within 1e-6, det +1).
+  void set_orientation_reference(const Eigen::Matrix3d& R);
 
   // Joint velocities for `twist` ([v; w], world frame, m/s and rad/s; w ignored in kPosition mode) held over
   // the next `dt` seconds. Reads q and the TCP pose from `data` (kinematics must be current), then advances

@@ -177,6 +177,31 @@ TEST(TaskSpaceController, GravityCompensationHoldsStill) {
   EXPECT_LT((sim.tcp_position() - p0).norm(), 1e-5);
 }
 
+TEST(TaskSpaceController, TurnsBackToAGivenOrientationReference) {
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  const Eigen::Matrix3d R_nominal = sim.tcp_rotation();  // the start pose's hand orientation
+  JointArray q = kStartPose;
+  const double jitter[7] = {0.05, -0.04, 0.06, 0.03, -0.05, 0.04, -0.06};
+  for (int j = 0; j < 7; ++j) q[j] += jitter[j];
+  sim.reset(q);
+  sim.observe();
+  const double before = Eigen::AngleAxisd(sim.tcp_rotation() * R_nominal.transpose()).angle();
+  sim.set_orientation_reference(R_nominal);
+  const Eigen::Vector3d p0 = sim.tcp_position();
+  for (int k = 0; k < 200; ++k) {
+    sim.observe();
+    sim.control_step_linear(Eigen::Vector3d::Zero());
+  }
+  sim.observe();
+  const double after = Eigen::AngleAxisd(sim.tcp_rotation() * R_nominal.transpose()).angle();
+  EXPECT_GT(before, 0.05);  // the jitter turned the hand by several degrees
+  EXPECT_LT(after, 1e-3);
+  EXPECT_LT((sim.tcp_position() - p0).norm(), 2e-3);  // the position is held meanwhile
+  EXPECT_THROW(sim.set_orientation_reference(2.0 * R_nominal), std::invalid_argument);
+  EXPECT_THROW(sim.set_orientation_reference(-R_nominal), std::invalid_argument);
+}
+
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
