@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include "andp/rollout.hpp"
 
@@ -87,9 +88,16 @@ StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec&
 }
 
 Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& data, const StabilityCheckConfig& cfg) {
-  Certificate c;
-  c.matrices = certify_matrices(*model);
   AndpStatePolicy policy(model);
+  return certify(*model, policy, data, cfg);
+}
+
+Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& data,
+                    const StabilityCheckConfig& cfg) {
+  if (policy.controlled_dim() != model.config().controlled_dim)
+    throw std::invalid_argument("certify: the policy's controlled_dim does not match the model's");
+  Certificate c;
+  c.matrices = certify_matrices(model);
   StabilityCheckConfig run = cfg;
   // The guaranteed rate mu is a worst case; learned mixtures contract far faster. The horizon is the time
   // the mean rate of the systems needs to shrink the error by e^-20.
@@ -102,7 +110,7 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
   if (run.dt <= 0) run.dt = std::max(0.5 * c.matrices.euler_step_bound, run.horizon / run.max_steps);
   const bool within = run.dt < c.matrices.euler_step_bound;
   run.integrator = within ? Integrator::kEuler : Integrator::kRk4;
-  c.empirical = check_stability(policy, data, model->attractor(), run, mean_rate);
+  c.empirical = check_stability(policy, data, model.attractor(), run, mean_rate);
   c.empirical.step_within_bound = within;
   c.passed = c.matrices.positive_definite && c.empirical.diverged == 0 && c.empirical.converged == c.empirical.starts &&
              c.empirical.monotone == c.empirical.starts;
@@ -141,18 +149,23 @@ std::string to_text(const StabilityCheck& e) {
   return os.str();
 }
 
-std::string to_text(const Certificate& c) {
+std::string to_text(const MatrixCertificate& m) {
   std::ostringstream os;
   os << std::setprecision(6);
-  os << "stability certificate: " << (c.passed ? "PASSED" : "FAILED") << "\n";
   os << "  system  lambda_min(A+A^T)   |A|_2\n";
-  for (size_t i = 0; i < c.matrices.lambda_min_sym.size(); ++i)
-    os << "  " << std::setw(6) << i << "  " << std::setw(17) << c.matrices.lambda_min_sym[i] << "  " << std::setw(9)
-       << c.matrices.spectral_norm[i] << "\n";
-  os << "  all symmetric parts positive definite: " << (c.matrices.positive_definite ? "yes" : "NO") << "\n";
-  os << "  mu = " << c.matrices.mu << " 1/s, sigma = " << c.matrices.sigma
-     << " 1/s, Euler step bound h < 2 mu / sigma^2 = " << c.matrices.euler_step_bound << " s\n";
-  os << to_text(c.empirical);
+  for (size_t i = 0; i < m.lambda_min_sym.size(); ++i)
+    os << "  " << std::setw(6) << i << "  " << std::setw(17) << m.lambda_min_sym[i] << "  " << std::setw(9)
+       << m.spectral_norm[i] << "\n";
+  os << "  all symmetric parts positive definite: " << (m.positive_definite ? "yes" : "NO") << "\n";
+  os << "  mu = " << m.mu << " 1/s, sigma = " << m.sigma
+     << " 1/s, Euler step bound h < 2 mu / sigma^2 = " << m.euler_step_bound << " s\n";
+  return os.str();
+}
+
+std::string to_text(const Certificate& c) {
+  std::ostringstream os;
+  os << "stability certificate: " << (c.passed ? "PASSED" : "FAILED") << "\n";
+  os << to_text(c.matrices) << to_text(c.empirical);
   return os.str();
 }
 

@@ -62,10 +62,15 @@ struct Certificate {
 };
 
 Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& data, const StabilityCheckConfig& cfg);
+// The same with the rollouts run on `policy`, a field built on `model` -- for an image ANDP, the policy with
+// one image fixed (FixedImageField): the matrix part holds for every image, the rollouts test one.
+// Throws std::invalid_argument when the policy's controlled_dim differs from the model's.
+Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& data, const StabilityCheckConfig& cfg);
 
 nlohmann::json to_json(const MatrixCertificate& c);
 nlohmann::json to_json(const StabilityCheck& c);
 nlohmann::json to_json(const Certificate& c);
+std::string to_text(const MatrixCertificate& c);
 std::string to_text(const Certificate& c);
 std::string to_text(const StabilityCheck& c);
 

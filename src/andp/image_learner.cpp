@@ -1,7 +1,9 @@
 #include "andp/image_learner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <ostream>
+#include <random>
 #include <stdexcept>
 
 namespace andp {
@@ -32,6 +34,21 @@ Cnn::XcScaling xc_scaling_of(const std::string& name) {
                               name + "\"");
 }
 
+// [pixels; x_c + noise] (see ImageLearnerConfig::network_xc_noise).
+Mat network_input(const Mat& pixels, const Mat& xc, const ImageLearnerConfig& lc) {
+  if (!std::isfinite(lc.network_xc_noise) || lc.network_xc_noise < 0)
+    throw std::invalid_argument("image learner: network_xc_noise must be finite and >= 0");
+  Mat net_in = image_network_input(pixels, xc);
+  if (lc.network_xc_noise > 0) {
+    std::mt19937_64 rng(lc.seed ^ 0x9e3779b97f4a7c15ULL);
+    std::normal_distribution<double> n(0.0, lc.network_xc_noise);
+    auto x = net_in.bottomRows(xc.rows());
+    for (Eigen::Index j = 0; j < x.cols(); ++j)
+      for (Eigen::Index i = 0; i < x.rows(); ++i) x(i, j) += n(rng);
+  }
+  return net_in;
+}
+
 }  // namespace
 
 nlohmann::json to_json(const CnnConfig& c) {
@@ -46,6 +63,7 @@ nlohmann::json to_json(const ImageLearnerConfig& c) {
           {"loss_weighting", c.loss_weighting},
           {"eps_fraction", c.eps_fraction},
           {"xc_scaling", c.xc_scaling},
+          {"network_xc_noise", c.network_xc_noise},
           {"seed", c.seed}};
 }
 
@@ -57,7 +75,7 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   CnnConfig cc = lc.cnn;
   cc.controlled_dim = dc;
   cc.outputs = lc.num_systems;
-  const Mat net_in = image_network_input(pixels, xc);
+  const Mat net_in = network_input(pixels, xc, lc);
   auto cnn = std::make_unique<Cnn>(cc);
   cnn->fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   AndpConfig ac;
@@ -76,7 +94,7 @@ Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& 
   CnnConfig cc = lc.cnn;
   cc.controlled_dim = dc;
   cc.outputs = dc;
-  const Mat net_in = image_network_input(pixels, xc);
+  const Mat net_in = network_input(pixels, xc, lc);
   Cnn cnn(cc);
   cnn.fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();

@@ -25,6 +25,12 @@ struct ImageLearnerConfig {
   // x_c scaling of the network input: "isotropic" (one scale, the widest axis's std) or "per_dimension".
   // Isotropic by default: see Cnn::XcScaling for the measured reason.
   std::string xc_scaling = "isotropic";
+  // Noise injection on the network's copy of x_c (std per axis, in x_c units; 0 = off): the network's
+  // input becomes [pixels; x_c + n], n ~ N(0, s^2 I) drawn once per sample from `seed`, while the linear
+  // systems keep the exact x_c. With three demos x_c alone tells the tasks apart almost everywhere, so the
+  // network can ignore the sign; blurring x_c by a few centimetres makes the picture the cue for the task
+  // and leaves x_c the cue for progress along it.
+  double network_xc_noise = 0.0;
   uint64_t seed = 1;                                // network initialisation
 };
 

@@ -1,5 +1,7 @@
 #include "andp/image_policy.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +15,24 @@ Mat image_network_input(const ConstMatRef& pixels, const ConstMatRef& xc) {
   in.topRows(pixels.rows()) = pixels;
   in.bottomRows(xc.rows()) = xc;
   return in;
+}
+
+void network_pixels(const cv::Mat& grey8, int height, int width, cv::Mat& scratch_f, cv::Mat& scratch_small,
+                    Vec& out) {
+  if (grey8.empty() || grey8.type() != CV_8UC1)
+    throw std::invalid_argument("network_pixels: need a non-empty CV_8UC1 picture");
+  if (height < 1 || width < 1) throw std::invalid_argument("network_pixels: the size must be positive");
+  grey8.convertTo(scratch_f, CV_64F, 1.0 / 255.0);
+  const cv::Mat* src = &scratch_f;
+  if (grey8.rows != height || grey8.cols != width) {
+    cv::resize(scratch_f, scratch_small, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    src = &scratch_small;
+  }
+  if (out.size() != static_cast<Eigen::Index>(height) * width) out.resize(height * width);
+  for (int r = 0; r < height; ++r) {
+    const double* row = src->ptr<double>(r);
+    for (int c = 0; c < width; ++c) out[r * width + c] = row[c];
+  }
 }
 
 void ImageVelocityField::set_image(const cv::Mat& grey) {

@@ -23,6 +23,14 @@ namespace andp {
 // [pixels; xc] stacked: (H*W + d_c) x M. Throws std::invalid_argument on mismatched sample counts.
 Mat image_network_input(const ConstMatRef& pixels, const ConstMatRef& xc);
 
+// The network's pixels from an 8-bit grey camera picture of any size: / 255 (the data set's units), then
+// area-averaged (cv::INTER_AREA) to height x width when the sizes differ; row-major into `out` (resized to
+// height * width). The multi-task driver trains and runs its 16x16 network on the camera's 64x64 pictures
+// through this one function. No allocation once the scratch images and `out` have their sizes.
+// Throws std::invalid_argument on an empty or non-CV_8UC1 picture or a non-positive size.
+void network_pixels(const cv::Mat& grey8, int height, int width, cv::Mat& scratch_f, cv::Mat& scratch_small,
+                    Vec& out);
+
 // A velocity field that also needs the latest camera image.
 class ImageVelocityField : public VelocityField {
  public:

@@ -6,6 +6,8 @@
 #include "andp/certificate.hpp"
 #include "andp/demonstrations.hpp"
 #include "andp/evaluation.hpp"
+#include "andp/image_dataset.hpp"
+#include "andp/image_policy.hpp"
 #include "andp/model_io.hpp"
 #include "andp/plot.hpp"
 #include "andp/rollout.hpp"
@@ -78,7 +80,7 @@ Integrator parse_integrator(const std::string& s) {
 }
 
 struct ModelOptions {
-  std::string model, demos, out, start, integrator = "euler", json, title, dims = "0,1";
+  std::string model, demos, out, start, integrator = "euler", json, title, dims = "0,1", image;
   double dt = 0.01, box_scale = 3.0;
   int steps = 1000, starts = 1000;
   bool time_series = false;
@@ -126,7 +128,32 @@ int run_check(const ModelOptions& o) {
   cfg.seed = o.seed;
   nlohmann::json j;
   bool passed = false;
-  if (m.andp) {
+  if (m.andp && m.needs_image()) {
+    // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
+    if (o.image.empty()) {
+      const MatrixCertificate mc = certify_matrices(*m.andp);
+      std::cout << o.model << ": image ANDP: matrix certificate only (pass --image for rollouts)\n"
+                << to_text(mc);
+      j = {{"matrices", to_json(mc)}, {"passed", mc.positive_definite}};
+      passed = mc.positive_definite;
+    } else {
+      auto policy = m.make_image_policy();
+      int w = 0, h = 0;
+      const Vec grey = load_grey_image(o.image, 0, 0, true, o.image, &w, &h);
+      cv::Mat grey8(h, w, CV_8UC1), f, small;
+      for (int r = 0; r < h; ++r)
+        for (int c = 0; c < w; ++c)
+          grey8.at<unsigned char>(r, c) = static_cast<unsigned char>(std::lround(grey[r * w + c] * 255.0));
+      Vec pixels;
+      network_pixels(grey8, policy->image_height(), policy->image_width(), f, small, pixels);
+      FixedImageField field(*policy, pixels);
+      const Certificate c = certify(*m.andp, field, data, cfg);
+      std::cout << o.model << " with image " << o.image << ": " << to_text(c);
+      j = to_json(c);
+      j["image"] = o.image;
+      passed = c.passed;
+    }
+  } else if (m.andp) {
     const Certificate c = certify(m.andp, data, cfg);
     std::cout << o.model << ": " << to_text(c);
     j = to_json(c);
@@ -287,6 +314,8 @@ void register_check(CLI::App& app, Commands& commands) {
   cmd->add_option("--box-scale", o->box_scale, "Box size relative to the data's extent")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the certificate as JSON");
+  cmd->add_option("--image", o->image,
+                  "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");
   cmd->callback([o, &commands] { commands.selected = [o] { return run_check(*o); }; });
 }
 
