@@ -1,7 +1,6 @@
 #include "sim/task_space_controller.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -118,7 +117,6 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
       J_(r + 3, i) = jacr_[r * nv + c];
     }
   }
-  // Damping from the full Jacobian's smallest singular value (Maciejewski, see the config).
   A_.noalias() = J_ * J_.transpose();
   eig_.compute(A_, Eigen::EigenvaluesOnly);
   s_min_ = std::sqrt(std::max(0.0, eig_.eigenvalues()[0]));
@@ -127,46 +125,19 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
     const double r = s_min_ / config_.singular_threshold;
     lambda2 += config_.max_damping * config_.max_damping * (1 - r * r);
   }
+  A_.diagonal().array() += lambda2;
+  J_pinv_.noalias() = J_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
 
   Vector7d q;
   for (int i = 0; i < kPandaDof; ++i) q[i] = d->qpos[idx_.qpos[i]];
-  // Joint-limit clamping: a joint whose step would cross its range (minus margin) is held at the most it may
-  // move (usually 0) and the task is re-solved with the other joints. At a limit the arm then still makes
-  // the part of the commanded motion it can -- it slides along the workspace boundary -- instead of
-  // stalling where the clipped solution cancels itself out (measured: a jittered multi-task start stuck
-  // 0.23 m from the goal for 12 s). One pass when no limit is near; at most 8.
-  J_free_ = J_;
-  Vector7d fixed = Vector7d::Zero(), posture = config_.nullspace_gain * (posture_ - q);
-  std::array<bool, kPandaDof> locked{};
-  for (int pass = 0; pass <= kPandaDof; ++pass) {
-    A_.noalias() = J_free_ * J_free_.transpose();
-    A_.diagonal().array() += lambda2;
-    J_pinv_.noalias() = J_free_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
-    task_.noalias() = xdot_ - J_ * fixed;
-    qd_.noalias() = J_pinv_ * task_;
-    qd_.noalias() += posture - J_pinv_ * (J_free_ * posture);
-    for (int i = 0; i < kPandaDof; ++i)
-      if (locked[i]) qd_[i] = fixed[i];
-    // Velocity limits: uniform scaling keeps the task-space direction.
-    const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
-    if (scale > 1) qd_ /= scale;
-    if (!(dt > 0)) break;
-    bool relocked = false;
-    for (int i = 0; i < kPandaDof; ++i) {
-      if (locked[i]) continue;
-      const double lo = std::min(0.0, (lower_[i] - q[i]) / dt), hi = std::max(0.0, (upper_[i] - q[i]) / dt);
-      if (qd_[i] < lo || qd_[i] > hi) {
-        locked[i] = true;
-        fixed[i] = std::clamp(qd_[i], lo, hi);
-        J_free_.col(i).setZero();
-        posture[i] = 0.0;
-        relocked = true;
-      }
-    }
-    if (!relocked) break;
-  }
-  // Position limits: never command a step past the range (minus margin); a no-op after the clamping above
-  // except when the last pass was used up.
+  const Vector7d posture = config_.nullspace_gain * (posture_ - q);
+  qd_.noalias() = J_pinv_ * xdot_;
+  qd_.noalias() += posture - J_pinv_ * (J_ * posture);
+
+  // Velocity limits: uniform scaling keeps the task-space direction.
+  const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
+  if (scale > 1) qd_ /= scale;
+  // Position limits: never command a step past the range (minus margin).
   if (dt > 0) {
     for (int i = 0; i < kPandaDof; ++i)
       qd_[i] =

@@ -5,9 +5,8 @@
 //   xdot = [v + Kp (p_ref - p) ; w + Kr log(R_ref R^T)]        (world frame, linear first)
 //   qd   = J^+ xdot + (I - J^+ J) Kn (q_posture - q),  J^+ = J^T (J J^T + lambda^2 I)^-1
 //
-// then uniformly scaled into the joint velocity limits. A joint whose step would leave its range (minus a
-// margin) over one control period is held at the range and the task re-solved with the other joints, so the
-// arm slides along a limit instead of stalling. The reference integrates the commanded twist (p_ref += v dt),
+// then uniformly scaled into the joint velocity limits and clipped so that q stays inside the joint range
+// (minus a margin) over one control period. The reference integrates the commanded twist (p_ref += v dt),
 // so the feedback removes drift and lag without changing the commanded velocity field; it stops advancing
 // while the arm trails it by more than max_position_error (anti-windup).
 // kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
@@ -86,8 +85,7 @@ class TaskSpaceController {
   TaskSpaceControllerConfig config_;
   Vector7d lower_, upper_, vmax_, posture_;
   std::vector<mjtNum> jacp_, jacr_;  // 3 x nv, row-major, sized once
-  Eigen::Matrix<double, 6, 7> J_, J_free_;  // J_free_: J_ with the columns of limit-clamped joints zeroed
-  Vector6d task_ = Vector6d::Zero();
+  Eigen::Matrix<double, 6, 7> J_;
   Eigen::Matrix<double, 7, 6> J_pinv_;
   Eigen::Matrix<double, 6, 6> A_;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig_;

@@ -202,39 +202,6 @@ TEST(TaskSpaceController, TurnsBackToAGivenOrientationReference) {
   EXPECT_THROW(sim.set_orientation_reference(-R_nominal), std::invalid_argument);
 }
 
-TEST(TaskSpaceController, SlidesAlongAJointLimitInsteadOfStalling) {
-  // Reach straight out until the arm is stretched against a joint limit, then ask for a motion whose
-  // outward part is impossible: the feasible part (sideways and down) must still happen.
-  Scene scene(model_path("panda.xml"));
-  PandaSim sim(scene);
-  const auto& ctrl = sim.controller();
-  for (int k = 0; k < 400; ++k) {
-    sim.observe();
-    sim.control_step_linear(Eigen::Vector3d(0.25, 0.0, 0.1));
-  }
-  sim.observe();
-  const Vector7d q = sim.joint_positions();
-  int at_limit = 0;
-  for (int i = 0; i < kPandaDof; ++i) {
-    const int j = sim.indices().joint[i];
-    const double lo = sim.model()->jnt_range[2 * j], hi = sim.model()->jnt_range[2 * j + 1];
-    at_limit += q[i] < lo + ctrl.config().joint_limit_margin + 1e-3 || q[i] > hi - ctrl.config().joint_limit_margin - 1e-3;
-  }
-  ASSERT_GE(at_limit, 1) << "the reach-out did not bring any joint to its limit: q = " << q.transpose()
-                         << ", p = " << sim.tcp_position().transpose() << ", s_min " << ctrl.last_min_singular_value();
-  const Eigen::Vector3d p0 = sim.tcp_position();
-  for (int k = 0; k < 200; ++k) {
-    sim.observe();
-    sim.control_step_linear(Eigen::Vector3d(0.05, 0.1, -0.05));
-  }
-  sim.observe();
-  const Eigen::Vector3d moved = sim.tcp_position() - p0;
-  std::printf("stretched at %d joint limit(s); 2 s of (0.05, 0.1, -0.05) m/s moved the TCP by (%.3f, %.3f, %.3f) m\n",
-              at_limit, moved.x(), moved.y(), moved.z());
-  EXPECT_GT(moved.y(), 0.1);    // of the 0.2 m asked
-  EXPECT_LT(moved.z(), -0.05);  // of the 0.1 m asked
-}
-
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
