@@ -570,12 +570,16 @@ struct Job {
   double noise_percent = 0;
 };
 
+// Jobs of the seeds interleaved (seed 1 job 0, seed 2 job 0, seed 1 job 1, ...): every seed has the same
+// jobs, so `--shard i/n` with n = seeds gives each shard one seed and it trains only that seed's models
+// (scripts/bench.sh runs one shard per core).
 std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed) {
-  std::vector<Job> jobs;
+  std::vector<std::vector<Job>> per_seed(cfg.seeds);
   for (int s = 0; s < cfg.seeds; ++s)
     for (const std::string model : {"andp", "cnn_bc"}) {
       if (cfg.paper_cnn && model == "cnn_bc") continue;
       const int seed = static_cast<int>(base_seed) + s;
+      auto& jobs = per_seed[s];
       for (int sign = 0; sign < 3; ++sign)
         for (int st = 0; st < cfg.starts; ++st) jobs.push_back({seed, model, "multitask", sign, st});
       for (int sign = 0; sign < 3; ++sign)
@@ -586,6 +590,9 @@ std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed) {
         for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "noise", sign, 0, pct});
       if (model == "andp") jobs.push_back({seed, model, "certificate"});
     }
+  std::vector<Job> jobs;
+  for (size_t k = 0; cfg.seeds > 0 && k < per_seed[0].size(); ++k)
+    for (const auto& seed_jobs : per_seed) jobs.push_back(seed_jobs[k]);
   return jobs;
 }
 
@@ -693,7 +700,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
     bool all() const { return hit == n; }
     double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
   };
-  Count within, ident, recovered, follows, stress_within, stress_ident;
+  Count within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident;
   andp::bench::Table cert("Stability certificate of each trained ANDP: lambda_min(A_i + A_i^T) > 0 for every "
                           "i, and DS rollouts from random starts (3x the data box) with the network seeing "
                           "each sign from the start pose",
@@ -728,6 +735,10 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
       within.add(r["metrics"]["final_distance"].get<double>() <= goal);
       ident.add(r["metrics"]["identified"].get<bool>());
       if (exp == "switch") follows.add(r["metrics"]["identified"].get<bool>());
+      if (exp == "multitask") {  // every sign from every start: what the CI regression holds to
+        mt_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
+        mt_ident.add(r["metrics"]["identified"].get<bool>());
+      }
     }
     if (exp == "push")
       for (const auto& run : r["pushed_runs"]) {
@@ -774,6 +785,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   report.add_metric("andp.task_identified_fraction", ident.fraction());
   report.add_metric("andp.switch_follows_fraction", follows.fraction());
   report.add_metric("andp.pushes_recovered_fraction", recovered.fraction());
+  report.add_metric("andp.multitask_within_goal_fraction", mt_within.fraction());
+  report.add_metric("andp.multitask_identified_fraction", mt_ident.fraction());
 
   auto verdict = [](const Count& c) {
     return std::string(c.all() ? "met" : "NOT met") + " (" + std::to_string(c.hit) + "/" + std::to_string(c.n) +
@@ -890,6 +903,15 @@ int main(int argc, char** argv) {
   app.add_flag("--paper-cnn", paper_cnn,
                "The paper's network on the full 64x64 picture (conv 1-5-10 k5, fc 512-256-128-64) instead of "
                "the 16x16 one; ANDP only");
+  std::vector<std::string> only_experiments, only_models;
+  int num_systems = -1, epochs = -1;
+  app.add_option("--experiments", only_experiments, "Run only these experiments (multitask, stress, switch, "
+                 "push, noise, certificate)")->delimiter(',');
+  app.add_option("--models", only_models, "Run only these models (andp, cnn_bc)")->delimiter(',');
+  app.add_option("--num-systems", num_systems, "Ablation: N of the ANDP");
+  app.add_option("--epochs", epochs, "Ablation: training epochs");
+  double learning_rate = -1;
+  app.add_option("--learning-rate", learning_rate, "Ablation: Adam learning rate of both models");
   double xc_noise = -1, aug_shift = -1;
   int aug_copies = -1;
   app.add_option("--network-xc-noise", xc_noise, "Ablation: std [m] of the noise on the network's x_c copy");
@@ -909,7 +931,18 @@ int main(int argc, char** argv) {
       cfg->image_size = 64;
       cfg->cnn = andp::CnnConfig{};  // the paper's sizes are the defaults
       cfg->paper_cnn = true;
+      // 2 x 968 samples (one extra x_c-noise copy), a fixed 150 epochs (~1 s each on one core: inside the
+      // issue's 3 minutes) so that the result does not depend on the machine's speed; max_seconds is only a
+      // guard. Learning rate: at 1e-3 the deep ReLU head stalled at the best constant mixture (loss 2.2 after
+      // 50 epochs, as at 3e-3 before); at 2e-4 it learns (0.39 after 120 epochs, still falling).
+      cfg->augment.copies = 1;
+      cfg->trainer.learning_rate = 2e-4;
+      cfg->trainer.epochs = 150;
+      cfg->trainer.max_seconds = 400;
     }
+    if (learning_rate > 0) cfg->trainer.learning_rate = learning_rate;
+    if (num_systems > 0) cfg->num_systems = num_systems;
+    if (epochs > 0) cfg->trainer.epochs = epochs;
     if (xc_noise >= 0) cfg->network_xc_noise = xc_noise;
     if (aug_copies >= 0) cfg->augment.copies = aug_copies;
     if (aug_shift >= 0) {
@@ -918,6 +951,14 @@ int main(int argc, char** argv) {
     }
     cfg->data_dir = data_dir;
     *jobs = make_jobs(*cfg, o.seed);
+    auto listed = [](const std::vector<std::string>& list, const std::string& x) {
+      return list.empty() || std::find(list.begin(), list.end(), x) != list.end();
+    };
+    jobs->erase(std::remove_if(jobs->begin(), jobs->end(),
+                               [&](const Job& j) {
+                                 return !listed(only_experiments, j.experiment) || !listed(only_models, j.model);
+                               }),
+                jobs->end());
     andp::bench::DriverSpec spec;
     spec.name = "multitask";
     spec.title = "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";

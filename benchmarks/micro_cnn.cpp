@@ -55,6 +55,21 @@ void BM_CnnForward(benchmark::State& state) {
 BENCHMARK(BM_CnnForward)->Arg(64)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CnnForward)->Arg(1)->Unit(benchmark::kMicrosecond);  // control-loop inference
 
+// The convolutional trunk alone (conv 1->5, pool, conv 5->10, pool: 64x64 -> 1690 features), forward.
+void BM_CnnTrunkForward(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  auto ws = s.cnn.make_workspace(batch);
+  andp::Mat features(s.cnn.num_features(), batch);
+  const int hw = s.cnn.config().height * s.cnn.config().width;
+  for (auto _ : state) {
+    s.cnn.features(s.params.data(), s.in.topRows(hw), *ws, features);
+    benchmark::DoNotOptimize(features.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(BM_CnnTrunkForward)->Arg(64)->Unit(benchmark::kMillisecond);
+
 // The fully connected head alone (1693-512-256-128-64-8), forward + backward.
 void BM_CnnHeadTrainStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));

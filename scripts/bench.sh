@@ -64,9 +64,10 @@ for k in "${!jobs[@]}"; do
       fi
       "$exe" $quick --data "$ANDP_LASA_DIR" || status=$?
       ;;
-    driver_shapes_2d|driver_stability_sweep|driver_sim_pouring)
+    driver_shapes_2d|driver_stability_sweep|driver_sim_pouring|driver_sim_multitask)
       # Shard-safe drivers (jobs independent, no shared files) run as one shard per core, then merge:
-      # the same --shard/--merge a cluster job array uses.
+      # the same --shard/--merge a cluster job array uses. (multitask: with 2 shards each trains one seed's
+      # models; its model cache is written atomically.)
       n=${ANDP_BENCH_SHARDS:-$(nproc)}
       short=${name#driver_}; short=${short#sim_}
       rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
