@@ -27,7 +27,11 @@ foreach(src ${DRIVER_SOURCES})
   if(name MATCHES "^driver_sim_" AND NOT TARGET andp_sim)
     continue()
   endif()
-  add_executable(${name} ${src})
+  # A driver too large for one file keeps its pieces in a folder of its short name (driver_sim_multitask.cpp:
+  # multitask/*.cpp).
+  string(REGEX REPLACE "^driver_(sim_)?" "" short ${name})
+  file(GLOB DRIVER_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${short}/*.cpp)
+  add_executable(${name} ${src} ${DRIVER_PARTS})
   target_link_libraries(${name} PRIVATE andp_bench_support)
   if(name MATCHES "^driver_sim_")
     target_link_libraries(${name} PRIVATE andp_sim)

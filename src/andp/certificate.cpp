@@ -87,7 +87,8 @@ StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec&
   return r;
 }
 
-Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& data, const StabilityCheckConfig& cfg) {
+Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& data,
+                    const StabilityCheckConfig& cfg) {
   AndpStatePolicy policy(model);
   return certify(*model, policy, data, cfg);
 }
@@ -112,22 +113,31 @@ Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& da
   run.integrator = within ? Integrator::kEuler : Integrator::kRk4;
   c.empirical = check_stability(policy, data, model.attractor(), run, mean_rate);
   c.empirical.step_within_bound = within;
-  c.passed = c.matrices.positive_definite && c.empirical.diverged == 0 && c.empirical.converged == c.empirical.starts &&
-             c.empirical.monotone == c.empirical.starts;
+  c.passed = c.matrices.positive_definite && c.empirical.diverged == 0 &&
+             c.empirical.converged == c.empirical.starts && c.empirical.monotone == c.empirical.starts;
   return c;
 }
 
 nlohmann::json to_json(const MatrixCertificate& c) {
-  return {{"lambda_min_sym", c.lambda_min_sym}, {"spectral_norm", c.spectral_norm}, {"mu", c.mu},
-          {"sigma", c.sigma}, {"euler_step_bound", c.euler_step_bound}, {"positive_definite", c.positive_definite}};
+  return {{"lambda_min_sym", c.lambda_min_sym},
+          {"spectral_norm", c.spectral_norm},
+          {"mu", c.mu},
+          {"sigma", c.sigma},
+          {"euler_step_bound", c.euler_step_bound},
+          {"positive_definite", c.positive_definite}};
 }
 
 nlohmann::json to_json(const StabilityCheck& c) {
-  return {{"starts", c.starts},       {"converged", c.converged},
-          {"monotone", c.monotone},   {"diverged", c.diverged},
-          {"worst_final_distance", c.worst_final_distance}, {"worst_v_increase", c.worst_v_increase},
-          {"radius", c.radius},       {"dt", c.dt},
-          {"horizon", c.horizon},     {"step_within_bound", c.step_within_bound},
+  return {{"starts", c.starts},
+          {"converged", c.converged},
+          {"monotone", c.monotone},
+          {"diverged", c.diverged},
+          {"worst_final_distance", c.worst_final_distance},
+          {"worst_v_increase", c.worst_v_increase},
+          {"radius", c.radius},
+          {"dt", c.dt},
+          {"horizon", c.horizon},
+          {"step_within_bound", c.step_within_bound},
           {"seconds", c.seconds}};
 }
 
@@ -140,7 +150,8 @@ std::string to_text(const StabilityCheck& e) {
   os << std::setprecision(4);
   os << "rollouts from " << e.starts << " random starts ("
      << (e.step_within_bound ? "Euler, dt " : "RK4, dt ") << e.dt << " s"
-     << (e.step_within_bound ? ", within the certified Euler bound" : ", above the Euler bound: RK4 follows the flow")
+     << (e.step_within_bound ? ", within the certified Euler bound"
+                             : ", above the Euler bound: RK4 follows the flow")
      << ", horizon " << e.horizon << " s):\n"
      << "  converged (|x_c - x*| < " << e.radius << "): " << e.converged << "/" << e.starts << "\n"
      << "  V monotone decreasing: " << e.monotone << "/" << e.starts << ", diverged: " << e.diverged << "\n"

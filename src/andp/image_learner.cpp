@@ -84,7 +84,8 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   ac.num_systems = lc.num_systems;
   auto model = std::make_shared<AndpModel>(ac, std::move(cnn), attractor);
   if (log) *log << "[image-andp] " << to_json(lc).dump() << "\n";
-  return fit_andp(model, xc, net_in, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "image-andp");
+  return fit_andp(model, xc, net_in, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log,
+                  "image-andp");
 }
 
 Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,

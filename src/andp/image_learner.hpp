@@ -31,7 +31,7 @@ struct ImageLearnerConfig {
   // network can ignore the sign; blurring x_c by a few centimetres makes the picture the cue for the task
   // and leaves x_c the cue for progress along it.
   double network_xc_noise = 0.0;
-  uint64_t seed = 1;                                // network initialisation
+  uint64_t seed = 1;  // network initialisation
 };
 
 nlohmann::json to_json(const CnnConfig& c);

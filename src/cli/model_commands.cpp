@@ -33,8 +33,8 @@ Vec parse_vector(const std::string& text, const std::string& what, int expected_
     values.push_back(v);
   }
   if (expected_size >= 0 && static_cast<int>(values.size()) != expected_size)
-    throw std::runtime_error(what + ": expected " + std::to_string(expected_size) + " comma-separated values, got " +
-                             std::to_string(values.size()));
+    throw std::runtime_error(what + ": expected " + std::to_string(expected_size) +
+                             " comma-separated values, got " + std::to_string(values.size()));
   return Eigen::Map<const Vec>(values.data(), values.size());
 }
 
@@ -44,8 +44,8 @@ namespace {
 DemoSet load_demos_for(const ModelFile& m, const std::string& path) {
   DemoSet set = load_demo_csv(path);
   if (set.state_dim() != m.state_dim())
-    throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) + " state columns but the model expects " +
-                             std::to_string(m.state_dim()));
+    throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) +
+                             " state columns but the model expects " + std::to_string(m.state_dim()));
   VelocityConfig vc;
   if (m.training.contains("velocity")) {
     const auto& v = m.training.at("velocity");
@@ -222,7 +222,8 @@ int run_plot(const ModelOptions& o) {
     plot::TimeSeriesPlotConfig cfg;
     cfg.title = o.title.empty() ? o.model : o.title;
     for (int k = 0; k < m.controlled_dim(); ++k)
-      cfg.dim_names.push_back(k < static_cast<int>(m.state_names.size()) ? m.state_names[k] : "x" + std::to_string(k));
+      cfg.dim_names.push_back(k < static_cast<int>(m.state_names.size()) ? m.state_names[k]
+                                                                         : "x" + std::to_string(k));
     image = plot::plot_time_series(series, cfg);
   } else {
     const Vec dims = parse_vector(o.dims, "--dims", 2);
@@ -256,7 +257,8 @@ int run_plot(const ModelOptions& o) {
 int run_info(const ModelOptions& o) {
   const ModelFile m = load_model(o.model);
   std::cout << o.model << "\n  kind: " << m.kind << "\n  state_dim: " << m.state_dim()
-            << "\n  controlled_dim: " << m.controlled_dim() << "\n  attractor: " << m.attractor().transpose() << "\n";
+            << "\n  controlled_dim: " << m.controlled_dim() << "\n  attractor: " << m.attractor().transpose()
+            << "\n";
   if (!m.state_names.empty()) {
     std::cout << "  state names:";
     for (const auto& n : m.state_names) std::cout << " " << n;
@@ -265,20 +267,22 @@ int run_info(const ModelOptions& o) {
   if (m.andp) {
     const auto& a = *m.andp;
     std::cout << "  systems N: " << a.config().num_systems << "\n  eps: " << a.config().eps
-              << "\n  parameters: " << a.num_params() << "\n  network: " << a.network().to_json().at("kind") << " "
-              << a.network().to_json().value("layers", nlohmann::json::array()).dump() << "\n";
+              << "\n  parameters: " << a.num_params() << "\n  network: " << a.network().to_json().at("kind")
+              << " " << a.network().to_json().value("layers", nlohmann::json::array()).dump() << "\n";
     const MatrixCertificate c = certify_matrices(a);
-    std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu << " (positive definite: "
-              << (c.positive_definite ? "yes" : "NO") << "), Euler step bound " << c.euler_step_bound << " s\n";
+    std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu
+              << " (positive definite: " << (c.positive_definite ? "yes" : "NO") << "), Euler step bound "
+              << c.euler_step_bound << " s\n";
   } else if (m.seds) {
     std::cout << "  SEDS components: " << m.seds->num_components()
-              << "\n  max lambda_max(A_k + A_k^T): " << m.seds->max_symmetric_eigenvalues().maxCoeff() << "\n";
+              << "\n  max lambda_max(A_k + A_k^T): " << m.seds->max_symmetric_eigenvalues().maxCoeff()
+              << "\n";
   } else if (m.cnn_bc) {
     std::cout << "  parameters: " << m.cnn_bc->num_params() << "\n  network: cnn "
               << m.cnn_bc->network().to_json().dump() << "\n";
   } else {
-    std::cout << "  parameters: " << m.bc->num_params() << "\n  network: "
-              << m.bc->network().to_json().at("layers").dump() << "\n";
+    std::cout << "  parameters: " << m.bc->num_params()
+              << "\n  network: " << m.bc->network().to_json().at("layers").dump() << "\n";
   }
   if (m.training.contains("result")) std::cout << "  training: " << m.training.at("result").dump() << "\n";
   if (!m.provenance.is_null()) std::cout << "  provenance: " << m.provenance.dump() << "\n";
@@ -296,7 +300,8 @@ CLI::App* add_model_command(CLI::App& app, const std::string& name, const std::s
 
 void register_rollout(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<ModelOptions>();
-  auto* cmd = add_model_command(app, "rollout", "Integrate the learned system; writes a CSV in the demo format", o);
+  auto* cmd =
+      add_model_command(app, "rollout", "Integrate the learned system; writes a CSV in the demo format", o);
   cmd->add_option("--start", o->start, "Start state, comma-separated");
   cmd->add_option("--demos", o->demos, "Also start from every demo's first state");
   cmd->add_option("-o,--out", o->out, "Output CSV")->required();
@@ -308,20 +313,24 @@ void register_rollout(CLI::App& app, Commands& commands) {
 
 void register_check(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<ModelOptions>();
-  auto* cmd = add_model_command(app, "check", "Stability certificate: eigenvalues, Euler bound, random-start rollouts", o);
+  auto* cmd = add_model_command(app, "check",
+                                "Stability certificate: eigenvalues, Euler bound, random-start rollouts", o);
   cmd->add_option("--demos", o->demos, "Sample starts around these demos (default: the training data box)");
   cmd->add_option("--starts", o->starts, "Random starts")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--box-scale", o->box_scale, "Box size relative to the data's extent")->capture_default_str();
+  cmd->add_option("--box-scale", o->box_scale, "Box size relative to the data's extent")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the certificate as JSON");
-  cmd->add_option("--image", o->image,
-                  "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");
+  cmd->add_option(
+      "--image", o->image,
+      "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");
   cmd->callback([o, &commands] { commands.selected = [o] { return run_check(*o); }; });
 }
 
 void register_eval(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<ModelOptions>();
-  auto* cmd = add_model_command(app, "eval", "Metrics against demonstrations (velocity errors, DTW, Frechet, ...)", o);
+  auto* cmd = add_model_command(app, "eval",
+                                "Metrics against demonstrations (velocity errors, DTW, Frechet, ...)", o);
   cmd->add_option("--demos", o->demos, "Demonstration CSV")->required();
   cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the report as JSON");

@@ -225,8 +225,9 @@ TEST(TaskSpaceController, LeavesTheWorkspaceBoundaryWhenCommandedBack) {
   }
   sim.observe();
   const Eigen::Vector3d moved = sim.tcp_position() - p0;
-  std::printf("at the boundary (s_min %.4f, lead %.1f mm): 2 s of (0, 0.1, -0.05) m/s moved (%.3f, %.3f, %.3f) m\n",
-              s_min, 1e3 * lead, moved.x(), moved.y(), moved.z());
+  std::printf(
+      "at the boundary (s_min %.4f, lead %.1f mm): 2 s of (0, 0.1, -0.05) m/s moved (%.3f, %.3f, %.3f) m\n",
+      s_min, 1e3 * lead, moved.x(), moved.y(), moved.z());
   EXPECT_GT(moved.y(), 0.1);    // of the 0.2 m asked
   EXPECT_LT(moved.z(), -0.05);  // of the 0.1 m asked
 }

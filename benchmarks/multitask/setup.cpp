@@ -1,0 +1,215 @@
+#include "multitask/multitask.hpp"
+
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+
+#include "andp/demonstrations.hpp"
+#include "andp/image_dataset.hpp"
+#include "andp/image_learner.hpp"
+#include "tools/multitask_dataset.hpp"
+
+namespace andp::bench::multitask {
+namespace {
+
+std::string cache_path(const Config& cfg, const std::string& kind, int seed) {
+  const std::size_t h = std::hash<std::string>{}(cfg.to_json().dump());
+  std::ostringstream os;
+  os << ANDP_SOURCE_DIR << "/build/multitask_cache/" << kind << "_seed" << seed << "_" << std::hex << h
+     << ".json";
+  return os.str();
+}
+
+}  // namespace
+
+Config make_config(bool quick) {
+  Config c;
+  c.quick = quick;
+  c.trainer.optimizer = "adam";
+  c.trainer.batch_size = 64;
+  c.trainer.learning_rate = 1e-3;
+  c.trainer.weight_decay = 1e-2;
+  c.trainer.validation_fraction = 0.1;
+  c.trainer.patience = 0;
+  c.trainer.log_every = 10;
+  // Images are area-downsampled from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
+  // features). Measured: the paper-sized 64x64 network (1.04 M parameters) did not learn within a 150 s
+  // budget on this 2-core machine (99 Adam epochs, loss 2.17, worse than predicting zero), while this one
+  // trains a thousand epochs in seconds.
+  c.image_size = 16;
+  c.cnn = andp::CnnConfig{};
+  c.cnn.height = c.cnn.width = 16;
+  c.cnn.channels = {4, 8};
+  c.cnn.kernel = 3;
+  c.trainer.learning_rate = 3e-3;
+  c.trainer.weight_decay = 1e-4;
+  // Four copies of every sample, each with its own draw of noise on the network's x_c (2 cm per axis).
+  // Measured (full run, 2 seeds, starts jittered by 0.05 rad): multi-task identification 10/12 with it,
+  // 9/12 without (switch 4/4 both) -- a small effect, kept because it costs only training time. Warping
+  // the copies' pictures as well (6 px, 4 deg) made things worse (switch 0/4, identification 9/12, one
+  // push not recovered): the sign's place in the picture is a useful cue of where the hand is, so the
+  // pictures stay as recorded (max_shift 0).
+  c.augment.copies = 3;
+  c.augment.max_shift = 0.0;
+  c.augment.max_rotation_deg = 0.0;
+  c.network_xc_noise = 0.02;
+  c.cnn.fc_hidden = {128, 64};
+  c.bc_fc = {128, 64, 32};
+  c.trainer.max_seconds = 90;
+  if (quick) {  // the CI's regression run: the full recipe on one seed, fewer epochs and runs
+    c.seeds = 1;
+    c.starts = 2;
+    c.stress_starts = 0;
+    c.random_pushes = 1;
+    c.noise_percent = {3.0};
+    c.bc_fc = {32, 32};
+    c.trainer.epochs = 300;
+    c.certificate_starts = 100;
+  } else {
+    c.starts = 3;
+    c.trainer.epochs = 500;  // x4 samples with the copies
+  }
+  return c;
+}
+
+Data load_data(const Config& cfg) {
+  if (!std::filesystem::exists(cfg.data_dir + "/dataset.json")) {
+    std::cerr << "[multitask] recording the data set into " << cfg.data_dir << "\n";
+    andp::tools::record_multitask_dataset(cfg.data_dir, andp::tools::MultitaskRecorderConfig{});
+  }
+  andp::MultitaskDataset ds = andp::load_multitask_dataset(cfg.data_dir);
+  Data d;
+  d.tasks = ds.task_names;
+  d.attractor = andp::mean_final_point(ds.demos, 3);  // the recorded ends, before trimming
+  Vec lo = Vec::Constant(3, 1e9), hi = Vec::Constant(3, -1e9);
+  for (const auto& demo : ds.demos.demos) {
+    d.demo_paths.push_back(demo.x);
+    d.demo_times.push_back(demo.t);
+    lo = lo.cwiseMin(demo.x.rowwise().minCoeff());
+    hi = hi.cwiseMax(demo.x.rowwise().maxCoeff());
+  }
+  d.extent = (hi - lo).maxCoeff();
+  andp::DemoSet set = ds.demos;
+  andp::estimate_velocities(set, 3, andp::VelocityConfig{});  // drops the motionless tails (and their images)
+  const andp::ImageMatrix im = andp::load_images(set);        // re-read after trimming: columns match stack()
+  const andp::TrainingData td = andp::stack(set, 3);
+  std::vector<int> keep;
+  for (int s = 0; s < td.x.cols(); s += cfg.sample_stride) keep.push_back(s);
+  const int n = static_cast<int>(keep.size()), px = cfg.image_size * cfg.image_size;
+  andp::validate(cfg.augment);
+  const int total = n * (1 + cfg.augment.copies);  // originals first, then copy 1 of every sample, ...
+  d.xc.resize(3, total);
+  d.xdot.resize(3, total);
+  d.pixels.resize(px, total);
+  std::mt19937_64 rng(cfg.augment.seed);
+  cv::Mat f, small, warped;
+  Vec col;
+  for (int k = 0; k < n; ++k) {
+    const int s = keep[k];
+    // Back to 8 bits (the stored values are exactly v / 255) so training and run time share one path.
+    cv::Mat grey(im.height, im.width, CV_8UC1);
+    for (int r = 0; r < im.height; ++r)
+      for (int c = 0; c < im.width; ++c)
+        grey.at<unsigned char>(r, c) =
+            static_cast<unsigned char>(std::lround(im.pixels(r * im.width + c, s) * 255.0));
+    for (int copy = 0; copy <= cfg.augment.copies; ++copy) {
+      const int j = copy * n + k;
+      d.xc.col(j) = td.x.col(s).head(3);
+      d.xdot.col(j) = td.xdot.col(s);
+      if (copy == 0 || (cfg.augment.max_shift == 0 && cfg.augment.max_rotation_deg == 0)) {
+        andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, col);
+      } else {
+        andp::random_rigid_warp(grey, cfg.augment, rng, warped);
+        andp::network_pixels(warped, cfg.image_size, cfg.image_size, f, small, col);
+      }
+      d.pixels.col(j) = col;
+    }
+  }
+  return d;
+}
+
+andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::string& kind, int seed) {
+  const std::string path = cache_path(cfg, kind, seed);
+  if (std::filesystem::exists(path)) return andp::load_model(path);
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  andp::ImageLearnerConfig lc;
+  lc.cnn = cfg.cnn;
+  lc.num_systems = cfg.num_systems;
+  lc.eps_fraction = cfg.eps_fraction;
+  lc.xc_scaling = cfg.xc_scaling;
+  lc.network_xc_noise = cfg.network_xc_noise;
+  lc.seed = static_cast<uint64_t>(seed);
+  andp::TrainerConfig tc = cfg.trainer;
+  tc.seed = static_cast<uint64_t>(seed);
+  andp::ModelFile file;
+  andp::TrainResult result;
+  if (kind == "andp") {
+    auto learned =
+        andp::train_image_andp(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
+    file.kind = "andp";
+    file.andp = learned.model;
+    result = learned.result;
+  } else {
+    lc.cnn.fc_hidden = cfg.bc_fc;
+    auto learned = andp::train_image_bc(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
+    file.kind = "cnn_bc";
+    file.cnn_bc = learned.model;
+    result = learned.result;
+  }
+  file.state_names = {"x", "y", "z"};
+  const Vec lo = data.xc.rowwise().minCoeff(), hi = data.xc.rowwise().maxCoeff();
+  file.training = {{"data",
+                    {{"source", cfg.data_dir},
+                     {"box_lo", std::vector<double>(lo.data(), lo.data() + lo.size())},
+                     {"box_hi", std::vector<double>(hi.data(), hi.data() + hi.size())}}},
+                   {"learner", andp::to_json(lc)},
+                   {"trainer", andp::to_json(tc)},
+                   {"samples", data.xc.cols()},
+                   {"result",
+                    {{"train_loss", result.train_loss},
+                     {"validation_loss", result.validation_loss},
+                     {"epochs", result.epochs},
+                     {"seconds", result.seconds},
+                     {"stop_reason", result.stop_reason}}}};
+  andp::save_model(path, file);
+  return file;
+}
+
+// Jobs of the seeds interleaved (seed 1 job 0, seed 2 job 0, seed 1 job 1, ...): every seed has the same
+// jobs, so `--shard i/n` with n = seeds gives each shard one seed and it trains only that seed's models
+// (scripts/bench.sh runs one shard per core).
+std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed) {
+  std::vector<std::vector<Job>> per_seed(cfg.seeds);
+  for (int s = 0; s < cfg.seeds; ++s)
+    for (const std::string model : {"andp", "cnn_bc"}) {
+      if (cfg.paper_cnn && model == "cnn_bc") continue;
+      const int seed = static_cast<int>(base_seed) + s;
+      auto& jobs = per_seed[s];
+      for (int sign = 0; sign < 3; ++sign)
+        for (int st = 0; st < cfg.starts; ++st) jobs.push_back({seed, model, "multitask", sign, st});
+      for (int sign = 0; sign < 3; ++sign)
+        for (int st = 1; st <= cfg.stress_starts; ++st) jobs.push_back({seed, model, "stress", sign, st});
+      for (int st = 0; st < cfg.starts; ++st) jobs.push_back({seed, model, "switch", 1, st});
+      for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "push", sign, 0});
+      for (double pct : cfg.noise_percent)
+        for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "noise", sign, 0, pct});
+      if (model == "andp") jobs.push_back({seed, model, "certificate"});
+    }
+  std::vector<Job> jobs;
+  for (size_t k = 0; cfg.seeds > 0 && k < per_seed[0].size(); ++k)
+    for (const auto& seed_jobs : per_seed) jobs.push_back(seed_jobs[k]);
+  return jobs;
+}
+
+std::string job_name(const Job& j) {
+  std::ostringstream os;
+  os << j.experiment << " " << j.model << " seed " << j.seed << " sign " << j.sign << " start " << j.start;
+  if (j.noise_percent > 0) os << " noise " << j.noise_percent << "%";
+  return os.str();
+}
+
+}  // namespace andp::bench::multitask

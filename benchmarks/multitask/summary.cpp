@@ -1,0 +1,302 @@
+#include "multitask/multitask.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "andp/demonstrations.hpp"
+#include "andp/plot.hpp"
+#include "andp/statistics.hpp"
+#include "support/driver.hpp"
+
+namespace andp::bench::multitask {
+namespace {
+
+std::string pct3(const std::vector<double>& v, double scale, int digits = 3) {
+  if (v.empty()) return "-";
+  const auto p = andp::bench::percentiles_of(v);
+  auto f = [&](double x) { return andp::bench::format_number(x * scale, digits); };
+  return f(p.p25) + " / " + f(p.median) + " / " + f(p.p75);
+}
+
+struct Collected {
+  std::vector<double> final_d, ttc, dtw;
+  int ident = 0, within = 0, n = 0;
+  void add(const json& m, double goal) {
+    final_d.push_back(m["final_distance"].get<double>());
+    const auto& t = m["time_to_converge"];
+    ttc.push_back(t.is_number() ? t.get<double>() : std::numeric_limits<double>::infinity());
+    dtw.push_back(m["dtw_per_point"].get<double>());
+    ident += m["identified"].get<bool>();
+    within += final_d.back() <= goal;
+    ++n;
+  }
+};
+
+andp::plot::Series series_of(const json& tr, const std::string& label, const cv::Scalar& colour,
+                             bool dashed) {
+  andp::plot::Series s;
+  const auto t = tr["t"].get<std::vector<double>>();
+  s.t = Eigen::Map<const Vec>(t.data(), t.size());
+  s.x.resize(3, t.size());
+  const char* names[] = {"x", "y", "z"};
+  for (int d = 0; d < 3; ++d) {
+    const auto v = tr[names[d]].get<std::vector<double>>();
+    s.x.row(d) = Eigen::Map<const Eigen::RowVectorXd>(v.data(), v.size());
+  }
+  s.label = label;
+  s.colour = colour;
+  s.dashed = dashed;
+  return s;
+}
+
+// Every closed-loop run, one row each (the percentile tables above are computed from these).
+andp::bench::Table per_run_table(const std::vector<json>& records) {
+  andp::bench::Table t("Every run",
+                       {"experiment", "model", "seed", "sign", "start", "noise [%]", "pushes",
+                        "final distance [mm]", "time to converge [s]", "DTW/N [mm]", "identified"});
+  auto row = [&](const json& r, const json& m, const std::string& pushes) {
+    const auto& ttc = m["time_to_converge"];
+    t.add_row({r["experiment"].get<std::string>(), r["model"].get<std::string>(),
+               static_cast<long long>(r["seed"].get<int>()), r["sign"].get<std::string>(),
+               static_cast<long long>(r["start"].get<int>()), r.value("noise_percent", 0.0), pushes,
+               1000 * m["final_distance"].get<double>(),
+               ttc.is_number() ? ttc.get<double>() : std::numeric_limits<double>::infinity(),
+               1000 * m["dtw_per_point"].get<double>(), m["identified"].get<bool>() ? "yes" : "no"});
+  };
+  for (const auto& r : records) {
+    if (!r.contains("metrics")) continue;  // the certificate records
+    row(r, r["metrics"], "none");
+    if (r.contains("pushed_runs"))
+      for (const auto& run : r["pushed_runs"]) row(r, run["metrics"], run["kind"].get<std::string>());
+  }
+  return t;
+}
+
+}  // namespace
+
+void summarize_multitask(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
+  using andp::bench::Table;
+  const double goal = cfg.goal_radius;
+  // Demos for the figures (positions only: cheap).
+  const andp::DemoSet demos = andp::load_demo_csv(cfg.data_dir + "/demos.csv");
+  std::map<std::string, Mat> demo_of;
+  std::map<std::string, Vec> demo_t;
+  const std::vector<std::string> order = {"sine", "line", "curve"};
+  for (size_t i = 0; i < demos.demos.size() && i < order.size(); ++i) {
+    demo_of[order[i]] = demos.demos[i].x;
+    demo_t[order[i]] = demos.demos[i].t;
+  }
+
+  Table main("Closed-loop runs: percentiles (25th / median / 75th) over seeds, starts and signs",
+             {"experiment", "model", "runs", "final distance [mm]", "within 5 mm", "time to converge [s]",
+              "DTW/N to shown sign's demo [mm]", "task identified"});
+  Table push("Pushes: deviation from the unpushed run's path, recovery = back within 1 cm of it and staying",
+             {"push", "model", "pushes", "peak deviation [mm]", "recovery time [s]", "recovered",
+              "final within 5 mm"});
+  std::map<std::string, std::map<std::string, Collected>> by;  // experiment -> model -> runs
+  struct PushStats {
+    std::vector<double> peak, rec;
+    int recovered = 0, n = 0, within = 0, runs = 0;
+  };
+  std::map<std::string, std::map<std::string, PushStats>> pushes;
+  // ANDP goal counters (numerator, denominator): the CI regression reads their fractions.
+  struct Count {
+    int hit = 0, n = 0;
+    void add(bool ok) { hit += ok, ++n; }
+    bool all() const { return hit == n; }
+    double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
+  };
+  Count within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident;
+  andp::bench::Table cert(
+      "Stability certificate of each trained ANDP: lambda_min(A_i + A_i^T) > 0 for every "
+      "i, and DS rollouts from random starts (3x the data box) with the network seeing "
+      "each sign from the start pose",
+      {"seed", "sign", "min lambda_min(A+A^T) [1/s]", "Euler bound [s]", "converged", "V monotone",
+       "worst final distance [mm]", "passed"});
+  Count cert_passed;
+  for (const auto& r : records) {
+    if (r["experiment"] != "certificate") continue;
+    for (const auto& c : r["certificate"]["per_sign"]) {
+      const auto lam = c["matrices"]["lambda_min_sym"].get<std::vector<double>>();
+      const auto& e = c["empirical"];
+      cert.add_row({static_cast<long long>(r["seed"].get<int>()), c["sign"].get<std::string>(),
+                    *std::min_element(lam.begin(), lam.end()),
+                    c["matrices"]["euler_step_bound"].get<double>(),
+                    std::to_string(e["converged"].get<int>()) + "/" + std::to_string(e["starts"].get<int>()),
+                    std::to_string(e["monotone"].get<int>()) + "/" + std::to_string(e["starts"].get<int>()),
+                    1000 * e["worst_final_distance"].get<double>(), c["passed"].get<bool>() ? "yes" : "NO"});
+      cert_passed.add(c["passed"].get<bool>());
+    }
+  }
+  for (const auto& r : records) {
+    if (!r.contains("metrics")) continue;
+    const std::string model = r["model"], exp = r["experiment"];
+    std::string key = exp;
+    if (exp == "noise")
+      key = "noise " + andp::bench::format_number(r["noise_percent"].get<double>(), 2) + " %";
+    if (exp == "push") key = "push: unpushed reference";
+    by[key][model].add(r["metrics"], goal);
+    if (model == "andp" && exp == "stress") {
+      stress_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
+      stress_ident.add(r["metrics"]["identified"].get<bool>());
+    } else if (model == "andp") {
+      within.add(r["metrics"]["final_distance"].get<double>() <= goal);
+      ident.add(r["metrics"]["identified"].get<bool>());
+      if (exp == "switch") follows.add(r["metrics"]["identified"].get<bool>());
+      if (exp == "multitask") {  // every sign from every start: what the CI regression holds to
+        mt_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
+        mt_ident.add(r["metrics"]["identified"].get<bool>());
+      }
+    }
+    if (exp == "push")
+      for (const auto& run : r["pushed_runs"]) {
+        const std::string kind = run["kind"];
+        auto& m = run["metrics"];
+        if (model == "andp") {
+          within.add(m["final_distance"].get<double>() <= goal);
+          ident.add(m["identified"].get<bool>());
+        }
+        int idx = 0;
+        for (const auto& p : run["pushes"]) {
+          const std::string name =
+              kind == "paper" ? (idx == 0 ? "paper t = 0 s" : "paper t = 5 s") : "random";
+          auto& st = pushes[name][model];
+          st.peak.push_back(p["peak_deviation"].get<double>());
+          const auto& rt = p["recovery_time"];
+          st.rec.push_back(rt.is_number() ? rt.get<double>() : std::numeric_limits<double>::infinity());
+          st.recovered += p["recovered"].get<bool>();
+          ++st.n;
+          ++st.runs;  // the run this push belongs to
+          st.within += m["final_distance"].get<double>() <= goal;
+          if (model == "andp") recovered.add(p["recovered"].get<bool>());
+          ++idx;
+        }
+        by["push: pushed runs"][model].add(m, goal);
+      }
+  }
+  for (const auto& [exp, models] : by)
+    for (const auto& [model, c] : models)
+      main.add_row({exp, model, static_cast<long long>(c.n), pct3(c.final_d, 1000),
+                    std::to_string(c.within) + "/" + std::to_string(c.n), pct3(c.ttc, 1), pct3(c.dtw, 1000),
+                    andp::bench::format_number(100.0 * c.ident / std::max(1, c.n), 3) + " %"});
+  for (const auto& [name, models] : pushes)
+    for (const auto& [model, st] : models)
+      push.add_row({name, model, static_cast<long long>(st.n), pct3(st.peak, 1000), pct3(st.rec, 1),
+                    std::to_string(st.recovered) + "/" + std::to_string(st.n),
+                    std::to_string(st.within) + "/" + std::to_string(st.runs)});
+  report.add_table(main);
+  report.add_table(push);
+  report.add_table(cert);
+  report.add_table(per_run_table(records));
+  report.add_metric("andp.certificate_passed_fraction", cert_passed.fraction());
+  report.add_metric("andp.within_goal_fraction", within.fraction());
+  report.add_metric("andp.task_identified_fraction", ident.fraction());
+  report.add_metric("andp.switch_follows_fraction", follows.fraction());
+  report.add_metric("andp.pushes_recovered_fraction", recovered.fraction());
+  report.add_metric("andp.multitask_within_goal_fraction", mt_within.fraction());
+  report.add_metric("andp.multitask_identified_fraction", mt_ident.fraction());
+
+  auto verdict = [](const Count& c) {
+    return std::string(c.all() ? "met" : "NOT met") + " (" + std::to_string(c.hit) + "/" +
+           std::to_string(c.n) + ")";
+  };
+  std::ostringstream goals;
+  goals << "**Goals (ANDP)**: stability certificate for every model and sign: " << verdict(cert_passed)
+        << "; every run ends within 5 mm of the attractor: " << verdict(within)
+        << "; task identification 100 %: " << verdict(ident)
+        << "; after the switch the motion follows the sine (closest demo by open-begin DTW/N is the sine's): "
+        << verdict(follows) << "; every push recovered: " << verdict(recovered)
+        << ". The baseline's numbers are in the same tables (model `cnn_bc`).";
+  if (stress_within.n > 0)
+    goals << " Outside the goals, the stress starts (" << andp::bench::format_number(cfg.stress_jitter, 2)
+          << " rad per joint, 6-9 cm off): within 5 mm " << stress_within.hit << "/" << stress_within.n
+          << ", task identified " << stress_ident.hit << "/" << stress_ident.n << ".";
+  report.add_note(goals.str());
+  report.add_note(
+      "Definitions: final distance = |p(15 s) - x*| (true TCP position, x* = mean of the demos' recorded end "
+      "points); "
+      "time to converge = first time after which the TCP stays within 5 mm of x* (inf: never); DTW/N = "
+      "dynamic time "
+      "warping distance / warping-path length between the run and the shown sign's recorded demo (both at 50 "
+      "Hz); "
+      "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two; switch: "
+      "the part of the run from t = " +
+      andp::bench::format_number(cfg.switch_time, 3) +
+      " s on is closer to the sine's demo by open-begin DTW/N (it may join each demo anywhere; the DTW/N "
+      "column is this distance). "
+      "Starts: 0 = the paper's pose, others add N(0, " +
+      andp::bench::format_number(cfg.start_jitter, 2) +
+      " rad) to each joint (stress: the same directions at " +
+      andp::bench::format_number(cfg.stress_jitter, 2) +
+      " rad); the hand turns back to the demos' orientation. Noise: N(0, s^2) per axis on the observed "
+      "position, s = percent x " +
+      "the largest side of the demos' bounding box. Pushes act on the hand body (world frame). Camera " +
+      andp::bench::format_number(cfg.camera_hz, 3) + " Hz, control 100 Hz.");
+
+  // Figures: first seed, start 0, ANDP vs CNN vs the demo.
+  const int first_seed = records.empty() ? 0 : records.front()["seed"].get<int>();
+  auto figure = [&](const std::string& exp, const std::string& sign, const std::string& demo_sign,
+                    const std::string& file, const std::string& caption, double noise = -1) {
+    std::vector<andp::plot::Series> ss;
+    if (demo_of.count(demo_sign)) {
+      andp::plot::Series s;
+      s.t = demo_t[demo_sign];
+      s.x = demo_of[demo_sign];
+      s.label = "demo (" + demo_sign + ")";
+      s.colour = andp::plot::kDemoColour;
+      s.dashed = true;
+      ss.push_back(s);
+    }
+    for (const auto& r : records) {
+      if (r["seed"].get<int>() != first_seed || r["experiment"] != exp || r["start"].get<int>() != 0 ||
+          r["sign"] != sign)
+        continue;
+      if (noise >= 0 && r.value("noise_percent", 0.0) != noise) continue;
+      const json* tr = exp == "push" ? &r["pushed_runs"][0]["trajectory"] : &r["trajectory"];
+      if (tr->is_null()) continue;
+      const bool is_andp = r["model"] == "andp";
+      ss.push_back(series_of(*tr, is_andp ? "ANDP" : "plain CNN",
+                             is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), false));
+    }
+    if (ss.size() < 2) return;
+    andp::plot::TimeSeriesPlotConfig pc;
+    pc.width = 900;
+    pc.height = 600;
+    pc.dim_names = {"x [m]", "y [m]", "z [m]"};
+    pc.title = caption;
+    andp::plot::save_png(report.path(file), andp::plot::plot_time_series(ss, pc));
+    report.add_figure(file, caption);
+  };
+  for (const std::string s : {"sine", "line", "curve"})
+    figure("multitask", s, s, "multitask_" + s + ".png", "Multi-task: " + s + " sign shown");
+  figure("switch", "line->sine", "sine", "switch.png", "Image switch: line sign, sine sign from t = 1 s");
+  figure("push", "curve", "curve", "push.png", "Pushes at t = 0 and 5 s (curve sign)");
+  figure("noise", "curve", "curve", "noise.png",
+         "Position noise " + andp::bench::format_number(cfg.noise_percent.back(), 2) + " % (curve sign)",
+         cfg.noise_percent.back());
+  for (const auto& r : records)
+    if (r.contains("video"))
+      report.add_note("Video (" + r["experiment"].get<std::string>() + ", ANDP): [" +
+                      r["video"].get<std::string>() + "](" + r["video"].get<std::string>() + ")");
+  // Training summary of the cached models.
+  Table train("Training (cached per seed in build/multitask_cache)",
+              {"model", "seed", "samples", "epochs", "seconds", "train loss", "validation loss"});
+  std::set<std::string> seen;
+  for (const auto& r : records) {
+    const std::string key = r["model"].get<std::string>() + std::to_string(r["seed"].get<int>());
+    if (seen.count(key) || !r.contains("training")) continue;
+    seen.insert(key);
+    const auto& t = r["training"];
+    train.add_row({r["model"].get<std::string>(), static_cast<long long>(r["seed"].get<int>()),
+                   static_cast<long long>(t["samples"].get<int>()),
+                   static_cast<long long>(t["result"]["epochs"].get<int>()),
+                   t["result"]["seconds"].get<double>(), t["result"]["train_loss"].get<double>(),
+                   t["result"]["validation_loss"].get<double>()});
+  }
+  report.add_table(train);
+}
+
+}  // namespace andp::bench::multitask
