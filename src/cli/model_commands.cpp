@@ -139,7 +139,7 @@ int run_check(const ModelOptions& o) {
     } else {
       auto policy = m.make_image_policy();
       int w = 0, h = 0;
-      const Vec grey = load_grey_image(o.image, 0, 0, true, o.image, &w, &h);
+      const Vec grey = load_grey_image(o.image, 0, 0, true, "--image", &w, &h);
       cv::Mat grey8(h, w, CV_8UC1), f, small;
       for (int r = 0; r < h; ++r)
         for (int c = 0; c < w; ++c)

@@ -165,6 +165,31 @@ TEST(ImageAndp, PassesCertificateConvergesAndIdentifiesEveryTask) {
   }
 }
 
+TEST(ImageAndp, CertifyRunsTheRolloutsOnTheGivenImagePolicy) {
+  // certify(model, policy, ...) -- what `andp check --image` and the multi-task driver call -- gives the
+  // matrix part of the model and rollouts of the field with that picture fixed.
+  const auto& learned = trained_andp();
+  const Problem p = make_problem();
+  AndpImagePolicy policy(learned.model);
+  FixedImageField field(policy, sign_image(1));
+  StabilityCheckConfig sc;
+  sc.starts = 40;
+  const Certificate c = certify(*learned.model, field, p.xc, sc);
+  EXPECT_TRUE(c.passed) << to_text(c);
+  EXPECT_EQ(c.empirical.starts, 40);
+  EXPECT_EQ(c.matrices.lambda_min_sym, certify_matrices(*learned.model).lambda_min_sym);
+  // A field of another dimension is refused.
+  Mat xc3 = Mat::Zero(3, 4);
+  class ThreeD final : public VelocityField {
+   public:
+    int state_dim() const override { return 3; }
+    int controlled_dim() const override { return 3; }
+    void evaluate(const ConstVecRef&, VecRef v) override { v.setZero(); }
+    Vec attractor() const override { return Vec::Zero(3); }
+  } three;
+  EXPECT_THROW(certify(*learned.model, three, xc3, sc), std::invalid_argument);
+}
+
 TEST(ImageAndp, EvaluateAndSetImageDoNotAllocate) {
   AndpImagePolicy policy(trained_andp().model);
   const Vec img = sign_image(1);
