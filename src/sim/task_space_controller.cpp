@@ -144,19 +144,12 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
           std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
   }
 
-  // Anti-windup: the reference does not run further ahead of the arm than max_*_error, so a command the arm
-  // cannot follow (workspace boundary, limits, contact) leaves no offset behind; a push (the arm moving away
-  // from the reference) is still fully corrected. A step that would take the reference beyond that lead is
-  // taken and the lead shortened back to max_position_error (a leash) rather than dropped: a frozen
-  // reference kept pulling into the direction the arm could not go and, at the top of the workspace, its
-  // feedback cancelled the feasible part of the command (measured: a multi-task run stalled 0.25 m from the
-  // goal for 13 s); on the leash the lead turns toward the commanded motion and the arm slides along.
+  // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
+  // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
+  // behind; a push (the arm moving away from the reference) is still fully corrected.
   const Eigen::Vector3d p_next = p_ref_ + v * dt;
   const double e_next = (p_next - p).norm();
-  if (e_next <= config_.max_position_error || e_next <= e_p.norm())
-    p_ref_ = p_next;
-  else
-    p_ref_ = p + (p_next - p) * (std::max(config_.max_position_error, 0.0) / e_next);
+  if (e_next <= config_.max_position_error || e_next <= e_p.norm()) p_ref_ = p_next;
   if (config_.mode == TaskMode::kTwist) {
     const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
     const double r_next = log_map(R_next * R.transpose()).norm();

@@ -7,8 +7,8 @@
 //
 // then uniformly scaled into the joint velocity limits and clipped so that q stays inside the joint range
 // (minus a margin) over one control period. The reference integrates the commanded twist (p_ref += v dt),
-// so the feedback removes drift and lag without changing the commanded velocity field; when the arm cannot
-// follow, the reference is kept within max_position_error of it (anti-windup on a leash).
+// so the feedback removes drift and lag without changing the commanded velocity field; it stops advancing
+// while the arm trails it by more than max_position_error (anti-windup).
 // kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
 // reset()). kTwist mode: the full 6-D twist [v; w] is commanded and R_ref integrates w.
 // compute() does not allocate (fixed-size Eigen, buffers sized in the constructor).
@@ -39,7 +39,7 @@ struct TaskSpaceControllerConfig {
   // ~0.03-0.04, where a larger threshold (0.06) left a 3.7 mm offset at the goal.
   double singular_threshold = 0.02;
   double max_damping = 0.05;
-  // Anti-windup: the reference is never advanced further than this (m / rad) ahead of the achieved pose, so
+  // Anti-windup: the reference stops advancing once it is this far (m / rad) ahead of the achieved pose, so
   // a command the arm cannot follow leaves no offset behind (pushes are still corrected in full).
   double max_position_error = 0.02;
   double max_orientation_error = 0.2;

@@ -202,36 +202,6 @@ TEST(TaskSpaceController, TurnsBackToAGivenOrientationReference) {
   EXPECT_THROW(sim.set_orientation_reference(-R_nominal), std::invalid_argument);
 }
 
-TEST(TaskSpaceController, LeavesTheWorkspaceBoundaryWhenCommandedBack) {
-  // Reach out past the workspace (the arm stops near a singularity, the reference runs ahead), then command
-  // a motion with a feasible part: the arm must make it, and the reference stays on its leash. (Frozen
-  // ahead instead -- 21.6 mm here -- the reference's feedback cancelled the feasible part of the command in
-  // a multi-task run at the top of the workspace and the arm stood still 0.25 m from the goal.)
-  Scene scene(model_path("panda.xml"));
-  PandaSim sim(scene);
-  for (int k = 0; k < 400; ++k) {
-    sim.observe();
-    sim.control_step_linear(Eigen::Vector3d(0.25, 0.0, 0.1));
-  }
-  sim.observe();
-  const double s_min = sim.controller().last_min_singular_value();
-  const double lead = (sim.controller().reference_position() - sim.tcp_position()).norm();
-  EXPECT_LT(s_min, sim.controller().config().singular_threshold);  // it is at the boundary
-  EXPECT_LE(lead, sim.controller().config().max_position_error + 1e-9);
-  const Eigen::Vector3d p0 = sim.tcp_position();
-  for (int k = 0; k < 200; ++k) {
-    sim.observe();
-    sim.control_step_linear(Eigen::Vector3d(0.0, 0.1, -0.05));
-  }
-  sim.observe();
-  const Eigen::Vector3d moved = sim.tcp_position() - p0;
-  std::printf(
-      "at the boundary (s_min %.4f, lead %.1f mm): 2 s of (0, 0.1, -0.05) m/s moved (%.3f, %.3f, %.3f) m\n",
-      s_min, 1e3 * lead, moved.x(), moved.y(), moved.z());
-  EXPECT_GT(moved.y(), 0.1);    // of the 0.2 m asked
-  EXPECT_LT(moved.z(), -0.05);  // of the 0.1 m asked
-}
-
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
