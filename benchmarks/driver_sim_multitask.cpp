@@ -106,7 +106,9 @@ int main(int argc, char** argv) {
                 jobs->end());
     andp::bench::DriverSpec spec;
     spec.name = "multitask";
-    spec.title = "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";
+    spec.title = cfg->paper_cnn
+                     ? "Image-conditioned multi-task ANDP with the paper's 64x64 network (simulated Panda)"
+                     : "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";
     spec.config = cfg->to_json();
     spec.num_jobs = static_cast<int>(jobs->size());
     spec.run_job = [=, &options](int k) -> json {

@@ -31,22 +31,20 @@ Config make_config(bool quick) {
   c.quick = quick;
   c.trainer.optimizer = "adam";
   c.trainer.batch_size = 64;
-  c.trainer.learning_rate = 1e-3;
-  c.trainer.weight_decay = 1e-2;
+  c.trainer.learning_rate = 3e-3;
+  c.trainer.weight_decay = 1e-4;
   c.trainer.validation_fraction = 0.1;
   c.trainer.patience = 0;
   c.trainer.log_every = 10;
-  // Images are area-downsampled from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
-  // features). Measured: the paper-sized 64x64 network (1.04 M parameters) did not learn within a 150 s
-  // budget on this 2-core machine (99 Adam epochs, loss 2.17, worse than predicting zero), while this one
-  // trains a thousand epochs in seconds.
+  // Images are area-averaged from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
+  // features): 500 epochs in ~30 s. The paper's 64x64 network (1.04 M parameters, --paper-cnn) needs a
+  // 15x smaller learning rate and ~1 s per epoch; in the 3 minutes it reaches a validation loss of
+  // ~0.4 against ~0.07 here.
   c.image_size = 16;
   c.cnn = andp::CnnConfig{};
   c.cnn.height = c.cnn.width = 16;
   c.cnn.channels = {4, 8};
   c.cnn.kernel = 3;
-  c.trainer.learning_rate = 3e-3;
-  c.trainer.weight_decay = 1e-4;
   // Four copies of every sample, each with its own draw of noise on the network's x_c (2 cm per axis).
   // Measured (full run, 2 seeds, starts jittered by 0.05 rad): multi-task identification 10/12 with it,
   // 9/12 without (switch 4/4 both) -- a small effect, kept because it costs only training time. Warping
@@ -59,19 +57,18 @@ Config make_config(bool quick) {
   c.network_xc_noise = 0.02;
   c.cnn.fc_hidden = {128, 64};
   c.bc_fc = {128, 64, 32};
+  c.trainer.epochs = 500;  // of 4 x 968 samples (the copies); quick mode trains the same models
   c.trainer.max_seconds = 90;
-  if (quick) {  // the CI's regression run: the full recipe on one seed, fewer epochs and runs
+  if (quick) {  // the CI regression run: the same ANDP recipe on one seed; fewer runs, a smaller baseline
     c.seeds = 1;
     c.starts = 2;
     c.stress_starts = 0;
     c.random_pushes = 1;
     c.noise_percent = {3.0};
     c.bc_fc = {32, 32};
-    c.trainer.epochs = 300;
     c.certificate_starts = 100;
   } else {
     c.starts = 3;
-    c.trainer.epochs = 500;  // x4 samples with the copies
   }
   return c;
 }
