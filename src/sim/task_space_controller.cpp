@@ -36,10 +36,10 @@ std::string to_string(const TaskSpaceControllerConfig& c) {
   ss << "TaskSpaceControllerConfig{mode=" << (c.mode == TaskMode::kPosition ? "position" : "twist")
      << ", damping=" << c.damping << ", singular_threshold=" << c.singular_threshold
      << ", max_damping=" << c.max_damping << ", max_position_error=" << c.max_position_error
-     << ", max_orientation_error=" << c.max_orientation_error << ", position_gain=" << c.position_gain
-     << ", orientation_gain=" << c.orientation_gain << ", nullspace_gain=" << c.nullspace_gain
-     << ", nullspace_posture=[" << join(c.nullspace_posture) << "], velocity_limits=["
-     << join(c.velocity_limits) << "], max_linear_speed=" << c.max_linear_speed
+     << ", max_orientation_error=" << c.max_orientation_error << ", lead_release_time=" << c.lead_release_time
+     << ", position_gain=" << c.position_gain << ", orientation_gain=" << c.orientation_gain
+     << ", nullspace_gain=" << c.nullspace_gain << ", nullspace_posture=[" << join(c.nullspace_posture)
+     << "], velocity_limits=[" << join(c.velocity_limits) << "], max_linear_speed=" << c.max_linear_speed
      << ", max_angular_speed=" << c.max_angular_speed << ", joint_limit_margin=" << c.joint_limit_margin
      << "}";
   return ss.str();
@@ -54,9 +54,9 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
   if (!(config.damping >= 0) || !std::isfinite(config.damping))
     throw std::runtime_error("TaskSpaceControllerConfig.damping must be finite and >= 0, got " +
                              std::to_string(config.damping));
-  for (double g :
-       {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
-        config.max_angular_speed, config.joint_limit_margin, config.singular_threshold, config.max_damping})
+  for (double g : {config.position_gain, config.orientation_gain, config.nullspace_gain,
+                   config.max_linear_speed, config.max_angular_speed, config.joint_limit_margin,
+                   config.singular_threshold, config.max_damping, config.lead_release_time})
     if (!(g >= 0) || !std::isfinite(g))
       throw std::runtime_error("TaskSpaceControllerConfig: gains, speeds and margin must be finite and >= 0");
   for (int i = 0; i < kPandaDof; ++i) {
@@ -76,6 +76,7 @@ void TaskSpaceController::reset(const mjData* d) {
   p_ref_ = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * s);
   R_ref_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
   xdot_.setZero();
+  lead_time_ = 0;
   qd_.setZero();
 }
 
@@ -149,7 +150,14 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   // behind; a push (the arm moving away from the reference) is still fully corrected.
   const Eigen::Vector3d p_next = p_ref_ + v * dt;
   const double e_next = (p_next - p).norm();
-  if (e_next <= config_.max_position_error || e_next <= e_p.norm()) p_ref_ = p_next;
+  // A lead older than lead_release_time goes on a leash: the step is taken and the lead shortened back to
+  // max_position_error, so that it turns toward the commanded motion instead of pointing, frozen, where
+  // the arm cannot go.
+  lead_time_ = e_p.norm() > config_.max_position_error ? lead_time_ + dt : 0.0;
+  if (e_next <= config_.max_position_error || e_next <= e_p.norm())
+    p_ref_ = p_next;
+  else if (lead_time_ > config_.lead_release_time)
+    p_ref_ = p + (p_next - p) * (config_.max_position_error / e_next);
   if (config_.mode == TaskMode::kTwist) {
     const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
     const double r_next = log_map(R_next * R.transpose()).norm();

@@ -202,6 +202,25 @@ TEST(TaskSpaceController, TurnsBackToAGivenOrientationReference) {
   EXPECT_THROW(sim.set_orientation_reference(-R_nominal), std::invalid_argument);
 }
 
+TEST(TaskSpaceController, AStaleLeadIsReleased) {
+  // Reach out past the workspace: the arm stops near a singularity and the reference runs ahead of it; the
+  // lead may stay for lead_release_time, then the reference is put back within max_position_error.
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  const auto& cfg = sim.controller().config();
+  double lead_at_1s = 0, lead_at_end = 0;
+  const int steps = static_cast<int>((1.0 + cfg.lead_release_time + 1.0) / sim.config().control_dt);
+  for (int k = 0; k < steps; ++k) {
+    sim.observe();
+    const double lead = (sim.controller().reference_position() - sim.tcp_position()).norm();
+    if (k == static_cast<int>(1.0 / sim.config().control_dt)) lead_at_1s = lead;
+    lead_at_end = lead;
+    sim.control_step_linear(Eigen::Vector3d(0.25, 0.0, 0.1));
+  }
+  EXPECT_GT(lead_at_1s, cfg.max_position_error);          // frozen ahead while the lead is fresh
+  EXPECT_LE(lead_at_end, cfg.max_position_error + 1e-6);  // released after lead_release_time
+}
+
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
