@@ -56,40 +56,27 @@ void im2col(const double* in, int ch, int h, int w, int k, int oh, int ow, doubl
 
 // Direct valid convolution of C planes into out_ch planes (conv output layout: plane o at out + o * oh ow),
 // bias included. For one input channel this beats im2col + GEMM: the GEMM has only out_ch (5) columns, and
-// im2col copies every pixel k^2 times. Each block of kBlock outputs of a row is accumulated in registers
-// over all taps and stored once (a row-at-a-time "dst += w * src" was bound by its loads and stores:
-// perf showed the store as the hottest instruction of the trunk). The sum runs in the same order (bias,
-// then channel, ky, kx), so the result is the same to the bit.
-template <int kBlock>
-inline void conv_block(const double* in, int ch, int h, int w, int k, int r, int col, const double* wo,
-                       double bias, double* dst) {
-  double acc[kBlock];
-  for (int j = 0; j < kBlock; ++j) acc[j] = bias;
-  for (int c = 0; c < ch; ++c)
-    for (int ky = 0; ky < k; ++ky) {
-      const double* src = in + (c * h + r + ky) * w + col;
-      const double* wr = wo + (c * k + ky) * k;
-      for (int kx = 0; kx < k; ++kx) {
-        const double wv = wr[kx];
-        for (int j = 0; j < kBlock; ++j) acc[j] += wv * src[kx + j];
-      }
-    }
-  for (int j = 0; j < kBlock; ++j) dst[col + j] = acc[j];
-}
-
+// im2col copies every pixel k^2 times; here each tap is one fused multiply-add over a contiguous row.
 void conv_direct(const double* in, int ch, int h, int w, int k, int oh, int ow, const double* weights,
                  const double* bias, int out_ch, double* out) {
   const int kk = ch * k * k;
   for (int o = 0; o < out_ch; ++o) {
     double* plane = out + static_cast<std::ptrdiff_t>(o) * oh * ow;
+    std::fill(plane, plane + oh * ow, bias[o]);
     const double* wo = weights + o * kk;
-    for (int r = 0; r < oh; ++r) {
-      double* dst = plane + r * ow;
-      int col = 0;
-      for (; col + 8 <= ow; col += 8) conv_block<8>(in, ch, h, w, k, r, col, wo, bias[o], dst);
-      for (; col + 4 <= ow; col += 4) conv_block<4>(in, ch, h, w, k, r, col, wo, bias[o], dst);
-      for (; col < ow; ++col) conv_block<1>(in, ch, h, w, k, r, col, wo, bias[o], dst);
-    }
+    for (int c = 0; c < ch; ++c)
+      for (int r = 0; r < oh; ++r) {
+        double* dst = plane + r * ow;
+        for (int ky = 0; ky < k; ++ky) {
+          const double* src = in + (c * h + r + ky) * w;
+          const double* wr = wo + (c * k + ky) * k;
+          for (int kx = 0; kx < k; ++kx) {
+            const double wv = wr[kx];
+            const double* s = src + kx;
+            for (int col = 0; col < ow; ++col) dst[col] += wv * s[col];
+          }
+        }
+      }
   }
 }
 
