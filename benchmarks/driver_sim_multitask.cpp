@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
       cfg->trainer.learning_rate = 2e-4;
       cfg->trainer.epochs = 150;
       cfg->trainer.max_seconds = 400;
+      // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not 300.
+      cfg->certificate_starts = 20;
     }
     if (learning_rate > 0) cfg->trainer.learning_rate = learning_rate;
     if (num_systems > 0) cfg->num_systems = num_systems;
