@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
       cfg->trainer.learning_rate = 2e-4;
       cfg->trainer.epochs = 150;
       cfg->trainer.max_seconds = 400;
-      // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not 300.
+      // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not
+      // 300.
       cfg->certificate_starts = 20;
     }
     if (learning_rate > 0) cfg->trainer.learning_rate = learning_rate;
@@ -107,7 +108,7 @@ int main(int argc, char** argv) {
                                }),
                 jobs->end());
     andp::bench::DriverSpec spec;
-    spec.name = "multitask";
+    spec.name = cfg->paper_cnn ? "multitask_paper_cnn" : "multitask";
     spec.title = cfg->paper_cnn
                      ? "Image-conditioned multi-task ANDP with the paper's 64x64 network (simulated Panda)"
                      : "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";

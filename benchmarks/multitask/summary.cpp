@@ -209,7 +209,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
         << "; task identification 100 %: " << verdict(ident)
         << "; after the switch the motion follows the sine (closest demo by open-begin DTW/N is the sine's): "
         << verdict(follows) << "; every push recovered: " << verdict(recovered)
-        << ". The baseline's numbers are in the same tables (model `cnn_bc`).";
+        << (cfg.paper_cnn ? ". ANDP only (--paper-cnn runs no baseline)."
+                          : ". The baseline's numbers are in the same tables (model `cnn_bc`).");
   if (stress_within.n > 0)
     goals << " Outside the goals, the stress starts (" << andp::bench::format_number(cfg.stress_jitter, 2)
           << " rad per joint, 6-9 cm off): within 5 mm " << stress_within.hit << "/" << stress_within.n
