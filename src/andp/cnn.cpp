@@ -57,8 +57,9 @@ void im2col(const double* in, int ch, int h, int w, int k, int oh, int ow, doubl
 // Direct valid convolution of C planes into out_ch planes (conv output layout: plane o at out + o * oh ow),
 // bias included. For one input channel this beats im2col + GEMM: the GEMM has only out_ch (5) columns, and
 // im2col copies every pixel k^2 times; here each tap is one fused multiply-add over a contiguous row.
-void conv_direct(const double* in, int ch, int h, int w, int k, int oh, int ow, const double* weights,
-                 const double* bias, int out_ch, double* out) {
+void conv_direct(const double* __restrict in, int ch, int h, int w, int k, int oh, int ow,
+                 const double* __restrict weights, const double* __restrict bias, int out_ch,
+                 double* __restrict out) {
   const int kk = ch * k * k;
   for (int o = 0; o < out_ch; ++o) {
     double* plane = out + static_cast<std::ptrdiff_t>(o) * oh * ow;
@@ -66,13 +67,13 @@ void conv_direct(const double* in, int ch, int h, int w, int k, int oh, int ow, 
     const double* wo = weights + o * kk;
     for (int c = 0; c < ch; ++c)
       for (int r = 0; r < oh; ++r) {
-        double* dst = plane + r * ow;
+        double* __restrict dst = plane + r * ow;
         for (int ky = 0; ky < k; ++ky) {
           const double* src = in + (c * h + r + ky) * w;
           const double* wr = wo + (c * k + ky) * k;
           for (int kx = 0; kx < k; ++kx) {
             const double wv = wr[kx];
-            const double* s = src + kx;
+            const double* __restrict s = src + kx;
             for (int col = 0; col < ow; ++col) dst[col] += wv * s[col];
           }
         }
