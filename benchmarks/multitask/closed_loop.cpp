@@ -41,11 +41,8 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   w.board.set_sign(sign_index(tasks[spec.sign]));
   // The demos hold the start pose's hand orientation (kPosition mode); a jittered start turns back to it,
   // so that the task (and the camera's view direction) stays the demonstrated one.
-  w.sim.reset(sim::kStartPose);
-  w.sim.observe();
-  const Eigen::Matrix3d demo_orientation = w.sim.tcp_rotation();
   w.sim.reset(start_pose(seed, spec.start, spec.jitter));
-  w.sim.set_orientation_reference(demo_orientation);
+  w.sim.set_orientation_reference(w.demo_orientation);
   w.sim.set_perturbation(&pert);
   const double dt = w.sim.config().control_dt;
   const int steps = static_cast<int>(std::lround(cfg.run_seconds / dt));

@@ -128,12 +128,18 @@ struct World {
   sim::OffscreenRenderer camera;
   int cam;
   std::unique_ptr<sim::OffscreenRenderer> video_cam;
+  // The hand orientation the demos hold (the start pose's); a jittered start turns back to it.
+  Eigen::Matrix3d demo_orientation;
   explicit World(const std::string& xml)
       : scene(xml),
         sim(scene),
         board(scene),
         camera(scene.model(), 64, 64),
-        cam(scene.camera_id("hand_cam")) {}
+        cam(scene.camera_id("hand_cam")) {
+    sim.reset(sim::kStartPose);
+    sim.observe();
+    demo_orientation = sim.tcp_rotation();
+  }
 };
 
 // Sign index (sim::Sign) of a task name: the sign shown for a task is the one of the same name.

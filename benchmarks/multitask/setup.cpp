@@ -104,7 +104,7 @@ Data load_data(const Config& cfg) {
   d.pixels.resize(px, total);
   std::mt19937_64 rng(cfg.augment.seed);
   cv::Mat f, small, warped;
-  Vec col;
+  Vec col, warped_col;
   for (int k = 0; k < n; ++k) {
     const int s = keep[k];
     // Back to 8 bits (the stored values are exactly v / 255) so training and run time share one path.
@@ -113,17 +113,19 @@ Data load_data(const Config& cfg) {
       for (int c = 0; c < im.width; ++c)
         grey.at<unsigned char>(r, c) =
             static_cast<unsigned char>(std::lround(im.pixels(r * im.width + c, s) * 255.0));
+    const bool warp = cfg.augment.max_shift > 0 || cfg.augment.max_rotation_deg > 0;
+    andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, col);
     for (int copy = 0; copy <= cfg.augment.copies; ++copy) {
       const int j = copy * n + k;
       d.xc.col(j) = td.x.col(s).head(3);
       d.xdot.col(j) = td.xdot.col(s);
-      if (copy == 0 || (cfg.augment.max_shift == 0 && cfg.augment.max_rotation_deg == 0)) {
-        andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, col);
-      } else {
+      if (copy > 0 && warp) {
         andp::random_rigid_warp(grey, cfg.augment, rng, warped);
-        andp::network_pixels(warped, cfg.image_size, cfg.image_size, f, small, col);
+        andp::network_pixels(warped, cfg.image_size, cfg.image_size, f, small, warped_col);
+        d.pixels.col(j) = warped_col;
+      } else {
+        d.pixels.col(j) = col;
       }
-      d.pixels.col(j) = col;
     }
   }
   return d;

@@ -61,6 +61,11 @@ struct Trained {
 
 // Trains `method` ("andp", "seds" or "bc") on x (2 x M states) / xdot (velocities) towards `attractor`; every
 // seed of the recipe is replaced by `seed`.
+// What a results file records of one fit.
+inline nlohmann::json fit_summary(const TrainResult& r) {
+  return {{"train_loss", r.train_loss}, {"validation_loss", r.validation_loss}, {"stop", r.stop_reason}};
+}
+
 inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
                             const Recipe& recipe, uint64_t seed) {
   LearnerConfig lc = recipe.learner;
@@ -74,16 +79,12 @@ inline Trained train_method(const std::string& method, const Mat& x, const Mat& 
     auto learned = train_andp(x, xdot, attractor, lc, tc, nullptr);
     t.andp = learned.model;
     t.policy = std::make_unique<AndpStatePolicy>(t.andp);
-    t.fit = {{"train_loss", learned.result.train_loss},
-             {"validation_loss", learned.result.validation_loss},
-             {"stop", learned.result.stop_reason}};
+    t.fit = fit_summary(learned.result);
   } else if (method == "bc") {
     auto learned = train_bc(x, xdot, attractor, lc, tc, nullptr);
     t.bc = learned.model;
     t.policy = std::make_unique<BcPolicy>(t.bc);
-    t.fit = {{"train_loss", learned.result.train_loss},
-             {"validation_loss", learned.result.validation_loss},
-             {"stop", learned.result.stop_reason}};
+    t.fit = fit_summary(learned.result);
   } else if (method == "seds") {
     SedsResult r;
     t.seds = std::make_shared<SedsModel>(SedsModel::fit(x, xdot, attractor, sc, &r));
