@@ -43,7 +43,6 @@
 namespace andp::bench {
 namespace {
 
-const std::vector<std::string>& kMethods = recipe_methods();
 constexpr int kSubsample = 2;
 
 // The 35 ways of choosing 4 of the 7 demos (indices 0..6), lexicographic: split 0 = {0, 1, 2, 3}.
@@ -58,7 +57,11 @@ std::vector<std::vector<int>> all_splits() {
 
 struct Settings {
   std::vector<std::string> shapes;
+  std::vector<std::string> methods = recipe_methods();
   int splits = 35;
+  // Recipe selection: 4-fold cross-validation inside the LPV-DS training demos 1-4 (train on three, score on
+  // the fourth); the test demos 5-7 are never read. "splits" are then the 4 folds.
+  bool cv = false;
   Recipe recipe;
 };
 
@@ -66,7 +69,8 @@ nlohmann::json settings_json(const Settings& s) {
   return {{"shapes", s.shapes},
           {"splits", s.splits},
           {"subsample", kSubsample},
-          {"methods", kMethods},
+          {"methods", s.methods},
+          {"cross_validation", s.cv},
           {"recipe", to_json(s.recipe)},
           {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}}};
 }
@@ -79,7 +83,8 @@ double number_of(const nlohmann::json& j) {
 
 // One (shape, split, method) job: train on the split's 4 demos, score on the other 3.
 nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t seed, int job, int verbose) {
-  const int methods = static_cast<int>(kMethods.size());
+  const std::vector<std::string>& method_names = s.methods;
+  const int methods = static_cast<int>(s.methods.size());
   const int method = job % methods, split = (job / methods) % s.splits, shape = job / (methods * s.splits);
   const std::string& name = s.shapes[shape];
   static std::map<std::string, DemoSet> cache;  // jobs run one after another; a shape is read once
@@ -89,27 +94,36 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
   if (all.demos.size() != 7)
     throw std::runtime_error(folder.path(name) + ": demos: the protocols need 7 demos, found " +
                              std::to_string(all.demos.size()));
-  const std::vector<int> train_idx = all_splits()[split];
+  std::vector<int> train_idx = all_splits()[split], test_idx;
+  if (s.cv) {
+    train_idx = {0, 1, 2, 3};
+    train_idx.erase(train_idx.begin() + split);
+    test_idx = {split};
+  }
   DemoSet train = all, test = all;
   train.demos.clear();
   test.demos.clear();
-  for (int k = 0; k < 7; ++k)
-    (std::count(train_idx.begin(), train_idx.end(), k) ? train : test).demos.push_back(all.demos[k]);
+  for (int k = 0; k < 7; ++k) {
+    if (std::count(train_idx.begin(), train_idx.end(), k))
+      train.demos.push_back(all.demos[k]);
+    else if (!s.cv || std::count(test_idx.begin(), test_idx.end(), k))
+      test.demos.push_back(all.demos[k]);
+  }
   const Vec attractor = mean_final_point(train, 2);
   const TrainingData data = stack(train, 2);
 
   Trained fit;
   try {
-    fit = train_method(kMethods[method], data.x, data.xdot, attractor, s.recipe,
+    fit = train_method(method_names[method], data.x, data.xdot, attractor, s.recipe,
                        seed + static_cast<uint64_t>(split));
   } catch (const std::exception& e) {
     // A failed fit is a result (every metric +inf, the message kept), not a reason to lose the other jobs.
-    std::cerr << "[lasa] " << name << " split " << split << " " << kMethods[method]
+    std::cerr << "[lasa] " << name << " split " << split << " " << method_names[method]
               << ": fit failed: " << e.what() << "\n";
     const double inf = std::numeric_limits<double>::infinity();
     return {{"shape", name},
             {"split", split},
-            {"method", kMethods[method]},
+            {"method", method_names[method]},
             {"train_samples", data.x.cols()},
             {"train_seconds", inf},
             {"seds_error", inf},
@@ -179,11 +193,11 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
     }
   }
   if (verbose > 1)
-    std::cerr << "  " << name << " split " << split << " " << kMethods[method] << ": RMSE "
+    std::cerr << "  " << name << " split " << split << " " << method_names[method] << ": RMSE "
               << m.at("velocity_rmse") << ", DTWD " << dtwd << ", " << train_seconds << " s\n";
   return {{"shape", name},
           {"split", split},
-          {"method", kMethods[method]},
+          {"method", method_names[method]},
           {"train_samples", data.x.cols()},
           {"train_seconds", train_seconds},
           {"seds_error", m.at("seds_error")},
@@ -218,6 +232,7 @@ std::vector<Cell> metric_cells(const std::vector<const nlohmann::json*>& recs) {
 }
 
 void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
+  const std::vector<std::string>& method_names = s.methods;
   const bool full_set = s.shapes == lasa::single_pattern_names();
   auto select = [&](const std::string& method, int split,
                     const std::function<bool(const std::string&)>& keep) {
@@ -231,15 +246,52 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   auto all = [](const std::string&) { return true; };
   auto qlf = [](const std::string& n) { return !lasa::violates_quadratic_lyapunov(n); };
   auto bad = [](const std::string& n) { return lasa::violates_quadratic_lyapunov(n); };
-
-  // 1. LPV-DS protocol, overall, beside the published anchors.
   std::vector<std::string> cols = {"method", "shapes"};
   cols.insert(cols.end(), kMetricColumns.begin(), kMetricColumns.end());
+
+  if (s.cv) {  // recipe selection: only the held-out training demo of each fold is scored
+    Table cv("Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
+             "shapes and folds",
+             cols);
+    for (const auto& method : method_names) {
+      const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
+          {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
+      for (const auto& [label, keep] : groups) {
+        const auto recs = select(method, -1, keep);
+        if (recs.empty()) continue;
+        int converged = 0, scored = 0;
+        for (const auto* r : recs) converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
+        std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size() / 4) + ", " +
+                                             std::to_string(converged) + "/" + std::to_string(scored) + " conv.)"};
+        const auto m = metric_cells(recs);
+        row.insert(row.end(), m.begin(), m.end());
+        cv.add_row(row);
+      }
+    }
+    report.add_table(cv);
+    std::vector<std::string> pcols = {"shape", "method"};
+    pcols.insert(pcols.end(), kMetricColumns.begin(), kMetricColumns.end());
+    Table per_shape("Cross-validation per shape (mean over the 4 folds)", pcols);
+    for (const auto& shape : s.shapes)
+      for (const auto& method : method_names) {
+        const auto recs = select(method, -1, [&](const std::string& n) { return n == shape; });
+        if (recs.empty()) continue;
+        std::vector<Cell> row = {shape, method};
+        const auto m = metric_cells(recs);
+        row.insert(row.end(), m.begin(), m.end());
+        per_shape.add_row(row);
+      }
+    report.add_table(per_shape);
+    report.add_note("The test demos 5-7 were not used: these numbers choose a recipe, they do not report one.");
+    return;
+  }
+
+  // 1. LPV-DS protocol, overall, beside the published anchors.
   Table overall(
       "LPV-DS protocol (demos 1-4 train, 5-7 test, x2 subsampled): mean over shapes of the test-set "
       "metrics",
       cols);
-  for (const auto& method : kMethods) {
+  for (const auto& method : method_names) {
     const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
         {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
     for (const auto& [label, keep] : groups) {
@@ -282,7 +334,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   Table separate("BendedLine, Leaf_1, DoubleBendedLine (no quadratic Lyapunov function follows their demos)",
                  pcols);
   for (const auto& shape : s.shapes)
-    for (const auto& method : kMethods) {
+    for (const auto& method : method_names) {
       const auto recs = select(method, 0, [&](const std::string& n) { return n == shape; });
       if (recs.empty()) continue;
       std::vector<Cell> row = {shape, method};
@@ -300,7 +352,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   Table journal("ANDP-journal protocol (" + std::to_string(s.splits) +
                     " of the 35 4-train/3-test splits): SEDS error on the held-out demos",
                 {"method", "shapes", "fits", "mean", "p25", "median", "p75", "mean RMSE", "mean train [s]"});
-  for (const auto& method : kMethods) {
+  for (const auto& method : method_names) {
     const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
         {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
     for (const auto& [label, keep] : groups) {
@@ -325,7 +377,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   Table journal_shape("ANDP-journal protocol per shape: SEDS error over the splits",
                       {"shape", "method", "mean", "p25", "median", "p75"});
   for (const auto& shape : s.shapes)
-    for (const auto& method : kMethods) {
+    for (const auto& method : method_names) {
       const auto recs = select(method, -1, [&](const std::string& n) { return n == shape; });
       if (recs.empty()) continue;
       std::vector<double> e;
@@ -396,13 +448,20 @@ int main(int argc, char** argv) {
       "LASA handwriting benchmark: ANDP, SEDS and behaviour cloning under the LPV-DS and ANDP-journal "
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
-  std::string data, write_dir, shapes_arg;
+  std::string data, write_dir, shapes_arg, methods_arg, recipe_path;
   int splits = 0;
+  bool cv = false;
   app.add_option("--data", data, "The data set's DataSet/ folder (default: $ANDP_LASA_DIR)");
   app.add_option("--shapes", shapes_arg,
                  "Comma-separated shapes (default: the 26 single-pattern ones; quick: 2)");
   app.add_option("--splits", splits, "Number of the 35 train/test splits, in order (default 35; quick 1)")
       ->check(CLI::Range(1, 35));
+  app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,bc)");
+  app.add_option("--recipe", recipe_path,
+                 "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
+                 "in the results' config)");
+  app.add_flag("--cv", cv,
+               "Recipe selection: 4-fold cross-validation inside the training demos 1-4 (never reads 5-7)");
   app.add_option("--write-synthetic", write_dir,
                  "Write synthetic shapes in the LASA format into this folder and exit (to try the driver)");
   return run_driver(argc, argv, app, options, [&](const DriverOptions& o) {
@@ -428,13 +487,28 @@ int main(int argc, char** argv) {
       throw std::runtime_error(folder.dir + ": shape file(s) missing: " +
                                (missing.empty() ? "(none selected)" : missing) + ". " + lasa::data_help());
     s.splits = splits > 0 ? splits : (o.quick ? 1 : 35);
+    s.cv = cv;
+    if (cv) {
+      if (splits > 0) throw std::runtime_error("--cv and --splits exclude each other (--cv runs the 4 folds)");
+      s.splits = 4;
+    }
+    if (!methods_arg.empty()) {
+      s.methods.clear();
+      std::stringstream ss(methods_arg);
+      for (std::string n; std::getline(ss, n, ',');) {
+        if (!std::count(recipe_methods().begin(), recipe_methods().end(), n))
+          throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds or bc)");
+        s.methods.push_back(n);
+      }
+    }
     s.recipe = standard_recipe(o.quick);
+    if (!recipe_path.empty()) s.recipe = recipe_from_json(read_json_file(recipe_path), s.recipe, recipe_path);
     DriverSpec spec;
     spec.name = "lasa";
     spec.title = "LASA handwriting data set: ANDP, SEDS and behaviour cloning";
     spec.config = settings_json(s);
     spec.config["quick"] = o.quick;
-    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(kMethods.size());
+    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size());
     const uint64_t seed = o.seed;
     const int verbose = o.verbose;
     spec.run_job = [folder, s, seed, verbose](int job) { return run_job(folder, s, seed, job, verbose); };

@@ -2,6 +2,7 @@
 // The training recipe the 2-D experiment drivers share (LASA, stability sweep): one place that says how ANDP,
 // the behaviour-cloning baseline and SEDS are trained, so their tables compare the same fits.
 #include <chrono>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -47,6 +48,36 @@ inline nlohmann::json to_json(const Recipe& r) {
             {"max_evals", r.seds.max_evals},
             {"min_eigen_margin", r.seds.min_eigen_margin},
             {"objective", r.seds.objective}}}};
+}
+
+inline nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::runtime_error(path + ": not valid JSON: " + e.what());
+  }
+}
+
+// A recipe file overrides fields of `base`: {"learner": {...}, "trainer": {...}}, each read by the same code
+// that writes it (learner_config_from_json, trainer_config_from_json), any other key is an error.
+inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::string& source) {
+  if (!j.is_object()) throw std::runtime_error(source + ": a recipe file holds one JSON object");
+  for (const auto& [key, value] : j.items()) {
+    if (key == "learner") {
+      nlohmann::json merged = to_json(base.learner);
+      merged.merge_patch(value);
+      base.learner = learner_config_from_json(merged);
+    } else if (key == "trainer") {
+      nlohmann::json merged = to_json(base.trainer);
+      merged.merge_patch(value);
+      base.trainer = trainer_config_from_json(merged);
+    } else {
+      throw std::runtime_error(source + ": unknown recipe field '" + key + "' (expected learner, trainer)");
+    }
+  }
+  return base;
 }
 
 struct Trained {

@@ -19,7 +19,38 @@ AndpWorkspace::AndpWorkspace(const AndpModel& model, int max_batch) : capacity(m
   grad_weights.resize(n, max_batch);
   a_all.resize(d, d * n);
   grad_a.resize(d, d * n);
+  if (cfg.learned_metric) {
+    metric.resize(d, d);
+    metric_inv.resize(d, d);
+    grad_metric.resize(d, d);
+    y.resize(d, max_batch);
+    velocity_y.resize(d, max_batch);
+    grad_y.resize(d, max_batch);
+    grad_e_y.resize(d, max_batch);
+  }
 }
+
+int metric_num_params(int dim) { return dim * (dim + 1) / 2; }
+
+void build_metric(const double* p, int dim, MatRef r) {
+  r.setZero();
+  for (int row = 0; row < dim; ++row)
+    for (int c = 0; c <= row; ++c, ++p) r(row, c) = row == c ? softplus(*p) + kMetricDiagonalFloor : *p;
+}
+
+void metric_backward(const double* p, int dim, const ConstMatRef& grad_r, double* grad) {
+  for (int row = 0; row < dim; ++row)
+    for (int c = 0; c <= row; ++c, ++p, ++grad)
+      *grad += row == c ? grad_r(row, c) / (1.0 + std::exp(-*p)) : grad_r(row, c);  // softplus' = sigmoid
+}
+
+namespace {
+// R^-1 of a lower-triangular R with a positive diagonal, without allocating.
+void invert_lower(const Mat& r, Mat& inv) {
+  inv.setIdentity(r.rows(), r.cols());
+  r.triangularView<Eigen::Lower>().solveInPlace(inv);
+}
+}  // namespace
 
 AndpModel::AndpModel(const AndpConfig& cfg, std::unique_ptr<WeightNetwork> network, const Vec& attractor)
     : cfg_(cfg), network_(std::move(network)), attractor_(attractor) {
@@ -35,12 +66,23 @@ AndpModel::AndpModel(const AndpConfig& cfg, std::unique_ptr<WeightNetwork> netwo
   matrices_ = StableMatrices(cfg_.controlled_dim, cfg_.num_systems, cfg_.eps);
   params_ = Vec::Zero(num_params());
   a_all_ = Mat::Zero(cfg_.controlled_dim, cfg_.controlled_dim * cfg_.num_systems);
+  rebuild_cache();
+}
+
+void AndpModel::rebuild_cache() {
+  const int d = cfg_.controlled_dim;
   matrices_.build(params_.data(), a_all_);
+  metric_.resize(d, d);
+  if (cfg_.learned_metric)
+    build_metric(params_.data() + metric_offset(), d, metric_);
+  else
+    metric_.setIdentity();
+  invert_lower(metric_, metric_inv_);
 }
 
 AndpModel::AndpModel(const AndpModel& o)
     : cfg_(o.cfg_), network_(o.network_->clone()), matrices_(o.matrices_), attractor_(o.attractor_),
-      params_(o.params_), a_all_(o.a_all_) {}
+      params_(o.params_), a_all_(o.a_all_), metric_(o.metric_), metric_inv_(o.metric_inv_) {}
 
 void AndpModel::set_params(const Vec& params) {
   if (params.size() != num_params())
@@ -48,7 +90,7 @@ void AndpModel::set_params(const Vec& params) {
                                 std::to_string(params.size()));
   if (!params.allFinite()) throw std::invalid_argument("andp: parameters contain NaN or Inf");
   params_ = params;
-  matrices_.build(params_.data(), a_all_);
+  rebuild_cache();
 }
 
 void AndpModel::initialize(double rate, double eps_fraction, std::mt19937_64& rng) {
@@ -59,22 +101,33 @@ void AndpModel::initialize(double rate, double eps_fraction, std::mt19937_64& rn
   matrices_ = StableMatrices(cfg_.controlled_dim, cfg_.num_systems, cfg_.eps);
   Vec p(num_params());
   matrices_.init_params(p.data(), rate, 0.05, rng);
+  if (cfg_.learned_metric) {  // R = I: training starts from the Euclidean V
+    double* m = p.data() + metric_offset();
+    for (int row = 0; row < cfg_.controlled_dim; ++row)
+      for (int c = 0; c <= row; ++c) *m++ = row == c ? softplus_inverse(1.0 - kMetricDiagonalFloor) : 0.0;
+  }
   network_->init_params(p.data() + network_offset(), rng);
   set_params(p);
 }
 
 void AndpModel::forward(const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const {
-  forward_core(params_.data(), a_all_, xc, net_in, ws);
+  forward_core(params_.data(), a_all_, metric_, metric_inv_, xc, net_in, ws);
 }
 
 void AndpModel::forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
                               AndpWorkspace& ws) const {
   matrices_.build(params.data(), ws.a_all);
-  forward_core(params.data(), ws.a_all, xc, net_in, ws);
+  if (cfg_.learned_metric) {
+    build_metric(params.data() + metric_offset(), cfg_.controlled_dim, ws.metric);
+    invert_lower(ws.metric, ws.metric_inv);
+    forward_core(params.data(), ws.a_all, ws.metric, ws.metric_inv, xc, net_in, ws);
+  } else {
+    forward_core(params.data(), ws.a_all, metric_, metric_inv_, xc, net_in, ws);
+  }
 }
 
-void AndpModel::forward_core(const double* params, const Mat& a_all, const ConstMatRef& xc,
-                             const ConstMatRef& net_in, AndpWorkspace& ws) const {
+void AndpModel::forward_core(const double* params, const Mat& a_all, const Mat& metric, const Mat& metric_inv,
+                             const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const {
   const int n = static_cast<int>(xc.cols());
   const int d = cfg_.controlled_dim;
   if (xc.rows() != d || net_in.cols() != n || n > ws.capacity)
@@ -91,13 +144,17 @@ void AndpModel::forward_core(const double* params, const Mat& a_all, const Const
   }
   auto e = ws.error.leftCols(n);
   e = (-xc).colwise() + attractor_;
-  auto v = ws.velocity.leftCols(n);
-  v.setZero();
+  const bool learned = cfg_.learned_metric;
+  if (learned) ws.y.leftCols(n).noalias() = metric.triangularView<Eigen::Lower>() * e;
+  const auto ye = learned ? ws.y.leftCols(n) : ws.error.leftCols(n);  // what the systems act on
+  auto vy = learned ? ws.velocity_y.leftCols(n) : ws.velocity.leftCols(n);
+  vy.setZero();
   for (int i = 0; i < cfg_.num_systems; ++i) {
     auto ui = ws.u[i].leftCols(n);
-    ui.noalias() = a_all.middleCols(i * d, d) * e;
-    v.array() += ui.array().rowwise() * w.row(i).array();
+    ui.noalias() = a_all.middleCols(i * d, d) * ye;
+    vy.array() += ui.array().rowwise() * w.row(i).array();
   }
+  if (learned) ws.velocity.leftCols(n).noalias() = metric_inv.triangularView<Eigen::Lower>() * vy;
 }
 
 void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, AndpWorkspace& ws, double* grad) const {
@@ -105,15 +162,31 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, And
   if (grad_v.rows() != d || grad_v.cols() != n)
     throw std::invalid_argument("andp: backward dimensions do not match the last forward");
   auto w = ws.weights.leftCols(n);
-  auto e = ws.error.leftCols(n);
   auto gw = ws.grad_weights.leftCols(n);
+  const bool learned = cfg_.learned_metric;
+  // With a learned metric the systems act on y = R e and v = R^-1 v_y: the loss gradient reaches the
+  // systems as g_y = R^-T g.
+  if (learned) ws.grad_y.leftCols(n).noalias() = ws.metric_inv.transpose().triangularView<Eigen::Upper>() * grad_v;
+  const ConstMatRef gy = learned ? ConstMatRef(ws.grad_y.leftCols(n)) : grad_v;
+  const auto ye = learned ? ws.y.leftCols(n) : ws.error.leftCols(n);
   for (int i = 0; i < cfg_.num_systems; ++i) {
     auto ui = ws.u[i].leftCols(n);
-    gw.row(i) = (grad_v.array() * ui.array()).colwise().sum().matrix();
-    // dL/dA_i = sum_s w_i(s) g(s) e(s)^T
-    ws.grad_a.middleCols(i * d, d).noalias() = (grad_v.array().rowwise() * w.row(i).array()).matrix() * e.transpose();
+    gw.row(i) = (gy.array() * ui.array()).colwise().sum().matrix();
+    // dL/dA_i = sum_s w_i(s) g_y(s) y(s)^T
+    ws.grad_a.middleCols(i * d, d).noalias() = (gy.array().rowwise() * w.row(i).array()).matrix() * ye.transpose();
   }
   matrices_.backward(params.data(), ws.grad_a, grad);
+  if (learned) {
+    // dL/dR = (dL/dy) e^T - g_y v^T, with dL/dy = sum_i w_i A_i^T g_y.
+    auto gey = ws.grad_e_y.leftCols(n);
+    gey.setZero();
+    for (int i = 0; i < cfg_.num_systems; ++i) {
+      gey.noalias() += ws.a_all.middleCols(i * d, d).transpose() * (gy.array().rowwise() * w.row(i).array()).matrix();
+    }
+    ws.grad_metric.noalias() = gey * ws.error.leftCols(n).transpose();
+    ws.grad_metric.noalias() -= gy * ws.velocity.leftCols(n).transpose();
+    metric_backward(params.data() + metric_offset(), d, ws.grad_metric, grad + metric_offset());
+  }
   // Softmax backward: dlogit = w .* (dw - <w, dw>)
   auto gl = ws.grad_logits.leftCols(n);
   gl = (w.array() * (gw.rowwise() - (w.array() * gw.array()).colwise().sum().matrix()).array()).matrix();

@@ -5,6 +5,14 @@
 // construction (StableMatrices). Since sum_i w_i A_i is a convex combination, V = |x_c - x*_c|^2 strictly
 // decreases along the continuous-time flow for any network output: that is the guarantee.
 //
+// Optionally the systems act in learned coordinates y = R (x*_c - x_c), R lower triangular with a positive
+// diagonal (invertible for every parameter value):
+//   xdot_c = R^-1 sum_i w_i(z) A_i R (x*_c - x_c).
+// Then V = |R (x_c - x*_c)|^2 = e^T P e with P = R^T R strictly decreases instead: the family of quadratic
+// Lyapunov functions widens from P = I to any P (what LPV-DS calls P-QLF), which lets the policy follow
+// demonstrations whose Euclidean distance to the target grows for a while. Every A_i + A_i^T >= 2 eps I
+// still holds by construction; the guarantee reads |x_c(t) - x*| <= cond(R) exp(-mu t) |x_c(0) - x*|.
+//
 // The model is a const description plus a flat parameter vector; AndpWorkspace is the preallocated scratch
 // memory of one caller (pinocchio's Model/Data split), so evaluation never allocates after set-up.
 #include <memory>
@@ -21,7 +29,16 @@ struct AndpConfig {
   int controlled_dim = 2;  // d_c
   int num_systems = 8;     // N
   double eps = 1e-2;       // floor of the symmetric part [1/s]; set from the data's rate scale by the trainer
+  bool learned_metric = false;  // learn the Lyapunov metric R (P = R^T R); false: R = I, V = |x_c - x*|^2
 };
+
+// The Lyapunov metric's factor R: d_c (d_c + 1) / 2 parameters, the lower triangle row by row, diagonal
+// entries softplus(p) + kMetricDiagonalFloor so that R is invertible for any parameter value.
+inline constexpr double kMetricDiagonalFloor = 1e-3;
+int metric_num_params(int dim);
+void build_metric(const double* params, int dim, MatRef r);
+// Chain rule: given dL/dR (dim x dim, only its lower triangle is used), ADDS dL/dparams into grad.
+void metric_backward(const double* params, int dim, const ConstMatRef& grad_r, double* grad);
 
 class AndpModel;
 
@@ -39,6 +56,8 @@ struct AndpWorkspace {
   Mat grad_logits, grad_weights;  // N x cap
   Mat a_all;      // d_c x (d_c N): A_i built from explicit parameters (training path)
   Mat grad_a;     // d_c x (d_c N)
+  // Learned metric only: R and R^-1 of the training path, y = R e, the mixed velocity in y, gradients.
+  Mat metric, metric_inv, y, velocity_y, grad_y, grad_e_y, grad_metric;
   int batch = 0;
 };
 
@@ -53,14 +72,23 @@ class AndpModel {
   WeightNetwork& mutable_network() { return *network_; }
   const StableMatrices& matrices() const { return matrices_; }
   const Vec& attractor() const { return attractor_; }
-  int num_params() const { return matrices_.num_params() + network_->num_params(); }
-  int network_offset() const { return matrices_.num_params(); }
+  int num_params() const { return network_offset() + network_->num_params(); }
+  // Parameter layout: [A_i (StableMatrices) | metric R (learned_metric only) | network].
+  int metric_offset() const { return matrices_.num_params(); }
+  int network_offset() const {
+    return matrices_.num_params() + (cfg_.learned_metric ? metric_num_params(cfg_.controlled_dim) : 0);
+  }
+  // The Lyapunov metric's factor R (identity unless learned_metric), consistent with params().
+  const Mat& metric() const { return metric_; }
 
   const Vec& params() const { return params_; }
   void set_params(const Vec& params);  // also rebuilds the cached A_i
   // A_i as a d_c x (d_c N) block matrix [A_0 A_1 ...], consistent with params().
+  // These are the certified systems: they act on y = R (x* - x_c) (on x* - x_c itself when R = I).
   const Mat& system_matrices() const { return a_all_; }
   Mat system_matrix(int i) const { return a_all_.middleCols(i * cfg_.controlled_dim, cfg_.controlled_dim); }
+  // The same system in the user's coordinates: R^-1 A_i R.
+  Mat effective_system_matrix(int i) const { return metric_inv_ * system_matrix(i) * metric_; }
 
   // Sets eps = eps_fraction * rate and initial A_i ~ rate I (rate ~ median |v| / |x* - x| of the data),
   // random network weights.
@@ -74,14 +102,16 @@ class AndpModel {
   void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws, double* grad) const;
 
  private:
-  void forward_core(const double* params, const Mat& a_all, const ConstMatRef& xc, const ConstMatRef& net_in,
-                    AndpWorkspace& ws) const;
+  void forward_core(const double* params, const Mat& a_all, const Mat& metric, const Mat& metric_inv,
+                    const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;
+  void rebuild_cache();
   AndpConfig cfg_;
   std::unique_ptr<WeightNetwork> network_;
   StableMatrices matrices_;
   Vec attractor_;
   Vec params_;
   Mat a_all_;
+  Mat metric_, metric_inv_;
 };
 
 // An ANDP on the state: the network sees the full state x. The control-loop entry point.

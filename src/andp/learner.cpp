@@ -27,7 +27,8 @@ std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
 
 nlohmann::json to_json(const LearnerConfig& c) {
   return {{"num_systems", c.num_systems}, {"hidden", c.hidden}, {"activation", to_string(c.activation)},
-          {"loss_weighting", c.loss_weighting}, {"eps_fraction", c.eps_fraction}, {"seed", c.seed}};
+          {"loss_weighting", c.loss_weighting}, {"eps_fraction", c.eps_fraction},
+          {"learned_metric", c.learned_metric}, {"direction_weight", c.direction_weight}, {"seed", c.seed}};
 }
 
 LearnerConfig learner_config_from_json(const nlohmann::json& j) {
@@ -37,6 +38,8 @@ LearnerConfig learner_config_from_json(const nlohmann::json& j) {
   if (j.contains("activation")) c.activation = activation_from_string(j.at("activation").get<std::string>());
   if (j.contains("loss_weighting")) c.loss_weighting = j.at("loss_weighting").get<std::string>();
   if (j.contains("eps_fraction")) c.eps_fraction = j.at("eps_fraction").get<double>();
+  if (j.contains("learned_metric")) c.learned_metric = j.at("learned_metric").get<bool>();
+  if (j.contains("direction_weight")) c.direction_weight = j.at("direction_weight").get<double>();
   if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
   return c;
 }
@@ -45,7 +48,9 @@ std::string describe(const LearnerConfig& c) {
   std::ostringstream os;
   os << "num_systems=" << c.num_systems << " hidden=[";
   for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
-  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " eps_fraction=" << c.eps_fraction << " seed=" << c.seed;
+  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " eps_fraction=" << c.eps_fraction
+     << " learned_metric=" << (c.learned_metric ? "true" : "false") << " direction_weight=" << c.direction_weight
+     << " seed=" << c.seed;
   return os.str();
 }
 
@@ -62,20 +67,24 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   ac.state_dim = d;
   ac.controlled_dim = dc;
   ac.num_systems = lc.num_systems;
+  ac.learned_metric = lc.learned_metric;
   auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
   const Mat xc = x.topRows(dc);
   if (log) *log << "[andp] " << describe(lc) << "\n";
-  return fit_andp(model, xc, x, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp");
+  return fit_andp(model, xc, x, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
+                  lc.direction_weight);
 }
 
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
                             double eps_fraction, const std::string& loss_weighting, uint64_t seed,
-                            const TrainerConfig& tc, std::ostream* log, const std::string& tag) {
+                            const TrainerConfig& tc, std::ostream* log, const std::string& tag,
+                            double direction_weight) {
   std::mt19937_64 rng(seed);
   model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
   if (log) *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps
                 << "\n[" << tag << "] " << describe(tc) << "\n";
   AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
+  objective.set_direction_weight(direction_weight);
   return train_model(model, objective, tc, log);
 }
 

@@ -22,6 +22,9 @@ struct LearnerConfig {
   // ever approach the attractor (time constant 1 / (eps_fraction * rate)). Higher = faster guaranteed
   // convergence far from the data, less freedom to follow slow segments.
   double eps_fraction = 0.1;
+  // Learn the Lyapunov metric P = R^T R with the systems (AndpModel): V = e^T P e instead of |e|^2 (ANDP only).
+  bool learned_metric = false;
+  double direction_weight = 0.0;            // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
   uint64_t seed = 1;                        // network initialisation
 };
 
@@ -50,7 +53,8 @@ Learned<Model> train_model(std::shared_ptr<Model> model, Objective& objective, c
 // train on (xc, net_in) -> xdot, keep the best parameters. `tag` prefixes the log lines.
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
                             double eps_fraction, const std::string& loss_weighting, uint64_t seed,
-                            const TrainerConfig& tc, std::ostream* log, const std::string& tag);
+                            const TrainerConfig& tc, std::ostream* log, const std::string& tag,
+                            double direction_weight = 0.0);
 
 // x: d x M states, xdot: d_c x M velocities of the first d_c state entries, attractor: d_c.
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,

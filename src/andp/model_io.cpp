@@ -91,6 +91,7 @@ nlohmann::json model_to_json(const ModelFile& m) {
     const auto& a = *m.andp;
     j["andp"] = {{"num_systems", a.config().num_systems},
                  {"eps", a.config().eps},
+                 {"learned_metric", a.config().learned_metric},
                  {"attractor", to_vector(a.attractor())}};
     j["network"] = a.network().to_json();
     j["num_params"] = a.num_params();
@@ -162,6 +163,11 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
       cfg.num_systems = read_int(a, "num_systems");
       cfg.eps = a.at("eps").get<double>();
       if (!(cfg.eps > 0) || !std::isfinite(cfg.eps)) throw std::runtime_error("field 'andp.eps' must be > 0");
+      if (a.contains("learned_metric")) {  // absent in files written before the metric existed: R = I
+        if (!a.at("learned_metric").is_boolean())
+          throw std::runtime_error("field 'andp.learned_metric' must be true or false");
+        cfg.learned_metric = a.at("learned_metric").get<bool>();
+      }
       const Vec attractor = read_vector(a, "attractor", dc);
       m.andp = std::make_shared<AndpModel>(cfg, std::move(network), attractor);
       if (m.andp->num_params() != num_params)

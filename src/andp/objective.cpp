@@ -31,6 +31,11 @@ RegressionObjective::RegressionObjective(const Mat& xc, const Mat& net_in, const
   grad_buf_.resize(target.rows(), chunk_);
 }
 
+void RegressionObjective::set_direction_weight(double c) {
+  if (!(c >= 0.0) || !std::isfinite(c)) throw std::invalid_argument("objective: direction_weight must be >= 0");
+  direction_weight_ = c;
+}
+
 double RegressionObjective::evaluate(const Vec& params, const std::vector<int>& samples, Vec* grad) {
   if (samples.empty()) throw std::invalid_argument("objective: empty sample set");
   if (grad) grad->setZero(num_params());
@@ -49,10 +54,20 @@ double RegressionObjective::evaluate(const Vec& params, const std::vector<int>& 
     auto diff = grad_buf_.leftCols(n);
     diff = pred - target_buf_.leftCols(n);
     loss += (diff.array().square().colwise() * dim_weights_.array()).sum() * inv_m;
-    if (grad) {
-      diff = (2.0 * inv_m) * (diff.array().colwise() * dim_weights_.array()).matrix();
-      backward_chunk(params, diff, grad->data());
+    if (grad) diff = (2.0 * inv_m) * (diff.array().colwise() * dim_weights_.array()).matrix();
+    if (direction_weight_ > 0) {
+      // 1 - cos(p, t); d cos / dp = (t / |t| - cos p / |p|) / |p|. Motionless targets or predictions add 0.
+      for (int k = 0; k < n; ++k) {
+        const auto p = pred.col(k);
+        const auto t = target_buf_.col(k);
+        const double np = p.norm(), nt = t.norm();
+        if (!(np > 0) || !(nt > 0)) continue;
+        const double cos = p.dot(t) / (np * nt);
+        loss += direction_weight_ * (1.0 - cos) * inv_m;
+        if (grad) diff.col(k) -= (direction_weight_ * inv_m / np) * (t / nt - cos * p / np);
+      }
     }
+    if (grad) backward_chunk(params, diff, grad->data());
   }
   return loss;
 }

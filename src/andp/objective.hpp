@@ -1,7 +1,8 @@
 #pragma once
-// One-step velocity regression, the training loss of the paper:
-//   L = (1/M) sum_s sum_d lambda_d (f_d(x_s) - v_{d,s})^2
-// evaluated on any subset of samples (mini-batches, validation) in chunks of bounded memory.
+// One-step velocity regression, the training loss of the paper, plus an optional direction term:
+//   L = (1/M) sum_s [ sum_d lambda_d (f_d(x_s) - v_{d,s})^2 + c (1 - cos(f(x_s), v_s)) ]
+// evaluated on any subset of samples (mini-batches, validation) in chunks of bounded memory. The direction
+// term (c = direction_weight, 0 = off) weighs slow samples, whose squared error is tiny, as much as fast ones.
 #include <vector>
 
 #include "andp/velocity_field.hpp"
@@ -33,6 +34,7 @@ class RegressionObjective : public Objective {
                       int chunk = 512);
   int num_samples() const override { return static_cast<int>(target_.cols()); }
   double evaluate(const Vec& params, const std::vector<int>& samples, Vec* grad) override;
+  void set_direction_weight(double c);  // c >= 0
 
  protected:
   // Writes the prediction for the chunk into `prediction` (d_c x n); if grad_pred is given afterwards via
@@ -47,6 +49,7 @@ class RegressionObjective : public Objective {
   const Mat& net_in_;
   const Mat& target_;
   Vec dim_weights_;
+  double direction_weight_ = 0.0;
   int chunk_;
   Mat xc_buf_, in_buf_, target_buf_, pred_buf_, grad_buf_;
 };

@@ -11,7 +11,7 @@ namespace andp {
 namespace {
 
 std::shared_ptr<AndpModel> make_model(int state_dim, int dc, int n, Activation act, uint64_t seed,
-                                      double param_scale = 1.0) {
+                                      double param_scale = 1.0, bool learned_metric = false) {
   MlpConfig mc;
   mc.layers = {state_dim, 16, 12, n};
   mc.activation = act;
@@ -21,6 +21,7 @@ std::shared_ptr<AndpModel> make_model(int state_dim, int dc, int n, Activation a
   cfg.controlled_dim = dc;
   cfg.num_systems = n;
   cfg.eps = 0.05;
+  cfg.learned_metric = learned_metric;
   auto model = std::make_shared<AndpModel>(cfg, std::move(mlp), Vec::LinSpaced(dc, 0.3, -0.2));
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, param_scale);
@@ -119,9 +120,10 @@ INSTANTIATE_TEST_SUITE_P(Activations, MlpGradient,
                                            Activation::kSoftplus));
 
 TEST(AndpModel, FullGradientMatchesFiniteDifferences) {
+  for (const bool learned_metric : {false, true})
   for (int state_dim : {2, 3}) {
-    const int dc = 2;
-    auto model = make_model(state_dim, dc, 5, Activation::kTanh, 5, 0.5);
+    const int dc = state_dim == 3 && learned_metric ? 3 : 2;
+    auto model = make_model(state_dim, dc, 5, Activation::kTanh, 5, 0.5, learned_metric);
     const int n = 7;
     Mat x = Mat::Random(state_dim, n);
     Mat target = Mat::Random(dc, n);
@@ -135,8 +137,43 @@ TEST(AndpModel, FullGradientMatchesFiniteDifferences) {
     Vec grad = Vec::Zero(p.size());
     Mat g = ws.velocity.leftCols(n) - target;
     model->backward_train(p, g, ws, grad.data());
-    EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6) << state_dim;
+    EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
+        << state_dim << " learned metric " << learned_metric;
   }
+}
+
+TEST(AndpModel, LearnedMetricLyapunovDerivativeIsNegativeEverywhere) {
+  // With the learned metric V = |R (x_c - x*)|^2 decreases: dV/dt = 2 (R e)^T R xdot_c <= -2 eps V,
+  // for random parameters (R far from the identity included) and random states.
+  for (uint64_t seed = 0; seed < 10; ++seed) {
+    auto model = make_model(3, 3, 6, Activation::kRelu, seed, 3.0, true);
+    const Mat r = model->metric();
+    ASSERT_GT(r.diagonal().minCoeff(), 0.0);
+    ASSERT_TRUE(r.isLowerTriangular());
+    AndpStatePolicy policy(model);
+    std::mt19937_64 rng(seed + 7);
+    std::normal_distribution<double> g(0.0, 10.0);
+    Vec xdot(3);
+    for (int trial = 0; trial < 200; ++trial) {
+      Vec x(3);
+      for (int k = 0; k < 3; ++k) x[k] = g(rng);
+      policy.evaluate(x, xdot);
+      const Vec y = r * (x - model->attractor());
+      ASSERT_LT(y.dot(r * xdot), -model->config().eps * y.squaredNorm() * (1 - 1e-9));
+    }
+    // The effective systems R^-1 A_i R reproduce the policy when one system dominates.
+    for (int i = 0; i < model->config().num_systems; ++i) {
+      const Mat a = model->effective_system_matrix(i);
+      ASSERT_LT((model->metric() * a - model->system_matrix(i) * model->metric()).norm(), 1e-9 * (1 + a.norm()));
+    }
+  }
+}
+
+TEST(AndpModel, LearnedMetricStartsAtIdentity) {
+  auto model = make_model(2, 2, 4, Activation::kRelu, 3, 1.0, true);
+  std::mt19937_64 rng(1);
+  model->initialize(2.0, 0.1, rng);
+  EXPECT_LT((model->metric() - Mat::Identity(2, 2)).norm(), 1e-12);
 }
 
 TEST(AndpModel, WeightsArePositiveAndSumToOneEvenForExtremeLogits) {
@@ -176,7 +213,8 @@ TEST(AndpModel, LyapunovDerivativeIsNegativeEverywhere) {
 }
 
 TEST(AndpModel, SingleSampleEvaluationDoesNotAllocate) {
-  auto model = make_model(2, 2, 8, Activation::kRelu, 1);
+  for (const bool learned_metric : {false, true}) {
+  auto model = make_model(2, 2, 8, Activation::kRelu, 1, 1.0, learned_metric);
   AndpStatePolicy policy(model);
   Vec x = Vec::Constant(2, 0.7), xdot(2);
   policy.evaluate(x, xdot);  // warm-up
@@ -186,7 +224,8 @@ TEST(AndpModel, SingleSampleEvaluationDoesNotAllocate) {
       policy.evaluate(x, xdot);
     }
   });
-  EXPECT_EQ(allocs, 0u);
+  EXPECT_EQ(allocs, 0u) << "learned metric " << learned_metric;
+  }
   // And the counter itself works: an Eigen allocation is seen.
   EXPECT_GT(test::count_allocations([] { Vec v(100); v.setZero(); }), 0u);
 }
