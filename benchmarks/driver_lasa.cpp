@@ -59,6 +59,7 @@ struct Settings {
   std::vector<std::string> shapes;
   std::vector<std::string> methods = recipe_methods();
   int splits = 35;
+  int seeds = 1;  // training seeds per (shape, split, method): seed + split + 1000 r, r = 0..seeds-1
   // Recipe selection: 4-fold cross-validation inside the LPV-DS training demos 1-4 (train on three, score on
   // the fourth); the test demos 5-7 are never read. "splits" are then the 4 folds.
   bool cv = false;
@@ -68,6 +69,7 @@ struct Settings {
 nlohmann::json settings_json(const Settings& s) {
   return {{"shapes", s.shapes},
           {"splits", s.splits},
+          {"seeds", s.seeds},
           {"subsample", kSubsample},
           {"methods", s.methods},
           {"cross_validation", s.cv},
@@ -81,11 +83,13 @@ double number_of(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
 }
 
-// One (shape, split, method) job: train on the split's 4 demos, score on the other 3.
+// One (shape, split, method, training seed) job: train on the split's 4 demos, score on the other 3.
 nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t seed, int job, int verbose) {
   const std::vector<std::string>& method_names = s.methods;
   const int methods = static_cast<int>(s.methods.size());
-  const int method = job % methods, split = (job / methods) % s.splits, shape = job / (methods * s.splits);
+  const int rep = job % s.seeds, rest = job / s.seeds;
+  const int method = rest % methods, split = (rest / methods) % s.splits, shape = rest / (methods * s.splits);
+  const uint64_t train_seed = seed + static_cast<uint64_t>(split) + 1000 * static_cast<uint64_t>(rep);
   const std::string& name = s.shapes[shape];
   static std::map<std::string, DemoSet> cache;  // jobs run one after another; a shape is read once
   if (!cache.count(name))
@@ -115,7 +119,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
   Trained fit;
   try {
     fit = train_method(method_names[method], data.x, data.xdot, attractor, s.recipe,
-                       seed + static_cast<uint64_t>(split));
+                       train_seed);
   } catch (const std::exception& e) {
     // A failed fit is a result (every metric +inf, the message kept), not a reason to lose the other jobs.
     std::cerr << "[lasa] " << name << " split " << split << " " << method_names[method]
@@ -123,6 +127,10 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
     const double inf = std::numeric_limits<double>::infinity();
     return {{"shape", name},
             {"split", split},
+          {"seed_index", rep},
+          {"train_seed", train_seed},
+            {"seed_index", rep},
+            {"train_seed", train_seed},
             {"method", method_names[method]},
             {"train_samples", data.x.cols()},
             {"train_seconds", inf},
@@ -197,6 +205,8 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
               << m.at("velocity_rmse") << ", DTWD " << dtwd << ", " << train_seconds << " s\n";
   return {{"shape", name},
           {"split", split},
+          {"seed_index", rep},
+          {"train_seed", train_seed},
           {"method", method_names[method]},
           {"train_samples", data.x.cols()},
           {"train_seconds", train_seconds},
@@ -297,13 +307,52 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     for (const auto& [label, keep] : groups) {
       const auto recs = select(method, 0, keep);
       if (recs.empty()) continue;
-      std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size()) + ")"};
+      std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size() / s.seeds) + ")"};
       const auto m = metric_cells(recs);
       row.insert(row.end(), m.begin(), m.end());
       overall.add_row(row);
     }
   }
   const double nan = std::nan("");
+  // The spread over training seeds: each seed's mean over the shapes (split 0), and the worst seed.
+  Table per_seed("LPV-DS protocol per training seed: mean over all shapes of the test-set metrics",
+                 {"method", "seed", "train seed", "RMSE", "e-dot", "DTWD", "converged", "max train [s]"});
+  for (const auto& method : method_names) {
+    std::vector<double> rmse_s, edot_s, dtwd_s;
+    for (int r = 0; r < s.seeds; ++r) {
+      std::vector<double> rmse, edot, dtwd;
+      double max_train = 0;
+      int converged = 0, scored = 0;
+      long long train_seed = -1;
+      for (const auto& rec : records) {
+        if (rec.at("method") != method || rec.at("split").get<int>() != 0 || rec.value("seed_index", 0) != r)
+          continue;
+        rmse.push_back(number_of(rec.at("rmse")));
+        edot.push_back(number_of(rec.at("edot")));
+        dtwd.push_back(number_of(rec.at("dtwd")));
+        max_train = std::max(max_train, number_of(rec.at("train_seconds")));
+        converged += rec.at("converged").get<int>();
+        scored += rec.at("test_demos").get<int>();
+        train_seed = rec.value("train_seed", -1LL);
+      }
+      if (rmse.empty()) continue;
+      rmse_s.push_back(mean_of(rmse));
+      edot_s.push_back(mean_of(edot));
+      dtwd_s.push_back(mean_of(dtwd));
+      per_seed.add_row({method, static_cast<long long>(r), train_seed, rmse_s.back(), edot_s.back(), dtwd_s.back(),
+                        std::to_string(converged) + "/" + std::to_string(scored), max_train});
+    }
+    if (rmse_s.size() > 1)
+      per_seed.add_row({method, std::string("worst seed"), std::string("-"),
+                        *std::max_element(rmse_s.begin(), rmse_s.end()),
+                        *std::max_element(edot_s.begin(), edot_s.end()),
+                        *std::max_element(dtwd_s.begin(), dtwd_s.end()), std::string("-"), std::string("-")});
+    if (!rmse_s.empty() && full_set) {
+      report.add_metric(method + ".lpvds_rmse_worst_seed", *std::max_element(rmse_s.begin(), rmse_s.end()));
+      report.add_metric(method + ".lpvds_edot_worst_seed", *std::max_element(edot_s.begin(), edot_s.end()));
+      report.add_metric(method + ".lpvds_dtwd_worst_seed", *std::max_element(dtwd_s.begin(), dtwd_s.end()));
+    }
+  }
   const struct {
     const char* name;
     double rmse, edot, dtwd;
@@ -314,10 +363,11 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     overall.add_row({std::string(a.name), std::string("all (26)"), std::string("-"), a.rmse, a.edot, a.dtwd,
                      std::string("-"), std::string("-"), std::string("-")});
   report.add_table(overall);
+  report.add_table(per_seed);
   report.add_note(
       std::string(
           "Published anchors: Figueroa & Billard 2018, test set, mean over the 26 single-pattern shapes "
-          "(10 repetitions there, one fit per shape here). Compare them with the 'all (26)' rows. ") +
+          "(10 repetitions there; here " + std::to_string(s.seeds) + " training seed(s) per shape, the per-seed table gives the spread). Compare them with the 'all (26)' rows. ") +
       (full_set ? ""
                 : "**This run did not use the 26 single-pattern shapes, so its means are not comparable "
                   "with the anchors.** ") +
@@ -340,8 +390,9 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       std::vector<Cell> row = {shape, method};
       const auto m = metric_cells(recs);
       row.insert(row.end(), m.begin(), m.end());
-      row.push_back(std::to_string(recs[0]->at("converged").get<int>()) + "/" +
-                    std::to_string(recs[0]->at("test_demos").get<int>()));
+      int converged = 0, scored = 0;
+      for (const auto* r : recs) converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
+      row.push_back(std::to_string(converged) + "/" + std::to_string(scored));
       per_shape.add_row(row);
       if (lasa::violates_quadratic_lyapunov(shape)) separate.add_row(row);
     }
@@ -449,13 +500,15 @@ int main(int argc, char** argv) {
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
   std::string data, write_dir, shapes_arg, methods_arg, recipe_path;
-  int splits = 0;
+  int splits = 0, seeds = 1;
   bool cv = false;
   app.add_option("--data", data, "The data set's DataSet/ folder (default: $ANDP_LASA_DIR)");
   app.add_option("--shapes", shapes_arg,
                  "Comma-separated shapes (default: the 26 single-pattern ones; quick: 2)");
   app.add_option("--splits", splits, "Number of the 35 train/test splits, in order (default 35; quick 1)")
       ->check(CLI::Range(1, 35));
+  app.add_option("--seeds", seeds, "Training seeds per fit (default 1); tables report the spread over them")
+      ->check(CLI::Range(1, 100));
   app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,bc)");
   app.add_option("--recipe", recipe_path,
                  "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
@@ -488,6 +541,7 @@ int main(int argc, char** argv) {
                                (missing.empty() ? "(none selected)" : missing) + ". " + lasa::data_help());
     s.splits = splits > 0 ? splits : (o.quick ? 1 : 35);
     s.cv = cv;
+    s.seeds = seeds;
     if (cv) {
       if (splits > 0) throw std::runtime_error("--cv and --splits exclude each other (--cv runs the 4 folds)");
       s.splits = 4;
@@ -508,7 +562,7 @@ int main(int argc, char** argv) {
     spec.title = "LASA handwriting data set: ANDP, SEDS and behaviour cloning";
     spec.config = settings_json(s);
     spec.config["quick"] = o.quick;
-    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size());
+    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
     const uint64_t seed = o.seed;
     const int verbose = o.verbose;
     spec.run_job = [folder, s, seed, verbose](int job) { return run_job(folder, s, seed, job, verbose); };

@@ -25,10 +25,39 @@ std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
 
 }  // namespace
 
+CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Vec& attractor, int copies,
+                                         double noise, double gain, uint64_t seed) {
+  if (copies < 0 || !(noise >= 0) || !(gain >= 0))
+    throw std::invalid_argument("learner: corrective_copies, corrective_noise and corrective_gain must be >= 0");
+  const int m = static_cast<int>(x.cols()), dc = static_cast<int>(xdot.rows());
+  CorrectiveSamples out{Mat(x.rows(), m * (copies + 1)), Mat(dc, m * (copies + 1))};
+  out.x.leftCols(m) = x;
+  out.xdot.leftCols(m) = xdot;
+  if (copies == 0) return out;
+  const Vec mean = x.topRows(dc).rowwise().mean();
+  const Vec std = (x.topRows(dc).colwise() - mean).array().square().rowwise().mean().sqrt().matrix();
+  const double rate = estimate_convergence_rate(x.topRows(dc), xdot, attractor);
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);  // its own stream: the network's init is unchanged
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int c = 1; c <= copies; ++c)
+    for (int s = 0; s < m; ++s) {
+      const int k = c * m + s;
+      out.x.col(k) = x.col(s);
+      Vec shift(dc);
+      for (int d = 0; d < dc; ++d) shift[d] = noise * std[d] * n01(rng);
+      out.x.col(k).head(dc) += shift;
+      out.xdot.col(k) = xdot.col(s) - gain * rate * shift;
+    }
+  return out;
+}
+
 nlohmann::json to_json(const LearnerConfig& c) {
   return {{"num_systems", c.num_systems}, {"hidden", c.hidden}, {"activation", to_string(c.activation)},
           {"loss_weighting", c.loss_weighting}, {"eps_fraction", c.eps_fraction},
-          {"learned_metric", c.learned_metric}, {"direction_weight", c.direction_weight}, {"seed", c.seed}};
+          {"learned_metric", c.learned_metric}, {"direction_weight", c.direction_weight},
+          {"input_radius", c.input_radius},
+          {"corrective_copies", c.corrective_copies}, {"corrective_noise", c.corrective_noise},
+          {"corrective_gain", c.corrective_gain}, {"seed", c.seed}};
 }
 
 LearnerConfig learner_config_from_json(const nlohmann::json& j) {
@@ -40,6 +69,10 @@ LearnerConfig learner_config_from_json(const nlohmann::json& j) {
   if (j.contains("eps_fraction")) c.eps_fraction = j.at("eps_fraction").get<double>();
   if (j.contains("learned_metric")) c.learned_metric = j.at("learned_metric").get<bool>();
   if (j.contains("direction_weight")) c.direction_weight = j.at("direction_weight").get<double>();
+  if (j.contains("input_radius")) c.input_radius = j.at("input_radius").get<double>();
+  if (j.contains("corrective_copies")) c.corrective_copies = j.at("corrective_copies").get<int>();
+  if (j.contains("corrective_noise")) c.corrective_noise = j.at("corrective_noise").get<double>();
+  if (j.contains("corrective_gain")) c.corrective_gain = j.at("corrective_gain").get<double>();
   if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
   return c;
 }
@@ -50,7 +83,8 @@ std::string describe(const LearnerConfig& c) {
   for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
   os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " eps_fraction=" << c.eps_fraction
      << " learned_metric=" << (c.learned_metric ? "true" : "false") << " direction_weight=" << c.direction_weight
-     << " seed=" << c.seed;
+     << " input_radius=" << c.input_radius << " corrective_copies=" << c.corrective_copies
+     << " corrective_noise=" << c.corrective_noise << " corrective_gain=" << c.corrective_gain << " seed=" << c.seed;
   return os.str();
 }
 
@@ -61,6 +95,7 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   MlpConfig mc;
   mc.layers = layer_sizes(d, lc.hidden, lc.num_systems);
   mc.activation = lc.activation;
+  mc.input_radius = lc.input_radius;
   auto mlp = std::make_unique<Mlp>(mc);
   mlp->fit_input_normalization(x);
   AndpConfig ac;
@@ -69,9 +104,11 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   ac.num_systems = lc.num_systems;
   ac.learned_metric = lc.learned_metric;
   auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
-  const Mat xc = x.topRows(dc);
   if (log) *log << "[andp] " << describe(lc) << "\n";
-  return fit_andp(model, xc, x, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
+  const CorrectiveSamples data = add_corrective_samples(x, xdot, attractor, lc.corrective_copies,
+                                                        lc.corrective_noise, lc.corrective_gain, lc.seed);
+  const Mat xc = data.x.topRows(dc);
+  return fit_andp(model, xc, data.x, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
                   lc.direction_weight);
 }
 

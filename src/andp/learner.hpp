@@ -25,6 +25,14 @@ struct LearnerConfig {
   // Learn the Lyapunov metric P = R^T R with the systems (AndpModel): V = e^T P e instead of |e|^2 (ANDP only).
   bool learned_metric = false;
   double direction_weight = 0.0;            // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
+  double input_radius = 0.0;                // radial squash of the network's normalised input (mlp.hpp); 0 = off
+  // Corrective copies (ANDP only): each copy adds every sample again with x_c displaced by Gaussian noise of
+  // corrective_noise x the data's std per dimension, and the target velocity v + corrective_gain x rate x
+  // (x_c - x_c'), i.e. the demo's velocity plus a pull back onto the demo at the data's convergence rate.
+  // A field trained on them funnels a rollout that drifts off the demonstrations back onto them. 0 = off.
+  int corrective_copies = 0;
+  double corrective_noise = 0.05;
+  double corrective_gain = 1.0;
   uint64_t seed = 1;                        // network initialisation
 };
 
@@ -55,6 +63,14 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
                             double eps_fraction, const std::string& loss_weighting, uint64_t seed,
                             const TrainerConfig& tc, std::ostream* log, const std::string& tag,
                             double direction_weight = 0.0);
+
+// The training samples plus `copies` corrective copies (LearnerConfig::corrective_copies): x (d x M) and
+// xdot (d_c x M) first, then each copy with x_c displaced and the pull-back added to the velocity.
+struct CorrectiveSamples {
+  Mat x, xdot;
+};
+CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Vec& attractor, int copies,
+                                         double noise, double gain, uint64_t seed);
 
 // x: d x M states, xdot: d_c x M velocities of the first d_c state entries, attractor: d_c.
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,

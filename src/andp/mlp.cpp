@@ -9,7 +9,8 @@ namespace {
 struct MlpWorkspace final : NetworkWorkspace {
   int capacity = 0;
   int batch = 0;
-  Mat input;                // normalised input, in x cap
+  Mat input;                // normalised (and squashed) input, in x cap
+  Mat unsquashed;           // normalised input before the radial squash (input_radius > 0 only)
   std::vector<Mat> pre;     // pre-activations per layer
   std::vector<Mat> post;    // activations per hidden layer (post[l] = act(pre[l]))
   std::vector<Mat> delta;   // backward scratch per layer
@@ -62,6 +63,8 @@ Mlp::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
   if (cfg_.layers.size() < 2) throw std::invalid_argument("mlp: layers needs at least input and output sizes");
   for (int n : cfg_.layers)
     if (n <= 0) throw std::invalid_argument("mlp: every layer size must be positive");
+  if (!(cfg_.input_radius >= 0) || !std::isfinite(cfg_.input_radius))
+    throw std::invalid_argument("mlp: input_radius must be >= 0 (0 = no squash)");
   shift_ = Vec::Zero(input_dim());
   scale_ = Vec::Ones(input_dim());
   for (size_t l = 1; l < cfg_.layers.size(); ++l) {
@@ -117,6 +120,7 @@ std::unique_ptr<NetworkWorkspace> Mlp::make_workspace(int max_batch) const {
   auto ws = std::make_unique<MlpWorkspace>();
   ws->capacity = max_batch;
   ws->input.resize(input_dim(), max_batch);
+  if (cfg_.input_radius > 0) ws->unsquashed.resize(input_dim(), max_batch);
   const size_t n_layers = cfg_.layers.size() - 1;
   for (size_t l = 0; l < n_layers; ++l) {
     ws->pre.emplace_back(cfg_.layers[l + 1], max_batch);
@@ -133,6 +137,14 @@ void Mlp::forward(const double* params, const ConstMatRef& in, NetworkWorkspace&
     throw std::invalid_argument("mlp: forward dimensions do not match");
   ws.batch = n;
   ws.input.leftCols(n) = (in.colwise() - shift_).array().colwise() * scale_.array();
+  if (cfg_.input_radius > 0) {
+    ws.unsquashed.leftCols(n) = ws.input.leftCols(n);
+    const double rho = cfg_.input_radius;
+    for (int s = 0; s < n; ++s) {
+      const double r = ws.input.col(s).norm();
+      if (r > 1e-12 * rho) ws.input.col(s) *= rho * std::tanh(r / rho) / r;
+    }
+  }
   const size_t n_layers = cfg_.layers.size() - 1;
   for (size_t l = 0; l < n_layers; ++l) {
     const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
@@ -174,6 +186,19 @@ void Mlp::backward(const double* params, const ConstMatRef& grad_out, NetworkWor
       activation_backward(cfg_.activation, ws.pre[l - 1].leftCols(n), prev);
     } else if (grad_in) {
       grad_in->noalias() = w.transpose() * delta;
+      if (cfg_.input_radius > 0) {
+        // Jacobian of z -> s(r) z, r = |z|, s = rho tanh(r / rho) / r: s I + (s'(r) / r) z z^T (symmetric).
+        const double rho = cfg_.input_radius;
+        for (int s = 0; s < n; ++s) {
+          const auto z = ws.unsquashed.col(s);
+          const double r = z.norm();
+          if (!(r > 1e-12 * rho)) continue;  // s -> 1, s' -> 0 at the origin
+          const double th = std::tanh(r / rho), scale = rho * th / r;
+          const double ds_over_r = ((1 - th * th) * r - rho * th) / (r * r * r);
+          const double zg = z.dot(grad_in->col(s));
+          grad_in->col(s) = scale * grad_in->col(s) + ds_over_r * zg * z;
+        }
+      }
       grad_in->array().colwise() *= scale_.array();
     }
   }
@@ -183,6 +208,7 @@ nlohmann::json Mlp::to_json() const {
   return {{"kind", "mlp"},
           {"layers", cfg_.layers},
           {"activation", to_string(cfg_.activation)},
+          {"input_radius", cfg_.input_radius},
           {"input_shift", std::vector<double>(shift_.data(), shift_.data() + shift_.size())},
           {"input_scale", std::vector<double>(scale_.data(), scale_.data() + scale_.size())}};
 }
@@ -191,6 +217,7 @@ Mlp Mlp::from_json(const nlohmann::json& j) {
   MlpConfig cfg;
   cfg.layers = j.at("layers").get<std::vector<int>>();
   cfg.activation = activation_from_string(j.at("activation").get<std::string>());
+  if (j.contains("input_radius")) cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)
   Mlp mlp(cfg);
   const auto shift = j.at("input_shift").get<std::vector<double>>();
   const auto scale = j.at("input_scale").get<std::vector<double>>();

@@ -1,5 +1,6 @@
 #pragma once
-// Multi-layer perceptron on Eigen: fixed input normalisation, hidden layers with one activation, linear output.
+// Multi-layer perceptron on Eigen: fixed input normalisation (optionally squashed radially), hidden layers with
+// one activation, linear output.
 // Parameters are a flat vector: for each layer, W (out x in, column-major) then b (out).
 #include <string>
 #include <vector>
@@ -15,6 +16,10 @@ std::string to_string(Activation a);
 struct MlpConfig {
   std::vector<int> layers = {2, 64, 64, 8};  // input, hidden..., output
   Activation activation = Activation::kRelu;
+  // Radial squash of the normalised input z: z -> rho tanh(|z| / rho) z / |z| (0 = off). Inputs far from
+  // the data (|z| >> rho, in standard deviations) then map next to the sphere of radius rho, so the network's
+  // output far away is what it learned at the data's edge instead of a linear extrapolation of its logits.
+  double input_radius = 0.0;
 };
 
 class Mlp final : public WeightNetwork {

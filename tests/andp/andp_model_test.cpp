@@ -84,9 +84,11 @@ TEST(StableMatrices, GradientMatchesFiniteDifferences) {
 class MlpGradient : public ::testing::TestWithParam<Activation> {};
 
 TEST_P(MlpGradient, ParameterAndInputGradientsMatchFiniteDifferences) {
+  for (const double input_radius : {0.0, 0.8}) {  // without and with the radial input squash
   MlpConfig mc;
   mc.layers = {3, 7, 5, 4};
   mc.activation = GetParam();
+  mc.input_radius = input_radius;
   Mlp mlp(mc);
   mlp.set_input_normalization(Vec::Constant(3, 0.1), Vec::Constant(3, 2.0));
   std::mt19937_64 rng(11);
@@ -112,7 +114,28 @@ TEST_P(MlpGradient, ParameterAndInputGradientsMatchFiniteDifferences) {
   Vec in_flat = Eigen::Map<const Vec>(in.data(), in.size());
   auto f_in = [&](const Vec& v) { return loss(p, Eigen::Map<const Mat>(v.data(), 3, 6)); };
   Vec grad_in_flat = Eigen::Map<const Vec>(grad_in.data(), grad_in.size());
-  EXPECT_LT(test::relative_error(grad_in_flat, test::finite_difference_gradient(f_in, in_flat)), 1e-6);
+  EXPECT_LT(test::relative_error(grad_in_flat, test::finite_difference_gradient(f_in, in_flat)), 1e-6)
+      << "input_radius " << input_radius;
+  }
+}
+
+TEST(Mlp, InputSquashMapsFarInputsNextToTheSphereAndRoundTrips) {
+  MlpConfig mc;
+  mc.layers = {2, 6, 3};
+  mc.input_radius = 2.0;
+  Mlp mlp(mc);
+  std::mt19937_64 rng(4);
+  Vec p(mlp.num_params());
+  mlp.init_params(p.data(), rng);
+  auto ws = mlp.make_workspace(2);
+  Mat far(2, 2), out(3, 2);
+  far << 1e3, 1e6, 1e3, 1e6;  // the same direction, far and very far: both squash onto |z| ~ rho
+  mlp.forward(p.data(), far, *ws, out);
+  EXPECT_LT((out.col(0) - out.col(1)).norm(), 1e-9 * (1 + out.norm()));
+  const Mlp back = Mlp::from_json(mlp.to_json());
+  EXPECT_EQ(back.config().input_radius, 2.0);
+  mc.input_radius = -1;
+  EXPECT_THROW(Mlp{mc}, std::invalid_argument);
 }
 
 INSTANTIATE_TEST_SUITE_P(Activations, MlpGradient,

@@ -128,3 +128,31 @@ TEST(Objective, DimensionWeightsMakeTheLossDimensionless) {
 
 }  // namespace
 }  // namespace andp
+
+namespace andp {
+namespace {
+
+TEST(Learner, CorrectiveSamplesPullBackOntoTheDemoAtTheDataRate) {
+  Mat x(3, 4), xdot(2, 4);
+  x << 1, 2, 3, 4, 2, 1, 0, 1, 7, 7, 7, 7;  // third row: x_nc, never displaced
+  xdot << -1, -1, -1, -1, -2, -1, 0, -1;
+  const Vec attractor = Vec::Zero(2);
+  const CorrectiveSamples none = add_corrective_samples(x, xdot, attractor, 0, 0.1, 1.0, 1);
+  EXPECT_EQ(none.x, x);
+  EXPECT_EQ(none.xdot, xdot);
+  const CorrectiveSamples c = add_corrective_samples(x, xdot, attractor, 2, 0.1, 1.5, 1);
+  ASSERT_EQ(c.x.cols(), 12);
+  EXPECT_EQ(c.x.leftCols(4), x);
+  const double rate = estimate_convergence_rate(x.topRows(2), xdot, attractor);
+  for (int k = 4; k < 12; ++k) {
+    const Vec shift = c.x.col(k).head(2) - x.col(k % 4).head(2);
+    EXPECT_GT(shift.norm(), 0.0);
+    EXPECT_LT(shift.norm(), 1.0);  // 0.1 std (~0.5-1) per dimension
+    EXPECT_EQ(c.x(2, k), 7);
+    EXPECT_LT((c.xdot.col(k) - (xdot.col(k % 4) - 1.5 * rate * shift)).norm(), 1e-12);
+  }
+  EXPECT_THROW(add_corrective_samples(x, xdot, attractor, -1, 0.1, 1.0, 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace andp
