@@ -29,6 +29,7 @@
 
 #include "andp/andp_model.hpp"
 #include "andp/bc_model.hpp"
+#include "andp/certificate.hpp"
 #include "andp/evaluation.hpp"
 #include "andp/lasa.hpp"
 #include "andp/learner.hpp"
@@ -59,6 +60,7 @@ struct Settings {
   std::vector<std::string> shapes;
   std::vector<std::string> methods = recipe_methods();
   int splits = 35;
+  int convergence_starts = 10000;  // ANDP: starts of the time-to-converge statistic (0 = off)
   int seeds = 1;  // training seeds per (shape, split, method): seed + split + 1000 r, r = 0..seeds-1
   // Recipe selection: 4-fold cross-validation inside the LPV-DS training demos 1-4 (train on three, score on
   // the fourth); the test demos 5-7 are never read. "splits" are then the 4 folds.
@@ -70,6 +72,7 @@ nlohmann::json settings_json(const Settings& s) {
   return {{"shapes", s.shapes},
           {"splits", s.splits},
           {"seeds", s.seeds},
+          {"convergence_starts", s.convergence_starts},
           {"subsample", kSubsample},
           {"methods", s.methods},
           {"cross_validation", s.cv},
@@ -146,6 +149,21 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
             {"fit_error", e.what()}};
   }
   VelocityField& policy = *fit.policy;
+  // Convergence in useful time (ANDP): from convergence_starts random starts in 3x the training data's box,
+  // the time to reach 1 % of its extent, relative to the longest training demo.
+  nlohmann::json convergence;
+  if (fit.andp && s.convergence_starts > 0) {
+    double longest = 0;
+    for (const auto& d : train.demos) longest = std::max(longest, d.t[d.samples() - 1] - d.t[0]);
+    ConvergenceTimeConfig cc;
+    cc.starts = s.convergence_starts;
+    cc.max_time = 10 * longest;
+    const ConvergenceTimes ct = convergence_times(fit.andp, data.x, cc);
+    convergence = to_json(ct);
+    convergence["longest_demo_seconds"] = longest;
+    convergence["p50_over_longest"] = ct.p50 / longest;
+    convergence["p99_over_longest"] = ct.p99 / longest;
+  }
   const double train_seconds = fit.seconds;
 
   // Shared metrics (evaluation.hpp): velocity errors at the test states, rollout from each demo's start. A
@@ -219,7 +237,8 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
           {"converged", converged},
           {"rollout_blew_up", blew_up},
           {"test_demos", static_cast<int>(test.demos.size())},
-          {"fit", fit.fit}};
+          {"fit", fit.fit},
+          {"convergence", convergence}};
 }
 
 double mean_of(const std::vector<double>& v) {
@@ -258,6 +277,45 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   auto bad = [](const std::string& n) { return lasa::violates_quadratic_lyapunov(n); };
   std::vector<std::string> cols = {"method", "shapes"};
   cols.insert(cols.end(), kMetricColumns.begin(), kMetricColumns.end());
+
+  // Convergence in useful time: every ANDP fit's p50 / p99 time to converge from random starts in 3x the
+  // training data's box, over the longest training demo's duration (goal: p99 <= 3).
+  {
+    Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
+                   " random starts in 3x the training data's box (to 1 % of its extent), relative to the longest "
+                   "training demo; worst over " + (s.cv ? "folds" : "splits") + " and seeds",
+               {"shape", "fits", "longest demo [s]", "worst p50 / T", "worst p99 / T", "worst max / T",
+                "starts not converged (10 T)"});
+    double worst_p99 = 0;
+    int fits = 0, fits_within = 0;
+    for (const auto& shape : s.shapes) {
+      double longest = 0, p50 = 0, p99 = 0, mx = 0;
+      int n = 0, not_conv = 0;
+      for (const auto& r : records) {
+        if (r.at("method") != "andp" || r.at("shape") != shape || !r.contains("convergence") ||
+            r.at("convergence").is_null())
+          continue;
+        const auto& c = r.at("convergence");
+        ++n;
+        longest = std::max(longest, c.at("longest_demo_seconds").get<double>());
+        p50 = std::max(p50, number_of(c.at("p50_over_longest")));
+        const double q = number_of(c.at("p99_over_longest"));
+        p99 = std::max(p99, q);
+        fits_within += q <= 3.0;
+        mx = std::max(mx, number_of(c.at("max")) / c.at("longest_demo_seconds").get<double>());
+        not_conv += c.at("not_converged").get<int>();
+      }
+      if (n == 0) continue;
+      fits += n;
+      worst_p99 = std::max(worst_p99, p99);
+      conv.add_row({shape, static_cast<long long>(n), longest, p50, p99, mx, static_cast<long long>(not_conv)});
+    }
+    if (fits > 0) {
+      report.add_table(conv);
+      report.add_metric("andp.convergence_p99_over_longest_demo_worst", worst_p99);
+      report.add_metric("andp.convergence_fits_p99_within_3x_fraction", static_cast<double>(fits_within) / fits);
+    }
+  }
 
   if (s.cv) {  // recipe selection: only the held-out training demo of each fold is scored
     Table cv("Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
@@ -500,7 +558,7 @@ int main(int argc, char** argv) {
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
   std::string data, write_dir, shapes_arg, methods_arg, recipe_path;
-  int splits = 0, seeds = 1;
+  int splits = 0, seeds = 1, convergence_starts = -1;
   bool cv = false;
   app.add_option("--data", data, "The data set's DataSet/ folder (default: $ANDP_LASA_DIR)");
   app.add_option("--shapes", shapes_arg,
@@ -509,6 +567,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 35));
   app.add_option("--seeds", seeds, "Training seeds per fit (default 1); tables report the spread over them")
       ->check(CLI::Range(1, 100));
+  app.add_option("--convergence-starts", convergence_starts,
+                 "ANDP: random starts (3x the data's box) of the time-to-converge statistic (default 10000, "
+                 "quick 500; 0 = off)")
+      ->check(CLI::Range(0, 1000000));
   app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,bc)");
   app.add_option("--recipe", recipe_path,
                  "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
@@ -542,6 +604,7 @@ int main(int argc, char** argv) {
     s.splits = splits > 0 ? splits : (o.quick ? 1 : 35);
     s.cv = cv;
     s.seeds = seeds;
+    s.convergence_starts = convergence_starts >= 0 ? convergence_starts : (o.quick ? 500 : 10000);
     if (cv) {
       if (splits > 0) throw std::runtime_error("--cv and --splits exclude each other (--cv runs the 4 folds)");
       s.splits = 4;

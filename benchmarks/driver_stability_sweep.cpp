@@ -1,10 +1,12 @@
 // Stability sweep: how often do trained policies of the suite actually reach the target from anywhere
 // near the task? ANDP, SEDS and behaviour cloning are trained (support/recipe.hpp) on every synthetic 2-D
 // shape (synthetic_shapes.hpp) with several seeds; each model is rolled out from random starts in a box
-// three times the demos' extent (check_stability, the same settings for every method), and ANDP models also
-// get their analytic certificate (andp::certify: lambda_min(A_i + A_i^T) > 0 and the Euler step bound).
-// Per model: fraction converged, fraction with V = |x - x*|^2 never increasing, worst final distance, worst
-// V increase; per method: the summary a CI regression check reads from
+// three times the demos' extent. SEDS and BC get the empirical check (check_stability, the same horizon and
+// step for both); ANDP models get andp::certify, the same certificate as `andp check`: the proof
+// (lambda_min(A_i + A_i^T) > 0, mu, sigma, the guaranteed time to the radius) and its numerical check (RK4
+// at dt = 0.25 / sigma over a horizon covering the guaranteed time, V increase tolerance from RK4's error).
+// Per model: fraction converged, fraction with V never increasing beyond the tolerance, worst final
+// distance, worst V increase; per method: the summary a CI regression check reads from
 // results/stability_sweep/stability_sweep.json (table "per method": ANDP must stay at 1.0 converged).
 #include <algorithm>
 #include <cmath>
@@ -24,7 +26,9 @@ struct Settings {
   std::vector<std::string> shapes;
   int seeds = 3;
   int demos = 4, samples = 250;
-  StabilityCheckConfig check;
+  StabilityCheckConfig check;        // SEDS and BC
+  StabilityCheckConfig certificate;  // ANDP: step and horizon 0 = the certificate's own
+  int convergence_starts = 10000;    // ANDP: starts of the time-to-converge statistic
   Recipe recipe;
 };
 
@@ -59,14 +63,40 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
       {"shape", shape}, {"seed", seed}, {"method", method}, {"train_seconds", t.seconds}, {"fit", t.fit}};
   StabilityCheck check;
   if (t.andp) {
-    const Certificate c = certify(t.andp, data.x, cfg);
+    StabilityCheckConfig ccfg = s.certificate;
+    ccfg.seed = seed;
+    const Certificate c = certify(t.andp, data.x, ccfg);
     check = c.empirical;
     rec["certificate"] = {{"passed", c.passed},
+                          {"reason", c.reason},
                           {"positive_definite", c.matrices.positive_definite},
+                          {"premise", c.matrices.premise},
                           {"mu", c.matrices.mu},
                           {"sigma", c.matrices.sigma},
+                          {"metric_condition", c.matrices.metric_condition},
                           {"euler_step_bound", c.matrices.euler_step_bound},
+                          {"farthest_start", c.matrices.farthest_start},
+                          {"guaranteed_time", c.matrices.guaranteed_time},
+                          {"dt", c.empirical.dt},
+                          {"horizon", c.empirical.horizon},
+                          {"v_tolerance", c.empirical.v_tolerance},
+                          {"dt_resolves", c.empirical.dt_resolves},
+                          {"refined_steps", c.empirical.refined_steps},
                           {"step_within_bound", c.empirical.step_within_bound}};
+    // Convergence in useful time: p50 / p99 time to converge from convergence_starts random starts in the
+    // same box, relative to the longest demo.
+    double longest = 0;
+    for (const auto& d : set.demos) longest = std::max(longest, d.t[d.samples() - 1] - d.t[0]);
+    ConvergenceTimeConfig tc;
+    tc.starts = s.convergence_starts;
+    tc.box_scale = s.check.box_scale;
+    tc.max_time = 10 * longest;
+    tc.seed = seed;
+    const ConvergenceTimes ct = convergence_times(t.andp, data.x, tc);
+    rec["convergence"] = to_json(ct);
+    rec["convergence"]["longest_demo_seconds"] = longest;
+    rec["convergence"]["p50_over_longest"] = ct.p50 / longest;
+    rec["convergence"]["p99_over_longest"] = ct.p99 / longest;
   } else {
     check = check_stability(*t.policy, data.x, attractor, cfg);
     if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
@@ -83,6 +113,8 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
                   {"radius", check.radius},
                   {"dt", check.dt},
                   {"horizon", check.horizon},
+                  {"v_tolerance", check.v_tolerance},
+                  {"refined_steps", check.refined_steps},
                   {"seconds", check.seconds}};
   return rec;
 }
@@ -91,21 +123,35 @@ double as_double(const nlohmann::json& j) {
   return j.is_string() ? std::numeric_limits<double>::infinity() : j.get<double>();
 }
 
+// Results JSON writes +inf as null.
+double as_double_or_inf(const nlohmann::json& j) {
+  return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
+}
+
 void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
   Table per_model("Per model: rollouts from " + std::to_string(s.check.starts) + " random starts in " +
                       format_number(s.check.box_scale, 3) + "x the demos' bounding box",
                   {"shape", "method", "seed", "converged", "monotone V", "diverged", "worst final dist",
-                   "radius", "worst V increase", "certificate", "train [s]"});
+                   "radius", "worst V increase", "V tolerance", "dt [s]", "horizon [s]", "mu [1/s]",
+                   "guaranteed time [s]", "certificate", "train [s]"});
   for (const auto& r : records) {
     if (r.contains("fit_error")) continue;
     const auto& c = r.at("check");
     std::string cert = "-";
-    if (r.contains("certificate")) cert = r.at("certificate").at("passed").get<bool>() ? "passed" : "FAILED";
+    Cell mu = std::string("-"), t_guaranteed = std::string("-");
+    if (r.contains("certificate")) {
+      const auto& cj = r.at("certificate");
+      cert = cj.at("passed").get<bool>() ? "passed" : "FAILED";
+      mu = cj.at("mu").get<double>();
+      t_guaranteed = as_double(cj.at("guaranteed_time"));
+    }
     per_model.add_row({r.at("shape").get<std::string>(), r.at("method").get<std::string>(),
                        r.at("seed").get<long long>(), c.at("converged_fraction").get<double>(),
                        c.at("monotone_fraction").get<double>(), c.at("diverged").get<long long>(),
                        as_double(c.at("worst_final_distance")), c.at("radius").get<double>(),
-                       as_double(c.at("worst_v_increase")), cert, r.at("train_seconds").get<double>()});
+                       as_double(c.at("worst_v_increase")), c.at("v_tolerance").get<double>(),
+                       c.at("dt").get<double>(), c.at("horizon").get<double>(), mu, t_guaranteed, cert,
+                       r.at("train_seconds").get<double>()});
   }
   Table per_method("Per method (over shapes and seeds)",
                    {"method", "models", "failed fits", "all starts converged", "min converged fraction",
@@ -151,7 +197,30 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
          cert_models ? std::to_string(certs) + "/" + std::to_string(cert_models) : std::string("-")});
   }
   report.add_table(per_method);
+  Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
+                 " random starts in 3x the demos' box (to the radius), relative to the longest demo (goal: p99 <= 3)",
+             {"shape", "seed", "longest demo [s]", "p50 / T", "p99 / T", "max / T", "not converged (10 T)"});
+  double worst_p99 = 0;
+  for (const auto& r : records) {
+    if (!r.contains("convergence")) continue;
+    const auto& c = r.at("convergence");
+    const double longest = c.at("longest_demo_seconds").get<double>();
+    const double p99 = as_double_or_inf(c.at("p99_over_longest"));
+    worst_p99 = std::max(worst_p99, p99);
+    conv.add_row({r.at("shape").get<std::string>(), r.at("seed").get<long long>(), longest,
+                  as_double_or_inf(c.at("p50_over_longest")), p99, as_double_or_inf(c.at("max")) / longest,
+                  c.at("not_converged").get<long long>()});
+  }
+  if (!conv.rows().empty()) {
+    report.add_table(conv);
+    report.add_metric("andp.convergence_p99_over_longest_demo_worst", worst_p99);
+  }
   report.add_table(per_model);
+  for (const auto& r : records)
+    if (r.contains("certificate") && !r.at("certificate").at("passed").get<bool>())
+      report.add_note("Certificate FAILED: " + r.at("shape").get<std::string>() + ", seed " +
+                      std::to_string(r.at("seed").get<long long>()) + ": " +
+                      r.at("certificate").at("reason").get<std::string>());
   for (const auto& r : records)
     if (r.contains("fit_error"))
       report.add_note("Fit failed: " + r.at("shape").get<std::string>() + ", " +
@@ -160,15 +229,17 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                       r.at("fit_error").get<std::string>());
   report.add_note(
       "Converged: |x_c - x*| < " + format_number(s.check.converge_fraction, 3) +
-      " x the demos' extent at the end of the rollout. Monotone V: V = |x_c - x*|^2 never increased from one "
-      "Euler step to the next (what a quadratic Lyapunov function guarantees in continuous time; ANDP's "
-      "certificate also guarantees it for Euler steps below its bound). Worst V increase: max over starts "
-      "and "
-      "steps of (V_k+1 - V_k) / V_0 (<= 0: monotone everywhere). All methods use the same horizon and step. "
-      "ANDP: the certificate row says whether every A_i + A_i^T is positive definite and every rollout "
-      "converged monotonically. SEDS: every A_k + A_k^T is negative definite by construction, so its field "
-      "is "
-      "globally stable too. BC has no stability structure.");
+      " x the demos' extent at the end of the rollout. Monotone V: no RK4 step increased V by more than the "
+      "V tolerance relative to V before it (the RK4 local-error bound at dt |A|_2 = 0.25; a step above it is "
+      "integrated again in 16 and 256 substeps and counts only if the increase persists). Worst V increase: "
+      "max over starts and steps of V_k+1 / V_k - 1. SEDS and BC: V = |x - x*|^2, the same horizon (" +
+      format_number(s.check.horizon, 3) + " s) and step (" + format_number(s.check.dt, 3) +
+      " s) for both; SEDS's A_k + A_k^T are negative definite by construction, so its field is globally "
+      "stable too; BC has no stability structure. ANDP: andp::certify, as `andp check`: V = |R (x - x*)|^2 "
+      "(R the model's metric), dt = 0.25 / sigma, horizon 1.5 x the guaranteed time ln(cond(R) R0 / r) / mu "
+      "(R0 the farthest start-box corner, r the radius), each rollout ending once its V sublevel set lies "
+      "inside the radius; the certificate passes when every A_i + A_i^T is positive definite and every "
+      "rollout converged without a V increase beyond the tolerance.");
 }
 
 }  // namespace
@@ -199,6 +270,12 @@ int main(int argc, char** argv) {
     s.check.horizon = 20.0;
     s.check.dt = 0.01;
     s.check.max_steps = 2000;
+    // ANDP: the certificate's own step (0.25 / sigma) and horizon (covering the guaranteed time).
+    s.certificate = s.check;
+    s.certificate.horizon = 0;
+    s.certificate.dt = 0;
+    s.certificate.max_steps = 0;
+    s.convergence_starts = o.quick ? 1000 : 10000;
     DriverSpec spec;
     spec.name = "stability_sweep";
     spec.title = "Stability sweep: rollouts from random starts (3x the demos' extent) and ANDP certificates";
@@ -208,6 +285,7 @@ int main(int argc, char** argv) {
                    {"samples", s.samples},
                    {"methods", recipe_methods()},
                    {"recipe", to_json(s.recipe)},
+                   {"convergence_starts", s.convergence_starts},
                    {"check",
                     {{"starts", s.check.starts},
                      {"box_scale", s.check.box_scale},
@@ -215,7 +293,17 @@ int main(int argc, char** argv) {
                      {"dt", s.check.dt},
                      {"max_steps", s.check.max_steps},
                      {"converge_fraction", s.check.converge_fraction},
-                     {"integrator", s.check.integrator == Integrator::kRk4 ? "rk4" : "euler"}}},
+                     {"integrator", s.check.integrator == Integrator::kRk4 ? "rk4" : "euler"},
+                     {"v_tolerance", v_increase_tolerance(Integrator::kRk4, kStepResolution)}}},
+                   {"certificate",
+                    {{"starts", s.certificate.starts},
+                     {"integrator", "rk4"},
+                     {"dt", "step_resolution / sigma"},
+                     {"step_resolution", kStepResolution},
+                     {"horizon", "horizon_factor x guaranteed time"},
+                     {"horizon_factor", kHorizonFactor},
+                     {"v_tolerance", v_increase_tolerance(Integrator::kRk4, kStepResolution)},
+                     {"converge_fraction", s.certificate.converge_fraction}}},
                    {"quick", o.quick}};
     spec.num_jobs = static_cast<int>(s.shapes.size()) * s.seeds * static_cast<int>(recipe_methods().size());
     const uint64_t seed = o.seed;

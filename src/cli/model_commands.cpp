@@ -81,9 +81,9 @@ Integrator parse_integrator(const std::string& s) {
 
 struct ModelOptions {
   std::string model, demos, out, start, integrator = "euler", json, title, dims = "0,1", image;
-  double dt = 0.01, box_scale = 3.0;
+  double dt = 0.01, box_scale = 3.0, horizon = 0;
   int steps = 1000, starts = 1000;
-  bool time_series = false;
+  bool time_series = false, dt_given = false;
   uint64_t seed = 1;
 };
 
@@ -99,6 +99,29 @@ int run_rollout(const ModelOptions& o) {
   rc.dt = o.dt;
   rc.max_steps = o.steps;
   rc.integrator = parse_integrator(o.integrator);
+  if (m.andp) {
+    // The default step must be one the certificate covers: inside the Euler bound for Euler (half of it
+    // contracts fastest), resolving the fastest system for RK4.
+    const MatrixCertificate mc = certify_matrices(*m.andp);
+    const bool euler = rc.integrator == Integrator::kEuler;
+    if (!o.dt_given && mc.premise) {
+      const double safe = euler ? 0.5 * mc.euler_step_bound : kStepResolution / mc.sigma;
+      if (safe < rc.dt) {
+        rc.dt = safe;
+        std::cerr << "rollout: dt " << rc.dt << " s ("
+                  << (euler ? "half the certified Euler bound" : std::to_string(kStepResolution) + " / sigma")
+                  << "; the default 0.01 s is above it): " << rc.max_steps << " steps cover "
+                  << rc.max_steps * rc.dt << " s";
+        if (euler)
+          std::cerr << "; --integrator rk4 steps by " << std::min(0.01, kStepResolution / mc.sigma) << " s";
+        std::cerr << "\n";
+      }
+    }
+    if (o.dt_given && euler && !(rc.dt < mc.euler_step_bound))
+      std::cerr << "warning: --dt " << rc.dt << " s is not below the model's certified Euler step bound "
+                << "2 mu / sigma^2 = " << mc.euler_step_bound
+                << " s: V = |R (x_c - x*)|^2 may increase along this Euler rollout\n";
+  }
   DemoSet out;
   out.state_names = m.state_names;
   if (out.state_names.empty())
@@ -126,16 +149,19 @@ int run_check(const ModelOptions& o) {
   cfg.starts = o.starts;
   cfg.box_scale = o.box_scale;
   cfg.seed = o.seed;
+  cfg.horizon = o.horizon;  // 0: the certificate's default (covers the guaranteed time)
+  cfg.dt = o.dt;            // 0: resolves the fastest system
   nlohmann::json j;
   bool passed = false;
   if (m.andp && m.needs_image()) {
     // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
     if (o.image.empty()) {
-      const MatrixCertificate mc = certify_matrices(*m.andp);
+      MatrixCertificate mc = certify_matrices(*m.andp);
+      add_guaranteed_time(mc, data.topRows(m.controlled_dim()), m.attractor(), cfg);
       std::cout << o.model << ": image ANDP: matrix certificate only (pass --image for rollouts)\n"
                 << to_text(mc);
-      j = {{"matrices", to_json(mc)}, {"passed", mc.positive_definite}};
-      passed = mc.positive_definite;
+      j = {{"matrices", to_json(mc)}, {"passed", mc.premise}};
+      passed = mc.premise;
     } else {
       auto policy = m.make_image_policy();
       int w = 0, h = 0;
@@ -160,6 +186,7 @@ int run_check(const ModelOptions& o) {
     passed = c.passed;
   } else {
     auto policy = m.make_policy();
+    if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
     const StabilityCheck e = check_stability(*policy, data, m.attractor(), cfg);
     passed = e.converged == e.starts && e.monotone == e.starts;
     std::cout << o.model << ": " << m.kind << " model: no stability structure to certify; empirical check "
@@ -169,7 +196,11 @@ int run_check(const ModelOptions& o) {
   }
   if (!o.json.empty()) {
     j["model"] = o.model;
-    j["config"] = {{"starts", cfg.starts}, {"box_scale", cfg.box_scale}, {"seed", cfg.seed}};
+    j["config"] = {{"starts", cfg.starts},
+                   {"box_scale", cfg.box_scale},
+                   {"seed", cfg.seed},
+                   {"horizon", cfg.horizon},
+                   {"dt", cfg.dt}};
     write_file_atomic(o.json, j.dump(2) + "\n");
   }
   return passed ? 0 : 3;
@@ -289,6 +320,24 @@ int run_info(const ModelOptions& o) {
   return 0;
 }
 
+// A finite number > 0 (CLI::PositiveNumber lets "inf" through); CLI11 puts the option's name first.
+CLI::Validator positive_finite() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double v = 0;
+        size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != text.size() || !std::isfinite(v) || !(v > 0))
+          return "must be a finite number > 0, got '" + text + "'";
+        return "";
+      },
+      "POSITIVE");
+}
+
 CLI::App* add_model_command(CLI::App& app, const std::string& name, const std::string& help,
                             std::shared_ptr<ModelOptions> o) {
   auto* cmd = app.add_subcommand(name, help);
@@ -305,10 +354,16 @@ void register_rollout(CLI::App& app, Commands& commands) {
   cmd->add_option("--start", o->start, "Start state, comma-separated");
   cmd->add_option("--demos", o->demos, "Also start from every demo's first state");
   cmd->add_option("-o,--out", o->out, "Output CSV")->required();
-  cmd->add_option("--dt", o->dt, "Step [s]")->capture_default_str()->check(CLI::PositiveNumber);
+  auto* dt =
+      cmd->add_option("--dt", o->dt, "Step [s] (ANDP: default lowered to a step the certificate covers)")
+          ->capture_default_str()
+          ->check(positive_finite());
   cmd->add_option("--steps", o->steps, "Number of steps")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
-  cmd->callback([o, &commands] { commands.selected = [o] { return run_rollout(*o); }; });
+  cmd->callback([o, dt, &commands] {
+    o->dt_given = dt->count() > 0;
+    commands.selected = [o] { return run_rollout(*o); };
+  });
 }
 
 void register_check(CLI::App& app, Commands& commands) {
@@ -321,6 +376,12 @@ void register_check(CLI::App& app, Commands& commands) {
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the certificate as JSON");
+  o->dt = 0;
+  cmd->add_option("--horizon", o->horizon,
+                  "Seconds per rollout (default: 1.5 x the guaranteed time to reach the radius; others 10 s)")
+      ->check(positive_finite());
+  cmd->add_option("--dt", o->dt, "RK4 step [s] (default: 0.25 / sigma, which resolves the fastest system)")
+      ->check(positive_finite());
   cmd->add_option(
       "--image", o->image,
       "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");

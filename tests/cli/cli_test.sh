@@ -29,10 +29,30 @@ expect_ok "train" "$andp" train --demos "$dir/demos.csv" -o "$dir/model.json" --
 expect_ok "info" "$andp" info -m "$dir/model.json"
 expect_ok "check" "$andp" check -m "$dir/model.json" --starts 100 --json "$dir/cert.json"
 grep -q '"passed": true' "$dir/cert.json" && ok || bad "certificate JSON does not say passed"
+grep -q '"guaranteed_time"' "$dir/cert.json" && grep -q '"v_tolerance"' "$dir/cert.json" && ok ||
+  bad "certificate JSON lacks the guaranteed time or the V tolerance"
+"$andp" check -m "$dir/model.json" --starts 50 >"$dir/check.txt" 2>&1
+grep -q "guaranteed time" "$dir/check.txt" && grep -q "resolves the fastest system" "$dir/check.txt" && ok ||
+  bad "check output lacks the proof's guaranteed time or the step's resolution: $(cat "$dir/check.txt")"
+expect_ok "check with --horizon and --dt" "$andp" check -m "$dir/model.json" --starts 30 --horizon 300 --dt 0.01
+# A horizon below the guaranteed time: not every start arrives, exit 3, and the report says why.
+"$andp" check -m "$dir/model.json" --starts 30 --horizon 0.5 >"$dir/short.txt" 2>&1
+[ $? -eq 3 ] && grep -q "below the guaranteed time" "$dir/short.txt" && ok ||
+  bad "a short --horizon should exit 3 naming the guaranteed time: $(tail -3 "$dir/short.txt")"
 expect_ok "eval" "$andp" eval -m "$dir/model.json" --demos "$dir/demos.csv" --json "$dir/eval.json"
 grep -q '"converged": 4' "$dir/eval.json" && ok || bad "not every demo rollout converged: $(cat "$dir/eval.json" | head -20)"
 expect_ok "rollout" "$andp" rollout -m "$dir/model.json" --start 40,40 --steps 500 -o "$dir/roll.csv"
 [ "$(grep -vc '^#' "$dir/roll.csv")" -eq 502 ] && ok || bad "rollout CSV should hold a header and 501 samples"
+# The default Euler step is lowered inside the certified bound and says so; a user step above it warns.
+"$andp" rollout -m "$dir/model.json" --start 40,40 --steps 10 -o "$dir/r1.csv" 2>"$dir/r1.err" >/dev/null
+grep -q "half the certified Euler bound" "$dir/r1.err" && ! grep -q warning "$dir/r1.err" && ok ||
+  bad "default rollout step not reported: $(cat "$dir/r1.err")"
+"$andp" rollout -m "$dir/model.json" --start 40,40 --steps 10 --dt 0.5 -o "$dir/r2.csv" 2>"$dir/r2.err" >/dev/null
+grep -q "warning: --dt 0.5 s is not below the model's certified Euler step bound" "$dir/r2.err" && ok ||
+  bad "no warning for --dt above the Euler bound: $(cat "$dir/r2.err")"
+"$andp" rollout -m "$dir/model.json" --start 40,40 --steps 10 --dt 0.5 --integrator rk4 -o "$dir/r3.csv" \
+  2>"$dir/r3.err" >/dev/null
+! grep -q warning "$dir/r3.err" && ok || bad "RK4 rollout should not warn about the Euler bound"
 expect_ok "plot" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" -o "$dir/field.png"
 [ -s "$dir/field.png" ] && ok || bad "plot wrote no PNG"
 expect_ok "plot time series" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --time-series -o "$dir/ts.png"
@@ -68,6 +88,13 @@ expect_error "unknown optimizer" "unknown optimizer" \
   "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --optimizer sgd -q
 expect_error "unwritable output" "x.json" "$andp" train --demos "$dir/demos.csv" -o "$dir/model.json/x.json" -q \
   --epochs 1 --lbfgs-evals 1
+expect_error "negative horizon" "--horizon: must be a finite number > 0, got '-1'" \
+  "$andp" check -m "$dir/model.json" --horizon -1
+expect_error "zero horizon" "--horizon" "$andp" check -m "$dir/model.json" --horizon 0
+expect_error "horizon not a number" "--horizon" "$andp" check -m "$dir/model.json" --horizon abc
+expect_error "zero check dt" "--dt: must be a finite number > 0, got '0'" "$andp" check -m "$dir/model.json" --dt 0
+expect_error "infinite check dt" "--dt" "$andp" check -m "$dir/model.json" --dt inf
+expect_error "negative rollout dt" "--dt" "$andp" rollout -m "$dir/model.json" --start 1,2 --dt -0.1 -o "$dir/r.csv"
 expect_error "no subcommand" "subcommand" "$andp"
 
 echo "cli: $passes passed, $fails failed"
