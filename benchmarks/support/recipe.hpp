@@ -22,17 +22,18 @@ inline const std::vector<std::string>& recipe_methods() {
 }
 
 struct Recipe {
-  LearnerConfig learner;  // defaults: N = 8 systems, hidden 32x32, ReLU, inverse-variance loss weighting
-  TrainerConfig trainer;  // Adam then L-BFGS, 10 % validation split, early stopping
+  LearnerConfig learner;  // the learner's defaults (learner.hpp: the suite's one recipe)
+  TrainerConfig trainer;  // the trainer's defaults: Adam then L-BFGS, 10 % validation split, early stopping
   SedsConfig seds;        // 6 components, MSE objective
 };
 
-// quick: CI-sized budgets (seconds per fit); full: the paper setting.
+// full: the defaults; quick: CI-sized budgets (seconds per fit).
 inline Recipe standard_recipe(bool quick) {
   Recipe r;
-  r.trainer.epochs = quick ? 20 : 150;
-  r.trainer.lbfgs_max_evals = quick ? 40 : 300;
-  r.trainer.patience = 30;
+  if (quick) {
+    r.trainer.epochs = 20;
+    r.trainer.lbfgs_max_evals = 40;
+  }
   r.trainer.log_every = 0;
   r.seds.components = 6;
   r.seds.max_evals = quick ? 100 : 1000;

@@ -13,26 +13,34 @@
 
 namespace andp {
 
+// The defaults are the ONE recipe of the suite (LASA, the 2-D drivers, `andp train`), chosen by 4-fold
+// cross-validation inside the LASA training demos 1-4 (results/lasa/recipe_selection.md): among the
+// candidates whose held-out rollouts all converged and whose every fit reached 1 % of the data's extent from
+// 99 % of random starts within 3x the longest demo, the one with the lowest held-out errors.
 struct LearnerConfig {
   int num_systems = 8;                      // N (ANDP only)
-  std::vector<int> hidden = {32, 32};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
+  std::vector<int> hidden = {16, 16};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
   Activation activation = Activation::kRelu;
   std::string loss_weighting = "inverse_variance";  // or "uniform"
   // Floor of every symmetric part, as a fraction of the data's convergence rate: the slowest the policy can
   // ever approach the attractor (time constant 1 / (eps_fraction * rate)). Higher = faster guaranteed
   // convergence far from the data, less freedom to follow slow segments.
-  double eps_fraction = 0.1;
-  // Learn the Lyapunov metric P = R^T R with the systems (AndpModel): V = e^T P e instead of |e|^2 (ANDP only).
-  bool learned_metric = false;
-  double direction_weight = 0.0;            // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
-  double input_radius = 0.0;                // radial squash of the network's normalised input (mlp.hpp); 0 = off
+  double eps_fraction = 0.2;
+  // Learn the Lyapunov metric P = R^T R with the systems (AndpModel): V = e^T P e instead of |e|^2 (ANDP
+  // only). Needed where the demos' Euclidean distance to the target grows for a while.
+  bool learned_metric = true;
+  double direction_weight = 1.0;            // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
+  // Radial squash of the network's normalised input (mlp.hpp), in standard deviations; 0 = off. Far from
+  // the data the mix is then the one learned at its edge, which keeps convergence from far starts fast.
+  double input_radius = 2.0;
   // Corrective copies (ANDP only): each copy adds every sample again with x_c displaced by Gaussian noise of
   // corrective_noise x the data's std per dimension, and the target velocity v + corrective_gain x rate x
-  // (x_c - x_c'), i.e. the demo's velocity plus a pull back onto the demo at the data's convergence rate.
-  // A field trained on them funnels a rollout that drifts off the demonstrations back onto them. 0 = off.
-  int corrective_copies = 0;
-  double corrective_noise = 0.05;
-  double corrective_gain = 1.0;
+  // (x_c - x_c'), i.e. the demo's velocity plus a pull back onto the demo at corrective_gain x the data's
+  // convergence rate. A field trained on them funnels a rollout that drifts off the demonstrations back
+  // onto them. 0 = off.
+  int corrective_copies = 2;
+  double corrective_noise = 0.1;
+  double corrective_gain = 4.0;
   uint64_t seed = 1;                        // network initialisation
 };
 
