@@ -1,10 +1,16 @@
 // LASA handwriting benchmark: ANDP, SEDS and the behaviour-cloning baseline on the user's copy of the data
 // set (it may not be redistributed; lasa.hpp says where to get it), under the two protocols of the
-// literature (/work/shared/notes/metrics-and-lasa.md):
+// literature:
 //  - LPV-DS (Figueroa & Billard 2018): the 26 single-pattern shapes, demos 1-4 train / 5-7 test, positions
 //    and stored velocities subsampled x2; mean RMSE / e-dot / DTWD on the test demos beside the published
 //    anchors. DTWD: Euler rollout from sample 20 of the subsampled test demo, dt 0.01 s, <= 3000 steps,
 //    stopping within 0.1 of the target, unnormalised DTW (no window) against the whole subsampled demo.
+//    RMSE, e-dot and DTWD were checked line by line against the LPV-DS evaluation scripts (nbfigueroa/ds-opt):
+//    the same per-point RMS over dimensions, |1 - cos|, DTW recursion and Euclidean cost, sample, step and
+//    start. One difference: ds-opt ends the three test rollouts together once every velocity component of
+//    the last 4 steps is below 0.1; here each ends within 0.1 of the target. For converging rollouts the
+//    tail this adds or drops costs at most ~0.1 per point (under 1 % of DTWD).
+//  - Recipe selection (--cv): 4-fold cross-validation inside the training demos 1-4; 5-7 are never read.
 //  - ANDP journal: all 35 ways of choosing 4 training demos of 7 (split 0 = demos 1-4 is the LPV-DS split),
 //    SEDS error on the 3 held-out demos.
 // Jobs are (shape, split, method), so --shard i/n spreads them over a job array. BendedLine, Leaf_1 and
@@ -432,7 +438,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       "RMSE, e-dot and SEDS error are evaluated at the test demos' states whose stored velocity is non-zero "
       "(evaluation.hpp; only the last sample of each demo is left out). DTW/N and final distance come from a "
       "rollout started at each test demo's first state (evaluation.hpp, Euler at the demo's sample time, 3x "
-      "its duration); DTWD from the LPV-DS rollout described in the driver's header.");
+      "its duration); DTWD from the LPV-DS rollout described in the driver's header. RMSE, e-dot and DTWD "
+      "follow the LPV-DS evaluation scripts (ds-opt) except the DTWD stop rule: ds-opt stops the 3 test "
+      "rollouts together on velocity < 0.1, this driver each within 0.1 of the target (< 1 % of DTWD for "
+      "converging rollouts).");
 
   // 2. LPV-DS protocol, per shape.
   std::vector<std::string> pcols = {"shape", "method"};

@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
       std::unique_ptr<VelocityField> policy;
       double seconds = 0;
       nlohmann::json extra = nlohmann::json::object();
+      Mat lyapunov_factor;  // ANDP: V = |R (x - x*)|^2 with the model's metric R; empty: |x - x*|^2
       LearnerConfig lc = s->learner;
       lc.seed = seed;
       TrainerConfig tc = s->trainer;
@@ -110,6 +111,7 @@ int main(int argc, char** argv) {
         const MatrixCertificate mc = certify_matrices(*learned.model);
         extra = {{"positive_definite", mc.positive_definite}, {"mu", mc.mu}, {"euler_step_bound", mc.euler_step_bound}};
         policy = std::make_unique<AndpStatePolicy>(learned.model);
+        lyapunov_factor = learned.model->metric();
       } else if (job.method == "bc") {
         auto learned = train_bc(data.x, data.xdot, attractor, lc, tc, nullptr);
         seconds = learned.result.seconds;
@@ -137,7 +139,7 @@ int main(int argc, char** argv) {
       scfg.horizon = s->far_horizon;
       scfg.dt = 0.01;
       scfg.seed = seed;
-      const StabilityCheck far = check_stability(*policy, data.x, attractor, scfg);
+      const StabilityCheck far = check_stability(*policy, data.x, attractor, scfg, lyapunov_factor);
       if (job.seed == 0) {
         std::vector<Mat> demos, rollouts;
         for (size_t d = 0; d < test_set.demos.size(); ++d) {
@@ -164,7 +166,8 @@ int main(int argc, char** argv) {
           "the fraction of " + std::to_string(s->far_starts) + " rollouts (RK4, dt 0.01 s, " +
           bench::format_number(s->far_horizon) +
           " s) from random starts in a box 3x the data's extent that end within 1 % of the extent of the "
-          "attractor; *V mono.* the fraction along which |x - x*| never increased. Medians over " +
+          "attractor; *V mono.* the fraction along which V never increased (ANDP: V = |R (x - x*)|^2 with the "
+          "model's learned metric R, the function its guarantee is about; SEDS and BC: |x - x*|^2). Medians over " +
           std::to_string(s->seeds) + " seed(s). s_shape moves away from its goal mid-way, which no quadratic "
           "Lyapunov function (ANDP, SEDS) allows: read its row as the cost of the guarantee.");
       Table per_shape("Per shape (median over seeds)",

@@ -17,7 +17,7 @@
   base top face at z = 0. It sits 0.075 m along hand +x (in front of the fingers, which slide along hand y),
   so tilting about the hand x axis (world x in the start pose) pours sideways without passing over a finger
   (pouring over a finger bounced every sphere away; pouring about world y ran the wrist into the q6 limit:
-  /work/shared/notes/mujoco-panda.md).
+  measured while building this scene).
   Bowl: square, inner half-width given by the custom numeric `bowl_inner` (half x, half y, rim height above
   the bowl body origin, m), a 20 mm thick base (thin bases let falling spheres tunnel).
 

@@ -1,6 +1,6 @@
 #pragma once
 // Trajectory and velocity-field metrics of the stable-DS literature (SEDS, LPV-DS, CLF-DM, ANDP), with the
-// exact definitions of /work/shared/notes/metrics-and-lasa.md.
+// definitions their public evaluation code uses (RMSE, e-dot and DTWD as in LPV-DS's ds-opt scripts).
 //
 // Conventions:
 // - Samples are COLUMNS: a trajectory (or a velocity field sampled along one) of T samples of dimension d

@@ -37,9 +37,24 @@ TrainerConfig fast_trainer() {
   return tc;
 }
 
+// The paper's model and loss: Euclidean V, velocity MSE only, no corrective copies (the defaults before the
+// recipe was chosen on LASA), with the weight decay of that time.
+LearnerConfig paper_learner() {
+  LearnerConfig lc;
+  lc.hidden = {32, 32};
+  lc.eps_fraction = 0.1;
+  lc.learned_metric = false;
+  lc.direction_weight = 0.0;
+  lc.input_radius = 0.0;
+  lc.corrective_copies = 0;
+  return lc;
+}
+
 TEST(Learner, AndpLearnsAnAngleShapeAndConvergesFromEveryDemoStart) {
   const Data d = make_data("angle");
-  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, fast_trainer(), nullptr);
+  TrainerConfig tc = fast_trainer();
+  tc.weight_decay = 1e-4;
+  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, paper_learner(), tc, nullptr);
   // Dimensionless loss: 1 = errors as large as the velocities. Measured 3-6e-3 with this budget.
   EXPECT_LT(learned.result.validation_loss, 0.03);
   AndpStatePolicy policy(learned.model);
@@ -48,6 +63,19 @@ TEST(Learner, AndpLearnsAnAngleShapeAndConvergesFromEveryDemoStart) {
   EXPECT_EQ(r.converged, static_cast<int>(d.set.demos.size()));
   // Rollouts stay close to the demos (tablet units, extent ~70).
   EXPECT_LT(r.dtw_per_point, 3.0);
+}
+
+TEST(Learner, DefaultRecipeFollowsTheAngleShapeMoreClosely) {
+  // The suite's recipe trades velocity error at the demo states (measured SEDS error 0.53 here vs ~0.2 for
+  // the paper's loss) for rollouts that stay on the demos (corrective copies, learned metric).
+  const Data d = make_data("angle");
+  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, fast_trainer(), nullptr);
+  EXPECT_TRUE(learned.model->config().learned_metric);
+  AndpStatePolicy policy(learned.model);
+  const EvaluationReport r = evaluate_on_demos(policy, d.set, d.attractor, EvaluationConfig{});
+  EXPECT_EQ(r.converged, static_cast<int>(d.set.demos.size()));
+  EXPECT_LT(r.seds_error, 0.7);
+  EXPECT_LT(r.dtw_per_point, 1.5) << "measured " << r.dtw_per_point;
 }
 
 TEST(Learner, TrainingIsRepeatableForASeedAndDiffersAcrossSeeds) {
