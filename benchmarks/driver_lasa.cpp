@@ -285,8 +285,9 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   cols.insert(cols.end(), kMetricColumns.begin(), kMetricColumns.end());
 
   // Convergence in useful time: every ANDP fit's p50 / p99 time to converge from random starts in 3x the
-  // training data's box, over the longest training demo's duration (goal: p99 <= 3).
-  {
+  // training data's box, over the longest training demo's duration (goal: p99 <= 3). Added after the
+  // accuracy tables.
+  auto add_convergence_table = [&]() {
     Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
                    " random starts in 3x the training data's box (to 1 % of its extent), relative to the longest "
                    "training demo; worst over " + (s.cv ? "folds" : "splits") + " and seeds",
@@ -321,7 +322,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       report.add_metric("andp.convergence_p99_over_longest_demo_worst", worst_p99);
       report.add_metric("andp.convergence_fits_p99_within_3x_fraction", static_cast<double>(fits_within) / fits);
     }
-  }
+  };
 
   if (s.cv) {  // recipe selection: only the held-out training demo of each fold is scored
     Table cv("Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
@@ -356,6 +357,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         per_shape.add_row(row);
       }
     report.add_table(per_shape);
+    add_convergence_table();
     report.add_note("The test demos 5-7 were not used: these numbers choose a recipe, they do not report one.");
     return;
   }
@@ -505,6 +507,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       journal_shape.add_row({shape, method, mean_of(e), p.p25, p.median, p.p75});
     }
   report.add_table(journal_shape);
+  add_convergence_table();
 }
 
 // Synthetic stand-ins under LASA names (7 demos x 1000 samples, ~4 s, ending at the origin).
