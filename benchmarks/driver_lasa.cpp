@@ -5,11 +5,11 @@
 //    and stored velocities subsampled x2; mean RMSE / e-dot / DTWD on the test demos beside the published
 //    anchors. DTWD: Euler rollout from sample 20 of the subsampled test demo, dt 0.01 s, <= 3000 steps,
 //    stopping within 0.1 of the target, unnormalised DTW (no window) against the whole subsampled demo.
-//    RMSE, e-dot and DTWD were checked line by line against the LPV-DS evaluation scripts (nbfigueroa/ds-opt):
-//    the same per-point RMS over dimensions, |1 - cos|, DTW recursion and Euclidean cost, sample, step and
-//    start. One difference: ds-opt ends the three test rollouts together once every velocity component of
-//    the last 4 steps is below 0.1; here each ends within 0.1 of the target. For converging rollouts the
-//    tail this adds or drops costs at most ~0.1 per point (under 1 % of DTWD).
+//    RMSE, e-dot and DTWD were checked line by line against the LPV-DS evaluation scripts
+//    (nbfigueroa/ds-opt): the same per-point RMS over dimensions, |1 - cos|, DTW recursion and Euclidean
+//    cost, sample, step and start. One difference: ds-opt ends the three test rollouts together once every
+//    velocity component of the last 4 steps is below 0.1; here each ends within 0.1 of the target. For
+//    converging rollouts the tail this adds or drops costs at most ~0.1 per point (under 1 % of DTWD).
 //  - Recipe selection (--cv): 4-fold cross-validation inside the training demos 1-4; 5-7 are never read.
 //  - ANDP journal: all 35 ways of choosing 4 training demos of 7 (split 0 = demos 1-4 is the LPV-DS split),
 //    SEDS error on the 3 held-out demos.
@@ -127,8 +127,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
 
   Trained fit;
   try {
-    fit = train_method(method_names[method], data.x, data.xdot, attractor, s.recipe,
-                       train_seed);
+    fit = train_method(method_names[method], data.x, data.xdot, attractor, s.recipe, train_seed);
   } catch (const std::exception& e) {
     // A failed fit is a result (every metric +inf, the message kept), not a reason to lose the other jobs.
     std::cerr << "[lasa] " << name << " split " << split << " " << method_names[method]
@@ -136,8 +135,8 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
     const double inf = std::numeric_limits<double>::infinity();
     return {{"shape", name},
             {"split", split},
-          {"seed_index", rep},
-          {"train_seed", train_seed},
+            {"seed_index", rep},
+            {"train_seed", train_seed},
             {"seed_index", rep},
             {"train_seed", train_seed},
             {"method", method_names[method]},
@@ -288,11 +287,13 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   // training data's box, over the longest training demo's duration (goal: p99 <= 3). Added after the
   // accuracy tables.
   auto add_convergence_table = [&]() {
-    Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
-                   " random starts in 3x the training data's box (to 1 % of its extent), relative to the longest "
-                   "training demo; worst over " + (s.cv ? "folds" : "splits") + " and seeds",
-               {"shape", "fits", "longest demo [s]", "worst p50 / T", "worst p99 / T", "worst max / T",
-                "starts not converged (10 T)"});
+    Table conv(
+        "ANDP time to converge from " + std::to_string(s.convergence_starts) +
+            " random starts in 3x the training data's box (to 1 % of its extent), relative to the longest "
+            "training demo; worst over " +
+            (s.cv ? "folds" : "splits") + " and seeds",
+        {"shape", "fits", "longest demo [s]", "worst p50 / T", "worst p99 / T", "worst max / T",
+         "starts not converged (10 T)"});
     double worst_p99 = 0;
     int fits = 0, fits_within = 0;
     for (const auto& shape : s.shapes) {
@@ -315,19 +316,22 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       if (n == 0) continue;
       fits += n;
       worst_p99 = std::max(worst_p99, p99);
-      conv.add_row({shape, static_cast<long long>(n), longest, p50, p99, mx, static_cast<long long>(not_conv)});
+      conv.add_row(
+          {shape, static_cast<long long>(n), longest, p50, p99, mx, static_cast<long long>(not_conv)});
     }
     if (fits > 0) {
       report.add_table(conv);
       report.add_metric("andp.convergence_p99_over_longest_demo_worst", worst_p99);
-      report.add_metric("andp.convergence_fits_p99_within_3x_fraction", static_cast<double>(fits_within) / fits);
+      report.add_metric("andp.convergence_fits_p99_within_3x_fraction",
+                        static_cast<double>(fits_within) / fits);
     }
   };
 
   if (s.cv) {  // recipe selection: only the held-out training demo of each fold is scored
-    Table cv("Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
-             "shapes and folds",
-             cols);
+    Table cv(
+        "Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
+        "shapes and folds",
+        cols);
     for (const auto& method : method_names) {
       const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
           {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
@@ -335,9 +339,11 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         const auto recs = select(method, -1, keep);
         if (recs.empty()) continue;
         int converged = 0, scored = 0;
-        for (const auto* r : recs) converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
+        for (const auto* r : recs)
+          converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
         std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size() / 4) + ", " +
-                                             std::to_string(converged) + "/" + std::to_string(scored) + " conv.)"};
+                                             std::to_string(converged) + "/" + std::to_string(scored) +
+                                             " conv.)"};
         const auto m = metric_cells(recs);
         row.insert(row.end(), m.begin(), m.end());
         cv.add_row(row);
@@ -358,7 +364,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       }
     report.add_table(per_shape);
     add_convergence_table();
-    report.add_note("The test demos 5-7 were not used: these numbers choose a recipe, they do not report one.");
+    report.add_note(
+        "The test demos 5-7 were not used: these numbers choose a recipe, they do not report one.");
     return;
   }
 
@@ -405,8 +412,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       rmse_s.push_back(mean_of(rmse));
       edot_s.push_back(mean_of(edot));
       dtwd_s.push_back(mean_of(dtwd));
-      per_seed.add_row({method, static_cast<long long>(r), train_seed, rmse_s.back(), edot_s.back(), dtwd_s.back(),
-                        std::to_string(converged) + "/" + std::to_string(scored), max_train});
+      per_seed.add_row({method, static_cast<long long>(r), train_seed, rmse_s.back(), edot_s.back(),
+                        dtwd_s.back(), std::to_string(converged) + "/" + std::to_string(scored), max_train});
     }
     if (rmse_s.size() > 1)
       per_seed.add_row({method, std::string("worst seed"), std::string("-"),
@@ -433,7 +440,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   report.add_note(
       std::string(
           "Published anchors: Figueroa & Billard 2018, test set, mean over the 26 single-pattern shapes "
-          "(10 repetitions there; here " + std::to_string(s.seeds) + " training seed(s) per shape, the per-seed table gives the spread). Compare them with the 'all (26)' rows. ") +
+          "(10 repetitions there; here " +
+          std::to_string(s.seeds) +
+          " training seed(s) per shape, the per-seed table gives the spread). Compare them with the 'all "
+          "(26)' rows. ") +
       (full_set ? ""
                 : "**This run did not use the 26 single-pattern shapes, so its means are not comparable "
                   "with the anchors.** ") +
@@ -460,7 +470,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       const auto m = metric_cells(recs);
       row.insert(row.end(), m.begin(), m.end());
       int converged = 0, scored = 0;
-      for (const auto* r : recs) converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
+      for (const auto* r : recs)
+        converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
       row.push_back(std::to_string(converged) + "/" + std::to_string(scored));
       per_shape.add_row(row);
       if (lasa::violates_quadratic_lyapunov(shape)) separate.add_row(row);
@@ -584,9 +595,10 @@ int main(int argc, char** argv) {
                  "quick 500; 0 = off)")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,bc)");
-  app.add_option("--recipe", recipe_path,
-                 "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
-                 "in the results' config)");
+  app.add_option(
+      "--recipe", recipe_path,
+      "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
+      "in the results' config)");
   app.add_flag("--cv", cv,
                "Recipe selection: 4-fold cross-validation inside the training demos 1-4 (never reads 5-7)");
   app.add_option("--write-synthetic", write_dir,
@@ -618,7 +630,8 @@ int main(int argc, char** argv) {
     s.seeds = seeds;
     s.convergence_starts = convergence_starts >= 0 ? convergence_starts : (o.quick ? 500 : 10000);
     if (cv) {
-      if (splits > 0) throw std::runtime_error("--cv and --splits exclude each other (--cv runs the 4 folds)");
+      if (splits > 0)
+        throw std::runtime_error("--cv and --splits exclude each other (--cv runs the 4 folds)");
       s.splits = 4;
     }
     if (!methods_arg.empty()) {
@@ -637,7 +650,8 @@ int main(int argc, char** argv) {
     spec.title = "LASA handwriting data set: ANDP, SEDS and behaviour cloning";
     spec.config = settings_json(s);
     spec.config["quick"] = o.quick;
-    spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
+    spec.num_jobs =
+        static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
     const uint64_t seed = o.seed;
     const int verbose = o.verbose;
     spec.run_job = [folder, s, seed, verbose](int job) { return run_job(folder, s, seed, job, verbose); };

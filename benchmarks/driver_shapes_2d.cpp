@@ -38,16 +38,24 @@ struct Settings {
 };
 
 nlohmann::json settings_json(const Settings& s) {
-  return {{"shapes", s.shapes}, {"methods", s.methods}, {"seeds", s.seeds}, {"far_starts", s.far_starts},
-          {"far_horizon_s", s.far_horizon}, {"learner", to_json(s.learner)}, {"trainer", to_json(s.trainer)},
-          {"seds", {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
-          {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};
+  return {
+      {"shapes", s.shapes},
+      {"methods", s.methods},
+      {"seeds", s.seeds},
+      {"far_starts", s.far_starts},
+      {"far_horizon_s", s.far_horizon},
+      {"learner", to_json(s.learner)},
+      {"trainer", to_json(s.trainer)},
+      {"seds",
+       {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
+      {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};
 }
 
 nlohmann::json score_json(const EvaluationReport& r) {
-  return {{"seds_error", r.seds_error}, {"velocity_rmse", r.velocity_rmse}, {"dtw_per_point", r.dtw_per_point},
-          {"frechet", r.frechet}, {"final_distance", r.final_distance}, {"converged", r.converged},
-          {"demos", r.demos.size()}};
+  return {
+      {"seds_error", r.seds_error}, {"velocity_rmse", r.velocity_rmse},   {"dtw_per_point", r.dtw_per_point},
+      {"frechet", r.frechet},       {"final_distance", r.final_distance}, {"converged", r.converged},
+      {"demos", r.demos.size()}};
 }
 
 double get(const nlohmann::json& j, const char* a, const char* b) { return j.at(a).at(b).get<double>(); }
@@ -109,7 +117,9 @@ int main(int argc, char** argv) {
         auto learned = train_andp(data.x, data.xdot, attractor, lc, tc, nullptr);
         seconds = learned.result.seconds;
         const MatrixCertificate mc = certify_matrices(*learned.model);
-        extra = {{"positive_definite", mc.positive_definite}, {"mu", mc.mu}, {"euler_step_bound", mc.euler_step_bound}};
+        extra = {{"positive_definite", mc.positive_definite},
+                 {"mu", mc.mu},
+                 {"euler_step_bound", mc.euler_step_bound}};
         policy = std::make_unique<AndpStatePolicy>(learned.model);
         lyapunov_factor = learned.model->metric();
       } else if (job.method == "bc") {
@@ -153,22 +163,33 @@ int main(int argc, char** argv) {
         plot::save_png(o.out_dir + "/field_" + job.shape + "_" + job.method + ".png",
                        plot::plot_field(*policy, demos, rollouts, pc));
       }
-      return nlohmann::json{{"shape", job.shape},       {"method", job.method},
-                            {"seed", seed},             {"train_seconds", seconds},
-                            {"train", score_json(on_train)}, {"test", score_json(on_test)},
-                            {"far", to_json(far)},      {"extra", extra}};
+      return nlohmann::json{{"shape", job.shape},
+                            {"method", job.method},
+                            {"seed", seed},
+                            {"train_seconds", seconds},
+                            {"train", score_json(on_train)},
+                            {"test", score_json(on_test)},
+                            {"far", to_json(far)},
+                            {"extra", extra}};
     };
     spec.summarize = [s](const std::vector<nlohmann::json>& records, bench::Report& report) {
       report.add_note(
-          "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored on "
-          "them (train) and on 3 held-out demonstrations of the same shape (test). Velocity metrics at the demo "
-          "states; DTW/N and Frechet between the rollout from each demo's start and that demo. *far conv.* is "
-          "the fraction of " + std::to_string(s->far_starts) + " rollouts (RK4, dt 0.01 s, " +
+          "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored "
+          "on "
+          "them (train) and on 3 held-out demonstrations of the same shape (test). Velocity metrics at the "
+          "demo "
+          "states; DTW/N and Frechet between the rollout from each demo's start and that demo. *far conv.* "
+          "is "
+          "the fraction of " +
+          std::to_string(s->far_starts) + " rollouts (RK4, dt 0.01 s, " +
           bench::format_number(s->far_horizon) +
           " s) from random starts in a box 3x the data's extent that end within 1 % of the extent of the "
-          "attractor; *V mono.* the fraction along which V never increased (ANDP: V = |R (x - x*)|^2 with the "
-          "model's learned metric R, the function its guarantee is about; SEDS and BC: |x - x*|^2). Medians over " +
-          std::to_string(s->seeds) + " seed(s). s_shape moves away from its goal mid-way, which no quadratic "
+          "attractor; *V mono.* the fraction along which V never increased (ANDP: V = |R (x - x*)|^2 with "
+          "the "
+          "model's learned metric R, the function its guarantee is about; SEDS and BC: |x - x*|^2). Medians "
+          "over " +
+          std::to_string(s->seeds) +
+          " seed(s). s_shape moves away from its goal mid-way, which no quadratic "
           "Lyapunov function (ANDP, SEDS) allows: read its row as the cost of the guarantee.");
       Table per_shape("Per shape (median over seeds)",
                       {"shape", "method", "SEDS err train", "SEDS err test", "DTW/N test", "Frechet test",
@@ -193,7 +214,8 @@ int main(int argc, char** argv) {
           }
           auto med = [](const std::vector<double>& v) { return bench::percentiles_of(v).median; };
           per_shape.add_row({shape, method, med(e_tr), med(e_te), med(dtw), med(fr),
-                             bench::format_number(100 * med(conv), 3) + " %", med(far), med(mono), med(secs)});
+                             bench::format_number(100 * med(conv), 3) + " %", med(far), med(mono),
+                             med(secs)});
           all_err.insert(all_err.end(), e_te.begin(), e_te.end());
           all_dtw.insert(all_dtw.end(), dtw.begin(), dtw.end());
           all_far.insert(all_far.end(), far.begin(), far.end());
@@ -222,13 +244,15 @@ int main(int argc, char** argv) {
         report.add_metric(method + ".far_converged_fraction_min", far_min);
         report.add_metric(method + ".far_monotone_fraction_min", mono_min);
         report.add_metric(method + ".demo_rollouts_converged_fraction_min", demos_min);
-        if (method.rfind("andp", 0) == 0) report.add_metric(method + ".certificate_positive_definite_min", pd_min);
+        if (method.rfind("andp", 0) == 0)
+          report.add_metric(method + ".certificate_positive_definite_min", pd_min);
       }
       report.add_table(overall);
       report.add_table(per_shape);
       for (const auto& method : {"andp", "bc", "seds"})
         report.add_figure("field_" + s->shapes.front() + "_" + method + ".png",
-                          s->shapes.front() + ", " + std::string(method) + ": streamlines, held-out demos (blue), rollouts (red)");
+                          s->shapes.front() + ", " + std::string(method) +
+                              ": streamlines, held-out demos (blue), rollouts (red)");
     };
     return spec;
   });

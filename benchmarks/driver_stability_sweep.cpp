@@ -198,7 +198,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   }
   report.add_table(per_method);
   Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
-                 " random starts in 3x the demos' box (to the radius), relative to the longest demo (goal: p99 <= 3)",
+                 " random starts in 3x the demos' box (to the radius), relative to the longest demo (goal: "
+                 "p99 <= 3)",
              {"shape", "seed", "longest demo [s]", "p50 / T", "p99 / T", "max / T", "not converged (10 T)"});
   double worst_p99 = 0;
   for (const auto& r : records) {

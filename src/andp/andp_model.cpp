@@ -81,8 +81,14 @@ void AndpModel::rebuild_cache() {
 }
 
 AndpModel::AndpModel(const AndpModel& o)
-    : cfg_(o.cfg_), network_(o.network_->clone()), matrices_(o.matrices_), attractor_(o.attractor_),
-      params_(o.params_), a_all_(o.a_all_), metric_(o.metric_), metric_inv_(o.metric_inv_) {}
+    : cfg_(o.cfg_),
+      network_(o.network_->clone()),
+      matrices_(o.matrices_),
+      attractor_(o.attractor_),
+      params_(o.params_),
+      a_all_(o.a_all_),
+      metric_(o.metric_),
+      metric_inv_(o.metric_inv_) {}
 
 void AndpModel::set_params(const Vec& params) {
   if (params.size() != num_params())
@@ -157,7 +163,8 @@ void AndpModel::forward_core(const double* params, const Mat& a_all, const Mat& 
   if (learned) ws.velocity.leftCols(n).noalias() = metric_inv.triangularView<Eigen::Lower>() * vy;
 }
 
-void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, AndpWorkspace& ws, double* grad) const {
+void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, AndpWorkspace& ws,
+                               double* grad) const {
   const int n = ws.batch, d = cfg_.controlled_dim;
   if (grad_v.rows() != d || grad_v.cols() != n)
     throw std::invalid_argument("andp: backward dimensions do not match the last forward");
@@ -166,14 +173,16 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, And
   const bool learned = cfg_.learned_metric;
   // With a learned metric the systems act on y = R e and v = R^-1 v_y: the loss gradient reaches the
   // systems as g_y = R^-T g.
-  if (learned) ws.grad_y.leftCols(n).noalias() = ws.metric_inv.transpose().triangularView<Eigen::Upper>() * grad_v;
+  if (learned)
+    ws.grad_y.leftCols(n).noalias() = ws.metric_inv.transpose().triangularView<Eigen::Upper>() * grad_v;
   const ConstMatRef gy = learned ? ConstMatRef(ws.grad_y.leftCols(n)) : grad_v;
   const auto ye = learned ? ws.y.leftCols(n) : ws.error.leftCols(n);
   for (int i = 0; i < cfg_.num_systems; ++i) {
     auto ui = ws.u[i].leftCols(n);
     gw.row(i) = (gy.array() * ui.array()).colwise().sum().matrix();
     // dL/dA_i = sum_s w_i(s) g_y(s) y(s)^T
-    ws.grad_a.middleCols(i * d, d).noalias() = (gy.array().rowwise() * w.row(i).array()).matrix() * ye.transpose();
+    ws.grad_a.middleCols(i * d, d).noalias() =
+        (gy.array().rowwise() * w.row(i).array()).matrix() * ye.transpose();
   }
   matrices_.backward(params.data(), ws.grad_a, grad);
   if (learned) {
@@ -181,7 +190,8 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, And
     auto gey = ws.grad_e_y.leftCols(n);
     gey.setZero();
     for (int i = 0; i < cfg_.num_systems; ++i) {
-      gey.noalias() += ws.a_all.middleCols(i * d, d).transpose() * (gy.array().rowwise() * w.row(i).array()).matrix();
+      gey.noalias() +=
+          ws.a_all.middleCols(i * d, d).transpose() * (gy.array().rowwise() * w.row(i).array()).matrix();
     }
     ws.grad_metric.noalias() = gey * ws.error.leftCols(n).transpose();
     ws.grad_metric.noalias() -= gy * ws.velocity.leftCols(n).transpose();
@@ -193,7 +203,8 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, And
   network_->backward(params.data() + network_offset(), gl, *ws.net, grad + network_offset());
 }
 
-AndpStatePolicy::AndpStatePolicy(std::shared_ptr<const AndpModel> model) : model_(std::move(model)), ws_(*model_, 1) {
+AndpStatePolicy::AndpStatePolicy(std::shared_ptr<const AndpModel> model)
+    : model_(std::move(model)), ws_(*model_, 1) {
   if (model_->network().input_dim() != model_->config().state_dim)
     throw std::invalid_argument("andp: a state policy needs a network whose input is the full state");
 }

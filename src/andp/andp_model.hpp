@@ -47,15 +47,15 @@ struct AndpWorkspace {
   AndpWorkspace(const AndpModel& model, int max_batch);
   int capacity;
   std::unique_ptr<NetworkWorkspace> net;
-  Mat net_in;     // network input for state-based evaluation (input_dim x cap)
-  Mat logits;     // N x cap
-  Mat weights;    // N x cap (softmax)
-  Mat error;      // d_c x cap, x* - x_c
-  std::vector<Mat> u;  // N of d_c x cap: A_i (x* - x_c)
-  Mat velocity;   // d_c x cap
+  Mat net_in;                     // network input for state-based evaluation (input_dim x cap)
+  Mat logits;                     // N x cap
+  Mat weights;                    // N x cap (softmax)
+  Mat error;                      // d_c x cap, x* - x_c
+  std::vector<Mat> u;             // N of d_c x cap: A_i (x* - x_c)
+  Mat velocity;                   // d_c x cap
   Mat grad_logits, grad_weights;  // N x cap
-  Mat a_all;      // d_c x (d_c N): A_i built from explicit parameters (training path)
-  Mat grad_a;     // d_c x (d_c N)
+  Mat a_all;                      // d_c x (d_c N): A_i built from explicit parameters (training path)
+  Mat grad_a;                     // d_c x (d_c N)
   // Learned metric only: R and R^-1 of the training path, y = R e, the mixed velocity in y, gradients.
   Mat metric, metric_inv, y, velocity_y, grad_y, grad_e_y, grad_metric;
   int batch = 0;
@@ -98,8 +98,10 @@ class AndpModel {
   void forward(const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;
   // Training path: forward with explicit params (A_i rebuilt into ws.a_all), then backward, which takes
   // dL/dvelocity (d_c x n) of that forward and ADDS dL/dparams into grad.
-  void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;
-  void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws, double* grad) const;
+  void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
+                     AndpWorkspace& ws) const;
+  void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws,
+                      double* grad) const;
 
  private:
   void forward_core(const double* params, const Mat& a_all, const Mat& metric, const Mat& metric_inv,
@@ -133,12 +135,14 @@ class AndpStatePolicy final : public VelocityField {
 // Velocity regression of an ANDP. net_in is the network's input per sample (the state, or image + x_c).
 class AndpObjective final : public RegressionObjective {
  public:
-  AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target, const Vec& dim_weights);
+  AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
+                const Vec& dim_weights);
   int num_params() const override { return model_.num_params(); }
   Vec decay_mask() const override;
 
  private:
-  void forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, MatRef pred) override;
+  void forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
+                     MatRef pred) override;
   void backward_chunk(const Vec& params, const ConstMatRef& grad_pred, double* grad) override;
   const AndpModel& model_;
   AndpWorkspace ws_;

@@ -28,7 +28,8 @@ std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
 CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Vec& attractor, int copies,
                                          double noise, double gain, uint64_t seed) {
   if (copies < 0 || !(noise >= 0) || !(gain >= 0))
-    throw std::invalid_argument("learner: corrective_copies, corrective_noise and corrective_gain must be >= 0");
+    throw std::invalid_argument(
+        "learner: corrective_copies, corrective_noise and corrective_gain must be >= 0");
   const int m = static_cast<int>(x.cols()), dc = static_cast<int>(xdot.rows());
   CorrectiveSamples out{Mat(x.rows(), m * (copies + 1)), Mat(dc, m * (copies + 1))};
   out.x.leftCols(m) = x;
@@ -52,12 +53,18 @@ CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Ve
 }
 
 nlohmann::json to_json(const LearnerConfig& c) {
-  return {{"num_systems", c.num_systems}, {"hidden", c.hidden}, {"activation", to_string(c.activation)},
-          {"loss_weighting", c.loss_weighting}, {"eps_fraction", c.eps_fraction},
-          {"learned_metric", c.learned_metric}, {"direction_weight", c.direction_weight},
+  return {{"num_systems", c.num_systems},
+          {"hidden", c.hidden},
+          {"activation", to_string(c.activation)},
+          {"loss_weighting", c.loss_weighting},
+          {"eps_fraction", c.eps_fraction},
+          {"learned_metric", c.learned_metric},
+          {"direction_weight", c.direction_weight},
           {"input_radius", c.input_radius},
-          {"corrective_copies", c.corrective_copies}, {"corrective_noise", c.corrective_noise},
-          {"corrective_gain", c.corrective_gain}, {"seed", c.seed}};
+          {"corrective_copies", c.corrective_copies},
+          {"corrective_noise", c.corrective_noise},
+          {"corrective_gain", c.corrective_gain},
+          {"seed", c.seed}};
 }
 
 LearnerConfig learner_config_from_json(const nlohmann::json& j) {
@@ -81,10 +88,11 @@ std::string describe(const LearnerConfig& c) {
   std::ostringstream os;
   os << "num_systems=" << c.num_systems << " hidden=[";
   for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
-  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting << " eps_fraction=" << c.eps_fraction
-     << " learned_metric=" << (c.learned_metric ? "true" : "false") << " direction_weight=" << c.direction_weight
-     << " input_radius=" << c.input_radius << " corrective_copies=" << c.corrective_copies
-     << " corrective_noise=" << c.corrective_noise << " corrective_gain=" << c.corrective_gain << " seed=" << c.seed;
+  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting
+     << " eps_fraction=" << c.eps_fraction << " learned_metric=" << (c.learned_metric ? "true" : "false")
+     << " direction_weight=" << c.direction_weight << " input_radius=" << c.input_radius
+     << " corrective_copies=" << c.corrective_copies << " corrective_noise=" << c.corrective_noise
+     << " corrective_gain=" << c.corrective_gain << " seed=" << c.seed;
   return os.str();
 }
 
@@ -112,14 +120,15 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
                   lc.direction_weight);
 }
 
-Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
-                            double eps_fraction, const std::string& loss_weighting, uint64_t seed,
-                            const TrainerConfig& tc, std::ostream* log, const std::string& tag,
+Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
+                            const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
+                            uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
                             double direction_weight) {
   std::mt19937_64 rng(seed);
   model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
-  if (log) *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps
-                << "\n[" << tag << "] " << describe(tc) << "\n";
+  if (log)
+    *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps << "\n[" << tag
+         << "] " << describe(tc) << "\n";
   AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
   objective.set_direction_weight(direction_weight);
   return train_model(model, objective, tc, log);
@@ -140,7 +149,8 @@ Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, c
   auto model = std::make_shared<BcModel>(d, dc, mlp, scale, attractor);
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
-  if (log) *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
+  if (log)
+    *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
   BcObjective objective(*model, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
   return train_model(model, objective, tc, log);
 }

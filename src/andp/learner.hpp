@@ -18,8 +18,8 @@ namespace andp {
 // candidates whose held-out rollouts all converged and whose every fit reached 1 % of the data's extent from
 // 99 % of random starts within 3x the longest demo, the one with the lowest held-out errors.
 struct LearnerConfig {
-  int num_systems = 8;                      // N (ANDP only)
-  std::vector<int> hidden = {16, 16};       // hidden layer sizes of Psi (ANDP) or of the BC regressor
+  int num_systems = 8;                 // N (ANDP only)
+  std::vector<int> hidden = {16, 16};  // hidden layer sizes of Psi (ANDP) or of the BC regressor
   Activation activation = Activation::kRelu;
   std::string loss_weighting = "inverse_variance";  // or "uniform"
   // Floor of every symmetric part, as a fraction of the data's convergence rate: the slowest the policy can
@@ -29,7 +29,7 @@ struct LearnerConfig {
   // Learn the Lyapunov metric P = R^T R with the systems (AndpModel): V = e^T P e instead of |e|^2 (ANDP
   // only). Needed where the demos' Euclidean distance to the target grows for a while.
   bool learned_metric = true;
-  double direction_weight = 1.0;            // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
+  double direction_weight = 1.0;  // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
   // Radial squash of the network's normalised input (mlp.hpp), in standard deviations; 0 = off. Far from
   // the data the mix is then the one learned at its edge, which keeps convergence from far starts fast.
   double input_radius = 2.0;
@@ -41,7 +41,7 @@ struct LearnerConfig {
   int corrective_copies = 2;
   double corrective_noise = 0.1;
   double corrective_gain = 4.0;
-  uint64_t seed = 1;                        // network initialisation
+  uint64_t seed = 1;  // network initialisation
 };
 
 nlohmann::json to_json(const LearnerConfig& c);
@@ -67,9 +67,9 @@ Learned<Model> train_model(std::shared_ptr<Model> model, Objective& objective, c
 
 // The part every ANDP learner shares: initialise the systems at the data's rate (eps = eps_fraction x rate),
 // train on (xc, net_in) -> xdot, keep the best parameters. `tag` prefixes the log lines.
-Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in, const Mat& xdot,
-                            double eps_fraction, const std::string& loss_weighting, uint64_t seed,
-                            const TrainerConfig& tc, std::ostream* log, const std::string& tag,
+Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
+                            const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
+                            uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
                             double direction_weight = 0.0);
 
 // The training samples plus `copies` corrective copies (LearnerConfig::corrective_copies): x (d x M) and

@@ -9,20 +9,26 @@ namespace {
 struct MlpWorkspace final : NetworkWorkspace {
   int capacity = 0;
   int batch = 0;
-  Mat input;                // normalised (and squashed) input, in x cap
-  Mat unsquashed;           // normalised input before the radial squash (input_radius > 0 only)
-  std::vector<Mat> pre;     // pre-activations per layer
-  std::vector<Mat> post;    // activations per hidden layer (post[l] = act(pre[l]))
-  std::vector<Mat> delta;   // backward scratch per layer
+  Mat input;               // normalised (and squashed) input, in x cap
+  Mat unsquashed;          // normalised input before the radial squash (input_radius > 0 only)
+  std::vector<Mat> pre;    // pre-activations per layer
+  std::vector<Mat> post;   // activations per hidden layer (post[l] = act(pre[l]))
+  std::vector<Mat> delta;  // backward scratch per layer
   int max_batch() const override { return capacity; }
 };
 
 // Activations applied in place on a block; derivative expressed from pre-activation z.
 void activate(Activation a, const ConstMatRef& z, MatRef out) {
   switch (a) {
-    case Activation::kRelu: out = z.cwiseMax(0.0); break;
-    case Activation::kTanh: out = z.array().tanh().matrix(); break;
-    case Activation::kElu: out = (z.array() > 0).select(z.array(), z.array().exp() - 1.0).matrix(); break;
+    case Activation::kRelu:
+      out = z.cwiseMax(0.0);
+      break;
+    case Activation::kTanh:
+      out = z.array().tanh().matrix();
+      break;
+    case Activation::kElu:
+      out = (z.array() > 0).select(z.array(), z.array().exp() - 1.0).matrix();
+      break;
     case Activation::kSoftplus:  // numerically stable log(1 + e^z)
       out = (z.array().max(0.0) + (-z.array().abs()).exp().log1p()).matrix();
       break;
@@ -32,10 +38,18 @@ void activate(Activation a, const ConstMatRef& z, MatRef out) {
 // delta .*= act'(z)
 void activation_backward(Activation a, const ConstMatRef& z, MatRef delta) {
   switch (a) {
-    case Activation::kRelu: delta.array() *= (z.array() > 0).cast<double>(); break;
-    case Activation::kTanh: delta.array() *= 1.0 - z.array().tanh().square(); break;
-    case Activation::kElu: delta.array() *= (z.array() > 0).select(1.0, z.array().exp()); break;
-    case Activation::kSoftplus: delta.array() *= 1.0 / (1.0 + (-z.array()).exp()); break;
+    case Activation::kRelu:
+      delta.array() *= (z.array() > 0).cast<double>();
+      break;
+    case Activation::kTanh:
+      delta.array() *= 1.0 - z.array().tanh().square();
+      break;
+    case Activation::kElu:
+      delta.array() *= (z.array() > 0).select(1.0, z.array().exp());
+      break;
+    case Activation::kSoftplus:
+      delta.array() *= 1.0 / (1.0 + (-z.array()).exp());
+      break;
   }
 }
 
@@ -51,16 +65,21 @@ Activation activation_from_string(const std::string& name) {
 
 std::string to_string(Activation a) {
   switch (a) {
-    case Activation::kRelu: return "relu";
-    case Activation::kTanh: return "tanh";
-    case Activation::kElu: return "elu";
-    case Activation::kSoftplus: return "softplus";
+    case Activation::kRelu:
+      return "relu";
+    case Activation::kTanh:
+      return "tanh";
+    case Activation::kElu:
+      return "elu";
+    case Activation::kSoftplus:
+      return "softplus";
   }
   return "?";
 }
 
 Mlp::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
-  if (cfg_.layers.size() < 2) throw std::invalid_argument("mlp: layers needs at least input and output sizes");
+  if (cfg_.layers.size() < 2)
+    throw std::invalid_argument("mlp: layers needs at least input and output sizes");
   for (int n : cfg_.layers)
     if (n <= 0) throw std::invalid_argument("mlp: every layer size must be positive");
   if (!(cfg_.input_radius >= 0) || !std::isfinite(cfg_.input_radius))
@@ -98,7 +117,8 @@ void Mlp::init_params(double* params, std::mt19937_64& rng) const {
   // He (ReLU-family) or Glorot (tanh) uniform initialisation; zero biases.
   for (size_t l = 1; l < cfg_.layers.size(); ++l) {
     const int in = cfg_.layers[l - 1], out = cfg_.layers[l];
-    const double gain = (cfg_.activation == Activation::kTanh) ? std::sqrt(6.0 / (in + out)) : std::sqrt(6.0 / in);
+    const double gain =
+        (cfg_.activation == Activation::kTanh) ? std::sqrt(6.0 / (in + out)) : std::sqrt(6.0 / in);
     std::uniform_real_distribution<double> u(-gain, gain);
     double* w = params + weight_offset_[l - 1];
     for (int k = 0; k < in * out; ++k) w[k] = u(rng);
@@ -217,7 +237,8 @@ Mlp Mlp::from_json(const nlohmann::json& j) {
   MlpConfig cfg;
   cfg.layers = j.at("layers").get<std::vector<int>>();
   cfg.activation = activation_from_string(j.at("activation").get<std::string>());
-  if (j.contains("input_radius")) cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)
+  if (j.contains("input_radius"))
+    cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)
   Mlp mlp(cfg);
   const auto shift = j.at("input_shift").get<std::vector<double>>();
   const auto scale = j.at("input_scale").get<std::vector<double>>();

@@ -1,7 +1,7 @@
 #pragma once
-// Multi-layer perceptron on Eigen: fixed input normalisation (optionally squashed radially), hidden layers with
-// one activation, linear output.
-// Parameters are a flat vector: for each layer, W (out x in, column-major) then b (out).
+// Multi-layer perceptron on Eigen: fixed input normalisation (optionally squashed radially), hidden layers
+// with one activation, linear output. Parameters are a flat vector: for each layer, W (out x in,
+// column-major) then b (out).
 #include <string>
 #include <vector>
 

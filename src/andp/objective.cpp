@@ -12,7 +12,8 @@ Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& schem
   // velocity variance): learning rates and tolerances then do not depend on the units of the demos.
   if (scheme == "uniform") return Vec::Constant(d, 1.0 / std::max(1e-300, ms.mean()));
   if (scheme != "inverse_variance")
-    throw std::invalid_argument("unknown loss weighting '" + scheme + "' (expected uniform or inverse_variance)");
+    throw std::invalid_argument("unknown loss weighting '" + scheme +
+                                "' (expected uniform or inverse_variance)");
   const double floor = std::max(1e-12, 1e-4 * ms.maxCoeff());  // a motionless dimension must not explode
   return ms.cwiseMax(floor).cwiseInverse();
 }
@@ -32,7 +33,8 @@ RegressionObjective::RegressionObjective(const Mat& xc, const Mat& net_in, const
 }
 
 void RegressionObjective::set_direction_weight(double c) {
-  if (!(c >= 0.0) || !std::isfinite(c)) throw std::invalid_argument("objective: direction_weight must be >= 0");
+  if (!(c >= 0.0) || !std::isfinite(c))
+    throw std::invalid_argument("objective: direction_weight must be >= 0");
   direction_weight_ = c;
 }
 

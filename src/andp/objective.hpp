@@ -2,7 +2,8 @@
 // One-step velocity regression, the training loss of the paper, plus an optional direction term:
 //   L = (1/M) sum_s [ sum_d lambda_d (f_d(x_s) - v_{d,s})^2 + c (1 - cos(f(x_s), v_s)) ]
 // evaluated on any subset of samples (mini-batches, validation) in chunks of bounded memory. The direction
-// term (c = direction_weight, 0 = off) weighs slow samples, whose squared error is tiny, as much as fast ones.
+// term (c = direction_weight, 0 = off) weighs slow samples, whose squared error is tiny, as much as fast
+// ones.
 #include <vector>
 
 #include "andp/velocity_field.hpp"

@@ -1,7 +1,7 @@
 #include "andp/andp_model.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "allocation_counter.hpp"
 #include "andp/mlp.hpp"
@@ -85,37 +85,39 @@ class MlpGradient : public ::testing::TestWithParam<Activation> {};
 
 TEST_P(MlpGradient, ParameterAndInputGradientsMatchFiniteDifferences) {
   for (const double input_radius : {0.0, 0.8}) {  // without and with the radial input squash
-  MlpConfig mc;
-  mc.layers = {3, 7, 5, 4};
-  mc.activation = GetParam();
-  mc.input_radius = input_radius;
-  Mlp mlp(mc);
-  mlp.set_input_normalization(Vec::Constant(3, 0.1), Vec::Constant(3, 2.0));
-  std::mt19937_64 rng(11);
-  Vec p(mlp.num_params());
-  mlp.init_params(p.data(), rng);
-  for (int k = 0; k < p.size(); ++k) p[k] += 0.1 * std::normal_distribution<double>(0, 1)(rng);  // non-zero biases
-  Mat in = Mat::Random(3, 6);
-  Mat weights = Mat::Random(4, 6);
-  auto ws = mlp.make_workspace(6);
-  auto loss = [&](const Vec& q, const Mat& x) {
+    MlpConfig mc;
+    mc.layers = {3, 7, 5, 4};
+    mc.activation = GetParam();
+    mc.input_radius = input_radius;
+    Mlp mlp(mc);
+    mlp.set_input_normalization(Vec::Constant(3, 0.1), Vec::Constant(3, 2.0));
+    std::mt19937_64 rng(11);
+    Vec p(mlp.num_params());
+    mlp.init_params(p.data(), rng);
+    for (int k = 0; k < p.size(); ++k)
+      p[k] += 0.1 * std::normal_distribution<double>(0, 1)(rng);  // non-zero biases
+    Mat in = Mat::Random(3, 6);
+    Mat weights = Mat::Random(4, 6);
+    auto ws = mlp.make_workspace(6);
+    auto loss = [&](const Vec& q, const Mat& x) {
+      Mat out(4, 6);
+      mlp.forward(q.data(), x, *ws, out);
+      return (out.array() * weights.array()).sum();
+    };
     Mat out(4, 6);
-    mlp.forward(q.data(), x, *ws, out);
-    return (out.array() * weights.array()).sum();
-  };
-  Mat out(4, 6);
-  mlp.forward(p.data(), in, *ws, out);
-  Vec grad = Vec::Zero(p.size());
-  Mat grad_in(3, 6);
-  MatRef grad_in_ref(grad_in);
-  mlp.backward(p.data(), weights, *ws, grad.data(), &grad_in_ref);
-  EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient([&](const Vec& q) { return loss(q, in); }, p)),
-            1e-6);
-  Vec in_flat = Eigen::Map<const Vec>(in.data(), in.size());
-  auto f_in = [&](const Vec& v) { return loss(p, Eigen::Map<const Mat>(v.data(), 3, 6)); };
-  Vec grad_in_flat = Eigen::Map<const Vec>(grad_in.data(), grad_in.size());
-  EXPECT_LT(test::relative_error(grad_in_flat, test::finite_difference_gradient(f_in, in_flat)), 1e-6)
-      << "input_radius " << input_radius;
+    mlp.forward(p.data(), in, *ws, out);
+    Vec grad = Vec::Zero(p.size());
+    Mat grad_in(3, 6);
+    MatRef grad_in_ref(grad_in);
+    mlp.backward(p.data(), weights, *ws, grad.data(), &grad_in_ref);
+    EXPECT_LT(test::relative_error(
+                  grad, test::finite_difference_gradient([&](const Vec& q) { return loss(q, in); }, p)),
+              1e-6);
+    Vec in_flat = Eigen::Map<const Vec>(in.data(), in.size());
+    auto f_in = [&](const Vec& v) { return loss(p, Eigen::Map<const Mat>(v.data(), 3, 6)); };
+    Vec grad_in_flat = Eigen::Map<const Vec>(grad_in.data(), grad_in.size());
+    EXPECT_LT(test::relative_error(grad_in_flat, test::finite_difference_gradient(f_in, in_flat)), 1e-6)
+        << "input_radius " << input_radius;
   }
 }
 
@@ -144,25 +146,25 @@ INSTANTIATE_TEST_SUITE_P(Activations, MlpGradient,
 
 TEST(AndpModel, FullGradientMatchesFiniteDifferences) {
   for (const bool learned_metric : {false, true})
-  for (int state_dim : {2, 3}) {
-    const int dc = state_dim == 3 && learned_metric ? 3 : 2;
-    auto model = make_model(state_dim, dc, 5, Activation::kTanh, 5, 0.5, learned_metric);
-    const int n = 7;
-    Mat x = Mat::Random(state_dim, n);
-    Mat target = Mat::Random(dc, n);
-    AndpWorkspace ws(*model, n);
-    auto loss = [&](const Vec& q) {
-      model->forward_train(q, x.topRows(dc), x, ws);
-      return 0.5 * (ws.velocity.leftCols(n) - target).squaredNorm();
-    };
-    const Vec p = model->params();
-    loss(p);
-    Vec grad = Vec::Zero(p.size());
-    Mat g = ws.velocity.leftCols(n) - target;
-    model->backward_train(p, g, ws, grad.data());
-    EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
-        << state_dim << " learned metric " << learned_metric;
-  }
+    for (int state_dim : {2, 3}) {
+      const int dc = state_dim == 3 && learned_metric ? 3 : 2;
+      auto model = make_model(state_dim, dc, 5, Activation::kTanh, 5, 0.5, learned_metric);
+      const int n = 7;
+      Mat x = Mat::Random(state_dim, n);
+      Mat target = Mat::Random(dc, n);
+      AndpWorkspace ws(*model, n);
+      auto loss = [&](const Vec& q) {
+        model->forward_train(q, x.topRows(dc), x, ws);
+        return 0.5 * (ws.velocity.leftCols(n) - target).squaredNorm();
+      };
+      const Vec p = model->params();
+      loss(p);
+      Vec grad = Vec::Zero(p.size());
+      Mat g = ws.velocity.leftCols(n) - target;
+      model->backward_train(p, g, ws, grad.data());
+      EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
+          << state_dim << " learned metric " << learned_metric;
+    }
 }
 
 TEST(AndpModel, LearnedMetricLyapunovDerivativeIsNegativeEverywhere) {
@@ -187,7 +189,8 @@ TEST(AndpModel, LearnedMetricLyapunovDerivativeIsNegativeEverywhere) {
     // The effective systems R^-1 A_i R reproduce the policy when one system dominates.
     for (int i = 0; i < model->config().num_systems; ++i) {
       const Mat a = model->effective_system_matrix(i);
-      ASSERT_LT((model->metric() * a - model->system_matrix(i) * model->metric()).norm(), 1e-9 * (1 + a.norm()));
+      ASSERT_LT((model->metric() * a - model->system_matrix(i) * model->metric()).norm(),
+                1e-9 * (1 + a.norm()));
     }
   }
 }
@@ -237,20 +240,24 @@ TEST(AndpModel, LyapunovDerivativeIsNegativeEverywhere) {
 
 TEST(AndpModel, SingleSampleEvaluationDoesNotAllocate) {
   for (const bool learned_metric : {false, true}) {
-  auto model = make_model(2, 2, 8, Activation::kRelu, 1, 1.0, learned_metric);
-  AndpStatePolicy policy(model);
-  Vec x = Vec::Constant(2, 0.7), xdot(2);
-  policy.evaluate(x, xdot);  // warm-up
-  const auto allocs = test::count_allocations([&] {
-    for (int k = 0; k < 100; ++k) {
-      x[0] += 0.01;
-      policy.evaluate(x, xdot);
-    }
-  });
-  EXPECT_EQ(allocs, 0u) << "learned metric " << learned_metric;
+    auto model = make_model(2, 2, 8, Activation::kRelu, 1, 1.0, learned_metric);
+    AndpStatePolicy policy(model);
+    Vec x = Vec::Constant(2, 0.7), xdot(2);
+    policy.evaluate(x, xdot);  // warm-up
+    const auto allocs = test::count_allocations([&] {
+      for (int k = 0; k < 100; ++k) {
+        x[0] += 0.01;
+        policy.evaluate(x, xdot);
+      }
+    });
+    EXPECT_EQ(allocs, 0u) << "learned metric " << learned_metric;
   }
   // And the counter itself works: an Eigen allocation is seen.
-  EXPECT_GT(test::count_allocations([] { Vec v(100); v.setZero(); }), 0u);
+  EXPECT_GT(test::count_allocations([] {
+              Vec v(100);
+              v.setZero();
+            }),
+            0u);
 }
 
 TEST(AndpModel, BatchedForwardEqualsSingleSample) {

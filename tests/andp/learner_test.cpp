@@ -133,14 +133,16 @@ TEST(Learner, BehaviourCloningFitsTheDataButHasNoAttractor) {
 TEST(Learner, RejectsBadData) {
   Mat x = Mat::Random(2, 10), v = Mat::Random(2, 10);
   v(1, 3) = std::nan("");
-  EXPECT_THROW(train_andp(x, v, Vec::Zero(2), LearnerConfig{}, fast_trainer(), nullptr), std::invalid_argument);
+  EXPECT_THROW(train_andp(x, v, Vec::Zero(2), LearnerConfig{}, fast_trainer(), nullptr),
+               std::invalid_argument);
   EXPECT_THROW(train_andp(x, Mat::Random(2, 9), Vec::Zero(2), LearnerConfig{}, fast_trainer(), nullptr),
                std::invalid_argument);
   EXPECT_THROW(train_andp(x, Mat::Random(3, 10), Vec::Zero(3), LearnerConfig{}, fast_trainer(), nullptr),
                std::invalid_argument);
   TrainerConfig bad = fast_trainer();
   bad.optimizer = "sgd";
-  EXPECT_THROW(train_andp(x, Mat::Random(2, 10), Vec::Zero(2), LearnerConfig{}, bad, nullptr), std::invalid_argument);
+  EXPECT_THROW(train_andp(x, Mat::Random(2, 10), Vec::Zero(2), LearnerConfig{}, bad, nullptr),
+               std::invalid_argument);
 }
 
 TEST(Objective, DimensionWeightsMakeTheLossDimensionless) {
