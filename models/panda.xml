@@ -12,8 +12,8 @@
   (forcerange 87 / 12 Nm). The task-space controller sends ctrl = q_ref + ((kv + damping) / kp) qdot_ref, i.e.
   a velocity feed-forward that removes the kv/kp = 0.1 s servo lag (16 mm at 0.16 m/s). The integrator is
   `implicit` because it integrates the servo's -kv qdot term implicitly: explicit Euler on the same servos
-  gave 11-25 mm tracking error at dt 1-2 ms, implicit gives sub-millimetre tracking (measured, see
-  the scene tests). ctrlrange is the joint range widened by 0.3 rad to leave room for the
+  gave 11-25 mm tracking error at dt 1-2 ms, implicit gives sub-millimetre tracking (measured when
+  this model was written; tests/sim/controller_test.cpp checks the tracking that results). ctrlrange is the joint range widened by 0.3 rad to leave room for the
   feed-forward term. Gravity and Coriolis are compensated in code (qfrc_applied = qfrc_bias).
 
   Panda joint velocity limits (rad/s), not enforced by MuJoCo, enforced by the controller; recorded in the
