@@ -44,6 +44,7 @@
 #include "andp/seds.hpp"
 #include "andp/statistics.hpp"
 #include "andp/synthetic_shapes.hpp"
+#include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
 
@@ -157,18 +158,8 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
   // Convergence in useful time (ANDP): from convergence_starts random starts in 3x the training data's box,
   // the time to reach 1 % of its extent, relative to the longest training demo.
   nlohmann::json convergence;
-  if (fit.andp && s.convergence_starts > 0) {
-    double longest = 0;
-    for (const auto& d : train.demos) longest = std::max(longest, d.t[d.samples() - 1] - d.t[0]);
-    ConvergenceTimeConfig cc;
-    cc.starts = s.convergence_starts;
-    cc.max_time = 10 * longest;
-    const ConvergenceTimes ct = convergence_times(fit.andp, data.x, cc);
-    convergence = to_json(ct);
-    convergence["longest_demo_seconds"] = longest;
-    convergence["p50_over_longest"] = ct.p50 / longest;
-    convergence["p99_over_longest"] = ct.p99 / longest;
-  }
+  if (fit.andp && s.convergence_starts > 0)
+    convergence = convergence_record(fit.andp, data.x, train, s.convergence_starts, 3.0, 1);
   const double train_seconds = fit.seconds;
 
   // Shared metrics (evaluation.hpp): velocity errors at the test states, rollout from each demo's start. A
@@ -280,6 +271,9 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   auto all = [](const std::string&) { return true; };
   auto qlf = [](const std::string& n) { return !lasa::violates_quadratic_lyapunov(n); };
   auto bad = [](const std::string& n) { return lasa::violates_quadratic_lyapunov(n); };
+  // The shape groups every overall table reports.
+  const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
+      {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
   std::vector<std::string> cols = {"method", "shapes"};
   cols.insert(cols.end(), kMetricColumns.begin(), kMetricColumns.end());
 
@@ -333,8 +327,6 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         "shapes and folds",
         cols);
     for (const auto& method : method_names) {
-      const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
-          {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
       for (const auto& [label, keep] : groups) {
         const auto recs = select(method, -1, keep);
         if (recs.empty()) continue;
@@ -375,8 +367,6 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       "metrics",
       cols);
   for (const auto& method : method_names) {
-    const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
-        {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
     for (const auto& [label, keep] : groups) {
       const auto recs = select(method, 0, keep);
       if (recs.empty()) continue;
@@ -484,8 +474,6 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                     " of the 35 4-train/3-test splits): SEDS error on the held-out demos",
                 {"method", "shapes", "fits", "mean", "p25", "median", "p75", "mean RMSE", "mean train [s]"});
   for (const auto& method : method_names) {
-    const std::pair<std::string, std::function<bool(const std::string&)>> groups[] = {
-        {"all", all}, {"QLF-compatible", qlf}, {"BendedLine+Leaf_1+DoubleBendedLine", bad}};
     for (const auto& [label, keep] : groups) {
       const auto recs = select(method, -1, keep);
       if (recs.empty()) continue;

@@ -16,6 +16,7 @@
 #include "andp/certificate.hpp"
 #include "andp/demonstrations.hpp"
 #include "andp/synthetic_shapes.hpp"
+#include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
 
@@ -85,18 +86,8 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
                           {"step_within_bound", c.empirical.step_within_bound}};
     // Convergence in useful time: p50 / p99 time to converge from convergence_starts random starts in the
     // same box, relative to the longest demo.
-    double longest = 0;
-    for (const auto& d : set.demos) longest = std::max(longest, d.t[d.samples() - 1] - d.t[0]);
-    ConvergenceTimeConfig tc;
-    tc.starts = s.convergence_starts;
-    tc.box_scale = s.check.box_scale;
-    tc.max_time = 10 * longest;
-    tc.seed = seed;
-    const ConvergenceTimes ct = convergence_times(t.andp, data.x, tc);
-    rec["convergence"] = to_json(ct);
-    rec["convergence"]["longest_demo_seconds"] = longest;
-    rec["convergence"]["p50_over_longest"] = ct.p50 / longest;
-    rec["convergence"]["p99_over_longest"] = ct.p99 / longest;
+    rec["convergence"] =
+        convergence_record(t.andp, data.x, set, s.convergence_starts, s.check.box_scale, seed);
   } else {
     check = check_stability(*t.policy, data.x, attractor, cfg);
     if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
