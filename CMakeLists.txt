@@ -49,6 +49,7 @@ endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_subdirectory(src/common)
 add_subdirectory(src/andp)
 if(ANDP_BUILD_SIM)
   add_subdirectory(src/sim)

@@ -4,12 +4,12 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "andp/certificate.hpp"
-#include "andp/evaluation.hpp"
-#include "andp/learner.hpp"
-#include "andp/plot.hpp"
-#include "andp/seds.hpp"
-#include "andp/synthetic_shapes.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/eval/evaluation.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/plot/plot.hpp"
+#include "andp/methods/seds/seds.hpp"
+#include "andp/data/synthetic_shapes.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
 

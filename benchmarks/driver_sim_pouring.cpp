@@ -16,14 +16,14 @@
 #include <random>
 #include <sstream>
 
-#include "andp/andp_model.hpp"
-#include "andp/bc_model.hpp"
-#include "andp/demonstrations.hpp"
-#include "andp/learner.hpp"
-#include "andp/orientation.hpp"
-#include "andp/plot.hpp"
-#include "andp/rollout.hpp"
-#include "andp/statistics.hpp"
+#include "andp/methods/andp/andp_model.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/data/orientation.hpp"
+#include "andp/plot/plot.hpp"
+#include "andp/eval/rollout.hpp"
+#include "andp/eval/statistics.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/pouring.hpp"
 #include "sim/video_writer.hpp"

@@ -13,9 +13,9 @@
 #include <iostream>
 #include <numeric>
 
-#include "andp/certificate.hpp"
-#include "andp/demonstrations.hpp"
-#include "andp/synthetic_shapes.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/synthetic_shapes.hpp"
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"

@@ -3,7 +3,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "andp/metrics.hpp"
+#include "andp/eval/metrics.hpp"
 
 namespace {
 

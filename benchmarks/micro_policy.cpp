@@ -6,9 +6,9 @@
 #include <atomic>
 #include <cstdlib>
 
-#include "andp/learner.hpp"
-#include "andp/mlp.hpp"
-#include "andp/synthetic_shapes.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/core/mlp.hpp"
+#include "andp/data/synthetic_shapes.hpp"
 
 extern "C" {
 void* __libc_malloc(std::size_t);

@@ -6,8 +6,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "andp/metrics.hpp"
-#include "andp/seds.hpp"
+#include "andp/eval/metrics.hpp"
+#include "andp/methods/seds/seds.hpp"
 
 namespace {
 

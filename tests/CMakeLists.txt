@@ -1,8 +1,10 @@
 # tests/ mirrors src/: one GoogleTest binary per library, test files globbed.
-file(GLOB ANDP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/andp/*.cpp)
+file(GLOB_RECURSE ANDP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/andp/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
 add_executable(andp_tests ${ANDP_TEST_SOURCES})
+target_include_directories(andp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The LASA loader tests write synthetic MAT files with libmatio.
-target_link_libraries(andp_tests PRIVATE andp GTest::gtest_main GTest::gmock PkgConfig::MATIO)
+target_link_libraries(andp_tests PRIVATE andp andp_plot andp_lasa GTest::gtest_main GTest::gmock PkgConfig::MATIO)
 gtest_discover_tests(andp_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
 
 if(ANDP_BUILD_SIM)

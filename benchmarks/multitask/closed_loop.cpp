@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "andp/certificate.hpp"
+#include "andp/eval/certificate.hpp"
 #include "sim/video_writer.hpp"
 #include "support/driver.hpp"
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <sstream>
 
-#include "andp/metrics.hpp"
-#include "andp/run_info.hpp"
+#include "andp/eval/metrics.hpp"
+#include "common/run_info.hpp"
 
 namespace andp::bench::multitask {
 namespace {

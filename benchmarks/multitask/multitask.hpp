@@ -11,12 +11,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/cnn.hpp"
-#include "andp/image_augmentation.hpp"
-#include "andp/image_learner.hpp"
-#include "andp/image_policy.hpp"
-#include "andp/model_io.hpp"
-#include "andp/trainer.hpp"
+#include "andp/core/cnn.hpp"
+#include "andp/data/image_augmentation.hpp"
+#include "andp/learn/image_learner.hpp"
+#include "andp/methods/andp/image_policy.hpp"
+#include "andp/io/model_io.hpp"
+#include "andp/learn/trainer.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"
 #include "sim/perturbation.hpp"

@@ -8,9 +8,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "andp/demonstrations.hpp"
-#include "andp/image_dataset.hpp"
-#include "andp/image_learner.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/image_dataset.hpp"
+#include "andp/learn/image_learner.hpp"
 #include "tools/multitask_dataset.hpp"
 
 namespace andp::bench::multitask {

@@ -6,9 +6,9 @@
 #include <set>
 #include <sstream>
 
-#include "andp/demonstrations.hpp"
-#include "andp/plot.hpp"
-#include "andp/statistics.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/plot/plot.hpp"
+#include "andp/eval/statistics.hpp"
 #include "support/driver.hpp"
 
 namespace andp::bench::multitask {

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/certificate.hpp"
-#include "andp/demonstrations.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/data/demonstrations.hpp"
 
 namespace andp::bench {
 

@@ -7,7 +7,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "andp/run_info.hpp"
+#include "common/run_info.hpp"
 
 namespace andp::bench {
 namespace {

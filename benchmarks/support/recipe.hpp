@@ -9,10 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/andp_model.hpp"
-#include "andp/bc_model.hpp"
-#include "andp/learner.hpp"
-#include "andp/seds.hpp"
+#include "andp/methods/andp/andp_model.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/methods/seds/seds.hpp"
 
 namespace andp::bench {
 

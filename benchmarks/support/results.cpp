@@ -5,8 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "andp/run_info.hpp"
-#include "andp/statistics.hpp"
+#include "common/run_info.hpp"
+#include "andp/eval/statistics.hpp"
 
 namespace andp::bench {
 namespace {

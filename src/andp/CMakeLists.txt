@@ -1,13 +1,33 @@
-# The ANDP learner. Knows nothing of MuJoCo. Sources are globbed so that adding a concept is adding a file.
-file(GLOB ANDP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The ANDP learner. Knows nothing of MuJoCo. Its folders, in dependency order, are the architecture:
+#   core/     stable matrices, the VelocityField interface, weight networks (MLP, CNN)
+#   methods/  the policies: andp/, bc/, seds/ (each a model, its policy and its objective)
+#   data/     demonstrations, image data sets, synthetic shapes, orientation charts
+#   learn/    objectives, optimisers and the learners that build a model from data
+#   eval/     rollouts, metrics, the stability certificate, statistics
+#   io/       model files
+# A folder may include from folders above it only. Sources are globbed so that adding a concept is adding a
+# file. Plotting (OpenCV) and the LASA loader (libmatio) are targets of their own, so the learner's API carries
+# neither.
+set(ANDP_AREAS core methods data learn eval io)
+set(ANDP_SOURCES)
+foreach(area ${ANDP_AREAS})
+  file(GLOB_RECURSE area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  list(APPEND ANDP_SOURCES ${area_sources})
+endforeach()
 add_library(andp STATIC ${ANDP_SOURCES})
 target_include_directories(andp PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(andp PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                      ${OpenCV_LIBS} PRIVATE NLopt::nlopt)
-# OpenCV is public: plot.hpp returns cv::Mat.
+target_link_libraries(andp PUBLIC andp_common Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+                      PRIVATE NLopt::nlopt)
 target_include_directories(andp SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-# libmatio (Debian libmatio-dev) reads the LASA handwriting data set's MAT v5 files; it ships a pkg-config file
-# only, no CMake config.
+
+# Figures: vector fields, demonstrations and rollouts drawn with OpenCV.
+add_library(andp_plot STATIC plot/plot.cpp)
+target_link_libraries(andp_plot PUBLIC andp ${OpenCV_LIBS})
+target_include_directories(andp_plot SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+
+# The LASA handwriting data set's MAT v5 files, read with libmatio (Debian libmatio-dev), which ships a
+# pkg-config file only, no CMake config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
-target_link_libraries(andp PRIVATE PkgConfig::MATIO)
+add_library(andp_lasa STATIC lasa/lasa.cpp)
+target_link_libraries(andp_lasa PUBLIC andp PRIVATE PkgConfig::MATIO)

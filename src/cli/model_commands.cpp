@@ -3,15 +3,15 @@
 #include <memory>
 #include <sstream>
 
-#include "andp/certificate.hpp"
-#include "andp/demonstrations.hpp"
-#include "andp/evaluation.hpp"
-#include "andp/image_dataset.hpp"
-#include "andp/image_policy.hpp"
-#include "andp/model_io.hpp"
-#include "andp/plot.hpp"
-#include "andp/rollout.hpp"
-#include "andp/run_info.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/eval/evaluation.hpp"
+#include "andp/data/image_dataset.hpp"
+#include "andp/methods/andp/image_policy.hpp"
+#include "andp/io/model_io.hpp"
+#include "andp/plot/plot.hpp"
+#include "andp/eval/rollout.hpp"
+#include "common/run_info.hpp"
 #include "commands.hpp"
 
 namespace andp::cli {

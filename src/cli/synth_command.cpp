@@ -1,8 +1,8 @@
 #include <iostream>
 #include <memory>
 
-#include "andp/demonstrations.hpp"
-#include "andp/synthetic_shapes.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/synthetic_shapes.hpp"
 #include "commands.hpp"
 
 namespace andp::cli {

@@ -1,10 +1,10 @@
 #include <iostream>
 #include <memory>
 
-#include "andp/demonstrations.hpp"
-#include "andp/learner.hpp"
-#include "andp/model_io.hpp"
-#include "andp/run_info.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/io/model_io.hpp"
+#include "common/run_info.hpp"
 #include "commands.hpp"
 
 namespace andp::cli {

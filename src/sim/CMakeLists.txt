@@ -4,4 +4,4 @@ add_library(andp_sim STATIC ${SIM_SOURCES})
 target_include_directories(andp_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(andp_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(andp_sim PUBLIC mujoco::mujoco Eigen3::Eigen ${OpenCV_LIBS} OpenGL::EGL OpenGL::OpenGL
-                      Threads::Threads PRIVATE andp)
+                      Threads::Threads PRIVATE andp_common)

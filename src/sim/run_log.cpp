@@ -3,7 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "andp/run_info.hpp"
+#include "common/run_info.hpp"
 #include "sim/panda_sim.hpp"
 
 namespace andp::sim {

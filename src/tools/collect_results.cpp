@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/run_info.hpp"
+#include "common/run_info.hpp"
 
 namespace fs = std::filesystem;
 

@@ -15,9 +15,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "andp/demonstrations.hpp"
-#include "andp/image_dataset.hpp"
-#include "andp/run_info.hpp"
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/image_dataset.hpp"
+#include "common/run_info.hpp"
 #include "sim/demonstrators.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"

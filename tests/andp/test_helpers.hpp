@@ -7,7 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "andp/velocity_field.hpp"
+#include "andp/core/velocity_field.hpp"
 
 namespace andp::test {
 

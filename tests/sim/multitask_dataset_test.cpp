@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "andp/image_dataset.hpp"
+#include "andp/data/image_dataset.hpp"
 #include "sim/demonstrators.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"

@@ -1,0 +1,250 @@
+#include "andp/core/mlp.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace andp {
+namespace {
+
+struct MlpWorkspace final : NetworkWorkspace {
+  int capacity = 0;
+  int batch = 0;
+  Mat input;               // normalised (and squashed) input, in x cap
+  Mat unsquashed;          // normalised input before the radial squash (input_radius > 0 only)
+  std::vector<Mat> pre;    // pre-activations per layer
+  std::vector<Mat> post;   // activations per hidden layer (post[l] = act(pre[l]))
+  std::vector<Mat> delta;  // backward scratch per layer
+  int max_batch() const override { return capacity; }
+};
+
+// Activations applied in place on a block; derivative expressed from pre-activation z.
+void activate(Activation a, const ConstMatRef& z, MatRef out) {
+  switch (a) {
+    case Activation::kRelu:
+      out = z.cwiseMax(0.0);
+      break;
+    case Activation::kTanh:
+      out = z.array().tanh().matrix();
+      break;
+    case Activation::kElu:
+      out = (z.array() > 0).select(z.array(), z.array().exp() - 1.0).matrix();
+      break;
+    case Activation::kSoftplus:  // numerically stable log(1 + e^z)
+      out = (z.array().max(0.0) + (-z.array().abs()).exp().log1p()).matrix();
+      break;
+  }
+}
+
+// delta .*= act'(z)
+void activation_backward(Activation a, const ConstMatRef& z, MatRef delta) {
+  switch (a) {
+    case Activation::kRelu:
+      delta.array() *= (z.array() > 0).cast<double>();
+      break;
+    case Activation::kTanh:
+      delta.array() *= 1.0 - z.array().tanh().square();
+      break;
+    case Activation::kElu:
+      delta.array() *= (z.array() > 0).select(1.0, z.array().exp());
+      break;
+    case Activation::kSoftplus:
+      delta.array() *= 1.0 / (1.0 + (-z.array()).exp());
+      break;
+  }
+}
+
+}  // namespace
+
+Activation activation_from_string(const std::string& name) {
+  if (name == "relu") return Activation::kRelu;
+  if (name == "tanh") return Activation::kTanh;
+  if (name == "elu") return Activation::kElu;
+  if (name == "softplus") return Activation::kSoftplus;
+  throw std::invalid_argument("unknown activation '" + name + "' (expected relu, tanh, elu or softplus)");
+}
+
+std::string to_string(Activation a) {
+  switch (a) {
+    case Activation::kRelu:
+      return "relu";
+    case Activation::kTanh:
+      return "tanh";
+    case Activation::kElu:
+      return "elu";
+    case Activation::kSoftplus:
+      return "softplus";
+  }
+  return "?";
+}
+
+Mlp::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
+  if (cfg_.layers.size() < 2)
+    throw std::invalid_argument("mlp: layers needs at least input and output sizes");
+  for (int n : cfg_.layers)
+    if (n <= 0) throw std::invalid_argument("mlp: every layer size must be positive");
+  if (!(cfg_.input_radius >= 0) || !std::isfinite(cfg_.input_radius))
+    throw std::invalid_argument("mlp: input_radius must be >= 0 (0 = no squash)");
+  shift_ = Vec::Zero(input_dim());
+  scale_ = Vec::Ones(input_dim());
+  for (size_t l = 1; l < cfg_.layers.size(); ++l) {
+    weight_offset_.push_back(num_params_);
+    num_params_ += cfg_.layers[l] * cfg_.layers[l - 1];
+    bias_offset_.push_back(num_params_);
+    num_params_ += cfg_.layers[l];
+  }
+}
+
+void Mlp::set_input_normalization(const Vec& shift, const Vec& scale) {
+  if (shift.size() != input_dim() || scale.size() != input_dim())
+    throw std::invalid_argument("mlp: normalisation size does not match the input dimension");
+  if (!shift.allFinite() || !scale.allFinite() || (scale.array() <= 0).any())
+    throw std::invalid_argument("mlp: normalisation must be finite with positive scales");
+  shift_ = shift;
+  scale_ = scale;
+}
+
+void Mlp::fit_input_normalization(const ConstMatRef& data) {
+  if (data.rows() != input_dim() || data.cols() < 1)
+    throw std::invalid_argument("mlp: normalisation data must have input_dim rows and at least one column");
+  const Vec mean = data.rowwise().mean();
+  Vec stddev = ((data.colwise() - mean).array().square().rowwise().mean()).sqrt().matrix();
+  const double floor = std::max(1e-12, 1e-8 * stddev.maxCoeff());
+  stddev = stddev.cwiseMax(floor);
+  set_input_normalization(mean, stddev.cwiseInverse());
+}
+
+void Mlp::init_params(double* params, std::mt19937_64& rng) const {
+  // He (ReLU-family) or Glorot (tanh) uniform initialisation; zero biases.
+  for (size_t l = 1; l < cfg_.layers.size(); ++l) {
+    const int in = cfg_.layers[l - 1], out = cfg_.layers[l];
+    const double gain =
+        (cfg_.activation == Activation::kTanh) ? std::sqrt(6.0 / (in + out)) : std::sqrt(6.0 / in);
+    std::uniform_real_distribution<double> u(-gain, gain);
+    double* w = params + weight_offset_[l - 1];
+    for (int k = 0; k < in * out; ++k) w[k] = u(rng);
+    double* b = params + bias_offset_[l - 1];
+    for (int k = 0; k < out; ++k) b[k] = 0.0;
+  }
+}
+
+void Mlp::decay_mask(double* mask) const {
+  for (size_t l = 1; l < cfg_.layers.size(); ++l) {
+    const int in = cfg_.layers[l - 1], out = cfg_.layers[l];
+    for (int k = 0; k < in * out; ++k) mask[weight_offset_[l - 1] + k] = 1.0;
+    for (int k = 0; k < out; ++k) mask[bias_offset_[l - 1] + k] = 0.0;
+  }
+}
+
+std::unique_ptr<NetworkWorkspace> Mlp::make_workspace(int max_batch) const {
+  if (max_batch < 1) throw std::invalid_argument("mlp: workspace batch must be >= 1");
+  auto ws = std::make_unique<MlpWorkspace>();
+  ws->capacity = max_batch;
+  ws->input.resize(input_dim(), max_batch);
+  if (cfg_.input_radius > 0) ws->unsquashed.resize(input_dim(), max_batch);
+  const size_t n_layers = cfg_.layers.size() - 1;
+  for (size_t l = 0; l < n_layers; ++l) {
+    ws->pre.emplace_back(cfg_.layers[l + 1], max_batch);
+    ws->post.emplace_back(cfg_.layers[l + 1], max_batch);
+    ws->delta.emplace_back(cfg_.layers[l + 1], max_batch);
+  }
+  return ws;
+}
+
+void Mlp::forward(const double* params, const ConstMatRef& in, NetworkWorkspace& base_ws, MatRef out) const {
+  auto& ws = static_cast<MlpWorkspace&>(base_ws);
+  const int n = static_cast<int>(in.cols());
+  if (in.rows() != input_dim() || n > ws.capacity || out.rows() != output_dim() || out.cols() != n)
+    throw std::invalid_argument("mlp: forward dimensions do not match");
+  ws.batch = n;
+  ws.input.leftCols(n) = (in.colwise() - shift_).array().colwise() * scale_.array();
+  if (cfg_.input_radius > 0) {
+    ws.unsquashed.leftCols(n) = ws.input.leftCols(n);
+    const double rho = cfg_.input_radius;
+    for (int s = 0; s < n; ++s) {
+      const double r = ws.input.col(s).norm();
+      if (r > 1e-12 * rho) ws.input.col(s) *= rho * std::tanh(r / rho) / r;
+    }
+  }
+  const size_t n_layers = cfg_.layers.size() - 1;
+  for (size_t l = 0; l < n_layers; ++l) {
+    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
+    Eigen::Map<const Mat> w(params + weight_offset_[l], rows, cols);
+    Eigen::Map<const Vec> b(params + bias_offset_[l], rows);
+    auto z = ws.pre[l].leftCols(n);
+    if (l == 0)
+      z.noalias() = w * ws.input.leftCols(n);
+    else
+      z.noalias() = w * ws.post[l - 1].leftCols(n);
+    z.colwise() += b;
+    if (l + 1 < n_layers) activate(cfg_.activation, z, ws.post[l].leftCols(n));
+  }
+  out = ws.pre[n_layers - 1].leftCols(n);
+}
+
+void Mlp::backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& base_ws, double* grad,
+                   MatRef* grad_in) const {
+  auto& ws = static_cast<MlpWorkspace&>(base_ws);
+  const int n = ws.batch;
+  if (grad_out.rows() != output_dim() || grad_out.cols() != n)
+    throw std::invalid_argument("mlp: backward dimensions do not match the last forward");
+  const int n_layers = static_cast<int>(cfg_.layers.size()) - 1;
+  ws.delta[n_layers - 1].leftCols(n) = grad_out;
+  for (int l = n_layers - 1; l >= 0; --l) {
+    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
+    Eigen::Map<const Mat> w(params + weight_offset_[l], rows, cols);
+    Eigen::Map<Mat> gw(grad + weight_offset_[l], rows, cols);
+    Eigen::Map<Vec> gb(grad + bias_offset_[l], rows);
+    auto delta = ws.delta[l].leftCols(n);
+    if (l == 0)
+      gw.noalias() += delta * ws.input.leftCols(n).transpose();
+    else
+      gw.noalias() += delta * ws.post[l - 1].leftCols(n).transpose();
+    gb += delta.rowwise().sum();
+    if (l > 0) {
+      auto prev = ws.delta[l - 1].leftCols(n);
+      prev.noalias() = w.transpose() * delta;
+      activation_backward(cfg_.activation, ws.pre[l - 1].leftCols(n), prev);
+    } else if (grad_in) {
+      grad_in->noalias() = w.transpose() * delta;
+      if (cfg_.input_radius > 0) {
+        // Jacobian of z -> s(r) z, r = |z|, s = rho tanh(r / rho) / r: s I + (s'(r) / r) z z^T (symmetric).
+        const double rho = cfg_.input_radius;
+        for (int s = 0; s < n; ++s) {
+          const auto z = ws.unsquashed.col(s);
+          const double r = z.norm();
+          if (!(r > 1e-12 * rho)) continue;  // s -> 1, s' -> 0 at the origin
+          const double th = std::tanh(r / rho), scale = rho * th / r;
+          const double ds_over_r = ((1 - th * th) * r - rho * th) / (r * r * r);
+          const double zg = z.dot(grad_in->col(s));
+          grad_in->col(s) = scale * grad_in->col(s) + ds_over_r * zg * z;
+        }
+      }
+      grad_in->array().colwise() *= scale_.array();
+    }
+  }
+}
+
+nlohmann::json Mlp::to_json() const {
+  return {{"kind", "mlp"},
+          {"layers", cfg_.layers},
+          {"activation", to_string(cfg_.activation)},
+          {"input_radius", cfg_.input_radius},
+          {"input_shift", std::vector<double>(shift_.data(), shift_.data() + shift_.size())},
+          {"input_scale", std::vector<double>(scale_.data(), scale_.data() + scale_.size())}};
+}
+
+Mlp Mlp::from_json(const nlohmann::json& j) {
+  MlpConfig cfg;
+  cfg.layers = j.at("layers").get<std::vector<int>>();
+  cfg.activation = activation_from_string(j.at("activation").get<std::string>());
+  if (j.contains("input_radius"))
+    cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)
+  Mlp mlp(cfg);
+  const auto shift = j.at("input_shift").get<std::vector<double>>();
+  const auto scale = j.at("input_scale").get<std::vector<double>>();
+  mlp.set_input_normalization(Eigen::Map<const Vec>(shift.data(), shift.size()),
+                              Eigen::Map<const Vec>(scale.data(), scale.size()));
+  return mlp;
+}
+
+}  // namespace andp

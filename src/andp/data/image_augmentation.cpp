@@ -1,0 +1,41 @@
+#include "andp/data/image_augmentation.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace andp {
+
+std::string to_string(const ImageAugmentationConfig& c) {
+  std::ostringstream os;
+  os << "ImageAugmentationConfig{copies=" << c.copies << ", max_shift=" << c.max_shift
+     << " px, max_rotation=" << c.max_rotation_deg << " deg, seed=" << c.seed << "}";
+  return os.str();
+}
+
+void validate(const ImageAugmentationConfig& c) {
+  if (c.copies < 0) throw std::invalid_argument("image augmentation: copies must be >= 0");
+  if (!std::isfinite(c.max_shift) || c.max_shift < 0)
+    throw std::invalid_argument("image augmentation: max_shift must be finite and >= 0");
+  if (!std::isfinite(c.max_rotation_deg) || c.max_rotation_deg < 0)
+    throw std::invalid_argument("image augmentation: max_rotation_deg must be finite and >= 0");
+}
+
+void random_rigid_warp(const cv::Mat& src, const ImageAugmentationConfig& c, std::mt19937_64& rng,
+                       cv::Mat& dst) {
+  validate(c);
+  if (src.empty() || (src.type() != CV_8UC1 && src.type() != CV_64FC1))
+    throw std::invalid_argument("image augmentation: need a non-empty CV_8UC1 or CV_64FC1 image");
+  std::uniform_real_distribution<double> shift(-c.max_shift, c.max_shift);
+  std::uniform_real_distribution<double> angle(-c.max_rotation_deg, c.max_rotation_deg);
+  const double a = angle(rng), dx = shift(rng), dy = shift(rng);
+  const cv::Point2f centre(0.5f * static_cast<float>(src.cols - 1), 0.5f * static_cast<float>(src.rows - 1));
+  cv::Mat m = cv::getRotationMatrix2D(centre, a, 1.0);
+  m.at<double>(0, 2) += dx;
+  m.at<double>(1, 2) += dy;
+  cv::warpAffine(src, dst, m, src.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+}
+
+}  // namespace andp

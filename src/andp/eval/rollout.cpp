@@ -1,0 +1,114 @@
+#include "andp/eval/rollout.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace andp {
+
+void RolloutWorkspace::resize(int state_dim, int controlled_dim) {
+  if (controlled_dim <= 0 || state_dim < controlled_dim)
+    throw std::invalid_argument("RolloutWorkspace: controlled_dim " + std::to_string(controlled_dim) +
+                                " must be in [1, state_dim = " + std::to_string(state_dim) + "]");
+  k1.setZero(controlled_dim);
+  k2.setZero(controlled_dim);
+  k3.setZero(controlled_dim);
+  k4.setZero(controlled_dim);
+  stage.setZero(state_dim);
+}
+
+void integrate_step(VelocityField& field, Integrator integrator, double dt, VecRef x, RolloutWorkspace& ws) {
+  const int d = field.state_dim();
+  const int dc = field.controlled_dim();
+  if (x.size() != d)
+    throw std::invalid_argument("integrate_step: x has " + std::to_string(x.size()) +
+                                " entries, field.state_dim() = " + std::to_string(d));
+  if (ws.k1.size() != dc || ws.k4.size() != dc || ws.stage.size() != d)
+    throw std::invalid_argument(
+        "integrate_step: workspace not sized for this field (construct it with "
+        "RolloutWorkspace(field))");
+  switch (integrator) {
+    case Integrator::kEuler:
+      field.evaluate(x, ws.k1);
+      x.head(dc).noalias() += dt * ws.k1;
+      return;
+    case Integrator::kRk4:
+      // The stage state carries x_nc unchanged: the field sees the same non-controlled context each stage.
+      ws.stage = x;
+      field.evaluate(x, ws.k1);
+      ws.stage.head(dc) = x.head(dc) + (0.5 * dt) * ws.k1;
+      field.evaluate(ws.stage, ws.k2);
+      ws.stage.head(dc) = x.head(dc) + (0.5 * dt) * ws.k2;
+      field.evaluate(ws.stage, ws.k3);
+      ws.stage.head(dc) = x.head(dc) + dt * ws.k3;
+      field.evaluate(ws.stage, ws.k4);
+      x.head(dc).noalias() += (dt / 6.0) * (ws.k1 + 2.0 * ws.k2 + 2.0 * ws.k3 + ws.k4);
+      return;
+  }
+  throw std::invalid_argument("integrate_step: unknown integrator");
+}
+
+Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {
+  const int d = field.state_dim();
+  const int dc = field.controlled_dim();
+  if (dc <= 0 || d < dc)
+    throw std::invalid_argument("rollout: field.controlled_dim() = " + std::to_string(dc) +
+                                " must be in [1, state_dim = " + std::to_string(d) + "]");
+  if (x0.size() != d)
+    throw std::invalid_argument("rollout: x0 has " + std::to_string(x0.size()) +
+                                " entries, field.state_dim() = " + std::to_string(d));
+  for (int i = 0; i < d; ++i)
+    if (!std::isfinite(x0(i)))
+      throw std::invalid_argument("rollout: x0(" + std::to_string(i) + ") is not finite");
+  if (!(cfg.dt > 0.0) || !std::isfinite(cfg.dt))
+    throw std::invalid_argument("rollout: RolloutConfig.dt = " + std::to_string(cfg.dt) + " must be > 0");
+  if (cfg.max_steps <= 0)
+    throw std::invalid_argument("rollout: RolloutConfig.max_steps = " + std::to_string(cfg.max_steps) +
+                                " must be > 0");
+  if (!(cfg.stop_radius >= 0.0) || !std::isfinite(cfg.stop_radius))
+    throw std::invalid_argument("rollout: RolloutConfig.stop_radius = " + std::to_string(cfg.stop_radius) +
+                                " must be >= 0 and finite");
+  Vec target;
+  if (cfg.stop_radius > 0.0) {
+    const Vec a = field.attractor();
+    // An attractor may be given for x_c alone or for the full state; only x_c is compared.
+    if (a.size() != dc && a.size() != d)
+      throw std::invalid_argument("rollout: RolloutConfig.stop_radius > 0 needs field.attractor() of size " +
+                                  std::to_string(dc) + ", got size " + std::to_string(a.size()));
+    target = a.head(dc);
+  }
+
+  Rollout out;
+  out.x.resize(d, cfg.max_steps + 1);
+  out.t.resize(cfg.max_steps + 1);
+  out.x.col(0) = x0;
+  out.t(0) = 0.0;
+  RolloutWorkspace ws(field);
+  Vec x = x0;
+  int steps = 0;
+  const auto reached = [&](const Vec& s) {
+    return cfg.stop_radius > 0.0 && (s.head(dc) - target).norm() < cfg.stop_radius;
+  };
+  if (reached(x)) {
+    out.stopped_early = true;
+  } else {
+    while (steps < cfg.max_steps) {
+      integrate_step(field, cfg.integrator, cfg.dt, x, ws);
+      ++steps;
+      if (!x.allFinite())
+        throw std::runtime_error("rollout: state became non-finite at step " + std::to_string(steps) +
+                                 " (t = " + std::to_string(steps * cfg.dt) + " s)");
+      out.x.col(steps) = x;
+      out.t(steps) = steps * cfg.dt;  // multiply, not accumulate: no drift over thousands of steps
+      if (reached(x)) {
+        out.stopped_early = true;
+        break;
+      }
+    }
+  }
+  out.x.conservativeResize(Eigen::NoChange, steps + 1);
+  out.t.conservativeResize(steps + 1);
+  return out;
+}
+
+}  // namespace andp

@@ -1,0 +1,45 @@
+#pragma once
+// Open-loop rollouts of any learned first-order system xdot_c = f(x) (ANDP, behaviour cloning, SEDS).
+// Units: time in seconds, the state in whatever units the field was trained on. Only the controlled part
+// x_c (the first controlled_dim() entries) is integrated; the non-controlled part x_nc is held at its start
+// value, since a rollout has no simulator to tell it how x_nc evolves.
+#include "andp/core/velocity_field.hpp"
+
+namespace andp {
+
+enum class Integrator { kEuler, kRk4 };
+
+struct RolloutConfig {
+  double dt = 0.01;  // s, integration step
+  int max_steps = 3000;
+  Integrator integrator = Integrator::kEuler;
+  // Stop early once |x_c - attractor| < stop_radius (0 = never). Needs field.attractor() to be non-empty.
+  double stop_radius = 0.0;
+};
+
+struct Rollout {
+  Vec t;                       // (steps+1), s, t(0) = 0
+  Mat x;                       // d x (steps+1): full state per column, x_nc held at its start value
+  bool stopped_early = false;  // true when the rollout ended because it came within stop_radius
+};
+
+// Scratch space for integrate_step, sized once for a field so the control loop never allocates.
+struct RolloutWorkspace {
+  RolloutWorkspace() = default;
+  explicit RolloutWorkspace(const VelocityField& field) { resize(field.state_dim(), field.controlled_dim()); }
+  void resize(int state_dim, int controlled_dim);
+
+  Vec k1, k2, k3, k4;  // d_c, stage velocities
+  Vec stage;           // d, state at an intermediate RK4 stage (x_nc copied from x)
+};
+
+// Integrates the whole trajectory from x0. Throws std::invalid_argument naming the offending field for a bad
+// x0 (dimension, NaN/Inf) or config, std::runtime_error with the step number if the state turns non-finite.
+Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg);
+
+// One integration step in place, x <- x + dt f(x) (Euler) or the classical RK4 update, on x_c only.
+// The allocation-free core for control loops: `ws` must be sized for the field (std::invalid_argument if
+// not, or if x has the wrong dimension). Does not check finiteness: the caller decides what to do.
+void integrate_step(VelocityField& field, Integrator integrator, double dt, VecRef x, RolloutWorkspace& ws);
+
+}  // namespace andp

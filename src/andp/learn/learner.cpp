@@ -1,0 +1,158 @@
+#include "andp/learn/learner.hpp"
+
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace andp {
+namespace {
+
+void check_data(const Mat& x, const Mat& xdot, const Vec& attractor) {
+  if (x.cols() != xdot.cols() || x.cols() < 2)
+    throw std::invalid_argument("learner: x and xdot need the same number (>= 2) of samples");
+  if (xdot.rows() < 1 || xdot.rows() > x.rows() || attractor.size() != xdot.rows())
+    throw std::invalid_argument("learner: xdot has d_c rows (<= state rows) and the attractor d_c entries");
+  if (!x.allFinite() || !xdot.allFinite() || !attractor.allFinite())
+    throw std::invalid_argument("learner: the data contain NaN or Inf");
+}
+
+std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> layers{in};
+  layers.insert(layers.end(), hidden.begin(), hidden.end());
+  layers.push_back(out);
+  return layers;
+}
+
+}  // namespace
+
+CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Vec& attractor, int copies,
+                                         double noise, double gain, uint64_t seed) {
+  if (copies < 0 || !(noise >= 0) || !(gain >= 0))
+    throw std::invalid_argument(
+        "learner: corrective_copies, corrective_noise and corrective_gain must be >= 0");
+  const int m = static_cast<int>(x.cols()), dc = static_cast<int>(xdot.rows());
+  CorrectiveSamples out{Mat(x.rows(), m * (copies + 1)), Mat(dc, m * (copies + 1))};
+  out.x.leftCols(m) = x;
+  out.xdot.leftCols(m) = xdot;
+  if (copies == 0) return out;
+  const Vec mean = x.topRows(dc).rowwise().mean();
+  const Vec std = (x.topRows(dc).colwise() - mean).array().square().rowwise().mean().sqrt().matrix();
+  const double rate = estimate_convergence_rate(x.topRows(dc), xdot, attractor);
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);  // its own stream: the network's init is unchanged
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int c = 1; c <= copies; ++c)
+    for (int s = 0; s < m; ++s) {
+      const int k = c * m + s;
+      out.x.col(k) = x.col(s);
+      Vec shift(dc);
+      for (int d = 0; d < dc; ++d) shift[d] = noise * std[d] * n01(rng);
+      out.x.col(k).head(dc) += shift;
+      out.xdot.col(k) = xdot.col(s) - gain * rate * shift;
+    }
+  return out;
+}
+
+nlohmann::json to_json(const LearnerConfig& c) {
+  return {{"num_systems", c.num_systems},
+          {"hidden", c.hidden},
+          {"activation", to_string(c.activation)},
+          {"loss_weighting", c.loss_weighting},
+          {"eps_fraction", c.eps_fraction},
+          {"learned_metric", c.learned_metric},
+          {"direction_weight", c.direction_weight},
+          {"input_radius", c.input_radius},
+          {"corrective_copies", c.corrective_copies},
+          {"corrective_noise", c.corrective_noise},
+          {"corrective_gain", c.corrective_gain},
+          {"seed", c.seed}};
+}
+
+LearnerConfig learner_config_from_json(const nlohmann::json& j) {
+  LearnerConfig c;
+  if (j.contains("num_systems")) c.num_systems = j.at("num_systems").get<int>();
+  if (j.contains("hidden")) c.hidden = j.at("hidden").get<std::vector<int>>();
+  if (j.contains("activation")) c.activation = activation_from_string(j.at("activation").get<std::string>());
+  if (j.contains("loss_weighting")) c.loss_weighting = j.at("loss_weighting").get<std::string>();
+  if (j.contains("eps_fraction")) c.eps_fraction = j.at("eps_fraction").get<double>();
+  if (j.contains("learned_metric")) c.learned_metric = j.at("learned_metric").get<bool>();
+  if (j.contains("direction_weight")) c.direction_weight = j.at("direction_weight").get<double>();
+  if (j.contains("input_radius")) c.input_radius = j.at("input_radius").get<double>();
+  if (j.contains("corrective_copies")) c.corrective_copies = j.at("corrective_copies").get<int>();
+  if (j.contains("corrective_noise")) c.corrective_noise = j.at("corrective_noise").get<double>();
+  if (j.contains("corrective_gain")) c.corrective_gain = j.at("corrective_gain").get<double>();
+  if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
+  return c;
+}
+
+std::string describe(const LearnerConfig& c) {
+  std::ostringstream os;
+  os << "num_systems=" << c.num_systems << " hidden=[";
+  for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
+  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting
+     << " eps_fraction=" << c.eps_fraction << " learned_metric=" << (c.learned_metric ? "true" : "false")
+     << " direction_weight=" << c.direction_weight << " input_radius=" << c.input_radius
+     << " corrective_copies=" << c.corrective_copies << " corrective_noise=" << c.corrective_noise
+     << " corrective_gain=" << c.corrective_gain << " seed=" << c.seed;
+  return os.str();
+}
+
+Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                              const TrainerConfig& tc, std::ostream* log) {
+  check_data(x, xdot, attractor);
+  const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
+  MlpConfig mc;
+  mc.layers = layer_sizes(d, lc.hidden, lc.num_systems);
+  mc.activation = lc.activation;
+  mc.input_radius = lc.input_radius;
+  auto mlp = std::make_unique<Mlp>(mc);
+  mlp->fit_input_normalization(x);
+  AndpConfig ac;
+  ac.state_dim = d;
+  ac.controlled_dim = dc;
+  ac.num_systems = lc.num_systems;
+  ac.learned_metric = lc.learned_metric;
+  auto model = std::make_shared<AndpModel>(ac, std::move(mlp), attractor);
+  if (log) *log << "[andp] " << describe(lc) << "\n";
+  const CorrectiveSamples data = add_corrective_samples(x, xdot, attractor, lc.corrective_copies,
+                                                        lc.corrective_noise, lc.corrective_gain, lc.seed);
+  const Mat xc = data.x.topRows(dc);
+  return fit_andp(model, xc, data.x, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
+                  lc.direction_weight);
+}
+
+Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
+                            const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
+                            uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
+                            double direction_weight) {
+  std::mt19937_64 rng(seed);
+  model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
+  if (log)
+    *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps << "\n[" << tag
+         << "] " << describe(tc) << "\n";
+  AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
+  objective.set_direction_weight(direction_weight);
+  return train_model(model, objective, tc, log);
+}
+
+Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
+                          const TrainerConfig& tc, std::ostream* log) {
+  check_data(x, xdot, attractor);
+  const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
+  MlpConfig mc;
+  mc.layers = layer_sizes(d, lc.hidden, dc);
+  mc.activation = lc.activation;
+  Mlp mlp(mc);
+  mlp.fit_input_normalization(x);
+  // Outputs are in units of the velocity's RMS per dimension, so the network works on O(1) numbers.
+  Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
+  scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
+  auto model = std::make_shared<BcModel>(d, dc, mlp, scale, attractor);
+  std::mt19937_64 rng(lc.seed);
+  model->initialize(rng);
+  if (log)
+    *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
+  BcObjective objective(*model, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  return train_model(model, objective, tc, log);
+}
+
+}  // namespace andp

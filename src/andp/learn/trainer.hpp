@@ -1,0 +1,48 @@
+#pragma once
+// Optimisers for an Objective: AdamW with mini-batches (the paper's recipe), full-batch L-BFGS through NLopt
+// (far lower loss on small data sets), or Adam followed by L-BFGS. Seeded, with a validation split and early
+// stopping; the best parameters by validation loss are returned.
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "andp/learn/objective.hpp"
+
+namespace andp {
+
+struct TrainerConfig {
+  std::string optimizer = "adam+lbfgs";  // "adam", "lbfgs" or "adam+lbfgs"
+  int epochs = 150;                      // Adam epochs
+  int batch_size = 64;
+  double learning_rate = 1e-3;
+  double weight_decay = 1e-2;  // decoupled (AdamW); L2 penalty of the same size for L-BFGS
+  double beta1 = 0.9, beta2 = 0.999, adam_eps = 1e-8;
+  int lbfgs_max_evals = 300;
+  double lbfgs_ftol_rel = 1e-10;
+  double validation_fraction = 0.1;  // random samples held out (0 = none)
+  int patience = 30;                 // Adam epochs without validation improvement before stopping (0 = off)
+  double max_seconds = 0;            // wall-clock budget for the whole run (0 = none)
+  uint64_t seed = 1;
+  int log_every = 25;  // epochs (Adam) / evaluations (L-BFGS) between progress lines; 0 = quiet
+};
+
+nlohmann::json to_json(const TrainerConfig& c);
+TrainerConfig trainer_config_from_json(const nlohmann::json& j);  // missing fields keep their defaults
+std::string describe(const TrainerConfig& c);                     // one line, printed at start-up
+
+struct TrainResult {
+  Vec params;  // best parameters (lowest validation loss, or training loss without a split)
+  double train_loss = 0, validation_loss = 0;
+  int epochs = 0, evaluations = 0;
+  double seconds = 0;
+  std::string stop_reason;
+  std::vector<double> train_curve, validation_curve;  // per Adam epoch / L-BFGS log point
+};
+
+// Trains from `initial` and returns the best parameters found. Progress lines go to `log` (nullptr = quiet).
+TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig& cfg, std::ostream* log);
+
+}  // namespace andp

@@ -1,0 +1,166 @@
+#pragma once
+// SEDS baseline (Khansari-Zadeh & Billard, "Learning Stable Nonlinear Dynamical Systems With Gaussian Mixture
+// Models", IEEE T-RO 27(5), 2011).
+//
+// Model, in the attractor frame (x~ = x - x*):  xdot = sum_k h_k(x~) A_k x~,
+//   h_k(x~) = pi_k N(x~ | mu_k, Sigma_k) / sum_j pi_j N(x~ | mu_j, Sigma_j)   (GMM responsibilities over x),
+//   A_k = Sigma_k^{xdot x} (Sigma_k^{x x})^{-1}, with the SEDS constraints b_k = 0 (mu_xdot_k = A_k mu_k) and
+//   A_k + A_k^T negative definite. Then V = |x - x*|^2 has dV/dt = sum_k h_k x~^T (A_k + A_k^T) x~ < 0 for
+//   every x != x*, inside or far outside the data: the system is globally asymptotically stable.
+// Only (pi_k, mu_k, Sigma_k^{xx}, A_k) enter the DS; the joint GMM over [x; xdot] is implied by
+// mu_xdot = A mu, Sigma^{xdot x} = A Sigma^{xx}. The velocity block Sigma^{xdot xdot} only matters to the
+// likelihood objective, which is not implemented (objective "mse" only).
+//
+// Fitting (SedsModel::fit):
+//  1. Data normalised by two scalars (s_x = RMS |x - x*|, s_v = RMS |xdot|); isotropic scaling keeps the
+//     constraint family, and the model is mapped back to the caller's units at the end.
+//  2. k-means++ seeding (std::mt19937_64, seed) + Lloyd iterations, then EM for a full-covariance GMM over
+//  the
+//     joint [x; xdot] (covariances regularised with 1e-6 * trace(data covariance) / (2d) on the diagonal).
+//  3. Initial A_k: responsibility-weighted least squares through the origin (the b_k = 0 regression
+//     matrix), projected onto the feasible set.
+//  4. The SEDS MSE objective J = 1/(2N) sum_t |f(x_t) - xdot_t|^2 (normalised units) minimised over all
+//     of priors, means, x-covariances and A_k with NLopt L-BFGS (NLOPT_LD_LBFGS) and ANALYTIC gradients, in
+//     an unconstrained parameterisation that satisfies the constraints by construction:
+//       pi = softmax(a),  Sigma_k = L_k L_k^T (L_k lower triangular, diag = exp(.)),
+//       A_k = -(B_k B_k^T + (delta/2) I) + (C_k - C_k^T)   (B_k lower, C_k strictly lower triangular),
+//     so lambda_max(A_k + A_k^T) <= -delta with delta = min_eigen_margin (in 1/time units of the data).
+//  5. The final model is verified (eigenvalues of A_k + A_k^T); a component that round-off left above
+//     -delta is projected by shifting the symmetric part (A_k -= s I), which SedsResult reports.
+//
+// Units: x and x* in the caller's position units, xdot in position units per second, A_k in 1/s.
+// Samples are columns (d x N).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "andp/core/velocity_field.hpp"
+
+namespace andp {
+
+struct SedsConfig {
+  int components = 6;
+  int em_iterations = 100;  // EM iterations (stops earlier when the log-likelihood stalls)
+  int max_evals = 1000;     // objective+gradient evaluations of the SEDS optimisation (0 = EM init only)
+  double min_eigen_margin = 1e-3;  // delta: lambda_max(A_k + A_k^T) <= -delta, 1/s
+  uint64_t seed = 1;
+  std::string objective = "mse";  // only "mse" (velocity regression) is implemented
+};
+
+struct SedsResult {
+  double seconds = 0;     // wall clock of the whole fit
+  double final_mse = 0;   // mean_t |f(x_t) - xdot_t|^2 on the training data, squared velocity units
+  bool feasible = false;  // the final model satisfies lambda_max(A_k + A_k^T) <= -min_eigen_margin for all k
+  int evaluations = 0;    // objective+gradient evaluations of the optimiser
+  std::string stop_reason;
+  int em_iterations = 0;         // EM iterations actually run
+  int projected_components = 0;  // components shifted to feasibility after the optimiser
+  double initial_mse = 0;  // as final_mse, for the EM initialisation (after projection onto the constraints)
+};
+
+class SedsModel {
+ public:
+  struct Component {
+    double prior = 0;  // pi_k > 0, sum to 1
+    Vec mean;          // mu_k, d, attractor frame (relative to x*)
+    Mat covariance;    // Sigma_k^{xx}, d x d, symmetric positive definite
+    Mat a;             // A_k, d x d, A_k + A_k^T negative definite
+  };
+
+  // Validates: sizes, finite entries, priors > 0 summing to 1 within 1e-9 (kept as given, so
+  // a JSON round trip is exact), SPD covariances,
+  // lambda_max(A_k + A_k^T) < 0. Throws std::invalid_argument naming the component and the problem.
+  SedsModel(const Vec& attractor, std::vector<Component> components);
+
+  // Fits a K-component SEDS model to x (d x N) and xdot (d x N); result may be nullptr. Throws
+  // std::invalid_argument for mismatched sizes, NaN/Inf, too few samples (N < K (2d + 1)), fewer distinct
+  // samples than components, or a bad config.
+  static SedsModel fit(const Mat& x, const Mat& xdot, const Vec& attractor, const SedsConfig& cfg,
+                       SedsResult* result);
+
+  int dim() const { return static_cast<int>(attractor_.size()); }
+  int num_components() const { return static_cast<int>(components_.size()); }
+  const Vec& attractor() const { return attractor_; }
+  const std::vector<Component>& components() const { return components_; }
+  // lambda_max(A_k + A_k^T) per component (< 0; <= -min_eigen_margin for a fitted model), 1/s.
+  Vec max_symmetric_eigenvalues() const;
+
+  // xdot at every column of x (d x N); allocates, for evaluation on data sets. The control loop uses
+  // SedsPolicy.
+  Mat predict(const Mat& x) const;
+
+  // {"kind": "seds", "dim", "attractor", "components": [{"prior", "mean", "covariance", "a"}]}; doubles are
+  // written in shortest round-trip form, so from_json(to_json()) reproduces the outputs bit for bit.
+  nlohmann::json to_json() const;
+  // Throws std::runtime_error naming the field (e.g. "seds json: components[2].a: ...") on bad input.
+  static SedsModel from_json(const nlohmann::json& j);
+
+  // Precomputed for evaluation: lower Cholesky factors of the covariances and the log-weight constants
+  // log pi_k - sum_i log L_k,ii (the shared -d/2 log 2 pi cancels in h_k).
+  const std::vector<Mat>& cholesky_factors() const { return chol_; }
+  const Vec& log_constants() const { return log_const_; }
+
+ private:
+  Vec attractor_;
+  std::vector<Component> components_;
+  std::vector<Mat> chol_;
+  Vec log_const_;
+};
+
+// The control-loop view of a SedsModel. State = controlled state (SEDS has no x_nc). evaluate() does not
+// allocate after construction.
+class SedsPolicy final : public VelocityField {
+ public:
+  explicit SedsPolicy(std::shared_ptr<const SedsModel> model);
+  int state_dim() const override { return model_->dim(); }
+  int controlled_dim() const override { return model_->dim(); }
+  void evaluate(const ConstVecRef& x, VecRef xdot_c) override;
+  Vec attractor() const override { return model_->attractor(); }
+  const SedsModel& model() const { return *model_; }
+
+ private:
+  std::shared_ptr<const SedsModel> model_;
+  Vec r_, z_, s_;  // workspace: x - x*, whitened residual, log-weights
+};
+
+namespace seds_detail {
+
+// The SEDS MSE objective J(p) = 1/(2N) sum_t |f_p(x_t) - v_t|^2 over the unconstrained parameter vector p of
+// fit() step 4, with x in the attractor frame. Per component k, in this order: logit a_k (1), mean (d),
+// Cholesky factor of Sigma_k row-major lower triangle with log diagonal (d(d+1)/2), B_k lower triangle
+// (d(d+1)/2), C_k strict lower triangle (d(d-1)/2). Exposed so tests can check the analytic gradient.
+class MseObjective {
+ public:
+  MseObjective(const Mat& x, const Mat& v, int components, double delta);
+  int num_params() const { return components_ * per_component_; }
+  int per_component() const { return per_component_; }
+  // J, and dJ/dp into grad (num_params() entries) unless grad is nullptr.
+  double evaluate(const double* p, double* grad);
+  // A_k of a parameter vector (d x d).
+  Mat a_matrix(const double* p, int k) const;
+
+ private:
+  void unpack(const double* p);
+  const Mat& x_;
+  const Mat& v_;
+  int d_, components_, per_component_;
+  double delta_;
+  std::vector<Mat> l_, a_, b_;  // per component: Cholesky factor, A_k, B_k
+  Vec sum_log_diag_, logits_;
+  Mat means_;
+  // Per-sample scratch and per-component gradient accumulators.
+  Mat z_, w_, y_, grad_m_;  // d x K
+  std::vector<Mat> grad_l_, grad_a_;
+  Vec s_, h_, e_, f_, grad_logit_;
+};
+
+// If lambda_max(A + A^T) > -margin, shifts A by -s I (s = half the excess, plus round-off slack) so that
+// lambda_max(A + A^T) <= -margin, leaving A - A^T unchanged; returns whether it shifted.
+bool project_to_feasible(double margin, Mat* a);
+
+}  // namespace seds_detail
+
+}  // namespace andp

@@ -1,0 +1,125 @@
+#include "andp/io/model_io.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "andp/core/mlp.hpp"
+
+namespace andp {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ModelIo : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("andp_model_io_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    MlpConfig mc;
+    mc.layers = {3, 8, 5};
+    mc.activation = Activation::kTanh;
+    auto mlp = std::make_unique<Mlp>(mc);
+    mlp->set_input_normalization(Vec::Constant(3, 0.25), Vec::Constant(3, 1.0 / 3.0));
+    AndpConfig ac;
+    ac.state_dim = 3;
+    ac.controlled_dim = 2;
+    ac.num_systems = 5;
+    model_.kind = "andp";
+    model_.andp = std::make_shared<AndpModel>(ac, std::move(mlp), Vec::LinSpaced(2, 0.1, 0.7));
+    std::mt19937_64 rng(3);
+    model_.andp->initialize(1.7, 0.1, rng);
+    model_.state_names = {"x", "y", "box"};
+    model_.training = {{"note", "test"}};
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  void write(const std::string& name, const std::string& text) const { std::ofstream(path(name)) << text; }
+  std::string error_of(const std::string& file) const {
+    try {
+      load_model(file);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  }
+  fs::path dir_;
+  ModelFile model_;
+};
+
+TEST_F(ModelIo, RoundTripIsBitExact) {
+  save_model(path("m.json"), model_);
+  const ModelFile back = load_model(path("m.json"));
+  EXPECT_EQ(back.kind, "andp");
+  EXPECT_EQ(back.andp->params(), model_.andp->params());  // exact, not approximate
+  EXPECT_EQ(back.andp->attractor(), model_.andp->attractor());
+  EXPECT_EQ(back.andp->config().eps, model_.andp->config().eps);
+  EXPECT_EQ(back.state_names, model_.state_names);
+  auto p1 = model_.make_policy(), p2 = back.make_policy();
+  Vec x(3), v1(2), v2(2);
+  x << 0.3, -2, 5;
+  p1->evaluate(x, v1);
+  p2->evaluate(x, v2);
+  EXPECT_EQ(v1, v2);
+  EXPECT_TRUE(back.provenance.contains("git_revision"));
+}
+
+TEST_F(ModelIo, BehaviourCloningRoundTrip) {
+  MlpConfig mc;
+  mc.layers = {2, 6, 2};
+  ModelFile bc;
+  bc.kind = "bc";
+  bc.bc = std::make_shared<BcModel>(2, 2, Mlp(mc), Vec::Constant(2, 3.0), Vec::Zero(2));
+  std::mt19937_64 rng(1);
+  bc.bc->initialize(rng);
+  save_model(path("bc.json"), bc);
+  EXPECT_EQ(load_model(path("bc.json")).bc->params(), bc.bc->params());
+}
+
+TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
+  save_model(path("good.json"), model_);
+  std::ifstream in(path("good.json"));
+  const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+
+  EXPECT_NE(error_of(path("missing.json")).find("missing.json: cannot open"), std::string::npos);
+  write("empty.json", "");
+  EXPECT_NE(error_of(path("empty.json")).find("empty"), std::string::npos);
+  write("trunc.json", good.substr(0, good.size() / 2));
+  EXPECT_NE(error_of(path("trunc.json")).find("trunc.json: not valid JSON"), std::string::npos);
+
+  auto j = nlohmann::json::parse(good);
+  auto variant = [&](const std::string& name, auto&& edit) {
+    auto k = j;
+    edit(k);
+    write(name, k.dump());
+    return error_of(path(name));
+  };
+  EXPECT_NE(variant("v2.json", [](auto& k) { k["version"] = 2; }).find("unsupported version 2"), std::string::npos);
+  EXPECT_NE(variant("fmt.json", [](auto& k) { k["format"] = "other"; }).find("not an ANDP model file"),
+            std::string::npos);
+  // JSON has no NaN: nlohmann writes null, which must be reported with the index.
+  EXPECT_NE(variant("nan.json", [](auto& k) { k["params"][7] = nullptr; }).find("params[7]' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(variant("short.json", [](auto& k) { k["params"].erase(0); }).find("field 'params': expected"),
+            std::string::npos);
+  EXPECT_NE(variant("dims.json", [](auto& k) { k["controlled_dim"] = 4; }).find("nconsistent"), std::string::npos);
+  EXPECT_NE(variant("att.json", [](auto& k) { k["andp"]["attractor"] = {1.0}; }).find("andp"), std::string::npos);
+  EXPECT_NE(variant("kind.json", [](auto& k) { k["kind"] = "gmm"; }).find("unknown model kind 'gmm'"),
+            std::string::npos);
+  EXPECT_NE(variant("net.json", [](auto& k) { k["network"]["layers"] = {3, 8, 4}; }).find("net.json"),
+            std::string::npos);
+  EXPECT_NE(variant("names.json", [](auto& k) { k["state_names"] = {"a"}; }).find("state_names"), std::string::npos);
+}
+
+TEST_F(ModelIo, AFailedSaveLeavesTheOldFile) {
+  save_model(path("keep.json"), model_);
+  ModelFile broken;
+  broken.kind = "nonsense";
+  broken.andp = model_.andp;
+  EXPECT_THROW(save_model(path("keep.json"), broken), std::runtime_error);
+  EXPECT_NO_THROW(load_model(path("keep.json")));
+}
+
+}  // namespace
+}  // namespace andp
