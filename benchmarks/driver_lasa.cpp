@@ -29,6 +29,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -43,6 +44,7 @@
 #include "andp/eval/rollout.hpp"
 #include "andp/methods/seds/seds.hpp"
 #include "andp/eval/statistics.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
@@ -93,18 +95,33 @@ double number_of(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
 }
 
+// Jobs are numbered seed fastest, then method, split, shape.
+const std::string& shape_of(const Settings& s, int job) {
+  return s.shapes[job / (s.seeds * static_cast<int>(s.methods.size()) * s.splits)];
+}
+
+// The shapes the given jobs use, each read once (the harness's setup).
+std::map<std::string, DemoSet> load_shapes(const lasa::Folder& folder, const Settings& s,
+                                           const std::vector<int>& jobs) {
+  std::map<std::string, DemoSet> shapes;
+  for (const int job : jobs) {
+    const std::string& name = shape_of(s, job);
+    if (!shapes.count(name))
+      shapes[name] = lasa::subsample(lasa::load_shape(folder.path(name)).demos, kSubsample);
+  }
+  return shapes;
+}
+
 // One (shape, split, method, training seed) job: train on the split's 4 demos, score on the other 3.
-nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t seed, int job, int verbose) {
+nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, DemoSet>& shapes,
+                       const Settings& s, uint64_t seed, int job, int verbose) {
   const std::vector<std::string>& method_names = s.methods;
   const int methods = static_cast<int>(s.methods.size());
   const int rep = job % s.seeds, rest = job / s.seeds;
-  const int method = rest % methods, split = (rest / methods) % s.splits, shape = rest / (methods * s.splits);
+  const int method = rest % methods, split = (rest / methods) % s.splits;
   const uint64_t train_seed = seed + static_cast<uint64_t>(split) + 1000 * static_cast<uint64_t>(rep);
-  const std::string& name = s.shapes[shape];
-  static std::map<std::string, DemoSet> cache;  // jobs run one after another; a shape is read once
-  if (!cache.count(name))
-    cache[name] = lasa::subsample(lasa::load_shape(folder.path(name)).demos, kSubsample);
-  const DemoSet& all = cache[name];
+  const std::string& name = shape_of(s, job);
+  const DemoSet& all = shapes.at(name);
   if (all.demos.size() != 7)
     throw std::runtime_error(folder.path(name) + ": demos: the protocols need 7 demos, found " +
                              std::to_string(all.demos.size()));
@@ -123,8 +140,8 @@ nlohmann::json run_job(const lasa::Folder& folder, const Settings& s, uint64_t s
     else if (!s.cv || std::count(test_idx.begin(), test_idx.end(), k))
       test.demos.push_back(all.demos[k]);
   }
-  const Vec attractor = mean_final_point(train, 2);
-  const TrainingData data = stack(train, 2);
+  const PreparedData data = prepare(train, 2, std::nullopt);  // the data set's recorded velocities
+  const Vec& attractor = data.attractor;
 
   Trained fit;
   try {
@@ -642,8 +659,16 @@ int main(int argc, char** argv) {
         static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
     const uint64_t seed = o.seed;
     const int verbose = o.verbose;
-    spec.run_job = [folder, s, seed, verbose](int job) { return run_job(folder, s, seed, job, verbose); };
-    spec.summarize = [s, folder](const std::vector<nlohmann::json>& records, Report& report) {
+    auto shapes = std::make_shared<std::map<std::string, DemoSet>>();
+    spec.setup = [folder, s, shapes](const std::vector<int>& jobs) {
+      *shapes = load_shapes(folder, s, jobs);
+      return nlohmann::json();
+    };
+    spec.run_job = [folder, shapes, s, seed, verbose](int job) {
+      return run_job(folder, *shapes, s, seed, job, verbose);
+    };
+    spec.summarize = [s, folder](const std::vector<nlohmann::json>& records, const nlohmann::json&,
+                                 Report& report) {
       summarize(s, records, report);
       report.add_note("Data: " + folder.dir +
                       " (the user's copy; the LASA data set is not part of this project).");

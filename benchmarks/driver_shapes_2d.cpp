@@ -9,6 +9,7 @@
 #include "andp/learn/learner.hpp"
 #include "andp/plot/plot.hpp"
 #include "andp/methods/seds/seds.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
@@ -88,21 +89,21 @@ int main(int argc, char** argv) {
     spec.title = "2-D synthetic shapes: ANDP vs behaviour cloning vs SEDS";
     spec.config = settings_json(*s);
     spec.num_jobs = static_cast<int>(jobs->size());
+    spec.may_shard = true;
     spec.run_job = [s, jobs, &o](int k) {
       const Job& job = (*jobs)[k];
       const uint64_t seed = o.seed + 1000 * job.seed;
       ShapeConfig sc;
       sc.name = job.shape;
       sc.seed = seed;
-      DemoSet train_set = make_synthetic_shape(sc);
+      VelocityConfig vc;
+      const PreparedData data = prepare(make_synthetic_shape(sc), 2, vc);
+      const DemoSet& train_set = data.demos;
+      const Vec& attractor = data.attractor;
       sc.demos = 3;
       sc.seed = seed + 500;  // held-out demos of the same shape
       DemoSet test_set = make_synthetic_shape(sc);
-      const Vec attractor = mean_final_point(train_set, 2);
-      VelocityConfig vc;
-      estimate_velocities(train_set, 2, vc);
       estimate_velocities(test_set, 2, vc);
-      const TrainingData data = stack(train_set, 2);
 
       std::unique_ptr<VelocityField> policy;
       double seconds = 0;
@@ -172,7 +173,8 @@ int main(int argc, char** argv) {
                             {"far", to_json(far)},
                             {"extra", extra}};
     };
-    spec.summarize = [s](const std::vector<nlohmann::json>& records, bench::Report& report) {
+    spec.summarize = [s](const std::vector<nlohmann::json>& records, const nlohmann::json&,
+                         bench::Report& report) {
       report.add_note(
           "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored "
           "on "

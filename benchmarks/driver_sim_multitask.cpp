@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
   app.add_option("--network-xc-noise", xc_noise, "Ablation: std [m] of the noise on the network's x_c copy");
   app.add_option("--augment-copies", aug_copies, "Ablation: augmented picture copies per sample");
   app.add_option("--augment-shift", aug_shift, "Ablation: max picture shift [px] (rotation scales with it)");
-  // State shared by the jobs of one process: data, models per seed, the simulated world.
+  // State shared by the jobs of one process (built by the harness's setup): data, models per seed, the
+  // simulated world.
   auto cfg = std::make_shared<Config>();
   auto data = std::make_shared<std::unique_ptr<Data>>();
   auto models = std::make_shared<std::map<std::string, andp::ModelFile>>();
@@ -114,15 +115,24 @@ int main(int argc, char** argv) {
                      : "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";
     spec.config = cfg->to_json();
     spec.num_jobs = static_cast<int>(jobs->size());
+    // With 2 shards each trains one seed's models (make_jobs interleaves the seeds); the model cache is
+    // written atomically.
+    spec.may_shard = true;
+    auto model_key = [](const Job& job) { return job.model + std::to_string(job.seed); };
+    spec.setup = [=](const std::vector<int>& mine) -> json {
+      *data = std::make_unique<Data>(load_data(*cfg));
+      for (const int k : mine) {  // only the models of this shard's seeds
+        const Job& job = jobs->at(k);
+        if (!models->count(model_key(job)))
+          models->emplace(model_key(job), train_or_load(*cfg, **data, job.model, job.seed));
+      }
+      *world = std::make_unique<World>(std::string(ANDP_SOURCE_DIR) + "/models/multitask_scene.xml");
+      return nullptr;
+    };
     spec.run_job = [=, &options](int k) -> json {
       const Job job = jobs->at(k);
-      if (!*data) *data = std::make_unique<Data>(load_data(*cfg));
       const Data& d = **data;
-      const std::string key = job.model + std::to_string(job.seed);
-      if (!models->count(key)) models->emplace(key, train_or_load(*cfg, d, job.model, job.seed));
-      const andp::ModelFile& mf = models->at(key);
-      if (!*world)
-        *world = std::make_unique<World>(std::string(ANDP_SOURCE_DIR) + "/models/multitask_scene.xml");
+      const andp::ModelFile& mf = models->at(model_key(job));
       World& w = **world;
       auto policy = mf.make_image_policy();
       const bool video = !cfg->quick && job.model == "andp" && job.seed == static_cast<int>(options.seed) &&
@@ -209,7 +219,7 @@ int main(int argc, char** argv) {
                   << " m, identified " << rec["metrics"]["identified"] << "\n";
       return rec;
     };
-    spec.summarize = [=](const std::vector<json>& records, andp::bench::Report& report) {
+    spec.summarize = [=](const std::vector<json>& records, const json&, andp::bench::Report& report) {
       summarize_multitask(*cfg, records, report);
     };
     return spec;

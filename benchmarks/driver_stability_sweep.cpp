@@ -15,6 +15,7 @@
 
 #include "andp/eval/certificate.hpp"
 #include "andp/data/demonstrations.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
@@ -45,10 +46,8 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
   sc.demos = s.demos;
   sc.samples = s.samples;
   sc.seed = seed;  // the demos vary with the seed too
-  DemoSet set = make_synthetic_shape(sc);
-  const Vec attractor = mean_final_point(set, 2);
-  estimate_velocities(set, 2, VelocityConfig{});
-  const TrainingData data = stack(set, 2);
+  const PreparedData data = prepare(make_synthetic_shape(sc), 2, VelocityConfig{});
+  const Vec& attractor = data.attractor;
   Trained t;
   try {
     t = train_method(method, data.x, data.xdot, attractor, s.recipe, seed);
@@ -87,7 +86,7 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
     // Convergence in useful time: p50 / p99 time to converge from convergence_starts random starts in the
     // same box, relative to the longest demo.
     rec["convergence"] =
-        convergence_record(t.andp, data.x, set, s.convergence_starts, s.check.box_scale, seed);
+        convergence_record(t.andp, data.x, data.demos, s.convergence_starts, s.check.box_scale, seed);
   } else {
     check = check_stability(*t.policy, data.x, attractor, cfg);
     if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
@@ -298,9 +297,10 @@ int main(int argc, char** argv) {
                      {"converge_fraction", s.certificate.converge_fraction}}},
                    {"quick", o.quick}};
     spec.num_jobs = static_cast<int>(s.shapes.size()) * s.seeds * static_cast<int>(recipe_methods().size());
+    spec.may_shard = true;
     const uint64_t seed = o.seed;
     spec.run_job = [s, seed](int job) { return run_job(s, seed, job); };
-    spec.summarize = [s](const std::vector<nlohmann::json>& records, Report& report) {
+    spec.summarize = [s](const std::vector<nlohmann::json>& records, const nlohmann::json&, Report& report) {
       summarize(s, records, report);
     };
     return spec;

@@ -8,6 +8,7 @@
 
 #include "andp/learn/learner.hpp"
 #include "andp/core/mlp.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 
 extern "C" {
@@ -82,11 +83,9 @@ const ShapeData& shape_data() {
   static const ShapeData data = [] {
     ShapeConfig sc;
     sc.name = "angle";
-    DemoSet set = make_synthetic_shape(sc);
+    const PreparedData td = prepare(make_synthetic_shape(sc), 2, VelocityConfig{});
     ShapeData d;
-    d.attractor = mean_final_point(set, 2);
-    estimate_velocities(set, 2, VelocityConfig{});
-    const TrainingData td = stack(set, 2);
+    d.attractor = td.attractor;
     d.x = td.x;
     d.xdot = td.xdot;
     return d;

@@ -10,6 +10,7 @@
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "tools/multitask_dataset.hpp"
 
@@ -81,7 +82,6 @@ Data load_data(const Config& cfg) {
   andp::MultitaskDataset ds = andp::load_multitask_dataset(cfg.data_dir);
   Data d;
   d.tasks = ds.task_names;
-  d.attractor = andp::mean_final_point(ds.demos, 3);  // the recorded ends, before trimming
   Vec lo = Vec::Constant(3, 1e9), hi = Vec::Constant(3, -1e9);
   for (const auto& demo : ds.demos.demos) {
     d.demo_paths.push_back(demo.x);
@@ -90,10 +90,10 @@ Data load_data(const Config& cfg) {
     hi = hi.cwiseMax(demo.x.rowwise().maxCoeff());
   }
   d.extent = (hi - lo).maxCoeff();
-  andp::DemoSet set = ds.demos;
-  andp::estimate_velocities(set, 3, andp::VelocityConfig{});  // drops the motionless tails (and their images)
-  const andp::ImageMatrix im = andp::load_images(set);        // re-read after trimming: columns match stack()
-  const andp::TrainingData td = andp::stack(set, 3);
+  // Trimming drops the motionless tails and their images; the attractor is the recorded ends (prepare()).
+  const andp::PreparedData td = andp::prepare(ds.demos, 3, andp::VelocityConfig{});
+  d.attractor = td.attractor;
+  const andp::ImageMatrix im = andp::load_images(td.demos);  // read after trimming: columns match td.x
   std::vector<int> keep;
   for (int s = 0; s < td.x.cols(); s += cfg.sample_stride) keep.push_back(s);
   const int n = static_cast<int>(keep.size()), px = cfg.image_size * cfg.image_size;

@@ -39,6 +39,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
   app.add_option("--seed", o.seed, "Base seed")->capture_default_str();
   app.add_option("--shard", shard, "Run only jobs k with k % n == i, e.g. --shard 0/4 (job arrays)");
   app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
+  app.add_flag("--describe", o.describe, "Print name, title, jobs, may_shard and config as JSON; run nothing");
   app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -49,17 +50,25 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
   try {
     const auto t0 = std::chrono::steady_clock::now();
     DriverSpec spec = make_spec(o);
+    if (o.describe) {
+      const nlohmann::json j = {{"name", spec.name},         {"title", spec.title},
+                                {"num_jobs", spec.num_jobs}, {"may_shard", spec.may_shard},
+                                {"config", spec.config}};
+      std::cout << j.dump() << "\n";
+      return 0;
+    }
     if (o.out_dir.empty()) o.out_dir = std::string(ANDP_SOURCE_DIR) + "/results/" + spec.name;
     std::filesystem::create_directories(o.out_dir);
     if (o.verbose)
       std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
                 << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";
     std::vector<nlohmann::json> records(spec.num_jobs);
+    nlohmann::json setup;
     double job_seconds = 0, longest_shard = 0;
     if (o.merge) {
       // Every shard file must be present and agree on the config: a partial merge would be a silent hole.
       for (int k = 0; k < spec.num_jobs; ++k) records[k] = nullptr;
-      int n = -1;
+      int n = -1, setup_shard = -1;
       for (const auto& entry : std::filesystem::directory_iterator(o.out_dir + "/shards")) {
         const std::string file = entry.path().string();
         if (file.find("/" + spec.name + ".shard-") == std::string::npos) continue;
@@ -73,6 +82,12 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         if (j.at("config") != spec.config) throw std::runtime_error(file + ": written with a different config");
         if (n >= 0 && j.at("shard_count").get<int>() != n) throw std::runtime_error(file + ": shard count differs");
         n = j.at("shard_count").get<int>();
+        // A shard without jobs ran no setup; the others' agree (setup depends only on config and seed).
+        const int index = j.at("shard_index").get<int>();
+        if (!j.value("setup", nlohmann::json()).is_null() && (setup_shard < 0 || index < setup_shard)) {
+          setup = j.at("setup");
+          setup_shard = index;
+        }
         job_seconds += j.value("wall_seconds", 0.0);
         longest_shard = std::max(longest_shard, j.value("wall_seconds", 0.0));
         for (const auto& r : j.at("records")) records.at(r.at("job").get<int>()) = r.at("record");
@@ -81,9 +96,11 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         if (records[k].is_null())
           throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir + "/shards");
     } else {
+      std::vector<int> jobs;
+      for (int k = o.shard_index; k < spec.num_jobs; k += o.shard_count) jobs.push_back(k);
+      if (spec.setup && (!jobs.empty() || o.shard_count == 1)) setup = spec.setup(jobs);
       nlohmann::json mine = nlohmann::json::array();
-      for (int k = 0; k < spec.num_jobs; ++k) {
-        if (k % o.shard_count != o.shard_index) continue;
+      for (const int k : jobs) {
         const auto tj = std::chrono::steady_clock::now();
         records[k] = spec.run_job(k);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tj).count();
@@ -94,7 +111,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const nlohmann::json j = {{"config", spec.config}, {"shard_index", o.shard_index},
                                   {"shard_count", o.shard_count}, {"wall_seconds", wall},
-                                  {"provenance", to_json(collect_run_info())}, {"records", mine}};
+                                  {"provenance", to_json(collect_run_info())}, {"setup", setup},
+                                  {"records", mine}};
         const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
         write_file_atomic(file, j.dump() + "\n");
         std::cout << "wrote " << file << " (" << mine.size() << " jobs); run --merge once every shard is done\n";
@@ -103,7 +121,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     }
     Report report(o.out_dir, spec.name, spec.title, spec.config);
     report.set_seed(o.seed);
-    spec.summarize(records, report);
+    spec.summarize(records, setup, report);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.
     report.set_wall_seconds(o.merge ? longest_shard : wall);

@@ -1,7 +1,7 @@
 #pragma once
 // The harness every experiment driver runs on. A driver is a list of independent jobs (one training run,
 // one rollout, one replicate) plus a summary that turns the jobs' records into tables. The harness gives
-// every driver the same command line (--quick, --out, --seed, --shard i/n, --merge), shards jobs for a
+// every driver the same command line (--quick, --out, --seed, --shard i/n, --merge, --describe), shards jobs for a
 // cluster job array, and writes results with their provenance (config, seed, git revision, machine, wall time).
 #include <CLI/CLI.hpp>
 #include <functional>
@@ -20,6 +20,7 @@ struct DriverOptions {
   uint64_t seed = 1;
   int shard_index = 0, shard_count = 1;  // --shard i/n: run jobs with index % n == i
   bool merge = false;        // --merge: summarise the shard files already written, run nothing
+  bool describe = false;     // --describe: print the spec as JSON, run nothing
   int verbose = 1;
 };
 
@@ -28,16 +29,26 @@ struct DriverSpec {
   std::string title;              // heading of the Markdown report
   nlohmann::json config;          // everything that determines the results (written into every file)
   int num_jobs = 0;
+  // Jobs are independent and share no files, so scripts/bench.sh runs the driver as one shard per core and
+  // merges (it reads this field with --describe). Any driver accepts --shard i/n.
+  bool may_shard = false;
+  // Optional. Builds what the jobs of this process share (data read once, models trained once, a simulated
+  // world) from the indices of the jobs it will run, in order; runs once, before the first job, in every
+  // process that runs jobs or writes the report of its own jobs (never at --merge). Returns what the summary
+  // needs of it (null if nothing); shard files keep it, so a merge summarises with the lowest shard's.
+  std::function<nlohmann::json(const std::vector<int>& jobs)> setup;
   // Runs job k and returns its record (any JSON object). Must depend only on k, the config and the seed.
   // Jobs may write files (figures) into options.out_dir, which is set (default results/<name>) before
-  // the first job runs: capture the options by reference.
+  // setup runs: capture the options by reference.
   std::function<nlohmann::json(int job)> run_job;
-  // Turns all records (in job order) into the report.
-  std::function<void(const std::vector<nlohmann::json>& records, Report& report)> summarize;
+  // Turns all records (in job order) and setup's result into the report.
+  std::function<void(const std::vector<nlohmann::json>& records, const nlohmann::json& setup, Report& report)>
+      summarize;
 };
 
-// Parses the common options (plus any the caller added to `app` before), builds the spec, runs the jobs of
-// this shard, and either writes the shard's records (n > 1) or the full report. Returns the exit code.
+// Parses the common options (plus any the caller added to `app` before), builds the spec, runs setup and the
+// jobs of this shard, and either writes the shard's records (n > 1) or the full report. --describe prints the
+// spec (name, title, num_jobs, may_shard, config) as JSON and runs nothing. Returns the exit code.
 int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& options,
                const std::function<DriverSpec(const DriverOptions&)>& make_spec);
 

@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "andp/data/demonstrations.hpp"
+#include "andp/data/prepare.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/io/model_io.hpp"
 #include "common/run_info.hpp"
@@ -32,11 +33,12 @@ int run_train(TrainOptions& o) {
   if (dc > d)
     throw std::runtime_error("--controlled-dim " + std::to_string(dc) + " exceeds the " + std::to_string(d) +
                              " state columns of " + o.demos);
-  // The attractor is the mean recorded end point, taken before trimming shortens the slow final approach.
-  const Vec attractor = o.attractor.empty() ? mean_final_point(set, dc) : parse_vector(o.attractor, "--attractor", dc);
+  // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
   o.velocity.trim_motionless = !o.no_trim;
-  estimate_velocities(set, dc, o.velocity);
-  const TrainingData data = stack(set, dc);
+  const PreparedData data =
+      prepare(set, dc, o.velocity,
+              o.attractor.empty() ? std::nullopt : std::optional<Vec>(parse_vector(o.attractor, "--attractor", dc)));
+  const Vec& attractor = data.attractor;
   if (!o.hidden.empty()) o.learner.hidden = o.hidden;
   o.learner.activation = activation_from_string(o.activation);
   if (o.quiet) o.trainer.log_every = 0;

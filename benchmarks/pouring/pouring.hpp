@@ -1,0 +1,111 @@
+#pragma once
+// The pouring experiment (benchmarks/driver_sim_pouring.cpp), split along its concepts:
+//   setup.cpp     configuration, the scene, the scripted demonstrations, ANDP and BC trained on them
+//   rollouts.cpp  one replicate (closed loop on the simulated Panda, plus the field open loop), the video
+//   summary.cpp   tables, goals and the figure
+// Units: metres, seconds, radians (degrees where a name says so).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/orientation.hpp"
+#include "andp/learn/learner.hpp"
+#include "andp/methods/andp/andp_model.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "sim/pouring.hpp"
+#include "support/results.hpp"
+
+namespace andp::bench::pouring {
+
+using andp::Mat;
+using andp::Mat3;
+using andp::Vec;
+using andp::Vec3;
+using nlohmann::json;
+namespace sim = andp::sim;
+
+constexpr double kPi = 3.14159265358979323846;
+// The paper's 10 replicates (% of objects in the bowl).
+extern const std::vector<double> kPaperReplicates;
+// The three demonstration start configurations (hand down, cup upright): the experiment's start pose and
+// two others to its left/right, nearer/farther.
+extern const std::vector<sim::JointArray> kDemoStarts;
+
+struct Settings {
+  bool quick = false;
+  uint64_t seed = 1;
+  int particles = 20;  // the low end of the 20-50: 30 took ~20 s per rollout here
+  int replicates = 10;
+  int sweep = 50;
+  double protocol_noise = 0.1;  // rad, uniform per joint around a demo start
+  double sweep_noise = 0.25;
+  double duration = 15.0;  // s of policy control per replicate
+  std::string chart = "rotation_vector";
+  // The state's orientation rows are rotation_scale * r (m per rad): with raw radians the 2-rad tilt
+  // dominates V = |x_c - x*|^2 and the learned field traded position error for rotation (rollouts ran 0.8 m
+  // off before converging). A fixed linear scaling keeps the guarantee (s r -> 0 iff r -> 0).
+  double rotation_scale = 0.1;
+  double eps_fraction = 0.3;
+  int epochs = 2000;
+  int batch = 128;
+  double learning_rate = 1e-3;
+  double weight_decay = 1e-4;
+  std::vector<int> hidden = {128, 64, 32};
+  int num_systems = 4;
+  double converge_position = 0.005;  // m
+  double converge_angle = 2.0;       // deg
+  bool video = true;                 // a video of ANDP protocol replicate 1 (a job of its own)
+  std::string demo_csv;              // written by the driver (in the results folder); empty: out/demos.csv
+};
+
+json to_json(const Settings& s);
+
+// Everything the replicates share: built once per process (the harness's setup), deterministic, so the
+// shards of a job array agree.
+struct Shared {
+  Settings s;
+  andp::OrientationChart chart;
+  std::unique_ptr<sim::PouringScene> scene;
+  std::unique_ptr<sim::PandaSim> sim;
+  std::vector<sim::PoseTrajectory> demo_poses;
+  std::vector<double> demo_fraction;
+  andp::DemoSet demos;
+  Mat3 R_star;
+  Vec3 p_star;
+  Vec attractor;
+  std::shared_ptr<andp::AndpModel> andp_model;
+  std::shared_ptr<andp::BcModel> bc_model;
+  andp::TrainResult andp_result, bc_result;
+};
+
+// The pose trajectory as states: x = [p; scale * r], r the orientation coordinates relative to R_star.
+Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart,
+                double scale);
+
+// Records the demonstrations (saved to the demo CSV in out_dir unless s.demo_csv names one) and trains
+// ANDP and BC from that file.
+std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir);
+
+// What the summary needs of the shared state (demos, their outcome, the training results): the harness
+// keeps it in shard files, so a merge needs no retraining.
+json setup_record(const Shared& sh);
+
+// One replicate of a set (sweep or protocol) with the ANDP or the BC policy; the record of its outcome.
+json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_trajectory,
+                   const sim::EpisodeObserver& observer = {});
+
+// Renders ANDP protocol replicate 1 into out_dir/pouring_replicate1.mp4; the record names the file, or
+// says why there is none.
+json record_video(Shared& sh, const std::string& out_dir);
+
+// Tables, goals, figure. `records`: the replicates in job order (protocol ANDP, BC, sweep ANDP, BC);
+// `video`: record_video's record (null: none made). Returns whether the ANDP protocol replicates all put
+// at least require_fraction in the bowl (if >= 0) and, if require_converged, every ANDP rollout converged.
+bool summarize_pouring(const Settings& s, const json& setup, const std::vector<json>& records,
+                       const json& video, double require_fraction, bool require_converged,
+                       andp::bench::Report& report);
+
+}  // namespace andp::bench::pouring

@@ -1,0 +1,137 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "andp/eval/rollout.hpp"
+#include "pouring/pouring.hpp"
+#include "sim/offscreen_renderer.hpp"
+#include "sim/video_writer.hpp"
+
+namespace andp::bench::pouring {
+namespace {
+
+// Joint start of replicate j of a set: a demo start (round robin) plus uniform noise, clipped to the limits.
+sim::JointArray replicate_start(const Settings& s, bool sweep, int j) {
+  std::mt19937_64 rng(s.seed * 1000003 + (sweep ? 500009 : 0) + 7919 * static_cast<uint64_t>(j));
+  std::uniform_real_distribution<double> u(-1, 1);
+  sim::JointArray q = kDemoStarts[j % kDemoStarts.size()];
+  const double noise = sweep ? s.sweep_noise : s.protocol_noise;
+  const sim::JointArray lo = {-2.8, -1.7, -2.8, -3.0, -2.8, 0.0, -2.8},
+                        hi = {2.8, 1.7, 2.8, -0.1, 2.8, 3.7, 2.8};
+  for (int i = 0; i < sim::kPandaDof; ++i) q[i] = std::clamp(q[i] + noise * u(rng), lo[i], hi[i]);
+  return q;
+}
+
+// The learned field as a pose policy: x = [p; r], xdot = f(x), twist = [v; M(r) rdot].
+sim::PosePolicy make_policy(Shared& sh, andp::VelocityField& field) {
+  auto x = std::make_shared<Vec>(6), xdot = std::make_shared<Vec>(6);
+  return [&sh, &field, x, xdot](int, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+    const Vec3 r = andp::orientation_coordinates(R, sh.R_star, sh.chart);
+    x->head<3>() = p;
+    x->tail<3>() = sh.s.rotation_scale * r;
+    field.evaluate(*x, *xdot);
+    sim::Vector6d twist;
+    twist.head<3>() = xdot->head<3>();
+    twist.tail<3>() = andp::coordinate_rate_to_angular_velocity(r, sh.R_star, sh.chart) * xdot->tail<3>() /
+                      sh.s.rotation_scale;
+    return twist;
+  };
+}
+
+double angle_deg(const Mat3& a, const Mat3& b) { return andp::so3_log(a.transpose() * b).norm() * 180 / kPi; }
+
+}  // namespace
+
+json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_trajectory,
+                   const sim::EpisodeObserver& observer) {
+  std::unique_ptr<andp::VelocityField> field;
+  if (andp_policy)
+    field = std::make_unique<andp::AndpStatePolicy>(sh.andp_model);
+  else
+    field = std::make_unique<andp::BcPolicy>(sh.bc_model);
+  sim::PouringEpisodeConfig epc;
+  epc.start = replicate_start(sh.s, sweep, j);
+  epc.duration = sh.s.duration;
+  const sim::PouringEpisode ep =
+      sim::run_pouring_episode(*sh.scene, *sh.sim, make_policy(sh, *field), epc, observer);
+  // Time to converge: from the last sample outside the tolerance (inf if the end is outside it).
+  double t_conv = 0;
+  bool converged = true;
+  for (int k = ep.trajectory.size() - 1; k >= 0; --k) {
+    const double e_p = (ep.trajectory.position[k] - sh.p_star).norm();
+    const double e_r = angle_deg(ep.trajectory.rotation[k], sh.R_star);
+    if (e_p > sh.s.converge_position || e_r > sh.s.converge_angle || !std::isfinite(e_p + e_r)) {
+      if (k == ep.trajectory.size() - 1) converged = false;
+      t_conv = ep.trajectory.time[k] + 0.01;
+      break;
+    }
+  }
+  json rec = {{"method", andp_policy ? "ANDP" : "BC"},
+              {"set", sweep ? "sweep" : "protocol"},
+              {"replicate", j},
+              {"start_q", std::vector<double>(epc.start.begin(), epc.start.end())},
+              {"in_bowl", ep.in_bowl},
+              {"in_cup", ep.in_cup},
+              {"particles", ep.particles},
+              {"percent_in_bowl", 100.0 * ep.fraction_in_bowl},
+              {"final_position_error_mm", 1000 * (ep.final_position - sh.p_star).norm()},
+              {"final_orientation_error_deg", angle_deg(ep.final_rotation, sh.R_star)},
+              {"converged", converged && ep.finite},
+              {"time_to_converge_s", converged ? t_conv : -1.0},
+              {"finite", ep.finite},
+              {"min_singular_value", ep.min_singular_value},
+              {"wall_seconds", ep.wall_seconds}};
+  {
+    // The same field integrated open loop (no robot) from the replicate's first pose: separates what the
+    // policy does from what the arm and contacts do to it.
+    andp::RolloutConfig rc;
+    rc.dt = 0.01;
+    rc.max_steps = static_cast<int>(std::lround(sh.s.duration / rc.dt));
+    const Mat x0 = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
+    const andp::Rollout ro = andp::rollout(*field, x0.col(0), rc);
+    const Vec e = ro.x.col(ro.x.cols() - 1) - sh.attractor;
+    rec["open_loop_final_position_error_mm"] = 1000 * e.head<3>().norm();
+    rec["open_loop_final_orientation_error_deg"] = e.tail<3>().norm() / sh.s.rotation_scale * 180 / kPi;
+  }
+  if (keep_trajectory) {
+    const Mat x = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
+    json t = json::array(), xs = json::array();
+    for (int k = 0; k < x.cols(); k += 5) {
+      t.push_back(ep.trajectory.time[k]);
+      xs.push_back(std::vector<double>(x.col(k).data(), x.col(k).data() + 6));
+    }
+    rec["trajectory"] = {{"t", t}, {"x", xs}};
+  }
+  return rec;
+}
+
+json record_video(Shared& sh, const std::string& out_dir) {
+  try {
+    const int w = 320, h = 240;
+    sim::OffscreenRendererConfig rc;
+    rc.free_camera.lookat[0] = 0.5;
+    rc.free_camera.lookat[1] = 0.08;
+    rc.free_camera.lookat[2] = 0.35;
+    rc.free_camera.distance = 1.2;
+    rc.free_camera.azimuth = 200;
+    rc.free_camera.elevation = -20;
+    sim::OffscreenRenderer renderer(sh.scene->scene().model(), w, h, rc);
+    sim::VideoWriterConfig vwc;
+    vwc.fps = 25;
+    sim::VideoWriter video(out_dir + "/pouring_replicate1.mp4", w, h, vwc);
+    cv::Mat frame;
+    run_replicate(sh, true, false, 0, false, [&](int step, const mjModel*, const mjData* d) {
+      if (step % 4 == 0) {
+        renderer.render_rgb(d, -1, frame);
+        video.write(frame);
+      }
+    });
+    video.close();
+    return {{"video", std::filesystem::path(video.path()).filename().string()}};
+  } catch (const std::exception& e) {
+    return {{"video_skipped", e.what()}};
+  }
+}
+
+}  // namespace andp::bench::pouring

@@ -1,0 +1,164 @@
+#include <filesystem>
+#include <random>
+
+#include "andp/data/prepare.hpp"
+#include "pouring/pouring.hpp"
+
+namespace andp::bench::pouring {
+
+const std::vector<double> kPaperReplicates = {90, 100, 50, 60, 100, 100, 100, 30, 100, 100};
+
+const std::vector<sim::JointArray> kDemoStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0, kPi / 2, kPi / 4},
+                                                  {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
+                                                  {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
+
+namespace {
+
+sim::PandaSimConfig sim_config() {
+  sim::PandaSimConfig c;
+  c.controller.mode = sim::TaskMode::kTwist;
+  return c;
+}
+
+}  // namespace
+
+json to_json(const Settings& s) {
+  return {{"quick", s.quick},
+          {"particles", s.particles},
+          {"replicates", s.replicates},
+          {"sweep", s.sweep},
+          {"protocol_noise_rad", s.protocol_noise},
+          {"sweep_noise_rad", s.sweep_noise},
+          {"duration_s", s.duration},
+          {"chart", s.chart},
+          {"rotation_scale_m_per_rad", s.rotation_scale},
+          {"eps_fraction", s.eps_fraction},
+          {"epochs", s.epochs},
+          {"batch", s.batch},
+          {"learning_rate", s.learning_rate},
+          {"weight_decay", s.weight_decay},
+          {"hidden", s.hidden},
+          {"num_systems", s.num_systems},
+          {"converge_position_m", s.converge_position},
+          {"converge_angle_deg", s.converge_angle},
+          {"control_hz", 100},
+          {"physics_dt_s", 0.002}};
+}
+
+Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart,
+                double scale) {
+  Mat x(6, tr.size());
+  for (int k = 0; k < tr.size(); ++k) {
+    x.col(k).head<3>() = tr.position[k];
+    x.col(k).tail<3>() = scale * andp::orientation_coordinates(tr.rotation[k], R_star, chart);
+  }
+  return x;
+}
+
+std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir) {
+  auto sh = std::make_unique<Shared>();
+  sh->s = s;
+  sh->chart = andp::orientation_chart_from_string(s.chart);
+  sim::PouringSceneConfig sc;
+  sc.num_particles = s.particles;
+  sh->scene = std::make_unique<sim::PouringScene>(sc);
+  sh->sim = std::make_unique<sim::PandaSim>(sh->scene->scene(), sim_config());
+
+  // Demonstrations: the expert with per-demo variation, recorded at the control rate.
+  std::mt19937_64 rng(s.seed * 7919 + 17);
+  sim::PouringExpertConfig base;
+  for (size_t d = 0; d < kDemoStarts.size(); ++d) {
+    const sim::PouringExpertConfig ec = sim::vary_expert(base, rng);
+    sim::PouringEpisodeConfig epc;
+    epc.start = kDemoStarts[d];
+    epc.duration = sim::expert_duration(ec) + ec.hold_time;
+    sh->sim->reset(epc.start);
+    const sim::PosePolicy expert =
+        sim::make_expert_policy(ec, sh->sim->tcp_position(), sh->sim->tcp_rotation());
+    const sim::PouringEpisode ep = sim::run_pouring_episode(*sh->scene, *sh->sim, expert, epc);
+    sh->demo_poses.push_back(ep.trajectory);
+    sh->demo_fraction.push_back(ep.fraction_in_bowl);
+  }
+  // Attractor: mean final position and chordal mean final orientation of the recorded (untrimmed) demos.
+  Mat3 sumR = Mat3::Zero();
+  sh->p_star.setZero();
+  for (const auto& tr : sh->demo_poses) {
+    sumR += tr.rotation.back();
+    sh->p_star += tr.position.back();
+  }
+  sh->p_star /= sh->demo_poses.size();
+  sh->R_star = andp::nearest_rotation(sumR);
+  sh->attractor = Vec::Zero(6);
+  sh->attractor.head<3>() = sh->p_star;
+
+  andp::DemoSet set;
+  set.state_names = {"x", "y", "z", "r_x", "r_y", "r_z"};
+  set.source = "pouring expert";
+  for (size_t d = 0; d < sh->demo_poses.size(); ++d) {
+    andp::Demonstration demo;
+    demo.id = static_cast<int>(d) + 1;
+    demo.t = Eigen::Map<const Vec>(sh->demo_poses[d].time.data(), sh->demo_poses[d].size());
+    demo.x = pose_matrix(sh->demo_poses[d], sh->R_star, sh->chart, s.rotation_scale);
+    set.demos.push_back(demo);
+  }
+  // Trim the motionless head/tail before saving, so the file holds no stationary samples.
+  andp::VelocityConfig vc;
+  vc.trim_motionless = true;
+  andp::estimate_velocities(set, 6, vc);
+  const std::string csv = s.demo_csv.empty() ? out_dir + "/demos.csv" : s.demo_csv;
+  std::filesystem::create_directories(std::filesystem::path(csv).parent_path());
+  andp::save_demo_csv(csv, set);
+  // Train from the file, as a user of the CSV would (already trimmed; the attractor is the pose above).
+  vc.trim_motionless = false;
+  const andp::PreparedData data = andp::prepare(andp::load_demo_csv(csv), 6, vc, sh->attractor);
+  sh->demos = data.demos;
+
+  andp::LearnerConfig lc;
+  lc.hidden = s.hidden;
+  lc.num_systems = s.num_systems;
+  lc.seed = s.seed;
+  lc.eps_fraction = s.eps_fraction;
+  andp::TrainerConfig tc;
+  tc.optimizer = "adam";
+  tc.epochs = s.epochs;
+  tc.batch_size = s.batch;
+  tc.learning_rate = s.learning_rate;
+  tc.weight_decay = s.weight_decay;
+  tc.patience = 0;
+  tc.validation_fraction = 0.1;
+  tc.seed = s.seed;
+  tc.log_every = 0;
+  auto a = andp::train_andp(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+  sh->andp_model = a.model;
+  sh->andp_result = a.result;
+  auto b = andp::train_bc(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+  sh->bc_model = b.model;
+  sh->bc_result = b.result;
+  return sh;
+}
+
+json setup_record(const Shared& sh) {
+  json demos = json::array();
+  for (size_t d = 0; d < sh.demos.demos.size(); ++d) {
+    const andp::Demonstration& dm = sh.demos.demos[d];
+    json x = json::array();
+    for (int k = 0; k < dm.samples(); ++k)
+      x.push_back(std::vector<double>(dm.x.col(k).data(), dm.x.col(k).data() + 6));
+    demos.push_back({{"t", std::vector<double>(dm.t.data(), dm.t.data() + dm.t.size())},
+                     {"x", x},
+                     {"fraction_in_bowl", sh.demo_fraction[d]}});
+  }
+  auto training = [](long long params, const andp::TrainResult& r) {
+    return json{{"params", params},
+                {"epochs", r.epochs},
+                {"train_loss", r.train_loss},
+                {"validation_loss", r.validation_loss},
+                {"seconds", r.seconds}};
+  };
+  return {{"demos", demos},
+          {"training",
+           {{"ANDP", training(static_cast<long long>(sh.andp_model->num_params()), sh.andp_result)},
+            {"BC", training(static_cast<long long>(sh.bc_model->num_params()), sh.bc_result)}}}};
+}
+
+}  // namespace andp::bench::pouring
