@@ -4,8 +4,10 @@
 #   scripts/bench.sh            full paper settings
 #   scripts/bench.sh --quick    reduced settings (about 2 minutes)
 #   scripts/bench.sh --only shapes_2d,micro_policy   selected drivers / benchmarks
-#   scripts/bench.sh --list     print what would run
+#   scripts/bench.sh --list     print what would run ("(sharded)": one shard per core, then merged)
 # Drivers are build/bin/driver_<name>; the LASA driver runs when ANDP_LASA_DIR points at the data set.
+# A driver whose --describe says "may_shard" (its jobs are independent and share no files) runs as
+# ANDP_BENCH_SHARDS (default: one per core) shards side by side, then --merge: what a cluster job array does.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 quick="" only="" list=0
@@ -32,13 +34,30 @@ wanted() {  # wanted NAME: true if --only is empty or lists NAME
   return 1
 }
 
+driver_args() {  # driver_args EXE QUICK: the options a driver runs with
+  args=($2)
+  if [ "$(basename "$1")" = driver_lasa ]; then args+=(--data "${ANDP_LASA_DIR:-}"); fi
+}
+may_shard() {  # may_shard EXE QUICK: true if the driver says its jobs may run as shards
+  driver_args "$1" "$2"
+  local d
+  d=$("$1" "${args[@]}" --describe 2>/dev/null) && [[ $d == *'"may_shard":true'* ]]
+}
+
 jobs=()
 for exe in "$bin"/micro_*; do [ -x "$exe" ] && wanted "$(basename "$exe")" && jobs+=("$exe"); done
 for exe in "$bin"/driver_*; do
   name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
   [ -x "$exe" ] && wanted "$name" && jobs+=("$exe")
 done
-if [ $list -eq 1 ]; then printf '%s\n' "${jobs[@]##*/}"; exit 0; fi
+if [ $list -eq 1 ]; then
+  for exe in "${jobs[@]}"; do
+    name=$(basename "$exe")
+    case "$name" in driver_*) may_shard "$exe" "$quick" && name="$name (sharded)" ;; esac
+    echo "$name"
+  done
+  exit 0
+fi
 [ ${#jobs[@]} -gt 0 ] || { echo "bench.sh: nothing matches --only '$only'" >&2; exit 2; }
 
 mkdir -p "$root/results/micro"
@@ -56,31 +75,31 @@ for k in "${!jobs[@]}"; do
         --benchmark_out_format=json --benchmark_counters_tabular=true \
         --benchmark_context=git_revision="$rev" --benchmark_context=quick="${quick:+1}" || status=$?
       ;;
-    driver_lasa)
-      if [ -z "${ANDP_LASA_DIR:-}" ]; then
+    driver_*)
+      if [ "$name" = driver_lasa ] && [ -z "${ANDP_LASA_DIR:-}" ]; then
         echo "   skipped: set ANDP_LASA_DIR to your copy of the LASA handwriting data set's DataSet/ folder"
         echo "   (free for non-commercial academic use; it may not be redistributed, so it is not shipped here)"
         continue
       fi
-      "$exe" $quick --data "$ANDP_LASA_DIR" || status=$?
-      ;;
-    driver_shapes_2d|driver_stability_sweep|driver_sim_pouring|driver_sim_multitask)
-      # Shard-safe drivers (jobs independent, no shared files) run as one shard per core, then merge:
-      # the same --shard/--merge a cluster job array uses. (multitask: with 2 shards each trains one seed's
-      # models; its model cache is written atomically.)
-      n=${ANDP_BENCH_SHARDS:-$(nproc)}
-      short=${name#driver_}; short=${short#sim_}
-      rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
-      pids=()
-      for ((i = 0; i < n; i++)); do
-        "$exe" $quick --shard "$i/$n" --verbose 0 >"/tmp/andp_bench_${name}_$i.log" 2>&1 & pids+=($!)
-      done
-      for pid in "${pids[@]}"; do wait "$pid" || status=$?; done
-      if [ $status -eq 0 ]; then
-        "$exe" $quick --merge --verbose 0 || status=$?
-        rm -rf "$root/results/$short/shards"
+      driver_args "$exe" "$quick"
+      if may_shard "$exe" "$quick"; then
+        # The same --shard/--merge a cluster job array uses.
+        n=${ANDP_BENCH_SHARDS:-$(nproc)}
+        short=${name#driver_}; short=${short#sim_}
+        rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
+        pids=()
+        for ((i = 0; i < n; i++)); do
+          "$exe" "${args[@]}" --shard "$i/$n" --verbose 0 >"/tmp/andp_bench_${name}_$i.log" 2>&1 & pids+=($!)
+        done
+        for pid in "${pids[@]}"; do wait "$pid" || status=$?; done
+        if [ $status -eq 0 ]; then
+          "$exe" "${args[@]}" --merge --verbose 0 || status=$?
+          rm -rf "$root/results/$short/shards"
+        else
+          for ((i = 0; i < n; i++)); do tail -5 "/tmp/andp_bench_${name}_$i.log"; done; fi
       else
-        for ((i = 0; i < n; i++)); do tail -5 "/tmp/andp_bench_${name}_$i.log"; done; fi
+        "$exe" "${args[@]}" || status=$?
+      fi
       ;;
     *) "$exe" $quick || status=$? ;;
   esac

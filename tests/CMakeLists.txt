@@ -29,6 +29,8 @@ add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/too
 if(TARGET driver_shapes_2d)
   add_test(NAME driver_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
            $<TARGET_FILE:driver_shapes_2d>)
+  add_test(NAME bench_may_shard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_may_shard_test.sh
+           ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_shapes_2d>)
 endif()
 
 # The pouring experiment end to end in its quick setting (12 spheres, 2 replicates, short training): every

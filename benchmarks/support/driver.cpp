@@ -39,7 +39,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
   app.add_option("--seed", o.seed, "Base seed")->capture_default_str();
   app.add_option("--shard", shard, "Run only jobs k with k % n == i, e.g. --shard 0/4 (job arrays)");
   app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
-  app.add_flag("--describe", o.describe, "Print name, title, jobs, may_shard and config as JSON; run nothing");
+  app.add_flag("--describe", o.describe,
+               "Print name, title, jobs, may_shard and config as JSON; run nothing");
   app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -51,8 +52,10 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     const auto t0 = std::chrono::steady_clock::now();
     DriverSpec spec = make_spec(o);
     if (o.describe) {
-      const nlohmann::json j = {{"name", spec.name},         {"title", spec.title},
-                                {"num_jobs", spec.num_jobs}, {"may_shard", spec.may_shard},
+      const nlohmann::json j = {{"name", spec.name},
+                                {"title", spec.title},
+                                {"num_jobs", spec.num_jobs},
+                                {"may_shard", spec.may_shard},
                                 {"config", spec.config}};
       std::cout << j.dump() << "\n";
       return 0;
@@ -109,9 +112,12 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
       }
       if (o.shard_count > 1) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const nlohmann::json j = {{"config", spec.config}, {"shard_index", o.shard_index},
-                                  {"shard_count", o.shard_count}, {"wall_seconds", wall},
-                                  {"provenance", to_json(collect_run_info())}, {"setup", setup},
+        const nlohmann::json j = {{"config", spec.config},
+                                  {"shard_index", o.shard_index},
+                                  {"shard_count", o.shard_count},
+                                  {"wall_seconds", wall},
+                                  {"provenance", to_json(collect_run_info())},
+                                  {"setup", setup},
                                   {"records", mine}};
         const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
         write_file_atomic(file, j.dump() + "\n");

@@ -35,9 +35,9 @@ int run_train(TrainOptions& o) {
                              " state columns of " + o.demos);
   // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
   o.velocity.trim_motionless = !o.no_trim;
-  const PreparedData data =
-      prepare(set, dc, o.velocity,
-              o.attractor.empty() ? std::nullopt : std::optional<Vec>(parse_vector(o.attractor, "--attractor", dc)));
+  const PreparedData data = prepare(
+      set, dc, o.velocity,
+      o.attractor.empty() ? std::nullopt : std::optional<Vec>(parse_vector(o.attractor, "--attractor", dc)));
   const Vec& attractor = data.attractor;
   if (!o.hidden.empty()) o.learner.hidden = o.hidden;
   o.learner.activation = activation_from_string(o.activation);

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# scripts/bench.sh shards exactly the drivers whose --describe says "may_shard" (the field of the driver's
+# spec, not a list of names in the script), and every driver of the build keeps the choice it had.
+set -uo pipefail
+root=${1:?usage: bench_may_shard_test.sh SOURCE_DIR BIN_DIR}
+bin=${2:?usage: bench_may_shard_test.sh SOURCE_DIR BIN_DIR}
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+passed=0
+
+# 1. The field decides: two stand-in drivers that differ only in what --describe says.
+mkdir -p "$dir/build/bin"
+for kind in true false; do
+  cat >"$dir/build/bin/driver_fake_$kind" <<SH
+#!/usr/bin/env bash
+[ "\${*: -1}" = --describe ] && echo '{"name":"fake","may_shard":$kind}'
+SH
+  chmod +x "$dir/build/bin/driver_fake_$kind"
+done
+list=$(ANDP_BUILD_DIR="$dir/build" bash "$root/scripts/bench.sh" --list) || fail "bench.sh --list failed"
+grep -qx "driver_fake_true (sharded)" <<<"$list" || fail "a driver with may_shard true is not sharded: $list"
+grep -qx "driver_fake_false" <<<"$list" || fail "a driver with may_shard false is sharded: $list"
+passed=$((passed + 1))
+
+# 2. The real drivers: --describe is JSON naming the driver, and the choice is the one bench.sh always made
+# (all but LASA shard).
+for exe in "$bin"/driver_*; do
+  name=$(basename "$exe")
+  args=()
+  if [ "$name" = driver_lasa ]; then
+    "$exe" --write-synthetic "$dir/lasa" >/dev/null || fail "driver_lasa --write-synthetic"
+    args=(--data "$dir/lasa")
+  fi
+  d=$("$exe" "${args[@]}" --quick --out "$dir/out_$name" --describe 2>/dev/null) || fail "$name --describe failed"
+  python3 -c 'import json, sys; j = json.loads(sys.argv[1]); assert {"name", "title", "num_jobs", "may_shard", "config"} <= set(j)' "$d" ||
+    fail "$name --describe: not the expected JSON: $d"
+  want=true
+  [ "$name" = driver_lasa ] && want=false
+  [[ $d == *"\"may_shard\":$want"* ]] || fail "$name: may_shard is not $want"
+  # --describe runs nothing: no results folder appears.
+  [ ! -e "$dir/out_$name" ] || fail "$name --describe created its results folder"
+  passed=$((passed + 1))
+done
+list=$(ANDP_BUILD_DIR="$(dirname "$bin")" ANDP_LASA_DIR="$dir/lasa" bash "$root/scripts/bench.sh" --list) ||
+  fail "bench.sh --list on the build failed"
+grep -qx "driver_shapes_2d (sharded)" <<<"$list" || fail "bench.sh does not shard driver_shapes_2d: $list"
+grep -qx "driver_lasa" <<<"$list" || fail "bench.sh shards driver_lasa: $list"
+passed=$((passed + 1))
+echo "bench_may_shard: $passed passed, 0 failed"
