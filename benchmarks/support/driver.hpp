@@ -31,7 +31,8 @@ struct DriverSpec {
   nlohmann::json config;          // everything that determines the results (written into every file)
   int num_jobs = 0;
   // Jobs are independent and share no files, so scripts/bench.sh runs the driver as one shard per core and
-  // merges (it reads this field with --describe). Any driver accepts --shard i/n.
+  // merges (it reads this field with --describe); false: bench.sh runs it as one process. Whatever it says,
+  // --shard i/n works for a job array by hand.
   bool may_shard = false;
   // Optional. Builds what the jobs of this process share (data read once, models trained once, a simulated
   // world) from the indices of the jobs it will run, in order; runs once, before the first job, in every
