@@ -4,12 +4,13 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "andp/data/synthetic_shapes.hpp"
 #include "andp/eval/certificate.hpp"
 #include "andp/eval/evaluation.hpp"
+#include "andp/io/method_registry.hpp"
 #include "andp/learn/learner.hpp"
-#include "andp/plot/plot.hpp"
 #include "andp/methods/seds/seds.hpp"
-#include "andp/data/synthetic_shapes.hpp"
+#include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
 
@@ -108,38 +109,34 @@ int main(int argc, char** argv) {
       double seconds = 0;
       nlohmann::json extra = nlohmann::json::object();
       Mat lyapunov_factor;  // ANDP: V = |R (x - x*)|^2 with the model's metric R; empty: |x - x*|^2
-      LearnerConfig lc = s->learner;
-      lc.seed = seed;
-      TrainerConfig tc = s->trainer;
-      tc.seed = seed;
-      if (job.method == "andp" || job.method == "andp_eps0.01") {
-        if (job.method == "andp_eps0.01") lc.eps_fraction = 0.01;
-        auto learned = train_andp(data.x, data.xdot, attractor, lc, tc, nullptr);
-        seconds = learned.result.seconds;
-        const MatrixCertificate mc = certify_matrices(*learned.model);
-        extra = {{"positive_definite", mc.positive_definite},
-                 {"mu", mc.mu},
-                 {"euler_step_bound", mc.euler_step_bound}};
-        policy = std::make_unique<AndpStatePolicy>(learned.model);
-        lyapunov_factor = learned.model->metric();
-      } else if (job.method == "bc") {
-        auto learned = train_bc(data.x, data.xdot, attractor, lc, tc, nullptr);
-        seconds = learned.result.seconds;
-        policy = std::make_unique<BcPolicy>(learned.model);
-      } else {
+      // "andp_eps0.01" is the registry's andp with another eps_fraction; SEDS fits every
+      // seds_subsample-th sample, as in the LPV-DS protocol.
+      const bool eps_variant = job.method == "andp_eps0.01";
+      const Method& method = find_method(eps_variant ? "andp" : job.method);
+      bench::Recipe recipe{s->learner, s->trainer, s->seds};
+      MethodConfig mc = bench::method_config(recipe, seed);
+      if (eps_variant) mc.learner.eps_fraction = 0.01;
+      MethodData md{data.x, data.xdot, attractor, Mat()};
+      if (method.name == "seds") {
         const int m = static_cast<int>((data.x.cols() + s->seds_subsample - 1) / s->seds_subsample);
-        Mat xs(2, m), vs(2, m);
+        md.x.resize(2, m);
+        md.xdot.resize(2, m);
         for (int c = 0; c < m; ++c) {
-          xs.col(c) = data.x.col(c * s->seds_subsample);
-          vs.col(c) = data.xdot.col(c * s->seds_subsample);
+          md.x.col(c) = data.x.col(c * s->seds_subsample);
+          md.xdot.col(c) = data.xdot.col(c * s->seds_subsample);
         }
-        SedsConfig cfg = s->seds;
-        cfg.seed = seed;
-        SedsResult result;
-        auto model = std::make_shared<SedsModel>(SedsModel::fit(xs, vs, attractor, cfg, &result));
-        seconds = result.seconds;
-        extra = {{"feasible", result.feasible}};
-        policy = std::make_unique<SedsPolicy>(model);
+      }
+      const MethodFit fit = method.train(md, mc, nullptr);
+      policy = fit.model->make_policy();
+      seconds = fit.seconds;
+      if (const auto andp = std::dynamic_pointer_cast<AndpModel>(fit.model)) {
+        const MatrixCertificate mc_cert = certify_matrices(*andp);
+        extra = {{"positive_definite", mc_cert.positive_definite},
+                 {"mu", mc_cert.mu},
+                 {"euler_step_bound", mc_cert.euler_step_bound}};
+        lyapunov_factor = andp->metric();
+      } else if (fit.summary.contains("feasible")) {
+        extra = {{"feasible", fit.summary.at("feasible")}};
       }
       EvaluationConfig ec;
       const EvaluationReport on_train = evaluate_on_demos(*policy, train_set, attractor, ec);

@@ -61,8 +61,8 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   r.p.resize(3, steps);
   r.q.resize(7, steps);
   r.s_min.resize(steps);
-  cv::Mat grey, f, small;
-  Vec pix, v(3);
+  cv::Mat grey;
+  Vec v(3);
   for (int k = 0; k < steps; ++k) {
     w.sim.observe();
     const double t = w.sim.time();
@@ -71,8 +71,7 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
       w.board.set_sign(sign_index(tasks[spec.switch_to]));
     if (k % camera_every == 0) {
       w.camera.render_grey(w.sim.data(), w.cam, grey);
-      andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, pix);
-      policy.set_image_pixels(pix);
+      policy.set_image(grey_view(grey));
     }
     const Eigen::Vector3d p = w.sim.tcp_position();
     const Eigen::Vector3d obs = pert.observe_position(p);
@@ -111,8 +110,7 @@ json certificate_record(World& w, const Config& cfg, const Data& data, const and
   auto policy = mf.make_image_policy();
   json per_sign = json::array();
   bool passed = true;
-  cv::Mat grey, f, small;
-  Vec pix;
+  cv::Mat grey;
   andp::StabilityCheckConfig sc;
   sc.starts = cfg.certificate_starts;
   sc.seed = static_cast<uint64_t>(seed);
@@ -121,9 +119,9 @@ json certificate_record(World& w, const Config& cfg, const Data& data, const and
     w.sim.reset(sim::kStartPose);
     w.sim.observe();
     w.camera.render_grey(w.sim.data(), w.cam, grey);
-    andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, pix);
-    andp::FixedImageField field(*policy, pix);
-    const andp::Certificate c = andp::certify(*mf.andp, field, data.xc, sc);
+    andp::FixedImageField field(
+        *policy, andp::network_pixels(grey_view(grey), policy->image_height(), policy->image_width()));
+    const andp::Certificate c = andp::certify(*mf.andp(), field, data.xc, sc);
     passed &= c.passed;
     json one = andp::to_json(c);
     one["sign"] = data.tasks[k];

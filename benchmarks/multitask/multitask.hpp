@@ -5,18 +5,21 @@
 //   metrics.cpp      per-run metrics (final distance, DTW/N, task identification, pushes)
 //   summary.cpp      percentile tables, goals, CI metrics and figures
 // Units: metres, seconds, newtons.
+#include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "andp/core/cnn.hpp"
 #include "andp/data/image_augmentation.hpp"
-#include "andp/learn/image_learner.hpp"
-#include "andp/methods/andp/image_policy.hpp"
 #include "andp/io/model_io.hpp"
+#include "andp/learn/image_learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/image_input.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"
 #include "sim/perturbation.hpp"
@@ -25,6 +28,13 @@
 #include "support/results.hpp"
 
 namespace andp::bench::multitask {
+
+// A view of a camera frame (CV_8UC1) for the image policies; throws std::invalid_argument otherwise.
+inline andp::GreyImage grey_view(const cv::Mat& grey) {
+  if (grey.empty() || grey.type() != CV_8UC1)
+    throw std::invalid_argument("multitask: the camera frame is not an 8-bit grey picture");
+  return {grey.ptr<std::uint8_t>(), grey.rows, grey.cols, static_cast<int>(grey.step)};
+}
 
 using andp::Mat;
 using andp::Vec;

@@ -6,10 +6,9 @@
 #include <random>
 #include <sstream>
 
-#include <opencv2/core.hpp>
-
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
+#include "andp/io/method_registry.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "tools/multitask_dataset.hpp"
 
@@ -103,26 +102,19 @@ Data load_data(const Config& cfg) {
   d.xdot.resize(3, total);
   d.pixels.resize(px, total);
   std::mt19937_64 rng(cfg.augment.seed);
-  cv::Mat f, small, warped;
-  Vec col, warped_col;
+  andp::GreyPicture warped;
   for (int k = 0; k < n; ++k) {
     const int s = keep[k];
-    // Back to 8 bits (the stored values are exactly v / 255) so training and run time share one path.
-    cv::Mat grey(im.height, im.width, CV_8UC1);
-    for (int r = 0; r < im.height; ++r)
-      for (int c = 0; c < im.width; ++c)
-        grey.at<unsigned char>(r, c) =
-            static_cast<unsigned char>(std::lround(im.pixels(r * im.width + c, s) * 255.0));
+    const andp::GreyImage grey = im.image(s);
     const bool warp = cfg.augment.max_shift > 0 || cfg.augment.max_rotation_deg > 0;
-    andp::network_pixels(grey, cfg.image_size, cfg.image_size, f, small, col);
+    const Vec col = andp::network_pixels(grey, cfg.image_size, cfg.image_size);
     for (int copy = 0; copy <= cfg.augment.copies; ++copy) {
       const int j = copy * n + k;
       d.xc.col(j) = td.x.col(s).head(3);
       d.xdot.col(j) = td.xdot.col(s);
       if (copy > 0 && warp) {
         andp::random_rigid_warp(grey, cfg.augment, rng, warped);
-        andp::network_pixels(warped, cfg.image_size, cfg.image_size, f, small, warped_col);
-        d.pixels.col(j) = warped_col;
+        d.pixels.col(j) = andp::network_pixels(warped.view(), cfg.image_size, cfg.image_size);
       } else {
         d.pixels.col(j) = col;
       }
@@ -144,21 +136,17 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   lc.seed = static_cast<uint64_t>(seed);
   andp::TrainerConfig tc = cfg.trainer;
   tc.seed = static_cast<uint64_t>(seed);
+  // The driver's "cnn_bc" is the registry's bc on images, with the baseline's own head.
+  const andp::Method& method = andp::find_method(kind == "cnn_bc" ? "bc" : kind);
+  if (method.name == "bc") lc.cnn.fc_hidden = cfg.bc_fc;
+  andp::MethodConfig mc;
+  mc.image = lc;
+  mc.trainer = tc;
+  andp::MethodFit fit =
+      method.train(andp::MethodData{data.xc, data.xdot, data.attractor, data.pixels}, mc, &std::cerr);
+  const andp::TrainResult& result = fit.training.value();
   andp::ModelFile file;
-  andp::TrainResult result;
-  if (kind == "andp") {
-    auto learned =
-        andp::train_image_andp(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
-    file.kind = "andp";
-    file.andp = learned.model;
-    result = learned.result;
-  } else {
-    lc.cnn.fc_hidden = cfg.bc_fc;
-    auto learned = andp::train_image_bc(data.xc, data.pixels, data.xdot, data.attractor, lc, tc, &std::cerr);
-    file.kind = "cnn_bc";
-    file.cnn_bc = learned.model;
-    result = learned.result;
-  }
+  file.model = fit.model;
   file.state_names = {"x", "y", "z"};
   const Vec lo = data.xc.rowwise().minCoeff(), hi = data.xc.rowwise().maxCoeff();
   file.training = {{"data",

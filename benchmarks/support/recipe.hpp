@@ -9,9 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/methods/andp/andp_model.hpp"
-#include "andp/methods/bc/bc_model.hpp"
+#include "andp/io/method_registry.hpp"
 #include "andp/learn/learner.hpp"
+#include "andp/methods/andp/andp_model.hpp"
 #include "andp/methods/seds/seds.hpp"
 
 namespace andp::bench {
@@ -83,51 +83,38 @@ inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::
 
 struct Trained {
   std::string method;
-  std::shared_ptr<AndpModel> andp;  // set for "andp"
-  std::shared_ptr<BcModel> bc;      // set for "bc"
-  std::shared_ptr<SedsModel> seds;  // set for "seds"
+  std::shared_ptr<Model> model;
+  std::shared_ptr<AndpModel> andp;  // the model, when it is an ANDP (certificates)
+  std::shared_ptr<SedsModel> seds;  // the model, when it is SEDS
   std::unique_ptr<VelocityField> policy;
   double seconds = 0;  // wall clock of the fit
   nlohmann::json fit;  // loss / stop reason / feasibility
 };
 
-// Trains `method` ("andp", "seds" or "bc") on x (2 x M states) / xdot (velocities) towards `attractor`; every
-// seed of the recipe is replaced by `seed`.
-// What a results file records of one fit.
-inline nlohmann::json fit_summary(const TrainResult& r) {
-  return {{"train_loss", r.train_loss}, {"validation_loss", r.validation_loss}, {"stop", r.stop_reason}};
+// The recipe as the registry's method configuration, every seed replaced by `seed`.
+inline MethodConfig method_config(const Recipe& recipe, uint64_t seed) {
+  MethodConfig c;
+  c.learner = recipe.learner;
+  c.trainer = recipe.trainer;
+  c.seds = recipe.seds;
+  c.learner.seed = c.trainer.seed = c.seds.seed = seed;
+  return c;
 }
 
+// Trains `method` (a name of the method registry: andp, bc, seds) on x (2 x M states) / xdot (velocities)
+// towards `attractor`; every seed of the recipe is replaced by `seed`.
 inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
                             const Recipe& recipe, uint64_t seed) {
-  LearnerConfig lc = recipe.learner;
-  TrainerConfig tc = recipe.trainer;
-  SedsConfig sc = recipe.seds;
-  lc.seed = tc.seed = sc.seed = seed;
+  const Method& m = find_method(method);
   Trained t;
   t.method = method;
   const auto t0 = std::chrono::steady_clock::now();
-  if (method == "andp") {
-    auto learned = train_andp(x, xdot, attractor, lc, tc, nullptr);
-    t.andp = learned.model;
-    t.policy = std::make_unique<AndpStatePolicy>(t.andp);
-    t.fit = fit_summary(learned.result);
-  } else if (method == "bc") {
-    auto learned = train_bc(x, xdot, attractor, lc, tc, nullptr);
-    t.bc = learned.model;
-    t.policy = std::make_unique<BcPolicy>(t.bc);
-    t.fit = fit_summary(learned.result);
-  } else if (method == "seds") {
-    SedsResult r;
-    t.seds = std::make_shared<SedsModel>(SedsModel::fit(x, xdot, attractor, sc, &r));
-    t.policy = std::make_unique<SedsPolicy>(t.seds);
-    t.fit = {{"train_mse", r.final_mse},
-             {"feasible", r.feasible},
-             {"stop", r.stop_reason},
-             {"evaluations", r.evaluations}};
-  } else {
-    throw std::invalid_argument("unknown method '" + method + "' (expected andp, seds or bc)");
-  }
+  MethodFit fit = m.train(MethodData{x, xdot, attractor, Mat()}, method_config(recipe, seed), nullptr);
+  t.model = fit.model;
+  t.andp = std::dynamic_pointer_cast<AndpModel>(fit.model);
+  t.seds = std::dynamic_pointer_cast<SedsModel>(fit.model);
+  t.policy = fit.model->make_policy();
+  t.fit = std::move(fit.summary);
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return t;
 }

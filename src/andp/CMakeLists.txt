@@ -16,9 +16,10 @@ foreach(area ${ANDP_AREAS})
 endforeach()
 add_library(andp STATIC ${ANDP_SOURCES})
 target_include_directories(andp PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(andp PUBLIC andp_common Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS}
-                      PRIVATE NLopt::nlopt)
-target_include_directories(andp SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# OpenCV reads and resizes pictures inside the library only: the public headers take GreyImage views.
+target_link_libraries(andp PUBLIC andp_common Eigen3::Eigen nlohmann_json::nlohmann_json
+                      PRIVATE NLopt::nlopt ${OpenCV_LIBS})
+target_include_directories(andp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Figures: vector fields, demonstrations and rollouts drawn with OpenCV.
 add_library(andp_plot STATIC plot/plot.cpp)

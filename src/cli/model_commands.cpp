@@ -3,16 +3,18 @@
 #include <memory>
 #include <sstream>
 
-#include "andp/eval/certificate.hpp"
 #include "andp/data/demonstrations.hpp"
-#include "andp/eval/evaluation.hpp"
 #include "andp/data/image_dataset.hpp"
-#include "andp/methods/andp/image_policy.hpp"
-#include "andp/io/model_io.hpp"
-#include "andp/plot/plot.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/eval/evaluation.hpp"
 #include "andp/eval/rollout.hpp"
-#include "common/run_info.hpp"
+#include "andp/io/model_io.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "andp/methods/image_input.hpp"
+#include "andp/methods/seds/seds.hpp"
+#include "andp/plot/plot.hpp"
 #include "commands.hpp"
+#include "common/run_info.hpp"
 
 namespace andp::cli {
 
@@ -99,10 +101,10 @@ int run_rollout(const ModelOptions& o) {
   rc.dt = o.dt;
   rc.max_steps = o.steps;
   rc.integrator = parse_integrator(o.integrator);
-  if (m.andp) {
+  if (const auto andp = m.as<AndpModel>()) {
     // The default step must be one the certificate covers: inside the Euler bound for Euler (half of it
     // contracts fastest), resolving the fastest system for RK4.
-    const MatrixCertificate mc = certify_matrices(*m.andp);
+    const MatrixCertificate mc = certify_matrices(*andp);
     const bool euler = rc.integrator == Integrator::kEuler;
     if (!o.dt_given && mc.premise) {
       const double safe = euler ? 0.5 * mc.euler_step_bound : kStepResolution / mc.sigma;
@@ -153,10 +155,11 @@ int run_check(const ModelOptions& o) {
   cfg.dt = o.dt;            // 0: resolves the fastest system
   nlohmann::json j;
   bool passed = false;
-  if (m.andp && m.needs_image()) {
+  const auto andp = m.as<AndpModel>();
+  if (andp && m.needs_image()) {
     // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
     if (o.image.empty()) {
-      MatrixCertificate mc = certify_matrices(*m.andp);
+      MatrixCertificate mc = certify_matrices(*andp);
       add_guaranteed_time(mc, data.topRows(m.controlled_dim()), m.attractor(), cfg);
       std::cout << o.model << ": image ANDP: matrix certificate only (pass --image for rollouts)\n"
                 << to_text(mc);
@@ -164,23 +167,17 @@ int run_check(const ModelOptions& o) {
       passed = mc.premise;
     } else {
       auto policy = m.make_image_policy();
-      int w = 0, h = 0;
-      const Vec grey = load_grey_image(o.image, 0, 0, true, "--image", &w, &h);
-      cv::Mat grey8(h, w, CV_8UC1), f, small;
-      for (int r = 0; r < h; ++r)
-        for (int c = 0; c < w; ++c)
-          grey8.at<unsigned char>(r, c) = static_cast<unsigned char>(std::lround(grey[r * w + c] * 255.0));
-      Vec pixels;
-      network_pixels(grey8, policy->image_height(), policy->image_width(), f, small, pixels);
-      FixedImageField field(*policy, pixels);
-      const Certificate c = certify(*m.andp, field, data, cfg);
+      const GreyPicture picture = load_grey_image(o.image, 0, 0, true, "--image");
+      FixedImageField field(*policy,
+                            network_pixels(picture.view(), policy->image_height(), policy->image_width()));
+      const Certificate c = certify(*andp, field, data, cfg);
       std::cout << o.model << " with image " << o.image << ": " << to_text(c);
       j = to_json(c);
       j["image"] = o.image;
       passed = c.passed;
     }
-  } else if (m.andp) {
-    const Certificate c = certify(m.andp, data, cfg);
+  } else if (andp) {
+    const Certificate c = certify(andp, data, cfg);
     std::cout << o.model << ": " << to_text(c);
     j = to_json(c);
     passed = c.passed;
@@ -189,7 +186,7 @@ int run_check(const ModelOptions& o) {
     if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
     const StabilityCheck e = check_stability(*policy, data, m.attractor(), cfg);
     passed = e.converged == e.starts && e.monotone == e.starts;
-    std::cout << o.model << ": " << m.kind << " model: no stability structure to certify; empirical check "
+    std::cout << o.model << ": " << m.kind() << " model: no stability structure to certify; empirical check "
               << (passed ? "passed" : "FAILED") << "\n"
               << to_text(e);
     j = {{"empirical", to_json(e)}, {"passed", passed}};
@@ -287,7 +284,7 @@ int run_plot(const ModelOptions& o) {
 
 int run_info(const ModelOptions& o) {
   const ModelFile m = load_model(o.model);
-  std::cout << o.model << "\n  kind: " << m.kind << "\n  state_dim: " << m.state_dim()
+  std::cout << o.model << "\n  kind: " << m.kind() << "\n  state_dim: " << m.state_dim()
             << "\n  controlled_dim: " << m.controlled_dim() << "\n  attractor: " << m.attractor().transpose()
             << "\n";
   if (!m.state_names.empty()) {
@@ -295,8 +292,8 @@ int run_info(const ModelOptions& o) {
     for (const auto& n : m.state_names) std::cout << " " << n;
     std::cout << "\n";
   }
-  if (m.andp) {
-    const auto& a = *m.andp;
+  if (const auto andp = m.as<AndpModel>()) {
+    const auto& a = *andp;
     std::cout << "  systems N: " << a.config().num_systems << "\n  eps: " << a.config().eps
               << "\n  parameters: " << a.num_params() << "\n  network: " << a.network().to_json().at("kind")
               << " " << a.network().to_json().value("layers", nlohmann::json::array()).dump() << "\n";
@@ -304,16 +301,15 @@ int run_info(const ModelOptions& o) {
     std::cout << "  min lambda_min(A_i + A_i^T): " << 2 * c.mu
               << " (positive definite: " << (c.positive_definite ? "yes" : "NO") << "), Euler step bound "
               << c.euler_step_bound << " s\n";
-  } else if (m.seds) {
-    std::cout << "  SEDS components: " << m.seds->num_components()
-              << "\n  max lambda_max(A_k + A_k^T): " << m.seds->max_symmetric_eigenvalues().maxCoeff()
+  } else if (const auto seds = m.as<SedsModel>()) {
+    std::cout << "  SEDS components: " << seds->num_components()
+              << "\n  max lambda_max(A_k + A_k^T): " << seds->max_symmetric_eigenvalues().maxCoeff() << "\n";
+  } else if (const auto bc = m.as<BcModel>(); bc && bc->needs_image()) {
+    std::cout << "  parameters: " << bc->num_params() << "\n  network: cnn " << bc->network().to_json().dump()
               << "\n";
-  } else if (m.cnn_bc) {
-    std::cout << "  parameters: " << m.cnn_bc->num_params() << "\n  network: cnn "
-              << m.cnn_bc->network().to_json().dump() << "\n";
-  } else {
-    std::cout << "  parameters: " << m.bc->num_params()
-              << "\n  network: " << m.bc->network().to_json().at("layers").dump() << "\n";
+  } else if (bc) {
+    std::cout << "  parameters: " << bc->num_params()
+              << "\n  network: " << bc->network().to_json().at("layers").dump() << "\n";
   }
   if (m.training.contains("result")) std::cout << "  training: " << m.training.at("result").dump() << "\n";
   if (!m.provenance.is_null()) std::cout << "  provenance: " << m.provenance.dump() << "\n";

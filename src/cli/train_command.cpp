@@ -2,10 +2,11 @@
 #include <memory>
 
 #include "andp/data/demonstrations.hpp"
-#include "andp/learn/learner.hpp"
+#include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"
-#include "common/run_info.hpp"
+#include "andp/learn/learner.hpp"
 #include "commands.hpp"
+#include "common/run_info.hpp"
 
 namespace andp::cli {
 namespace {
@@ -21,8 +22,10 @@ struct TrainOptions {
 };
 
 nlohmann::json velocity_json(const VelocityConfig& v) {
-  return {{"smoothing_window", v.smoothing_window}, {"trim_motionless", v.trim_motionless},
-          {"trim_speed_fraction", v.trim_speed_fraction}, {"zero_final_velocity", v.zero_final_velocity}};
+  return {{"smoothing_window", v.smoothing_window},
+          {"trim_motionless", v.trim_motionless},
+          {"trim_speed_fraction", v.trim_speed_fraction},
+          {"zero_final_velocity", v.zero_final_velocity}};
 }
 
 int run_train(TrainOptions& o) {
@@ -33,7 +36,8 @@ int run_train(TrainOptions& o) {
     throw std::runtime_error("--controlled-dim " + std::to_string(dc) + " exceeds the " + std::to_string(d) +
                              " state columns of " + o.demos);
   // The attractor is the mean recorded end point, taken before trimming shortens the slow final approach.
-  const Vec attractor = o.attractor.empty() ? mean_final_point(set, dc) : parse_vector(o.attractor, "--attractor", dc);
+  const Vec attractor =
+      o.attractor.empty() ? mean_final_point(set, dc) : parse_vector(o.attractor, "--attractor", dc);
   o.velocity.trim_motionless = !o.no_trim;
   estimate_velocities(set, dc, o.velocity);
   const TrainingData data = stack(set, dc);
@@ -42,43 +46,49 @@ int run_train(TrainOptions& o) {
   if (o.quiet) o.trainer.log_every = 0;
   std::ostream* log = o.quiet ? nullptr : &std::cerr;
   if (log)
-    *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << data.x.cols() << " samples, d=" << d
-         << ", d_c=" << dc << "\n";
+    *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << data.x.cols()
+         << " samples, d=" << d << ", d_c=" << dc << "\n";
 
-  ModelFile file;
-  file.kind = o.kind;
-  file.state_names = set.state_names;
-  TrainResult result;
-  if (o.kind == "andp") {
-    auto learned = train_andp(data.x, data.xdot, attractor, o.learner, o.trainer, log);
-    file.andp = learned.model;
-    result = learned.result;
-  } else if (o.kind == "bc") {
-    auto learned = train_bc(data.x, data.xdot, attractor, o.learner, o.trainer, log);
-    file.bc = learned.model;
-    result = learned.result;
-  } else {
-    throw std::runtime_error("--model must be andp or bc, not '" + o.kind + "'");
+  const Method* method = nullptr;
+  try {
+    method = &find_method(o.kind);
+  } catch (const std::invalid_argument&) {
+    throw std::runtime_error("--model must be " + method_names_text() + ", not '" + o.kind + "'");
   }
+  MethodConfig mc;
+  mc.learner = o.learner;
+  mc.trainer = o.trainer;
+  mc.seds.seed = o.trainer.seed;
+  const MethodFit fit = method->train(MethodData{data.x, data.xdot, attractor, Mat()}, mc, log);
+  ModelFile file;
+  file.model = fit.model;
+  file.state_names = set.state_names;
   const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
   file.training = {{"learner", to_json(o.learner)},
                    {"trainer", to_json(o.trainer)},
                    {"velocity", velocity_json(o.velocity)},
-                   {"data", {{"source", o.demos},
-                             {"demos", set.demos.size()},
-                             {"samples", data.x.cols()},
-                             {"box_lo", std::vector<double>(lo.data(), lo.data() + lo.size())},
-                             {"box_hi", std::vector<double>(hi.data(), hi.data() + hi.size())}}},
-                   {"result", {{"train_loss", result.train_loss},
-                               {"validation_loss", result.validation_loss},
-                               {"epochs", result.epochs},
-                               {"lbfgs_evaluations", result.evaluations},
-                               {"seconds", result.seconds},
-                               {"stop_reason", result.stop_reason}}}};
+                   {"data",
+                    {{"source", o.demos},
+                     {"demos", set.demos.size()},
+                     {"samples", data.x.cols()},
+                     {"box_lo", std::vector<double>(lo.data(), lo.data() + lo.size())},
+                     {"box_hi", std::vector<double>(hi.data(), hi.data() + hi.size())}}},
+                   {"result", fit.summary}};
+  if (fit.training) {
+    const TrainResult& result = *fit.training;
+    file.training["result"] = {{"train_loss", result.train_loss}, {"validation_loss", result.validation_loss},
+                               {"epochs", result.epochs},         {"lbfgs_evaluations", result.evaluations},
+                               {"seconds", result.seconds},       {"stop_reason", result.stop_reason}};
+  }
   file.provenance = to_json(collect_run_info());
   save_model(o.out, file);
-  std::cout << "wrote " << o.out << " (" << o.kind << ", train loss " << result.train_loss << ", validation loss "
-            << result.validation_loss << ", " << result.seconds << " s)\n";
+  std::cout << "wrote " << o.out << " (" << o.kind;
+  if (fit.training)
+    std::cout << ", train loss " << fit.training->train_loss << ", validation loss "
+              << fit.training->validation_loss;
+  else
+    std::cout << ", fit " << fit.summary.dump();
+  std::cout << ", " << fit.seconds << " s)\n";
   return 0;
 }
 
@@ -86,29 +96,42 @@ int run_train(TrainOptions& o) {
 
 void register_train(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<TrainOptions>();
-  auto* cmd = app.add_subcommand("train", "Train an ANDP (or the behaviour-cloning baseline) from a demo CSV");
+  auto* cmd =
+      app.add_subcommand("train", "Train an ANDP (or the behaviour-cloning baseline) from a demo CSV");
   cmd->add_option("--demos", o->demos, "Demonstration CSV (docs/demo_format.md)")->required();
   cmd->add_option("-o,--out", o->out, "Model file to write (JSON)")->required();
-  cmd->add_option("--model", o->kind, "andp (stable) or bc (behaviour-cloning baseline)")->capture_default_str();
-  cmd->add_option("--controlled-dim", o->controlled_dim, "Number of leading state columns that are controlled (default: all)");
-  cmd->add_option("--attractor", o->attractor, "Attractor x* as comma-separated values (default: mean demo end point)");
+  std::string model_help;
+  for (const auto& m : methods())
+    model_help += (model_help.empty() ? "" : "; ") + m.name + ": " + m.description;
+  cmd->add_option("--model", o->kind, model_help)->capture_default_str();
+  cmd->add_option("--controlled-dim", o->controlled_dim,
+                  "Number of leading state columns that are controlled (default: all)");
+  cmd->add_option("--attractor", o->attractor,
+                  "Attractor x* as comma-separated values (default: mean demo end point)");
   cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")->capture_default_str();
   cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")->delimiter(',');
-  cmd->add_option("--eps-fraction", o->learner.eps_fraction, "Floor of the symmetric parts, fraction of the data's rate")
+  cmd->add_option("--eps-fraction", o->learner.eps_fraction,
+                  "Floor of the symmetric parts, fraction of the data's rate")
       ->capture_default_str();
   cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")->capture_default_str();
-  cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")->capture_default_str();
+  cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")
+      ->capture_default_str();
   cmd->add_option("--optimizer", o->trainer.optimizer, "adam, lbfgs or adam+lbfgs")->capture_default_str();
   cmd->add_option("--epochs", o->trainer.epochs, "Adam epochs")->capture_default_str();
   cmd->add_option("--batch", o->trainer.batch_size, "Mini-batch size")->capture_default_str();
   cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")->capture_default_str();
   cmd->add_option("--weight-decay", o->trainer.weight_decay, "Decoupled weight decay")->capture_default_str();
   cmd->add_option("--lbfgs-evals", o->trainer.lbfgs_max_evals, "L-BFGS evaluations")->capture_default_str();
-  cmd->add_option("--validation", o->trainer.validation_fraction, "Validation fraction")->capture_default_str();
-  cmd->add_option("--patience", o->trainer.patience, "Early-stopping patience in epochs (0 = off)")->capture_default_str();
-  cmd->add_option("--max-seconds", o->trainer.max_seconds, "Wall-clock budget (0 = none)")->capture_default_str();
-  cmd->add_option("--seed", o->trainer.seed, "Seed of the split, shuffling and initialisation")->capture_default_str();
-  cmd->add_option("--smoothing", o->velocity.smoothing_window, "Moving-average window before differencing (odd)")
+  cmd->add_option("--validation", o->trainer.validation_fraction, "Validation fraction")
+      ->capture_default_str();
+  cmd->add_option("--patience", o->trainer.patience, "Early-stopping patience in epochs (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--max-seconds", o->trainer.max_seconds, "Wall-clock budget (0 = none)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->trainer.seed, "Seed of the split, shuffling and initialisation")
+      ->capture_default_str();
+  cmd->add_option("--smoothing", o->velocity.smoothing_window,
+                  "Moving-average window before differencing (odd)")
       ->capture_default_str();
   cmd->add_flag("--no-trim", o->no_trim, "Keep motionless head/tail samples");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");

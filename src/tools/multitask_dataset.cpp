@@ -328,15 +328,14 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
   const MultitaskDataset check = load_multitask_dataset(tmp.string());
   long col = 0;
   for (size_t di = 0; di < check.demos.demos.size(); ++di) col += check.demos.demos[di].samples();
-  if (col != static_cast<long>(config.tasks.size()) * T || check.images.pixels.cols() != col)
-    throw std::runtime_error(tmp.string() + ": read back " + std::to_string(check.images.pixels.cols()) +
+  if (col != static_cast<long>(config.tasks.size()) * T || check.images.count != col)
+    throw std::runtime_error(tmp.string() + ": read back " + std::to_string(check.images.count) +
                              " images, wrote " + std::to_string(config.tasks.size() * T));
   for (size_t di = 0; di < first_images.size(); ++di) {
     const cv::Mat& img = first_images[di];
     for (int r = 0; r < S; ++r)
       for (int c = 0; c < S; ++c)
-        if (std::lround(check.images.pixels(r * S + c, static_cast<long>(di) * T) * 255) !=
-            img.at<unsigned char>(r, c))
+        if (check.images.image(static_cast<int>(di) * T).data[r * S + c] != img.at<unsigned char>(r, c))
           throw std::runtime_error(tmp.string() + ": image of demo " + std::to_string(di + 1) +
                                    " step 0 reads back different pixels");
   }

@@ -49,12 +49,8 @@ std::string read_bytes(const fs::path& p) {
 
 // The 8-bit image of data set column m.
 cv::Mat image_of(const MultitaskDataset& ds, long m) {
-  cv::Mat img(ds.images.height, ds.images.width, CV_8UC1);
-  for (int r = 0; r < img.rows; ++r)
-    for (int c = 0; c < img.cols; ++c)
-      img.at<unsigned char>(r, c) =
-          static_cast<unsigned char>(std::lround(ds.images.pixels(r * img.cols + c, m) * 255));
-  return img;
+  const andp::GreyImage v = ds.images.image(static_cast<int>(m));
+  return cv::Mat(v.height, v.width, CV_8UC1, const_cast<std::uint8_t*>(v.data), v.stride).clone();
 }
 
 double mean_abs_diff(const cv::Mat& a, const cv::Mat& b) {
@@ -106,8 +102,8 @@ TEST_F(MultitaskDatasetTest, HasTheRecordedDimensionsAndTasks) {
   EXPECT_EQ(ds.demos.state_names, (std::vector<std::string>{"x", "y", "z"}));
   EXPECT_EQ(ds.images.width, 64);
   EXPECT_EQ(ds.images.height, 64);
-  EXPECT_EQ(ds.images.pixels.rows(), 64 * 64);
-  EXPECT_EQ(ds.images.pixels.cols(), 3 * kSteps);
+  EXPECT_EQ(ds.images.grey.size(), 64u * 64u * 3u * kSteps);
+  EXPECT_EQ(ds.images.count, 3 * kSteps);
   EXPECT_EQ(summary_.samples, 3 * kSteps);
   EXPECT_GT(summary_.bytes, 0u);
   for (int i = 0; i < 3; ++i) {

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace andp {
@@ -23,11 +24,17 @@ void validate(const ImageAugmentationConfig& c) {
     throw std::invalid_argument("image augmentation: max_rotation_deg must be finite and >= 0");
 }
 
-void random_rigid_warp(const cv::Mat& src, const ImageAugmentationConfig& c, std::mt19937_64& rng,
-                       cv::Mat& dst) {
+void random_rigid_warp(const GreyImage& picture, const ImageAugmentationConfig& c, std::mt19937_64& rng,
+                       GreyPicture& out) {
   validate(c);
-  if (src.empty() || (src.type() != CV_8UC1 && src.type() != CV_64FC1))
-    throw std::invalid_argument("image augmentation: need a non-empty CV_8UC1 or CV_64FC1 image");
+  if (!picture.data || picture.height < 1 || picture.width < 1 || picture.stride < picture.width)
+    throw std::invalid_argument("image augmentation: need a non-empty 8-bit grey picture");
+  const cv::Mat src(picture.height, picture.width, CV_8UC1, const_cast<std::uint8_t*>(picture.data),
+                    static_cast<size_t>(picture.stride));
+  out.height = picture.height;
+  out.width = picture.width;
+  out.data.resize(static_cast<size_t>(out.height) * out.width);
+  cv::Mat dst(out.height, out.width, CV_8UC1, out.data.data());
   std::uniform_real_distribution<double> shift(-c.max_shift, c.max_shift);
   std::uniform_real_distribution<double> angle(-c.max_rotation_deg, c.max_rotation_deg);
   const double a = angle(rng), dx = shift(rng), dy = shift(rng);

@@ -14,8 +14,9 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
-#include <opencv2/core.hpp>
+#include "andp/core/grey_image.hpp"
 
 namespace andp {
 
@@ -30,9 +31,9 @@ std::string to_string(const ImageAugmentationConfig& config);
 // Throws std::invalid_argument on copies < 0, a negative or non-finite shift or rotation.
 void validate(const ImageAugmentationConfig& config);
 
-// One random warp of `src` (CV_8UC1 or CV_64FC1) into `dst` (same type and size) drawn from `rng`.
-// Throws std::invalid_argument on an empty image or another type.
-void random_rigid_warp(const cv::Mat& src, const ImageAugmentationConfig& config, std::mt19937_64& rng,
-                       cv::Mat& dst);
+// One random warp of `src` drawn from `rng` into `dst`, a picture of the same size (resized; rows
+// contiguous). Throws std::invalid_argument on an empty picture.
+void random_rigid_warp(const GreyImage& src, const ImageAugmentationConfig& config, std::mt19937_64& rng,
+                       GreyPicture& dst);
 
 }  // namespace andp

@@ -1,5 +1,6 @@
 #include "andp/data/image_dataset.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "andp/methods/image_input.hpp"
 
 namespace andp {
 namespace fs = std::filesystem;
@@ -38,8 +41,8 @@ std::string to_string(const ImageLoadConfig& c) {
   return ss.str();
 }
 
-Vec load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
-                    const std::string& context, int* width_out, int* height_out) {
+GreyPicture load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
+                            const std::string& context) {
   const std::string where = (context.empty() ? std::string() : context + ": ") + path + ": ";
   std::error_code ec;
   const auto status = fs::status(path, ec);
@@ -87,14 +90,29 @@ Vec load_grey_image(const std::string& path, int expect_width, int expect_height
       throw std::runtime_error(where + "has " + std::to_string(raw.channels()) +
                                " channels; expected 1 (grey), 3 (colour) or 4 (opaque colour)");
   }
-  const int H = grey.rows, W = grey.cols;
-  Vec out(static_cast<Eigen::Index>(H) * W);
-  for (int r = 0; r < H; ++r) {
+  GreyPicture out;
+  out.height = grey.rows;
+  out.width = grey.cols;
+  out.data.resize(static_cast<size_t>(out.height) * out.width);
+  for (int r = 0; r < out.height; ++r) {
     const unsigned char* row = grey.ptr<unsigned char>(r);
-    for (int c = 0; c < W; ++c) out[static_cast<Eigen::Index>(r) * W + c] = row[c] / 255.0;
+    std::copy(row, row + out.width, out.data.begin() + static_cast<std::ptrdiff_t>(r) * out.width);
   }
-  if (width_out) *width_out = W;
-  if (height_out) *height_out = H;
+  return out;
+}
+
+GreyImage ImageMatrix::image(int sample) const {
+  if (sample < 0 || sample >= count)
+    throw std::out_of_range("ImageMatrix: picture " + std::to_string(sample) + " of " +
+                            std::to_string(count));
+  const size_t size = static_cast<size_t>(height) * width;
+  return {grey.data() + static_cast<size_t>(sample) * size, height, width, width};
+}
+
+Mat ImageMatrix::network_pixels(int net_height, int net_width) const {
+  Mat out(static_cast<Eigen::Index>(net_height) * net_width, count);
+  Vec scratch;
+  for (int s = 0; s < count; ++s) andp::network_pixels(image(s), net_height, net_width, scratch, out.col(s));
   return out;
 }
 
@@ -133,15 +151,16 @@ ImageMatrix load_images(const DemoSet& set, const std::vector<int>& demo_indices
     for (int j = 0; j < demo.samples(); ++j) {
       const std::string& rel = demo.images[static_cast<size_t>(j)];
       const std::string path = fs::path(rel).is_absolute() ? rel : (fs::path(base) / rel).string();
-      int w = 0, h = 0;
-      const Vec pixels = load_grey_image(path, out.width, out.height, config.accept_colour,
-                                         sample_context(set, demo, j), &w, &h);
-      if (out.pixels.size() == 0) {  // first image fixes the size when the config leaves it open
-        out.width = w;
-        out.height = h;
-        out.pixels.resize(static_cast<Eigen::Index>(w) * h, total);
+      const GreyPicture picture =
+          load_grey_image(path, out.width, out.height, config.accept_colour, sample_context(set, demo, j));
+      if (out.count == 0) {  // first image fixes the size when the config leaves it open
+        out.width = picture.width;
+        out.height = picture.height;
+        out.grey.resize(picture.data.size() * static_cast<size_t>(total));
       }
-      out.pixels.col(col++) = pixels;
+      std::copy(picture.data.begin(), picture.data.end(),
+                out.grey.begin() + static_cast<std::ptrdiff_t>(col++ * picture.data.size()));
+      out.count = static_cast<int>(col);
     }
   }
   return out;

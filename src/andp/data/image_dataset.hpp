@@ -1,10 +1,10 @@
 #pragma once
 // Images of a demonstration set, and the multi-task image data set (docs/multitask_dataset.md).
 //
-// Pixel matrix convention: one COLUMN per sample, in the order of stack(set, d_c) (demos in set order,
-// samples in time order; after estimate_velocities the images are trimmed together with the states, so
-// call load_images after trimming to stay aligned). A column holds the H*W pixels row-major (row 0 = top of
-// the picture, index r * W + c), as doubles in [0, 1] (8-bit value / 255).
+// Pictures are kept as read: 8-bit grey, one per sample, in the order of stack(set, d_c) (demos in set
+// order, samples in time order; after estimate_velocities the images are trimmed together with the states,
+// so call load_images after trimming to stay aligned). The network sees them through network_pixels
+// (methods/image_input.hpp), the same conversion the control loop applies to camera frames.
 //
 // Grey conversion: an 8-bit grey PNG is used as is. A colour image (BGR, or BGRA with every alpha 255) is
 // converted with grey = 0.299 R + 0.587 G + 0.114 B (cv::cvtColor, OpenCV's rounded fixed-point weights,
@@ -18,8 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/data/demonstrations.hpp"
+#include "andp/core/grey_image.hpp"
 #include "andp/core/velocity_field.hpp"
+#include "andp/data/demonstrations.hpp"
 
 namespace andp {
 
@@ -32,9 +33,13 @@ struct ImageLoadConfig {
 std::string to_string(const ImageLoadConfig& config);
 
 struct ImageMatrix {
-  Mat pixels;  // (height * width) x M, see the convention above
+  std::vector<std::uint8_t> grey;  // picture s at grey.data() + s * height * width, rows contiguous
   int width = 0;
   int height = 0;
+  int count = 0;                      // pictures (samples)
+  GreyImage image(int sample) const;  // throws std::out_of_range
+  // Every picture through network_pixels at the network's size: (height * width) x count, in [0, 1].
+  Mat network_pixels(int height, int width) const;
 };
 
 // Loads the `image` column of all demos (or of those listed by index, as stack(set, d_c, indices)).
@@ -45,10 +50,10 @@ ImageMatrix load_images(const DemoSet& set, const ImageLoadConfig& config = {});
 ImageMatrix load_images(const DemoSet& set, const std::vector<int>& demo_indices,
                         const ImageLoadConfig& config = {});
 
-// One image file as a grey column (H*W x 1, row-major, [0, 1]), with the conversion rules above.
-// `context` prefixes error messages. expect_width/height 0 accept any size.
-Vec load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
-                    const std::string& context, int* width_out = nullptr, int* height_out = nullptr);
+// One image file as an 8-bit grey picture, with the conversion rules above. `context` prefixes error
+// messages. expect_width/height 0 accept any size.
+GreyPicture load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
+                            const std::string& context);
 
 // ---- The multi-task data set folder (written by build/bin/make_multitask_dataset) ----
 //   <dir>/dataset.json        format, image size, demos (id, task, samples), config, seed, provenance

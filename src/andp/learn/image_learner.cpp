@@ -1,5 +1,7 @@
 #include "andp/learn/image_learner.hpp"
 
+#include "andp/methods/image_input.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <ostream>
@@ -88,25 +90,27 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
                   "image-andp");
 }
 
-Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
-                                   const ImageLearnerConfig& lc, const TrainerConfig& tc, std::ostream* log) {
+Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
+                                const ImageLearnerConfig& lc, const TrainerConfig& tc, std::ostream* log) {
   check_image_data(xc, pixels, xdot, attractor, lc.cnn);
   const int dc = static_cast<int>(xc.rows());
   CnnConfig cc = lc.cnn;
   cc.controlled_dim = dc;
   cc.outputs = dc;
   const Mat net_in = network_input(pixels, xc, lc);
-  Cnn cnn(cc);
-  cnn.fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
+  auto cnn = std::make_unique<Cnn>(cc);
+  cnn->fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
   scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
-  auto model = std::make_shared<CnnBcModel>(cnn, scale, attractor);
+  auto model = std::make_shared<BcModel>(dc, dc, std::move(cnn), scale, attractor);
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
   if (log)
     *log << "[image-bc] " << to_json(lc).dump() << " params=" << model->num_params() << "\n[image-bc] "
          << describe(tc) << "\n";
-  CnnBcObjective objective(*model, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  // Chunks of 256 images: the CNN's activations are large.
+  RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting),
+                                256);
   return train_model(model, objective, tc, log);
 }
 

@@ -9,9 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/cnn.hpp"
-#include "andp/methods/andp/image_policy.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/andp/andp_model.hpp"
+#include "andp/methods/bc/bc_model.hpp"
 
 namespace andp {
 
@@ -42,7 +43,7 @@ nlohmann::json to_json(const ImageLearnerConfig& c);
 // NaN/Inf.
 Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
                                     const ImageLearnerConfig& lc, const TrainerConfig& tc, std::ostream* log);
-Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
-                                   const ImageLearnerConfig& lc, const TrainerConfig& tc, std::ostream* log);
+Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
+                                const ImageLearnerConfig& lc, const TrainerConfig& tc, std::ostream* log);
 
 }  // namespace andp

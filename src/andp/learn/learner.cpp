@@ -129,7 +129,7 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
   if (log)
     *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps << "\n[" << tag
          << "] " << describe(tc) << "\n";
-  AndpObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
+  RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting));
   objective.set_direction_weight(direction_weight);
   return train_model(model, objective, tc, log);
 }
@@ -141,17 +141,18 @@ Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, c
   MlpConfig mc;
   mc.layers = layer_sizes(d, lc.hidden, dc);
   mc.activation = lc.activation;
-  Mlp mlp(mc);
-  mlp.fit_input_normalization(x);
+  auto mlp = std::make_unique<Mlp>(mc);
+  mlp->fit_input_normalization(x);
   // Outputs are in units of the velocity's RMS per dimension, so the network works on O(1) numbers.
   Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
   scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
-  auto model = std::make_shared<BcModel>(d, dc, mlp, scale, attractor);
+  auto model = std::make_shared<BcModel>(d, dc, std::move(mlp), scale, attractor);
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
   if (log)
     *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
-  BcObjective objective(*model, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
+  const Mat xc = x.topRows(dc);  // not read by BC: its network sees the whole state
+  RegressionObjective objective(*model, xc, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
   return train_model(model, objective, tc, log);
 }
 

@@ -18,13 +18,15 @@ Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& schem
   return ms.cwiseMax(floor).cwiseInverse();
 }
 
-RegressionObjective::RegressionObjective(const Mat& xc, const Mat& net_in, const Mat& target,
-                                         const Vec& dim_weights, int chunk)
-    : xc_(xc), net_in_(net_in), target_(target), dim_weights_(dim_weights), chunk_(chunk) {
+RegressionObjective::RegressionObjective(const RegressionModel& model, const Mat& xc, const Mat& net_in,
+                                         const Mat& target, const Vec& dim_weights, int chunk)
+    : model_(model), xc_(xc), net_in_(net_in), target_(target), dim_weights_(dim_weights), chunk_(chunk) {
   if (xc.cols() != target.cols() || net_in.cols() != target.cols() || xc.rows() != target.rows() ||
-      dim_weights.size() != target.rows())
+      dim_weights.size() != target.rows() || target.rows() != model.controlled_dim())
     throw std::invalid_argument("objective: data matrices have inconsistent sizes");
   if (target.cols() < 1) throw std::invalid_argument("objective: no training samples");
+  if (chunk_ < 1) throw std::invalid_argument("objective: the chunk size must be >= 1");
+  ws_ = model_.make_train_workspace(chunk_);
   xc_buf_.resize(xc.rows(), chunk_);
   in_buf_.resize(net_in.rows(), chunk_);
   target_buf_.resize(target.rows(), chunk_);
@@ -52,7 +54,7 @@ double RegressionObjective::evaluate(const Vec& params, const std::vector<int>& 
       target_buf_.col(k) = target_.col(s);
     }
     auto pred = pred_buf_.leftCols(n);
-    forward_chunk(params, xc_buf_.leftCols(n), in_buf_.leftCols(n), pred);
+    model_.forward_train(params, xc_buf_.leftCols(n), in_buf_.leftCols(n), *ws_, pred);
     auto diff = grad_buf_.leftCols(n);
     diff = pred - target_buf_.leftCols(n);
     loss += (diff.array().square().colwise() * dim_weights_.array()).sum() * inv_m;
@@ -69,7 +71,7 @@ double RegressionObjective::evaluate(const Vec& params, const std::vector<int>& 
         if (grad) diff.col(k) -= (direction_weight_ * inv_m / np) * (t / nt - cos * p / np);
       }
     }
-    if (grad) backward_chunk(params, diff, grad->data());
+    if (grad) model_.backward_train(params, diff, *ws_, grad->data());
   }
   return loss;
 }

@@ -4,9 +4,11 @@
 // evaluated on any subset of samples (mini-batches, validation) in chunks of bounded memory. The direction
 // term (c = direction_weight, 0 = off) weighs slow samples, whose squared error is tiny, as much as fast
 // ones.
+#include <memory>
 #include <vector>
 
 #include "andp/core/velocity_field.hpp"
+#include "andp/methods/model.hpp"
 
 namespace andp {
 
@@ -26,32 +28,29 @@ class Objective {
 // Either way the loss is dimensionless: 1 means an error as large as the velocities themselves.
 Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& scheme);
 
-// Shared machinery: gathers columns of (xc, net_in, target) into preallocated chunk buffers and calls the
-// model-specific forward/backward on each chunk.
-class RegressionObjective : public Objective {
+// The velocity regression of any RegressionModel (ANDP, BC on a state or an image network): gathers columns
+// of (xc, net_in, target) into preallocated chunk buffers and runs the model's batched forward/backward on
+// each chunk. The chunk size bounds the memory (and fixes the summation order of the loss).
+class RegressionObjective final : public Objective {
  public:
-  // The matrices are referenced, not copied: they must outlive the objective.
-  RegressionObjective(const Mat& xc, const Mat& net_in, const Mat& target, const Vec& dim_weights,
-                      int chunk = 512);
+  // The model and the matrices are referenced, not copied: they must outlive the objective.
+  RegressionObjective(const RegressionModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
+                      const Vec& dim_weights, int chunk = 512);
+  int num_params() const override { return model_.num_params(); }
   int num_samples() const override { return static_cast<int>(target_.cols()); }
   double evaluate(const Vec& params, const std::vector<int>& samples, Vec* grad) override;
+  Vec decay_mask() const override { return model_.decay_mask(); }
   void set_direction_weight(double c);  // c >= 0
 
- protected:
-  // Writes the prediction for the chunk into `prediction` (d_c x n); if grad_pred is given afterwards via
-  // backward_chunk, adds dL/dparams.
-  virtual void forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
-                             MatRef prediction) = 0;
-  virtual void backward_chunk(const Vec& params, const ConstMatRef& grad_prediction, double* grad) = 0;
-  int chunk_size() const { return chunk_; }
-
  private:
+  const RegressionModel& model_;
   const Mat& xc_;
   const Mat& net_in_;
   const Mat& target_;
   Vec dim_weights_;
   double direction_weight_ = 0.0;
   int chunk_;
+  std::unique_ptr<TrainWorkspace> ws_;
   Mat xc_buf_, in_buf_, target_buf_, pred_buf_, grad_buf_;
 };
 

@@ -82,18 +82,23 @@ class ImageFiles : public ::testing::Test {
 TEST_F(ImageFiles, PixelsAreRowMajorTopRowFirstOneColumnPerSampleInStackOrder) {
   const DemoSet set = andp::load_demo_csv(two_demo_csv());
   const auto images = andp::load_images(set, small());
-  ASSERT_EQ(images.pixels.rows(), 12);
-  ASSERT_EQ(images.pixels.cols(), 5);
+  ASSERT_EQ(images.count, 5);
+  ASSERT_EQ(images.grey.size(), 5u * 12u);
   EXPECT_EQ(images.width, 4);
   EXPECT_EQ(images.height, 3);
   const int bases[5] = {0, 20, 100, 120, 140};
   for (int m = 0; m < 5; ++m)
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c)
-        EXPECT_DOUBLE_EQ(images.pixels(r * 4 + c, m), (bases[m] + 10 * r + c) / 255.0)
-            << m << " " << r << " " << c;
-  EXPECT_GE(images.pixels.minCoeff(), 0.0);
-  EXPECT_LE(images.pixels.maxCoeff(), 1.0);
+        EXPECT_EQ(images.image(m).data[r * 4 + c], bases[m] + 10 * r + c) << m << " " << r << " " << c;
+  // The network's pixels: value / 255, the same conversion as the control loop's.
+  const andp::Mat pixels = images.network_pixels(3, 4);
+  ASSERT_EQ(pixels.rows(), 12);
+  ASSERT_EQ(pixels.cols(), 5);
+  EXPECT_DOUBLE_EQ(pixels(1 * 4 + 2, 3), (120 + 12) / 255.0);
+  EXPECT_GE(pixels.minCoeff(), 0.0);
+  EXPECT_LE(pixels.maxCoeff(), 1.0);
+  EXPECT_THROW(images.image(5), std::out_of_range);
 }
 
 TEST_F(ImageFiles, DemoSubsetFollowsTheIndexOrderAndSizeCanComeFromTheFirstImage) {
@@ -104,9 +109,9 @@ TEST_F(ImageFiles, DemoSubsetFollowsTheIndexOrderAndSizeCanComeFromTheFirstImage
   const auto images = andp::load_images(set, {1, 0}, any);
   EXPECT_EQ(images.width, 4);
   EXPECT_EQ(images.height, 3);
-  ASSERT_EQ(images.pixels.cols(), 5);
-  EXPECT_DOUBLE_EQ(images.pixels(0, 0), 100 / 255.0);  // demo 7 first
-  EXPECT_DOUBLE_EQ(images.pixels(0, 3), 0.0);          // then demo 3
+  ASSERT_EQ(images.count, 5);
+  EXPECT_EQ(images.image(0).data[0], 100);  // demo 7 first
+  EXPECT_EQ(images.image(3).data[0], 0);    // then demo 3
   EXPECT_THROW(andp::load_images(set, {2}, small()), std::invalid_argument);
 }
 
@@ -125,9 +130,9 @@ TEST_F(ImageFiles, ImagesStayPairedWithStatesAfterTrimming) {
   ASSERT_LT(set.demos[0].samples(), 8);  // trimming happened
   const auto data = andp::stack(set, 1);
   const auto images = andp::load_images(set, small());
-  ASSERT_EQ(images.pixels.cols(), data.x.cols());
+  ASSERT_EQ(images.count, data.x.cols());
   for (int m = 0; m < data.x.cols(); ++m) {
-    const int j = static_cast<int>(std::lround(images.pixels(0, m) * 255));
+    const int j = images.image(m).data[0];
     EXPECT_DOUBLE_EQ(data.x(0, m), xs[j]) << m;
     EXPECT_DOUBLE_EQ(set.demos[0].t[m], 0.1 * j) << m;  // the image's own sample time (t written as %f)
   }
@@ -139,15 +144,15 @@ TEST_F(ImageFiles, ColourIsConvertedWithTheLumaWeightsOrRejected) {
   bgr.at<cv::Vec3b>(2, 3) = cv::Vec3b(0, 255, 0);     // one green pixel
   write_mat("img/c.png", bgr);
   const std::string path = (dir_ / "img/c.png").string();
-  const andp::Vec v = andp::load_grey_image(path, 4, 3, true, "ctx");
-  EXPECT_NEAR(v[0] * 255, 0.299 * 255, 0.51);
-  EXPECT_NEAR(v[1 * 4 + 2] * 255, 0.114 * 255, 0.51);
-  EXPECT_NEAR(v[2 * 4 + 3] * 255, 0.587 * 255, 0.51);
+  const andp::GreyPicture v = andp::load_grey_image(path, 4, 3, true, "ctx");
+  EXPECT_NEAR(v.data[0], 0.299 * 255, 0.51);
+  EXPECT_NEAR(v.data[1 * 4 + 2], 0.114 * 255, 0.51);
+  EXPECT_NEAR(v.data[2 * 4 + 3], 0.587 * 255, 0.51);
   expect_error([&] { andp::load_grey_image(path, 4, 3, false, "ctx"); }, {"ctx", path, "3 channels", "grey"});
 
   cv::Mat opaque(3, 4, CV_8UC4, cv::Scalar(0, 0, 255, 255));
   write_mat("img/o.png", opaque);
-  EXPECT_NEAR(andp::load_grey_image((dir_ / "img/o.png").string(), 4, 3, true, "")[5] * 255, 76.2, 0.51);
+  EXPECT_NEAR(andp::load_grey_image((dir_ / "img/o.png").string(), 4, 3, true, "").data[5], 76.2, 0.51);
   cv::Mat transparent(3, 4, CV_8UC4, cv::Scalar(0, 0, 255, 255));
   transparent.at<cv::Vec4b>(0, 0)[3] = 10;
   write_mat("img/t.png", transparent);
@@ -227,9 +232,9 @@ TEST_F(MultitaskFolder, LoadsStatesImagesAndTaskNames) {
   const auto ds = andp::load_multitask_dataset(dir_.string());
   ASSERT_EQ(ds.demos.demos.size(), 2u);
   EXPECT_EQ(ds.task_names, (std::vector<std::string>{"sine", "line"}));
-  EXPECT_EQ(ds.images.pixels.rows(), 12);
-  EXPECT_EQ(ds.images.pixels.cols(), 6);
-  EXPECT_DOUBLE_EQ(ds.images.pixels(0, 4), 101 / 255.0);  // demo 2, step 1
+  EXPECT_EQ(ds.images.width * ds.images.height, 12);
+  EXPECT_EQ(ds.images.count, 6);
+  EXPECT_EQ(ds.images.image(4).data[0], 101);  // demo 2, step 1
   EXPECT_EQ(ds.joint_states.state_dim(), 2);
 }
 

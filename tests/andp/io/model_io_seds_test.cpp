@@ -7,8 +7,10 @@
 #include <fstream>
 
 #include "andp/data/demonstrations.hpp"
-#include "andp/io/model_io.hpp"
 #include "andp/data/synthetic_shapes.hpp"
+#include "andp/io/model_io.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "andp/methods/seds/seds.hpp"
 
 namespace andp {
 namespace {
@@ -38,28 +40,27 @@ std::string temp_file(const std::string& name) {
 
 TEST(ModelIoSeds, SaveLoadRoundTripIsBitExact) {
   ModelFile file;
-  file.kind = "seds";
-  file.seds = small_fitted_model();
+  file.model = small_fitted_model();
   file.state_names = {"x", "y"};
   file.training = {{"seds", {{"components", 3}}}};
   const std::string path = temp_file("rt.json");
   save_model(path, file);
   const ModelFile back = load_model(path);
   std::filesystem::remove(path);
-  EXPECT_EQ(back.kind, "seds");
-  ASSERT_TRUE(back.seds);
-  EXPECT_FALSE(back.andp);
-  EXPECT_FALSE(back.bc);
+  EXPECT_EQ(back.kind(), "seds");
+  ASSERT_TRUE(back.as<SedsModel>());
+  EXPECT_FALSE(back.as<AndpModel>());
+  EXPECT_FALSE(back.as<BcModel>());
   EXPECT_EQ(back.state_dim(), 2);
   EXPECT_EQ(back.controlled_dim(), 2);
-  EXPECT_EQ(back.attractor(), file.seds->attractor());
+  EXPECT_EQ(back.attractor(), file.as<SedsModel>()->attractor());
   EXPECT_EQ(back.state_names, file.state_names);
   EXPECT_EQ(back.training, file.training);
-  ASSERT_EQ(back.seds->num_components(), 3);
+  ASSERT_EQ(back.as<SedsModel>()->num_components(), 3);
 
   auto policy = back.make_policy();
   ASSERT_NE(dynamic_cast<SedsPolicy*>(policy.get()), nullptr);
-  SedsPolicy original(file.seds);
+  SedsPolicy original(file.as<SedsModel>());
   Vec a(2), b(2);
   for (const Vec& x : {Vec(Vec::Constant(2, -30.0)), Vec(Vec::Constant(2, 12.5)), Vec(Vec::Zero(2))}) {
     original.evaluate(x, a);
@@ -70,8 +71,7 @@ TEST(ModelIoSeds, SaveLoadRoundTripIsBitExact) {
 
 TEST(ModelIoSeds, BrokenSedsFieldsNameTheFileAndField) {
   ModelFile file;
-  file.kind = "seds";
-  file.seds = small_fitted_model();
+  file.model = small_fitted_model();
   nlohmann::json j = model_to_json(file);
   auto expect_error = [](const nlohmann::json& doc, const std::string& what) {
     try {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "andp/core/mlp.hpp"
+#include "andp/methods/bc/bc_model.hpp"
 
 namespace andp {
 namespace {
@@ -26,10 +27,10 @@ class ModelIo : public ::testing::Test {
     ac.state_dim = 3;
     ac.controlled_dim = 2;
     ac.num_systems = 5;
-    model_.kind = "andp";
-    model_.andp = std::make_shared<AndpModel>(ac, std::move(mlp), Vec::LinSpaced(2, 0.1, 0.7));
+    andp_ = std::make_shared<AndpModel>(ac, std::move(mlp), Vec::LinSpaced(2, 0.1, 0.7));
+    model_.model = andp_;
     std::mt19937_64 rng(3);
-    model_.andp->initialize(1.7, 0.1, rng);
+    andp_->initialize(1.7, 0.1, rng);
     model_.state_names = {"x", "y", "box"};
     model_.training = {{"note", "test"}};
   }
@@ -45,16 +46,17 @@ class ModelIo : public ::testing::Test {
     return "";
   }
   fs::path dir_;
+  std::shared_ptr<AndpModel> andp_;
   ModelFile model_;
 };
 
 TEST_F(ModelIo, RoundTripIsBitExact) {
   save_model(path("m.json"), model_);
   const ModelFile back = load_model(path("m.json"));
-  EXPECT_EQ(back.kind, "andp");
-  EXPECT_EQ(back.andp->params(), model_.andp->params());  // exact, not approximate
-  EXPECT_EQ(back.andp->attractor(), model_.andp->attractor());
-  EXPECT_EQ(back.andp->config().eps, model_.andp->config().eps);
+  EXPECT_EQ(back.kind(), "andp");
+  EXPECT_EQ(back.andp()->params(), andp_->params());  // exact, not approximate
+  EXPECT_EQ(back.andp()->attractor(), andp_->attractor());
+  EXPECT_EQ(back.andp()->config().eps, andp_->config().eps);
   EXPECT_EQ(back.state_names, model_.state_names);
   auto p1 = model_.make_policy(), p2 = back.make_policy();
   Vec x(3), v1(2), v2(2);
@@ -69,12 +71,16 @@ TEST_F(ModelIo, BehaviourCloningRoundTrip) {
   MlpConfig mc;
   mc.layers = {2, 6, 2};
   ModelFile bc;
-  bc.kind = "bc";
-  bc.bc = std::make_shared<BcModel>(2, 2, Mlp(mc), Vec::Constant(2, 3.0), Vec::Zero(2));
+  auto bc_model =
+      std::make_shared<BcModel>(2, 2, std::make_unique<Mlp>(mc), Vec::Constant(2, 3.0), Vec::Zero(2));
+  bc.model = bc_model;
   std::mt19937_64 rng(1);
-  bc.bc->initialize(rng);
+  bc_model->initialize(rng);
   save_model(path("bc.json"), bc);
-  EXPECT_EQ(load_model(path("bc.json")).bc->params(), bc.bc->params());
+  const ModelFile bc_back = load_model(path("bc.json"));
+  ASSERT_TRUE(bc_back.as<BcModel>());
+  EXPECT_EQ(bc_back.as<BcModel>()->params(), bc_model->params());
+  EXPECT_THROW(bc_back.andp(), std::runtime_error);  // the checked accessor names the kind
 }
 
 TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
@@ -95,28 +101,35 @@ TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
     write(name, k.dump());
     return error_of(path(name));
   };
-  EXPECT_NE(variant("v2.json", [](auto& k) { k["version"] = 2; }).find("unsupported version 2"), std::string::npos);
+  EXPECT_NE(variant("v2.json", [](auto& k) { k["version"] = 2; }).find("unsupported version 2"),
+            std::string::npos);
   EXPECT_NE(variant("fmt.json", [](auto& k) { k["format"] = "other"; }).find("not an ANDP model file"),
             std::string::npos);
   // JSON has no NaN: nlohmann writes null, which must be reported with the index.
-  EXPECT_NE(variant("nan.json", [](auto& k) { k["params"][7] = nullptr; }).find("params[7]' is not a finite number"),
+  EXPECT_NE(variant("nan.json", [](auto& k) { k["params"][7] = nullptr; })
+                .find("params[7]' is not a finite number"),
             std::string::npos);
   EXPECT_NE(variant("short.json", [](auto& k) { k["params"].erase(0); }).find("field 'params': expected"),
             std::string::npos);
-  EXPECT_NE(variant("dims.json", [](auto& k) { k["controlled_dim"] = 4; }).find("nconsistent"), std::string::npos);
-  EXPECT_NE(variant("att.json", [](auto& k) { k["andp"]["attractor"] = {1.0}; }).find("andp"), std::string::npos);
+  EXPECT_NE(variant("dims.json", [](auto& k) { k["controlled_dim"] = 4; }).find("nconsistent"),
+            std::string::npos);
+  EXPECT_NE(variant("att.json", [](auto& k) { k["andp"]["attractor"] = {1.0}; }).find("andp"),
+            std::string::npos);
   EXPECT_NE(variant("kind.json", [](auto& k) { k["kind"] = "gmm"; }).find("unknown model kind 'gmm'"),
             std::string::npos);
-  EXPECT_NE(variant("net.json", [](auto& k) { k["network"]["layers"] = {3, 8, 4}; }).find("net.json"),
+  EXPECT_NE(variant("net.json",
+                    [](auto& k) {
+                      k["network"]["layers"] = {3, 8, 4};
+                    })
+                .find("net.json"),
             std::string::npos);
-  EXPECT_NE(variant("names.json", [](auto& k) { k["state_names"] = {"a"}; }).find("state_names"), std::string::npos);
+  EXPECT_NE(variant("names.json", [](auto& k) { k["state_names"] = {"a"}; }).find("state_names"),
+            std::string::npos);
 }
 
 TEST_F(ModelIo, AFailedSaveLeavesTheOldFile) {
   save_model(path("keep.json"), model_);
-  ModelFile broken;
-  broken.kind = "nonsense";
-  broken.andp = model_.andp;
+  ModelFile broken;  // holds no model
   EXPECT_THROW(save_model(path("keep.json"), broken), std::runtime_error);
   EXPECT_NO_THROW(load_model(path("keep.json")));
 }

@@ -1,7 +1,10 @@
 #include "andp/methods/andp/andp_model.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
+
+#include "andp/methods/andp/image_policy.hpp"
 
 namespace andp {
 
@@ -81,7 +84,9 @@ void AndpModel::rebuild_cache() {
 }
 
 AndpModel::AndpModel(const AndpModel& o)
-    : cfg_(o.cfg_),
+    : Model(o),
+      RegressionModel(o),
+      cfg_(o.cfg_),
       network_(o.network_->clone()),
       matrices_(o.matrices_),
       attractor_(o.attractor_),
@@ -217,24 +222,75 @@ void AndpStatePolicy::evaluate(const ConstVecRef& x, VecRef xdot_c) {
   xdot_c = ws_.velocity.col(0);
 }
 
-AndpObjective::AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
-                             const Vec& dim_weights)
-    : RegressionObjective(xc, net_in, target, dim_weights), model_(model), ws_(model, chunk_size()) {}
-
-Vec AndpObjective::decay_mask() const {
-  Vec mask = Vec::Zero(model_.num_params());  // no decay on the A_i: shrinking them slows convergence
-  model_.network().decay_mask(mask.data() + model_.network_offset());
+Vec AndpModel::decay_mask() const {
+  Vec mask = Vec::Zero(num_params());
+  network_->decay_mask(mask.data() + network_offset());
   return mask;
 }
 
-void AndpObjective::forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
-                                  MatRef pred) {
-  model_.forward_train(params, xc, net_in, ws_);
-  pred = ws_.velocity.leftCols(xc.cols());
+std::unique_ptr<TrainWorkspace> AndpModel::make_train_workspace(int max_batch) const {
+  return std::make_unique<AndpWorkspace>(*this, max_batch);
 }
 
-void AndpObjective::backward_chunk(const Vec& params, const ConstMatRef& grad_pred, double* grad) {
-  model_.backward_train(params, grad_pred, ws_, grad);
+void AndpModel::forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
+                              TrainWorkspace& ws, MatRef pred) const {
+  auto& w = dynamic_cast<AndpWorkspace&>(ws);
+  forward_train(params, xc, net_in, w);
+  pred = w.velocity.leftCols(xc.cols());
+}
+
+void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
+                               double* grad) const {
+  backward_train(params, grad_pred, dynamic_cast<AndpWorkspace&>(ws), grad);
+}
+
+std::unique_ptr<VelocityField> AndpModel::make_policy() const {
+  if (needs_image())
+    throw std::runtime_error(
+        "model kind 'andp' with a cnn network needs camera images: it cannot run "
+        "as a state-only policy (use make_image_policy and set_image)");
+  return std::make_unique<AndpStatePolicy>(self<AndpModel>());
+}
+
+std::unique_ptr<ImageVelocityField> AndpModel::make_image_policy() const {
+  if (!needs_image()) throw std::runtime_error("model kind 'andp' has no image network: use make_policy");
+  return std::make_unique<AndpImagePolicy>(self<AndpModel>());
+}
+
+void AndpModel::write_fields(nlohmann::json& j) const {
+  j["andp"] = {{"num_systems", cfg_.num_systems},
+               {"eps", cfg_.eps},
+               {"learned_metric", cfg_.learned_metric},
+               {"attractor", to_std_vector(attractor_)}};
+  j["network"] = network_->to_json();
+  j["num_params"] = num_params();
+  j["params"] = to_std_vector(params_);
+}
+
+std::shared_ptr<AndpModel> AndpModel::from_fields(const nlohmann::json& j, int d, int dc) {
+  auto network = read_network_field(j);
+  const int num_params = read_json_int(j, "num_params");
+  const Vec params = read_json_vector(j, "params", num_params);
+  if (!j.contains("andp")) throw std::runtime_error("missing field 'andp'");
+  const auto& a = j.at("andp");
+  AndpConfig cfg;
+  cfg.state_dim = d;
+  cfg.controlled_dim = dc;
+  cfg.num_systems = read_json_int(a, "num_systems");
+  cfg.eps = a.at("eps").get<double>();
+  if (!(cfg.eps > 0) || !std::isfinite(cfg.eps)) throw std::runtime_error("field 'andp.eps' must be > 0");
+  if (a.contains("learned_metric")) {  // absent in files written before the metric existed: R = I
+    if (!a.at("learned_metric").is_boolean())
+      throw std::runtime_error("field 'andp.learned_metric' must be true or false");
+    cfg.learned_metric = a.at("learned_metric").get<bool>();
+  }
+  const Vec attractor = read_json_vector(a, "attractor", dc);
+  auto model = std::make_shared<AndpModel>(cfg, std::move(network), attractor);
+  if (model->num_params() != num_params)
+    throw std::runtime_error("field 'num_params' is " + std::to_string(num_params) +
+                             " but the architecture has " + std::to_string(model->num_params()));
+  model->set_params(params);
+  return model;
 }
 
 double estimate_convergence_rate(const ConstMatRef& xc, const ConstMatRef& xdot, const Vec& attractor) {

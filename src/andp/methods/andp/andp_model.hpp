@@ -18,9 +18,9 @@
 #include <memory>
 #include <vector>
 
-#include "andp/learn/objective.hpp"
 #include "andp/core/stable_matrices.hpp"
 #include "andp/core/weight_network.hpp"
+#include "andp/methods/model.hpp"
 
 namespace andp {
 
@@ -43,7 +43,7 @@ void metric_backward(const double* params, int dim, const ConstMatRef& grad_r, d
 class AndpModel;
 
 // Scratch memory for one caller and a maximum batch size.
-struct AndpWorkspace {
+struct AndpWorkspace final : TrainWorkspace {
   AndpWorkspace(const AndpModel& model, int max_batch);
   int capacity;
   std::unique_ptr<NetworkWorkspace> net;
@@ -61,18 +61,30 @@ struct AndpWorkspace {
   int batch = 0;
 };
 
-class AndpModel {
+class AndpModel final : public Model, public RegressionModel {
  public:
   AndpModel(const AndpConfig& cfg, std::unique_ptr<WeightNetwork> network, const Vec& attractor);
   AndpModel(const AndpModel& other);
   AndpModel& operator=(const AndpModel&) = delete;
+  // Reads the fields write_fields() wrote; throws std::runtime_error naming the field.
+  static std::shared_ptr<AndpModel> from_fields(const nlohmann::json& file, int state_dim,
+                                                int controlled_dim);
+
+  // Model
+  std::string kind() const override { return "andp"; }
+  int state_dim() const override { return cfg_.state_dim; }
+  int controlled_dim() const override { return cfg_.controlled_dim; }
+  const Vec& attractor() const override { return attractor_; }
+  bool needs_image() const override { return network_->kind() == "cnn"; }
+  std::unique_ptr<VelocityField> make_policy() const override;             // AndpStatePolicy
+  std::unique_ptr<ImageVelocityField> make_image_policy() const override;  // AndpImagePolicy
+  void write_fields(nlohmann::json& file) const override;
 
   const AndpConfig& config() const { return cfg_; }
   const WeightNetwork& network() const { return *network_; }
   WeightNetwork& mutable_network() { return *network_; }
   const StableMatrices& matrices() const { return matrices_; }
-  const Vec& attractor() const { return attractor_; }
-  int num_params() const { return network_offset() + network_->num_params(); }
+  int num_params() const override { return network_offset() + network_->num_params(); }
   // Parameter layout: [A_i (StableMatrices) | metric R (learned_metric only) | network].
   int metric_offset() const { return matrices_.num_params(); }
   int network_offset() const {
@@ -103,6 +115,14 @@ class AndpModel {
   void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws,
                       double* grad) const;
 
+  // RegressionModel (ws: an AndpWorkspace). No weight decay on the A_i: shrinking them slows convergence.
+  Vec decay_mask() const override;
+  std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch) const override;
+  void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, TrainWorkspace& ws,
+                     MatRef pred) const override;
+  void backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
+                      double* grad) const override;
+
  private:
   void forward_core(const double* params, const Mat& a_all, const Mat& metric, const Mat& metric_inv,
                     const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;
@@ -129,22 +149,6 @@ class AndpStatePolicy final : public VelocityField {
 
  private:
   std::shared_ptr<const AndpModel> model_;
-  AndpWorkspace ws_;
-};
-
-// Velocity regression of an ANDP. net_in is the network's input per sample (the state, or image + x_c).
-class AndpObjective final : public RegressionObjective {
- public:
-  AndpObjective(const AndpModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
-                const Vec& dim_weights);
-  int num_params() const override { return model_.num_params(); }
-  Vec decay_mask() const override;
-
- private:
-  void forward_chunk(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
-                     MatRef pred) override;
-  void backward_chunk(const Vec& params, const ConstMatRef& grad_pred, double* grad) override;
-  const AndpModel& model_;
   AndpWorkspace ws_;
 };
 

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -801,6 +801,28 @@ void SedsPolicy::evaluate(const ConstVecRef& x, VecRef xdot_c) {
                                 " and xdot of size " + std::to_string(xdot_c.size()) + ", expected " +
                                 std::to_string(model_->dim()));
   evaluate_model(*model_, x.data(), xdot_c.data(), r_.data(), z_.data(), s_.data());
+}
+
+std::unique_ptr<VelocityField> SedsModel::make_policy() const {
+  return std::make_unique<SedsPolicy>(self<SedsModel>());
+}
+
+std::unique_ptr<ImageVelocityField> SedsModel::make_image_policy() const {
+  throw std::runtime_error("model kind 'seds' has no image network: use make_policy");
+}
+
+void SedsModel::write_fields(nlohmann::json& file) const { file["seds"] = to_json(); }
+
+std::shared_ptr<SedsModel> SedsModel::from_fields(const nlohmann::json& j, int d, int dc) {
+  // A SEDS model is a GMM-based DS, no network: its parameters are the "seds" object.
+  if (d != dc)
+    throw std::runtime_error("a seds model controls its whole state: state_dim must equal controlled_dim");
+  if (!j.contains("seds")) throw std::runtime_error("missing field 'seds'");
+  auto model = std::make_shared<SedsModel>(from_json(j.at("seds")));
+  if (model->dim() != d)
+    throw std::runtime_error("field 'seds.dim' is " + std::to_string(model->dim()) + " but state_dim is " +
+                             std::to_string(d));
+  return model;
 }
 
 }  // namespace andp

@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/velocity_field.hpp"
+#include "andp/methods/model.hpp"
 
 namespace andp {
 
@@ -61,7 +62,7 @@ struct SedsResult {
   double initial_mse = 0;  // as final_mse, for the EM initialisation (after projection onto the constraints)
 };
 
-class SedsModel {
+class SedsModel final : public Model {
  public:
   struct Component {
     double prior = 0;  // pi_k > 0, sum to 1
@@ -83,7 +84,20 @@ class SedsModel {
 
   int dim() const { return static_cast<int>(attractor_.size()); }
   int num_components() const { return static_cast<int>(components_.size()); }
-  const Vec& attractor() const { return attractor_; }
+
+  // Model: the whole state is controlled, no image.
+  std::string kind() const override { return "seds"; }
+  int state_dim() const override { return dim(); }
+  int controlled_dim() const override { return dim(); }
+  const Vec& attractor() const override { return attractor_; }
+  bool needs_image() const override { return false; }
+  std::unique_ptr<VelocityField> make_policy() const override;             // SedsPolicy
+  std::unique_ptr<ImageVelocityField> make_image_policy() const override;  // throws: SEDS reads no image
+  void write_fields(nlohmann::json& file) const override;                  // {"seds": to_json()}
+  // Reads write_fields()'s field; throws std::runtime_error naming the field.
+  static std::shared_ptr<SedsModel> from_fields(const nlohmann::json& file, int state_dim,
+                                                int controlled_dim);
+
   const std::vector<Component>& components() const { return components_; }
   // lambda_max(A_k + A_k^T) per component (< 0; <= -min_eigen_margin for a fitted model), 1/s.
   Vec max_symmetric_eigenvalues() const;

@@ -11,11 +11,12 @@
 
 #include "andp/allocation_counter.hpp"
 #include "andp/eval/certificate.hpp"
+#include "andp/eval/metrics.hpp"
+#include "andp/eval/rollout.hpp"
+#include "andp/io/model_io.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "andp/methods/andp/image_policy.hpp"
-#include "andp/eval/metrics.hpp"
-#include "andp/io/model_io.hpp"
-#include "andp/eval/rollout.hpp"
+#include "andp/methods/bc/bc_model.hpp"
 
 namespace andp {
 namespace {
@@ -195,13 +196,18 @@ TEST(ImageAndp, EvaluateAndSetImageDoNotAllocate) {
   const Vec img = sign_image(1);
   Vec x(2), v(2);
   x << 0.5, 0.5;
-  cv::Mat grey(kSize, kSize, CV_8UC1, cv::Scalar(100));
-  policy.set_image(grey);
+  const GreyPicture grey{kSize, kSize, std::vector<std::uint8_t>(kSize * kSize, 100)};
+  // A camera picture of another size is area-averaged to the network's: the scratch is sized once.
+  const GreyPicture big{2 * kSize, 2 * kSize, std::vector<std::uint8_t>(4 * kSize * kSize, 100)};
+  policy.set_image(big.view());
+  policy.set_image(grey.view());
   policy.evaluate(x, v);  // warm up
   const auto allocs = test::count_allocations([&] {
     for (int k = 0; k < 50; ++k) {
       policy.set_image_pixels(img);
-      policy.set_image(grey);
+      policy.set_image(grey.view());
+      policy.evaluate(x, v);
+      policy.set_image(big.view());
       policy.evaluate(x, v);
     }
   });
@@ -217,8 +223,9 @@ TEST(ImageAndp, BadInputThrows) {
   Vec nan_img = sign_image(0);
   nan_img[3] = std::nan("");
   EXPECT_THROW(policy.set_image_pixels(nan_img), std::invalid_argument);
-  EXPECT_THROW(policy.set_image(cv::Mat(kSize + 1, kSize, CV_8UC1)), std::invalid_argument);
-  EXPECT_THROW(policy.set_image(cv::Mat(kSize, kSize, CV_8UC3)), std::invalid_argument);
+  EXPECT_THROW(policy.set_image(GreyImage{}), std::invalid_argument);
+  const std::vector<std::uint8_t> bytes(kSize * kSize, 3);
+  EXPECT_THROW(policy.set_image(GreyImage{bytes.data(), kSize, kSize, kSize - 1}), std::invalid_argument);
   policy.set_image_pixels(sign_image(0));
   EXPECT_THROW(policy.evaluate(Vec::Zero(3), v), std::invalid_argument);
   const Problem p = make_problem();
@@ -238,12 +245,13 @@ TEST(ImageAndp, BadInputThrows) {
   EXPECT_THROW(AndpImagePolicy{state_model}, std::invalid_argument);
 }
 
-TEST(CnnBc, TrainsAndFitsTheDemoVelocities) {
+TEST(ImageBc, TrainsAndFitsTheDemoVelocities) {
   const Problem p = make_problem();
   ImageLearnerConfig lc = small_learner();
   const auto learned = train_image_bc(p.xc, p.pixels, p.xdot, p.attractor, lc, small_trainer(), nullptr);
   EXPECT_LT(learned.result.train_loss, 0.2);  // dimensionless: 1 = an error as large as the velocities
-  CnnBcPolicy policy(learned.model);
+  EXPECT_TRUE(learned.model->needs_image());
+  BcImagePolicy policy(learned.model);
   Vec v(2);
   double err = 0, ref = 0;
   for (int s = 0; s < p.xc.cols(); s += 7) {
@@ -260,14 +268,12 @@ TEST(ImageModelFiles, RoundTripAndStatePolicyRefusesCnn) {
   const std::string dir = (std::filesystem::temp_directory_path() / "andp_image_model_test").string();
   std::filesystem::create_directories(dir);
   ModelFile a;
-  a.kind = "andp";
-  a.andp = trained_andp().model;
+  a.model = trained_andp().model;
   save_model(dir + "/andp.json", a);
   TrainerConfig tc = small_trainer();
   tc.epochs = 5;
   ModelFile b;
-  b.kind = "cnn_bc";
-  b.cnn_bc = train_image_bc(p.xc, p.pixels, p.xdot, p.attractor, small_learner(), tc, nullptr).model;
+  b.model = train_image_bc(p.xc, p.pixels, p.xdot, p.attractor, small_learner(), tc, nullptr).model;
   save_model(dir + "/bc.json", b);
   for (const auto* m : {&a, &b}) {
     const ModelFile loaded = load_model(dir + (m == &a ? "/andp.json" : "/bc.json"));
@@ -288,9 +294,28 @@ TEST(ImageModelFiles, RoundTripAndStatePolicyRefusesCnn) {
     copy->evaluate(x, v2);
     EXPECT_EQ(v1, v2);  // bit-exact round trip
   }
-  // Corrupt cnn_bc file: wrong parameter count names the field.
+  // The image baseline is written as a bc model with a cnn network; files of the former kind "cnn_bc" (its
+  // fields under "cnn_bc") still load, to the same policy.
   std::ifstream in(dir + "/bc.json");
   nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("kind"), "bc");
+  EXPECT_EQ(j.at("network").at("kind"), "cnn");
+  nlohmann::json legacy = j;
+  legacy["kind"] = "cnn_bc";
+  legacy["cnn_bc"] = legacy.at("bc");
+  legacy.erase("bc");
+  const ModelFile old = model_from_json(legacy, "legacy.json");
+  EXPECT_EQ(old.kind(), "bc");
+  auto from_old = old.make_image_policy();
+  auto from_new = b.make_image_policy();
+  Vec v1(2), v2(2), x(2);
+  x << -0.3, 0.4;
+  from_old->set_image_pixels(sign_image(1));
+  from_new->set_image_pixels(sign_image(1));
+  from_old->evaluate(x, v1);
+  from_new->evaluate(x, v2);
+  EXPECT_EQ(v1, v2);
+  // Corrupt file: wrong parameter count names the field.
   j["num_params"] = 3;
   try {
     model_from_json(j, "bc.json");

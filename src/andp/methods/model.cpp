@@ -1,0 +1,37 @@
+#include "andp/methods/model.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace andp {
+
+std::vector<double> to_std_vector(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size) {
+  if (!j.contains(field)) throw std::runtime_error("missing field '" + field + "'");
+  const auto& a = j.at(field);
+  if (!a.is_array()) throw std::runtime_error("field '" + field + "' must be an array of numbers");
+  if (expected_size >= 0 && static_cast<int>(a.size()) != expected_size)
+    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) +
+                             " numbers, found " + std::to_string(a.size()));
+  Vec v(a.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    if (!a[k].is_number() || !std::isfinite(a[k].get<double>()))
+      throw std::runtime_error("field '" + field + "[" + std::to_string(k) + "]' is not a finite number");
+    v[k] = a[k].get<double>();
+  }
+  return v;
+}
+
+int read_json_int(const nlohmann::json& j, const std::string& field) {
+  if (!j.contains(field) || !j.at(field).is_number_integer())
+    throw std::runtime_error("field '" + field + "' must be an integer");
+  return j.at(field).get<int>();
+}
+
+std::unique_ptr<WeightNetwork> read_network_field(const nlohmann::json& file) {
+  if (!file.contains("network")) throw std::runtime_error("missing field 'network'");
+  return weight_network_from_json(file.at("network"));
+}
+
+}  // namespace andp
