@@ -1,8 +1,9 @@
 # The ANDP learner. Knows nothing of MuJoCo. Its folders, in dependency order, are the architecture:
-#   core/     stable matrices, the VelocityField interface, weight networks (MLP, CNN)
+#   core/     stable matrices, the VelocityField interface, weight networks (MLP, CNN), and the one NLopt
+#             wrapper (nlopt_minimizer), here because both methods/seds and learn/'s trainer minimise with it
 #   methods/  the policies: andp/, bc/, seds/ (each a model, its policy and its objective)
 #   data/     demonstrations, image data sets, synthetic shapes, orientation charts
-#   learn/    objectives, optimisers and the learners that build a model from data
+#   learn/    objectives, the optimisers (AdamW, the adam+lbfgs chain) and the learners that build a model from data
 #   eval/     rollouts, metrics, the stability certificate, statistics
 #   io/       model files
 # A folder may include from folders above it only. Sources are globbed so that adding a concept is adding a

@@ -11,7 +11,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <nlopt.hpp>
+
+#include "andp/core/nlopt_minimizer.hpp"
 
 namespace andp {
 
@@ -272,27 +273,6 @@ Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& cov
       for (int j = 0; j < i; ++j) *q++ = skew(i, j);
   }
   return p;
-}
-
-struct OptContext {
-  seds_detail::MseObjective* objective = nullptr;
-  int evals = 0;
-  int max_evals = 0;
-  double best = std::numeric_limits<double>::infinity();
-  std::vector<double> best_x;
-};
-
-double nlopt_objective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
-  auto* c = static_cast<OptContext*>(data);
-  // NLopt's maxeval may allow one evaluation more; the budget is a hard limit here.
-  if (c->evals >= c->max_evals) throw nlopt::forced_stop();
-  const double f = c->objective->evaluate(x.data(), grad.empty() ? nullptr : grad.data());
-  ++c->evals;
-  if (std::isfinite(f) && f < c->best) {
-    c->best = f;
-    c->best_x = x;
-  }
-  return std::isfinite(f) ? f : std::numeric_limits<double>::max();
 }
 
 double mean_squared_error(const SedsModel& m, const Mat& x, const Mat& v) {
@@ -641,31 +621,26 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
 
   // ---- constrained SEDS optimisation (constraints hold by construction of the parameterisation)
   if (cfg.max_evals > 0) {
-    OptContext ctx;
-    ctx.objective = &objective;
-    ctx.max_evals = cfg.max_evals;
-    nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(p.size()));
-    opt.set_min_objective(nlopt_objective, &ctx);
-    opt.set_maxeval(cfg.max_evals);
-    opt.set_ftol_rel(1e-10);
-    opt.set_xtol_rel(1e-10);
-    std::vector<double> xv(p.data(), p.data() + p.size());
-    double f = 0;
-    try {
-      const auto code = opt.optimize(xv, f);
-      res.stop_reason = code == nlopt::MAXEVAL_REACHED ? "lbfgs: max evaluations"
-                        : code == nlopt::FTOL_REACHED  ? "lbfgs: converged (ftol)"
-                        : code == nlopt::XTOL_REACHED  ? "lbfgs: converged (xtol)"
-                                                       : "lbfgs: converged";
-    } catch (const nlopt::forced_stop&) {
-      res.stop_reason = "lbfgs: max evaluations";
-    } catch (const nlopt::roundoff_limited&) {
-      res.stop_reason = "lbfgs: roundoff limited";
-    } catch (const std::runtime_error& e) {
-      res.stop_reason = std::string("lbfgs stopped: ") + e.what();  // e.g. a failed line search
-    }
-    res.evaluations = ctx.evals;
-    if (!ctx.best_x.empty()) p = Eigen::Map<const Vec>(ctx.best_x.data(), p.size());  // best point seen
+    // The best finite point seen is kept (NLopt's final point can be a worse one after a failed line search).
+    double best = std::numeric_limits<double>::infinity();
+    Vec best_p;
+    auto f = [&](const double* xp, double* gp, bool*) {
+      const double value = objective.evaluate(xp, gp);
+      if (std::isfinite(value) && value < best) {
+        best = value;
+        best_p = Eigen::Map<const Vec>(xp, p.size());
+      }
+      return std::isfinite(value) ? value : std::numeric_limits<double>::max();
+    };
+    NloptSettings settings;
+    settings.max_evals = cfg.max_evals;
+    settings.hard_eval_limit = true;  // the budget is a hard limit
+    settings.ftol_rel = 1e-10;
+    settings.xtol_rel = 1e-10;
+    const NloptOutcome out = nlopt_minimize(f, p, settings);
+    res.stop_reason = out.stop_reason;
+    res.evaluations = out.evaluations;
+    if (best_p.size() != 0) p = best_p;
   } else {
     res.stop_reason = "no optimisation (max_evals = 0): EM initialisation projected onto the constraints";
   }
