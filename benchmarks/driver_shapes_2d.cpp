@@ -44,8 +44,8 @@ nlohmann::json settings_json(const Settings& s) {
       {"seeds", s.seeds},
       {"far_starts", s.far_starts},
       {"far_horizon_s", s.far_horizon},
-      {"learner", to_json(s.learner)},
-      {"trainer", to_json(s.trainer)},
+      {"learner", nlohmann::json(s.learner)},
+      {"trainer", nlohmann::json(s.trainer)},
       {"seds",
        {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
       {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};

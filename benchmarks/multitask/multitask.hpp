@@ -86,7 +86,7 @@ struct Config {
             {"recover_radius_m", recover_radius},
             {"image_size", image_size},
             {"sample_stride", sample_stride},
-            {"cnn", andp::to_json(cnn)},
+            {"cnn", json(cnn)},
             {"bc_fc", bc_fc},
             {"num_systems", num_systems},
             {"certificate_starts", certificate_starts},
@@ -99,7 +99,7 @@ struct Config {
               {"max_shift_px", augment.max_shift},
               {"max_rotation_deg", augment.max_rotation_deg},
               {"seed", augment.seed}}},
-            {"trainer", andp::to_json(trainer)}};
+            {"trainer", json(trainer)}};
   }
 };
 

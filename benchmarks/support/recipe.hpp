@@ -9,9 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "andp/learn/learner.hpp"
 #include "andp/methods/andp/andp_model.hpp"
 #include "andp/methods/bc/bc_model.hpp"
-#include "andp/learn/learner.hpp"
 #include "andp/methods/seds/seds.hpp"
 
 namespace andp::bench {
@@ -41,14 +41,9 @@ inline Recipe standard_recipe(bool quick) {
 }
 
 inline nlohmann::json to_json(const Recipe& r) {
-  return {{"learner", to_json(r.learner)},
-          {"trainer", to_json(r.trainer)},
-          {"seds",
-           {{"components", r.seds.components},
-            {"em_iterations", r.seds.em_iterations},
-            {"max_evals", r.seds.max_evals},
-            {"min_eigen_margin", r.seds.min_eigen_margin},
-            {"objective", r.seds.objective}}}};
+  return {{"learner", nlohmann::json(r.learner)},
+          {"trainer", nlohmann::json(r.trainer)},
+          {"seds", nlohmann::json(r.seds)}};
 }
 
 inline nlohmann::json read_json_file(const std::string& path) {
@@ -62,18 +57,15 @@ inline nlohmann::json read_json_file(const std::string& path) {
 }
 
 // A recipe file overrides fields of `base`: {"learner": {...}, "trainer": {...}}, each read by the same code
-// that writes it (learner_config_from_json, trainer_config_from_json), any other key is an error.
+// that writes it (read_config: an unknown or mistyped field is an error naming it), any other key is an
+// error.
 inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::string& source) {
   if (!j.is_object()) throw std::runtime_error(source + ": a recipe file holds one JSON object");
   for (const auto& [key, value] : j.items()) {
     if (key == "learner") {
-      nlohmann::json merged = to_json(base.learner);
-      merged.merge_patch(value);
-      base.learner = learner_config_from_json(merged);
+      base.learner = read_config(value, source + ": learner", base.learner);
     } else if (key == "trainer") {
-      nlohmann::json merged = to_json(base.trainer);
-      merged.merge_patch(value);
-      base.trainer = trainer_config_from_json(merged);
+      base.trainer = read_config(value, source + ": trainer", base.trainer);
     } else {
       throw std::runtime_error(source + ": unknown recipe field '" + key + "' (expected learner, trainer)");
     }

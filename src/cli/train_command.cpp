@@ -61,8 +61,8 @@ int run_train(TrainOptions& o) {
     throw std::runtime_error("--model must be andp or bc, not '" + o.kind + "'");
   }
   const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
-  file.training = {{"learner", to_json(o.learner)},
-                   {"trainer", to_json(o.trainer)},
+  file.training = {{"learner", nlohmann::json(o.learner)},
+                   {"trainer", nlohmann::json(o.trainer)},
                    {"velocity", velocity_json(o.velocity)},
                    {"data", {{"source", o.demos},
                              {"demos", set.demos.size()},

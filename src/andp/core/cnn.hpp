@@ -24,6 +24,7 @@
 
 #include "andp/core/mlp.hpp"
 #include "andp/core/weight_network.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -36,6 +37,7 @@ struct CnnConfig {
   std::vector<int> fc_hidden = {512, 256, 128, 64};
   int outputs = 8;  // N
 };
+ANDP_CONFIG_JSON(CnnConfig, height, width, channels, kernel, pool, controlled_dim, fc_hidden, outputs)
 
 // A small network for tests and CI: 14x14 image, channels {2, 3}, kernel 3, pool 2, fc {8}
 // (14 -> 12 -> 6 -> 4 -> 2: 12 features).

@@ -6,10 +6,13 @@
 #include <vector>
 
 #include "andp/core/weight_network.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
 enum class Activation { kRelu, kTanh, kElu, kSoftplus };
+ANDP_ENUM_JSON(Activation, {Activation::kRelu, "relu"}, {Activation::kTanh, "tanh"}, {Activation::kElu, "elu"},
+               {Activation::kSoftplus, "softplus"})
 Activation activation_from_string(const std::string& name);  // "relu", "tanh", "elu", "softplus"
 std::string to_string(Activation a);
 
@@ -21,6 +24,7 @@ struct MlpConfig {
   // output far away is what it learned at the data's edge instead of a linear extrapolation of its logits.
   double input_radius = 0.0;
 };
+ANDP_CONFIG_JSON(MlpConfig, layers, activation, input_radius)
 
 class Mlp final : public WeightNetwork {
  public:

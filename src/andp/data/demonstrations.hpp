@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "andp/core/velocity_field.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -53,6 +54,7 @@ struct VelocityConfig {
   double trim_speed_fraction = 0.01;
   bool zero_final_velocity = true;  // the last kept sample gets velocity 0 (it is the attractor)
 };
+ANDP_CONFIG_JSON(VelocityConfig, smoothing_window, trim_motionless, trim_speed_fraction, zero_final_velocity)
 
 // Reads and validates a demonstration CSV. Throws std::runtime_error naming file and line on any defect.
 DemoSet load_demo_csv(const std::string& path);

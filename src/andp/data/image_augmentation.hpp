@@ -16,6 +16,7 @@
 #include <string>
 
 #include <opencv2/core.hpp>
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -25,6 +26,7 @@ struct ImageAugmentationConfig {
   double max_rotation_deg = 3.0;  // degrees
   uint64_t seed = 1;
 };
+ANDP_CONFIG_JSON(ImageAugmentationConfig, copies, max_shift, max_rotation_deg, seed)
 std::string to_string(const ImageAugmentationConfig& config);
 
 // Throws std::invalid_argument on copies < 0, a negative or non-finite shift or rotation.

@@ -20,6 +20,7 @@
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/core/velocity_field.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -29,6 +30,7 @@ struct ImageLoadConfig {
   bool accept_colour = true;  // false: a 3/4-channel image is an error instead of being converted
   std::string base_dir;       // folder the paths are relative to; empty = the folder of set.source
 };
+ANDP_CONFIG_JSON(ImageLoadConfig, width, height, accept_colour, base_dir)
 std::string to_string(const ImageLoadConfig& config);
 
 struct ImageMatrix {

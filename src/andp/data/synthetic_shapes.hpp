@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "andp/data/demonstrations.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -36,6 +37,7 @@ struct ShapeConfig {
   double variation = 0.05;  // relative spread between demos, 0 (identical demos) .. 0.25
   uint64_t seed = 1;
 };
+ANDP_CONFIG_JSON(ShapeConfig, name, demos, samples, duration, variation, seed)
 
 std::vector<std::string> synthetic_shape_names();
 // Whether the base path (variation 0) gets strictly closer to the origin all along (see table above).

@@ -23,6 +23,7 @@
 
 #include "andp/methods/andp/andp_model.hpp"
 #include "andp/eval/rollout.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -72,6 +73,8 @@ struct StabilityCheckConfig {
   bool stop_inside_radius = false;
   uint64_t seed = 1;
 };
+ANDP_CONFIG_JSON(StabilityCheckConfig, starts, box_scale, horizon, dt, converge_fraction, max_steps, integrator,
+                 v_tolerance, stop_inside_radius, seed)
 
 // Per-step bound on V_{k+1} / V_k - 1 from the integrator's local error at resolution c = dt sigma (see
 // the derivation in certificate.cpp).
@@ -135,6 +138,7 @@ struct ConvergenceTimeConfig {
   Integrator integrator = Integrator::kRk4;
   uint64_t seed = 1;
 };
+ANDP_CONFIG_JSON(ConvergenceTimeConfig, starts, box_scale, converge_fraction, dt, max_time, integrator, seed)
 
 struct ConvergenceTimes {
   int starts = 0, not_converged = 0, diverged = 0;  // diverged (non-finite) starts count as not converged

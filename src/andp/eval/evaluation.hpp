@@ -9,6 +9,7 @@
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/eval/rollout.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -19,6 +20,7 @@ struct EvaluationConfig {
   int frechet_points = 200;         // arc-length resampling of both curves before discrete Frechet
   Integrator integrator = Integrator::kEuler;
 };
+ANDP_CONFIG_JSON(EvaluationConfig, dt, horizon_factor, converge_fraction, frechet_points, integrator)
 
 struct DemoScore {
   int demo_id = 0;

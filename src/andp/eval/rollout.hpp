@@ -4,10 +4,12 @@
 // x_c (the first controlled_dim() entries) is integrated; the non-controlled part x_nc is held at its start
 // value, since a rollout has no simulator to tell it how x_nc evolves.
 #include "andp/core/velocity_field.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
 enum class Integrator { kEuler, kRk4 };
+ANDP_ENUM_JSON(Integrator, {Integrator::kEuler, "euler"}, {Integrator::kRk4, "rk4"})
 
 struct RolloutConfig {
   double dt = 0.01;  // s, integration step
@@ -16,6 +18,7 @@ struct RolloutConfig {
   // Stop early once |x_c - attractor| < stop_radius (0 = never). Needs field.attractor() to be non-empty.
   double stop_radius = 0.0;
 };
+ANDP_CONFIG_JSON(RolloutConfig, dt, max_steps, integrator, stop_radius)
 
 struct Rollout {
   Vec t;                       // (steps+1), s, t(0) = 0

@@ -51,22 +51,6 @@ Mat network_input(const Mat& pixels, const Mat& xc, const ImageLearnerConfig& lc
 
 }  // namespace
 
-nlohmann::json to_json(const CnnConfig& c) {
-  return {{"height", c.height},       {"width", c.width},    {"channels", c.channels},
-          {"kernel", c.kernel},       {"pool", c.pool},      {"controlled_dim", c.controlled_dim},
-          {"fc_hidden", c.fc_hidden}, {"outputs", c.outputs}};
-}
-
-nlohmann::json to_json(const ImageLearnerConfig& c) {
-  return {{"cnn", to_json(c.cnn)},
-          {"num_systems", c.num_systems},
-          {"loss_weighting", c.loss_weighting},
-          {"eps_fraction", c.eps_fraction},
-          {"xc_scaling", c.xc_scaling},
-          {"network_xc_noise", c.network_xc_noise},
-          {"seed", c.seed}};
-}
-
 Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,
                                     const ImageLearnerConfig& lc, const TrainerConfig& tc,
                                     std::ostream* log) {
@@ -83,7 +67,7 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   ac.controlled_dim = dc;
   ac.num_systems = lc.num_systems;
   auto model = std::make_shared<AndpModel>(ac, std::move(cnn), attractor);
-  if (log) *log << "[image-andp] " << to_json(lc).dump() << "\n";
+  if (log) *log << "[image-andp] " << describe(lc) << "\n";
   return fit_andp(model, xc, net_in, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log,
                   "image-andp");
 }
@@ -104,7 +88,7 @@ Learned<CnnBcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& 
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
   if (log)
-    *log << "[image-bc] " << to_json(lc).dump() << " params=" << model->num_params() << "\n[image-bc] "
+    *log << "[image-bc] " << describe(lc) << " params=" << model->num_params() << "\n[image-bc] "
          << describe(tc) << "\n";
   CnnBcObjective objective(*model, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting));
   return train_model(model, objective, tc, log);

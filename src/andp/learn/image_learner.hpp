@@ -9,9 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/cnn.hpp"
-#include "andp/methods/andp/image_policy.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/andp/image_policy.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -33,9 +34,8 @@ struct ImageLearnerConfig {
   double network_xc_noise = 0.0;
   uint64_t seed = 1;  // network initialisation
 };
-
-nlohmann::json to_json(const CnnConfig& c);
-nlohmann::json to_json(const ImageLearnerConfig& c);
+ANDP_CONFIG_JSON(ImageLearnerConfig, cnn, num_systems, loss_weighting, eps_fraction, xc_scaling,
+                 network_xc_noise, seed)
 
 // xc: d_c x M positions, pixels: (H*W) x M images of the same instants (cnn.height x cnn.width, training
 // units), xdot: d_c x M velocities, attractor: d_c. Throws std::invalid_argument on inconsistent sizes or

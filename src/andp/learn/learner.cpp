@@ -52,50 +52,6 @@ CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Ve
   return out;
 }
 
-nlohmann::json to_json(const LearnerConfig& c) {
-  return {{"num_systems", c.num_systems},
-          {"hidden", c.hidden},
-          {"activation", to_string(c.activation)},
-          {"loss_weighting", c.loss_weighting},
-          {"eps_fraction", c.eps_fraction},
-          {"learned_metric", c.learned_metric},
-          {"direction_weight", c.direction_weight},
-          {"input_radius", c.input_radius},
-          {"corrective_copies", c.corrective_copies},
-          {"corrective_noise", c.corrective_noise},
-          {"corrective_gain", c.corrective_gain},
-          {"seed", c.seed}};
-}
-
-LearnerConfig learner_config_from_json(const nlohmann::json& j) {
-  LearnerConfig c;
-  if (j.contains("num_systems")) c.num_systems = j.at("num_systems").get<int>();
-  if (j.contains("hidden")) c.hidden = j.at("hidden").get<std::vector<int>>();
-  if (j.contains("activation")) c.activation = activation_from_string(j.at("activation").get<std::string>());
-  if (j.contains("loss_weighting")) c.loss_weighting = j.at("loss_weighting").get<std::string>();
-  if (j.contains("eps_fraction")) c.eps_fraction = j.at("eps_fraction").get<double>();
-  if (j.contains("learned_metric")) c.learned_metric = j.at("learned_metric").get<bool>();
-  if (j.contains("direction_weight")) c.direction_weight = j.at("direction_weight").get<double>();
-  if (j.contains("input_radius")) c.input_radius = j.at("input_radius").get<double>();
-  if (j.contains("corrective_copies")) c.corrective_copies = j.at("corrective_copies").get<int>();
-  if (j.contains("corrective_noise")) c.corrective_noise = j.at("corrective_noise").get<double>();
-  if (j.contains("corrective_gain")) c.corrective_gain = j.at("corrective_gain").get<double>();
-  if (j.contains("seed")) c.seed = j.at("seed").get<uint64_t>();
-  return c;
-}
-
-std::string describe(const LearnerConfig& c) {
-  std::ostringstream os;
-  os << "num_systems=" << c.num_systems << " hidden=[";
-  for (size_t k = 0; k < c.hidden.size(); ++k) os << (k ? "," : "") << c.hidden[k];
-  os << "] activation=" << to_string(c.activation) << " loss_weighting=" << c.loss_weighting
-     << " eps_fraction=" << c.eps_fraction << " learned_metric=" << (c.learned_metric ? "true" : "false")
-     << " direction_weight=" << c.direction_weight << " input_radius=" << c.input_radius
-     << " corrective_copies=" << c.corrective_copies << " corrective_noise=" << c.corrective_noise
-     << " corrective_gain=" << c.corrective_gain << " seed=" << c.seed;
-  return os.str();
-}
-
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
                               const TrainerConfig& tc, std::ostream* log) {
   check_data(x, xdot, attractor);

@@ -6,10 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "andp/methods/andp/andp_model.hpp"
-#include "andp/methods/bc/bc_model.hpp"
 #include "andp/core/mlp.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/andp/andp_model.hpp"
+#include "andp/methods/bc/bc_model.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -43,10 +44,8 @@ struct LearnerConfig {
   double corrective_gain = 4.0;
   uint64_t seed = 1;  // network initialisation
 };
-
-nlohmann::json to_json(const LearnerConfig& c);
-LearnerConfig learner_config_from_json(const nlohmann::json& j);
-std::string describe(const LearnerConfig& c);
+ANDP_CONFIG_JSON(LearnerConfig, num_systems, hidden, activation, loss_weighting, eps_fraction, learned_metric,
+                 direction_weight, input_radius, corrective_copies, corrective_noise, corrective_gain, seed)
 
 template <typename Model>
 struct Learned {

@@ -53,56 +53,6 @@ struct BestTracker {
 
 }  // namespace
 
-nlohmann::json to_json(const TrainerConfig& c) {
-  return {{"optimizer", c.optimizer},
-          {"epochs", c.epochs},
-          {"batch_size", c.batch_size},
-          {"learning_rate", c.learning_rate},
-          {"weight_decay", c.weight_decay},
-          {"beta1", c.beta1},
-          {"beta2", c.beta2},
-          {"adam_eps", c.adam_eps},
-          {"lbfgs_max_evals", c.lbfgs_max_evals},
-          {"lbfgs_ftol_rel", c.lbfgs_ftol_rel},
-          {"validation_fraction", c.validation_fraction},
-          {"patience", c.patience},
-          {"max_seconds", c.max_seconds},
-          {"seed", c.seed},
-          {"log_every", c.log_every}};
-}
-
-TrainerConfig trainer_config_from_json(const nlohmann::json& j) {
-  TrainerConfig c;
-  auto get = [&](const char* key, auto& field) {
-    if (j.contains(key)) field = j.at(key).get<std::decay_t<decltype(field)>>();
-  };
-  get("optimizer", c.optimizer);
-  get("epochs", c.epochs);
-  get("batch_size", c.batch_size);
-  get("learning_rate", c.learning_rate);
-  get("weight_decay", c.weight_decay);
-  get("beta1", c.beta1);
-  get("beta2", c.beta2);
-  get("adam_eps", c.adam_eps);
-  get("lbfgs_max_evals", c.lbfgs_max_evals);
-  get("lbfgs_ftol_rel", c.lbfgs_ftol_rel);
-  get("validation_fraction", c.validation_fraction);
-  get("patience", c.patience);
-  get("max_seconds", c.max_seconds);
-  get("seed", c.seed);
-  get("log_every", c.log_every);
-  return c;
-}
-
-std::string describe(const TrainerConfig& c) {
-  std::ostringstream os;
-  os << "optimizer=" << c.optimizer << " epochs=" << c.epochs << " batch=" << c.batch_size
-     << " lr=" << c.learning_rate << " weight_decay=" << c.weight_decay
-     << " lbfgs_max_evals=" << c.lbfgs_max_evals << " validation=" << c.validation_fraction
-     << " patience=" << c.patience << " seed=" << c.seed;
-  return os.str();
-}
-
 namespace {
 
 // State the stages of a chain share: the split, the best parameters so far and the result being built.

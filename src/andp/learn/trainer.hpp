@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/learn/objective.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -28,10 +29,9 @@ struct TrainerConfig {
   uint64_t seed = 1;
   int log_every = 25;  // epochs (Adam) / evaluations (L-BFGS) between progress lines; 0 = quiet
 };
-
-nlohmann::json to_json(const TrainerConfig& c);
-TrainerConfig trainer_config_from_json(const nlohmann::json& j);  // missing fields keep their defaults
-std::string describe(const TrainerConfig& c);                     // one line, printed at start-up
+ANDP_CONFIG_JSON(TrainerConfig, optimizer, epochs, batch_size, learning_rate, weight_decay, beta1, beta2,
+                 adam_eps, lbfgs_max_evals, lbfgs_ftol_rel, validation_fraction, patience, max_seconds, seed,
+                 log_every)
 
 struct TrainResult {
   Vec params;  // best parameters (lowest validation loss, or training loss without a split)

@@ -21,6 +21,7 @@
 #include "andp/learn/objective.hpp"
 #include "andp/core/stable_matrices.hpp"
 #include "andp/core/weight_network.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -31,6 +32,7 @@ struct AndpConfig {
   double eps = 1e-2;       // floor of the symmetric part [1/s]; set from the data's rate scale by the trainer
   bool learned_metric = false;  // learn the Lyapunov metric R (P = R^T R); false: R = I, V = |x_c - x*|^2
 };
+ANDP_CONFIG_JSON(AndpConfig, state_dim, controlled_dim, num_systems, eps, learned_metric)
 
 // The Lyapunov metric's factor R: d_c (d_c + 1) / 2 parameters, the lower triangle row by row, diagonal
 // entries softplus(p) + kMetricDiagonalFloor so that R is invertible for any parameter value.

@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/velocity_field.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -49,6 +50,7 @@ struct SedsConfig {
   uint64_t seed = 1;
   std::string objective = "mse";  // only "mse" (velocity regression) is implemented
 };
+ANDP_CONFIG_JSON(SedsConfig, components, em_iterations, max_evals, min_eigen_margin, seed, objective)
 
 struct SedsResult {
   double seconds = 0;     // wall clock of the whole fit
