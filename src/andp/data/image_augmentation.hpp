@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "andp/core/grey_image.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
 
@@ -26,6 +27,7 @@ struct ImageAugmentationConfig {
   double max_rotation_deg = 3.0;  // degrees
   uint64_t seed = 1;
 };
+ANDP_CONFIG_JSON(ImageAugmentationConfig, copies, max_shift, max_rotation_deg, seed)
 std::string to_string(const ImageAugmentationConfig& config);
 
 // Throws std::invalid_argument on copies < 0, a negative or non-finite shift or rotation.
