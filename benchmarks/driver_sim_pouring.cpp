@@ -1,5 +1,5 @@
 // Pouring with particles (ANDP paper, "Physical Robot Experiment", simulated in MuJoCo): a 6-D pose ANDP
-// (position + orientation relative to the attractor, andp/orientation.hpp) learned from three scripted
+// (position + orientation relative to the attractor, andp/data/orientation.hpp) learned from three scripted
 // "human-like" pouring demonstrations drives the Panda's task-space twist controller at 100 Hz. Protocol:
 // 10 replicates from seeded random joint configurations around the demo starts (the paper's protocol) and a
 // wider sweep of 50, each scored by the % of spheres that end in the bowl; the behaviour-cloning baseline

@@ -24,6 +24,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
   add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:andp_cli>)
 endif()
+# The architecture: the learner's folders, the world and common include only what they may.
+add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layering_test.sh)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
          $<TARGET_FILE:check_regression>)
 if(TARGET driver_shapes_2d)
