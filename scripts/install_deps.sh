@@ -4,7 +4,7 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libnlopt-cxx-dev nlohmann-json3-dev
   libcli11-dev libmatio-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
-  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev)
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev clang-format)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

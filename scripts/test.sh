@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Installs missing packages, builds, runs the whole test suite with ctest, then the quick benchmark suite and
-# the stability regression check against benchmarks/regression_thresholds.json.
+# Installs missing packages, checks formatting (scripts/check_format.sh), builds, runs the whole test suite
+# with ctest, then the quick benchmark suite and the stability regression check against
+# benchmarks/regression_thresholds.json.
 #   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # ctest only
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install_deps.sh"
+"$root/scripts/check_format.sh"
 "$root/scripts/build.sh"
 build=${ANDP_BUILD_DIR:-$root/build}
 # Offscreen rendering in tests goes through EGL; on a CPU machine that is Mesa's surfaceless platform.
