@@ -13,6 +13,7 @@
 #include "andp/learn/learner.hpp"
 #include "andp/methods/andp/andp_model.hpp"
 #include "andp/methods/seds/seds.hpp"
+#include "common/json_file.hpp"
 
 namespace andp::bench {
 
@@ -44,16 +45,6 @@ inline nlohmann::json to_json(const Recipe& r) {
   return {{"learner", nlohmann::json(r.learner)},
           {"trainer", nlohmann::json(r.trainer)},
           {"seds", nlohmann::json(r.seds)}};
-}
-
-inline nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the file");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
-  }
 }
 
 // A recipe file overrides fields of `base`: {"learner": {...}, "trainer": {...}}, each read by the same code

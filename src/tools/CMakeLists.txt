@@ -19,5 +19,5 @@ set_target_properties(collect_results PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJ
 
 # CI regression check of stability metrics against benchmarks/regression_thresholds.json.
 add_executable(check_regression check_regression.cpp)
-target_link_libraries(check_regression PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(check_regression PRIVATE andp_common CLI11::CLI11)
 set_target_properties(check_regression PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

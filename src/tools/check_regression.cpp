@@ -9,17 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-namespace {
+#include "common/json_file.hpp"
 
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
-  }
-}
+namespace {
 
 }  // namespace
 
@@ -32,7 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--only", only, "Check only these drivers")->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   try {
-    const auto t = read_json(thresholds);
+    const auto t = andp::read_json_file(thresholds);
     int violations = 0, checked = 0;
     for (auto driver = t.begin(); driver != t.end(); ++driver) {
       if (driver.key().rfind("_", 0) == 0) continue;  // comments
@@ -43,7 +35,7 @@ int main(int argc, char** argv) {
         ++violations;
         continue;
       }
-      const auto metrics = read_json(file).value("metrics", nlohmann::json::object());
+      const auto metrics = andp::read_json_file(file).value("metrics", nlohmann::json::object());
       for (auto m = driver->begin(); m != driver->end(); ++m) {
         ++checked;
         if (!metrics.contains(m.key()) || !metrics.at(m.key()).is_number()) {

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
 namespace fs = std::filesystem;
@@ -21,14 +22,6 @@ std::string read_text(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-nlohmann::json read_json(const fs::path& p) {
-  try {
-    return nlohmann::json::parse(read_text(p));
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(p.string() + ": not valid JSON: " + e.what());
-  }
 }
 
 std::string cell(const nlohmann::json& v) {
@@ -100,7 +93,7 @@ int main(int argc, char** argv) {
     std::sort(reports.begin(), reports.end());
     std::sort(micros.begin(), micros.end());
     for (const auto& p : reports) {
-      const auto j = read_json(p);
+      const auto j = andp::read_json_file(p.string());
       // "@@/" stands for the folder the link is read from: results/ in the README, nothing in results/README.md.
       const std::string rel = "@@/" + fs::relative(p.parent_path(), results).string() + "/" + p.stem().string() + ".md";
       summary << "### [" << j.value("title", p.stem().string()) << "](" << rel << ")\n\n";
@@ -121,7 +114,7 @@ int main(int argc, char** argv) {
       summary << "wall time " << cell(j.value("wall_seconds", 0.0)) << " s, seed " << j.value("seed", 0)
               << ", git " << j.at("provenance").value("git_revision", "?") << "\n\n";
     }
-    for (const auto& p : micros) summary << micro_markdown(p.stem().string(), read_json(p)) << "\n";
+    for (const auto& p : micros) summary << micro_markdown(p.stem().string(), andp::read_json_file(p.string())) << "\n";
     auto with_prefix = [](std::string text, const std::string& prefix) {
       for (size_t pos = text.find("@@/"); pos != std::string::npos; pos = text.find("@@/", pos + prefix.size()))
         text.replace(pos, 3, prefix);

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "andp/methods/image_input.hpp"
+#include "common/json_file.hpp"
 
 namespace andp {
 namespace fs = std::filesystem;
@@ -170,16 +171,6 @@ ImageMatrix load_images(const DemoSet& set, const std::vector<int>& demo_indices
 
 namespace {
 
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open (not a multi-task data set folder?)");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
-  }
-}
-
 template <typename T>
 T get_field(const nlohmann::json& j, const std::string& key, const std::string& where) {
   if (!j.is_object() || !j.contains(key)) throw std::runtime_error(where + ": missing field '" + key + "'");
@@ -197,7 +188,7 @@ MultitaskDataset load_multitask_dataset(const std::string& dir) {
   ds.dir = dir;
   if (!fs::is_directory(dir)) throw std::runtime_error(dir + ": not a folder");
   const std::string json_path = (fs::path(dir) / "dataset.json").string();
-  ds.info = read_json(json_path);
+  ds.info = read_json_file(json_path, " (not a multi-task data set folder?)");
   const auto format = get_field<std::string>(ds.info, "format", json_path);
   if (format != kMultitaskFormat)
     throw std::runtime_error(json_path + ": format '" + format + "', expected '" + kMultitaskFormat + "'");
