@@ -267,6 +267,10 @@ int main(int argc, char** argv) {
     s.certificate.dt = 0;
     s.certificate.max_steps = 0;
     s.convergence_starts = o.quick ? 1000 : 10000;
+    // The check as run: its seed is each job's, its V tolerance (< 0 in the config) the derived one.
+    nlohmann::json check_json = s.check;
+    check_json.erase("seed");
+    check_json["v_tolerance"] = v_increase_tolerance(Integrator::kRk4, kStepResolution);
     DriverSpec spec;
     spec.name = "stability_sweep";
     spec.title = "Stability sweep: rollouts from random starts (3x the demos' extent) and ANDP certificates";
@@ -277,15 +281,7 @@ int main(int argc, char** argv) {
                    {"methods", recipe_methods()},
                    {"recipe", to_json(s.recipe)},
                    {"convergence_starts", s.convergence_starts},
-                   {"check",
-                    {{"starts", s.check.starts},
-                     {"box_scale", s.check.box_scale},
-                     {"horizon", s.check.horizon},
-                     {"dt", s.check.dt},
-                     {"max_steps", s.check.max_steps},
-                     {"converge_fraction", s.check.converge_fraction},
-                     {"integrator", s.check.integrator == Integrator::kRk4 ? "rk4" : "euler"},
-                     {"v_tolerance", v_increase_tolerance(Integrator::kRk4, kStepResolution)}}},
+                   {"check", check_json},
                    {"certificate",
                     {{"starts", s.certificate.starts},
                      {"integrator", "rk4"},

@@ -15,6 +15,8 @@
 #include <mujoco/mujoco.h>
 #include <Eigen/Core>
 
+#include "common/config_json.hpp"
+#include "common/eigen_json.hpp"
 #include "sim/panda_sim.hpp"
 
 namespace andp::sim {
@@ -29,6 +31,7 @@ struct DemonstratorConfig {
   bool reset_to_start = true;                                 // sim.reset(start_pose) first
   JointArray start_pose = kStartPose;
 };
+ANDP_CONFIG_JSON(DemonstratorConfig, goal, steps, reset_to_start, start_pose)
 std::string to_string(const DemonstratorConfig& config);
 
 // The scripted velocity (m/s) at control step k, time t (s), TCP position p.

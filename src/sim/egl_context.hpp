@@ -14,6 +14,8 @@
 // make_current() on the thread that is about to render.
 #include <string>
 
+#include "common/config_json.hpp"
+
 namespace andp::sim {
 
 struct EglContextConfig {
@@ -22,6 +24,7 @@ struct EglContextConfig {
   int gl_major = 0;
   int gl_minor = 0;
 };
+ANDP_CONFIG_JSON(EglContextConfig, gl_major, gl_minor)
 
 class EglContext {
  public:

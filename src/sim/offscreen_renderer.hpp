@@ -12,27 +12,30 @@
 // Threading: a renderer owns its own GL context and makes it current on the calling thread at each call; use
 // one renderer per thread (the mjModel may be shared). mjv_updateScene briefly uses the mjData's stack, so do
 // not render one mjData from two threads at once.
+#include <array>
 #include <memory>
 #include <vector>
 
 #include <mujoco/mujoco.h>
 #include <opencv2/core.hpp>
 
+#include "common/config_json.hpp"
 #include "sim/egl_context.hpp"
 
 namespace andp::sim {
 
 // The free (third-person) camera used when camera_id == -1: an orbit around `lookat`.
 struct FreeCamera {
-  double lookat[3] = {0.4, 0.0, 0.35};  // world point looked at (m)
-  double distance = 1.8;                // from lookat (m)
-  double azimuth = 150.0;               // about world z (deg); 90 looks along +y
-  double elevation = -25.0;             // (deg); negative looks down
+  std::array<double, 3> lookat = {0.4, 0.0, 0.35};  // world point looked at (m)
+  double distance = 1.8;                            // from lookat (m)
+  double azimuth = 150.0;                           // about world z (deg); 90 looks along +y
+  double elevation = -25.0;                         // (deg); negative looks down
 
   // MuJoCo's default view of the whole model (mjv_defaultFreeCamera: stat.center, 1.5 x stat.extent, and the
   // <visual><global azimuth elevation> angles).
   static FreeCamera whole_model(const mjModel* m);
 };
+ANDP_CONFIG_JSON(FreeCamera, lookat, distance, azimuth, elevation)
 
 struct OffscreenRendererConfig {
   FreeCamera free_camera;
@@ -41,6 +44,7 @@ struct OffscreenRendererConfig {
   bool reflections = false;  // reflective materials render the scene twice
   bool skybox = true;
 };
+ANDP_CONFIG_JSON(OffscreenRendererConfig, free_camera, max_geoms, shadows, reflections, skybox)
 
 class OffscreenRenderer {
  public:

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/config_json.hpp"
 #include "sim/panda.hpp"
 #include "sim/perturbation.hpp"
 #include "sim/scene.hpp"
@@ -29,6 +30,7 @@ struct PandaSimConfig {
   bool gravity_compensation = true;  // qfrc_applied = qfrc_bias (gravity + Coriolis) on the 7 arm dofs only
   TaskSpaceControllerConfig controller;
 };
+ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller)
 std::string to_string(const PandaSimConfig& config);
 
 class PandaSim {

@@ -8,6 +8,9 @@
 #include <mujoco/mujoco.h>
 #include <Eigen/Core>
 
+#include "common/config_json.hpp"
+#include "common/eigen_json.hpp"
+
 namespace andp::sim {
 
 struct Push {
@@ -16,12 +19,14 @@ struct Push {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   // N, world frame
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // Nm, world frame
 };
+ANDP_CONFIG_JSON(Push, start, end, force, torque)
 
 struct PerturbationConfig {
   std::vector<Push> pushes;
   double position_noise_std = 0;  // m, per axis, on observe_position()
   unsigned long long seed = 0;    // std::mt19937_64 seed of the noise
 };
+ANDP_CONFIG_JSON(PerturbationConfig, pushes, position_noise_std, seed)
 std::string to_string(const PerturbationConfig& config);
 
 // The pushes of the paper's robot experiments (reference code): [-50, -100, -80] N for 0-0.2 s and

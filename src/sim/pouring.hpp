@@ -14,6 +14,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/config_json.hpp"
+#include "common/eigen_json.hpp"
 #include "sim/panda_sim.hpp"
 #include "sim/scene.hpp"
 
@@ -30,6 +32,8 @@ struct PouringSceneConfig {
   // (integrated implicitly by Euler). Off: the template's integrator must then be `implicit`.
   bool joint_damping_servos = false;
 };
+ANDP_CONFIG_JSON(PouringSceneConfig, template_path, num_particles, particle_radius, particle_mass,
+                 particle_friction, particle_solref_timeconst, joint_damping_servos)
 std::string to_string(const PouringSceneConfig& config);
 
 // The generated MJCF text (self-contained: panda.xml inlined, the cup inside the hand, N particle bodies).
@@ -95,6 +99,9 @@ struct PouringExpertConfig {
   double tremor_phase = 0;                                      // rad
   double feedback_gain = 3.0;                                   // 1/s, on the expert's own tracking error
 };
+ANDP_CONFIG_JSON(PouringExpertConfig, pour_position, pour_tilt, pre_pour_tilt, pre_pour_offset,
+                 transport_time, pour_time, overlap, hold_time, path_bump, tremor_amplitude, tremor_frequency,
+                 tremor_phase, feedback_gain)
 
 // A pose trajectory recorded at the control rate: sample k at t_k (s), TCP position and rotation.
 struct PoseTrajectory {
@@ -116,6 +123,7 @@ struct PouringEpisodeConfig {
   double drain_time = 1.0;   // s with zero twist at the end before counting (spheres in flight land)
   bool record = true;        // fill PouringEpisode::trajectory (at the control rate)
 };
+ANDP_CONFIG_JSON(PouringEpisodeConfig, start, settle_time, duration, drain_time, record)
 
 struct PouringEpisode {
   PoseTrajectory trajectory;  // policy phase only, t = 0 at its start

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/config_json.hpp"
 #include "sim/panda.hpp"
 
 namespace andp::sim {
@@ -32,6 +33,7 @@ struct RunLogConfig {
   size_t reserve_rows = 4096;  // preallocated, so append() does not allocate below this many rows
   int precision = 10;          // significant digits in the CSV
 };
+ANDP_CONFIG_JSON(RunLogConfig, reserve_rows, precision)
 std::string to_string(const RunLogConfig& config);
 
 class RunLog {

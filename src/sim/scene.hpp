@@ -11,6 +11,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "common/config_json.hpp"
+
 namespace andp::sim {
 
 // The whole file as text; throws std::runtime_error "<what> '<path>' cannot be opened" if it cannot be read.
@@ -36,6 +38,7 @@ struct SceneConfig {
   std::string xml_path;           // MJCF file; relative paths inside resolve against its folder
   bool check_asset_files = true;  // check texture/mesh/include files exist before MuJoCo parses (names them)
 };
+ANDP_CONFIG_JSON(SceneConfig, xml_path, check_asset_files)
 std::string to_string(const SceneConfig& config);
 
 // A scene given as MJCF text rather than a file (a generated scene). It must be self-contained (no

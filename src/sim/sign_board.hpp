@@ -5,6 +5,7 @@
 #include <array>
 #include <string>
 
+#include "common/config_json.hpp"
 #include "sim/scene.hpp"
 
 namespace andp::sim {
@@ -17,6 +18,7 @@ struct SignBoardConfig {
   std::string geom = "sign";
   std::array<std::string, kNumSigns> materials = {"sign_sine", "sign_line", "sign_curve"};
 };
+ANDP_CONFIG_JSON(SignBoardConfig, geom, materials)
 std::string to_string(const SignBoardConfig& config);
 
 class SignBoard {

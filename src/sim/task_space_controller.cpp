@@ -33,7 +33,7 @@ Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
 
 std::string to_string(const TaskSpaceControllerConfig& c) {
   std::ostringstream ss;
-  ss << "TaskSpaceControllerConfig{mode=" << (c.mode == TaskMode::kPosition ? "position" : "twist")
+  ss << "TaskSpaceControllerConfig{mode=" << enum_name(c.mode)
      << ", damping=" << c.damping << ", singular_threshold=" << c.singular_threshold
      << ", max_damping=" << c.max_damping << ", max_position_error=" << c.max_position_error
      << ", max_orientation_error=" << c.max_orientation_error << ", lead_release_time=" << c.lead_release_time

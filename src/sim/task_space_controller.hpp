@@ -21,11 +21,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "common/config_json.hpp"
 #include "sim/panda.hpp"
 
 namespace andp::sim {
 
 enum class TaskMode { kPosition, kTwist };
+ANDP_ENUM_JSON(TaskMode, {TaskMode::kPosition, "position"}, {TaskMode::kTwist, "twist"})
 
 struct TaskSpaceControllerConfig {
   TaskMode mode = TaskMode::kPosition;
@@ -59,6 +61,10 @@ struct TaskSpaceControllerConfig {
   double max_angular_speed = kMaxAngularSpeed;   // rad/s, clamp of the commanded angular velocity
   double joint_limit_margin = 0.02;              // rad kept from each joint limit
 };
+ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, max_damping,
+                 max_position_error, max_orientation_error, lead_release_time, position_gain,
+                 orientation_gain, nullspace_gain, nullspace_posture, velocity_limits, max_linear_speed,
+                 max_angular_speed, joint_limit_margin)
 std::string to_string(const TaskSpaceControllerConfig& config);
 
 class TaskSpaceController {

@@ -8,12 +8,15 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "common/config_json.hpp"
+
 namespace andp::sim {
 
 struct VideoWriterConfig {
   double fps = 30.0;
   bool allow_avi_fallback = true;  // MP4 not available -> write <stem>.avi (path() tells which)
 };
+ANDP_CONFIG_JSON(VideoWriterConfig, fps, allow_avi_fallback)
 
 class VideoWriter {
  public:

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "common/config_json.hpp"
+
 namespace andp::tools {
 
 struct MultitaskRecorderConfig {
@@ -32,6 +34,8 @@ struct MultitaskRecorderConfig {
   int video_height = 480;
   int video_stride = 4;  // control steps per video frame: 100 Hz / 4 = 25 fps = real time
 };
+ANDP_CONFIG_JSON(MultitaskRecorderConfig, scene, camera, image_size, offsamples, steps, seed, start_jitter,
+                 tasks, video_path, video_width, video_height, video_stride)
 std::string to_string(const MultitaskRecorderConfig& config);
 
 struct MultitaskRecordSummary {
