@@ -1,7 +1,6 @@
 #include "sim/demonstrators.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace andp::sim {
@@ -23,15 +22,6 @@ DemoMotion motion_from_name(const std::string& name) {
   if (name == "line") return DemoMotion::kLine;
   if (name == "sine") return DemoMotion::kSine;
   throw std::runtime_error("unknown demonstration motion '" + name + "' (expected curve, line or sine)");
-}
-
-std::string to_string(const DemonstratorConfig& c) {
-  std::ostringstream ss;
-  ss << "DemonstratorConfig{goal=(" << c.goal.transpose() << "), steps=" << c.steps
-     << ", reset_to_start=" << (c.reset_to_start ? "true" : "false") << ", start_pose=[";
-  for (int i = 0; i < kPandaDof; ++i) ss << (i ? " " : "") << c.start_pose[i];
-  ss << "]}";
-  return ss.str();
 }
 
 Eigen::Vector3d demo_velocity(DemoMotion motion, int k, double t, const Eigen::Vector3d& p,

@@ -32,7 +32,6 @@ struct DemonstratorConfig {
   JointArray start_pose = kStartPose;
 };
 ANDP_CONFIG_JSON(DemonstratorConfig, goal, steps, reset_to_start, start_pose)
-std::string to_string(const DemonstratorConfig& config);
 
 // The scripted velocity (m/s) at control step k, time t (s), TCP position p.
 Eigen::Vector3d demo_velocity(DemoMotion motion, int step, double t, const Eigen::Vector3d& p,

@@ -1,18 +1,9 @@
 #include "sim/panda_sim.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace andp::sim {
-
-std::string to_string(const PandaSimConfig& c) {
-  std::ostringstream ss;
-  ss << "PandaSimConfig{control_dt=" << c.control_dt
-     << ", gravity_compensation=" << (c.gravity_compensation ? "true" : "false")
-     << ", controller=" << to_string(c.controller) << "}";
-  return ss.str();
-}
 
 PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
     : scene_(scene),

@@ -31,7 +31,6 @@ struct PandaSimConfig {
   TaskSpaceControllerConfig controller;
 };
 ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller)
-std::string to_string(const PandaSimConfig& config);
 
 class PandaSim {
  public:

@@ -1,22 +1,9 @@
 #include "sim/perturbation.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace andp::sim {
-
-std::string to_string(const PerturbationConfig& c) {
-  std::ostringstream ss;
-  ss << "PerturbationConfig{pushes=[";
-  for (size_t i = 0; i < c.pushes.size(); ++i) {
-    const Push& p = c.pushes[i];
-    ss << (i ? ", " : "") << "{" << p.start << "-" << p.end << " s, F=(" << p.force.transpose() << ") N, T=("
-       << p.torque.transpose() << ") Nm}";
-  }
-  ss << "], position_noise_std=" << c.position_noise_std << " m, seed=" << c.seed << "}";
-  return ss.str();
-}
 
 std::vector<Push> paper_pushes(double offset) {
   return {Push{offset + 0.0, offset + 0.2, Eigen::Vector3d(-50, -100, -80), Eigen::Vector3d::Zero()},

@@ -27,7 +27,6 @@ struct PerturbationConfig {
   unsigned long long seed = 0;    // std::mt19937_64 seed of the noise
 };
 ANDP_CONFIG_JSON(PerturbationConfig, pushes, position_noise_std, seed)
-std::string to_string(const PerturbationConfig& config);
 
 // The pushes of the paper's robot experiments (reference code): [-50, -100, -80] N for 0-0.2 s and
 // [0, 100, 100] N for 4-4.3 s. `offset` shifts both windows (s).

@@ -45,16 +45,6 @@ Eigen::Matrix3d slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double
 
 }  // namespace
 
-std::string to_string(const PouringSceneConfig& c) {
-  std::ostringstream ss;
-  ss << "PouringSceneConfig{template_path=" << c.template_path << ", num_particles=" << c.num_particles
-     << ", particle_radius=" << c.particle_radius << ", particle_mass=" << c.particle_mass
-     << ", particle_friction=" << c.particle_friction
-     << ", particle_solref_timeconst=" << c.particle_solref_timeconst
-     << ", joint_damping_servos=" << (c.joint_damping_servos ? "true" : "false") << "}";
-  return ss.str();
-}
-
 std::string build_pouring_xml(const PouringSceneConfig& c) {
   namespace fs = std::filesystem;
   const std::string& tpl_path = c.template_path;

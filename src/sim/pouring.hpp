@@ -34,7 +34,6 @@ struct PouringSceneConfig {
 };
 ANDP_CONFIG_JSON(PouringSceneConfig, template_path, num_particles, particle_radius, particle_mass,
                  particle_friction, particle_solref_timeconst, joint_damping_servos)
-std::string to_string(const PouringSceneConfig& config);
 
 // The generated MJCF text (self-contained: panda.xml inlined, the cup inside the hand, N particle bodies).
 // Throws std::runtime_error naming the template (or panda.xml) file when it is missing, unreadable, or lacks

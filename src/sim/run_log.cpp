@@ -20,12 +20,6 @@ RunLogRow make_row(const PandaSim& sim, const Vector6d& commanded, int image_ind
   return r;
 }
 
-std::string to_string(const RunLogConfig& c) {
-  std::ostringstream ss;
-  ss << "RunLogConfig{reserve_rows=" << c.reserve_rows << ", precision=" << c.precision << "}";
-  return ss.str();
-}
-
 RunLog::RunLog(const RunLogConfig& config) : config_(config) { rows_.reserve(config.reserve_rows); }
 
 std::string RunLog::header() {

@@ -34,7 +34,6 @@ struct RunLogConfig {
   int precision = 10;          // significant digits in the CSV
 };
 ANDP_CONFIG_JSON(RunLogConfig, reserve_rows, precision)
-std::string to_string(const RunLogConfig& config);
 
 class RunLog {
  public:

@@ -116,13 +116,6 @@ void set_mujoco_log_callback(LogCallback callback) {
   g_log_callback = std::move(callback);
 }
 
-std::string to_string(const SceneConfig& c) {
-  std::ostringstream ss;
-  ss << "SceneConfig{xml_path=" << c.xml_path
-     << ", check_asset_files=" << (c.check_asset_files ? "true" : "false") << "}";
-  return ss.str();
-}
-
 Scene::Scene(const std::string& xml_path) : Scene(SceneConfig{xml_path, true}) {}
 
 Scene::Scene(const SceneConfig& config) : config_(config) {

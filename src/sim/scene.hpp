@@ -39,7 +39,6 @@ struct SceneConfig {
   bool check_asset_files = true;  // check texture/mesh/include files exist before MuJoCo parses (names them)
 };
 ANDP_CONFIG_JSON(SceneConfig, xml_path, check_asset_files)
-std::string to_string(const SceneConfig& config);
 
 // A scene given as MJCF text rather than a file (a generated scene). It must be self-contained (no
 // <include>, no asset files): it is parsed from an in-memory virtual file system. `label` names it in

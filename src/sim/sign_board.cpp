@@ -1,6 +1,5 @@
 #include "sim/sign_board.hpp"
 
-#include <sstream>
 #include <stdexcept>
 
 namespace andp::sim {
@@ -15,13 +14,6 @@ const char* sign_name(Sign sign) {
       return "curve";
   }
   return "?";
-}
-
-std::string to_string(const SignBoardConfig& c) {
-  std::ostringstream ss;
-  ss << "SignBoardConfig{geom=" << c.geom << ", materials=[" << c.materials[0] << ", " << c.materials[1]
-     << ", " << c.materials[2] << "]}";
-  return ss.str();
 }
 
 SignBoard::SignBoard(Scene& scene, const SignBoardConfig& config) : model_(scene.model()), config_(config) {

@@ -19,7 +19,6 @@ struct SignBoardConfig {
   std::array<std::string, kNumSigns> materials = {"sign_sine", "sign_line", "sign_curve"};
 };
 ANDP_CONFIG_JSON(SignBoardConfig, geom, materials)
-std::string to_string(const SignBoardConfig& config);
 
 class SignBoard {
  public:

@@ -2,19 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
 
 namespace andp::sim {
 namespace {
-
-std::string join(const JointArray& a) {
-  std::ostringstream ss;
-  for (size_t i = 0; i < a.size(); ++i) ss << (i ? " " : "") << a[i];
-  return ss.str();
-}
 
 // Rotation vector of R (log map), no allocation.
 Eigen::Vector3d log_map(const Eigen::Matrix3d& R) {
@@ -30,20 +23,6 @@ Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
 }
 
 }  // namespace
-
-std::string to_string(const TaskSpaceControllerConfig& c) {
-  std::ostringstream ss;
-  ss << "TaskSpaceControllerConfig{mode=" << enum_name(c.mode)
-     << ", damping=" << c.damping << ", singular_threshold=" << c.singular_threshold
-     << ", max_damping=" << c.max_damping << ", max_position_error=" << c.max_position_error
-     << ", max_orientation_error=" << c.max_orientation_error << ", lead_release_time=" << c.lead_release_time
-     << ", position_gain=" << c.position_gain << ", orientation_gain=" << c.orientation_gain
-     << ", nullspace_gain=" << c.nullspace_gain << ", nullspace_posture=[" << join(c.nullspace_posture)
-     << "], velocity_limits=[" << join(c.velocity_limits) << "], max_linear_speed=" << c.max_linear_speed
-     << ", max_angular_speed=" << c.max_angular_speed << ", joint_limit_margin=" << c.joint_limit_margin
-     << "}";
-  return ss.str();
-}
 
 TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
                                          const TaskSpaceControllerConfig& config)

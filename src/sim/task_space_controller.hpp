@@ -65,7 +65,6 @@ ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, m
                  max_position_error, max_orientation_error, lead_release_time, position_gain,
                  orientation_gain, nullspace_gain, nullspace_posture, velocity_limits, max_linear_speed,
                  max_angular_speed, joint_limit_margin)
-std::string to_string(const TaskSpaceControllerConfig& config);
 
 class TaskSpaceController {
  public:

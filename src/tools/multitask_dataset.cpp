@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <memory>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -94,17 +93,6 @@ std::string image_relative_path(int demo_id, int step) {
   char name[32];
   std::snprintf(name, sizeof(name), "%04d.png", step);
   return "images/" + std::to_string(demo_id) + "/" + name;
-}
-
-std::string to_string(const MultitaskRecorderConfig& c) {
-  std::ostringstream ss;
-  ss << "MultitaskRecorderConfig{scene='" << c.scene << "', camera='" << c.camera
-     << "', image_size=" << c.image_size << ", offsamples=" << c.offsamples << ", steps=" << c.steps
-     << ", seed=" << c.seed << ", start_jitter=" << c.start_jitter << ", tasks=[";
-  for (size_t i = 0; i < c.tasks.size(); ++i) ss << (i ? "," : "") << c.tasks[i];
-  ss << "], video_path='" << c.video_path << "', video=" << c.video_width << "x" << c.video_height
-     << " every " << c.video_stride << " steps}";
-  return ss.str();
 }
 
 namespace {
@@ -309,9 +297,9 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
       {"qpos_names", qpos_names},
       {"first_image_mean_abs_diff_grey_levels", summary.first_image_mean_abs_diff},
       {"config",
-       {{"recorder", to_string(config)},
-        {"demonstrator", sim::to_string(dcfg)},
-        {"sim", sim::to_string(sim.config())},
+       {{"recorder", nlohmann::json(config)},
+        {"demonstrator", nlohmann::json(dcfg)},
+        {"sim", nlohmann::json(sim.config())},
         {"scene", config.scene}}},
       {"renderer",
        {{"gl_renderer", camera.gl_context().gl_renderer()},

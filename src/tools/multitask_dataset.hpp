@@ -36,7 +36,6 @@ struct MultitaskRecorderConfig {
 };
 ANDP_CONFIG_JSON(MultitaskRecorderConfig, scene, camera, image_size, offsamples, steps, seed, start_jitter,
                  tasks, video_path, video_width, video_height, video_stride)
-std::string to_string(const MultitaskRecorderConfig& config);
 
 struct MultitaskRecordSummary {
   std::string dir;

@@ -232,7 +232,7 @@ TEST(TaskSpaceController, RejectsBadConfig) {
   cfg = PandaSimConfig{};
   cfg.controller.velocity_limits[3] = 0;
   EXPECT_THROW(PandaSim(scene, cfg), std::runtime_error);
-  EXPECT_NE(to_string(PandaSimConfig{}).find("position_gain=5"), std::string::npos);
+  EXPECT_NE(describe(PandaSimConfig{}).find("controller.position_gain=5"), std::string::npos);
 }
 
 TEST(Perturbation, PushActsOnlyInsideItsWindow) {

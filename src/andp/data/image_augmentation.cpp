@@ -1,20 +1,12 @@
 #include "andp/data/image_augmentation.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace andp {
-
-std::string to_string(const ImageAugmentationConfig& c) {
-  std::ostringstream os;
-  os << "ImageAugmentationConfig{copies=" << c.copies << ", max_shift=" << c.max_shift
-     << " px, max_rotation=" << c.max_rotation_deg << " deg, seed=" << c.seed << "}";
-  return os.str();
-}
 
 void validate(const ImageAugmentationConfig& c) {
   if (c.copies < 0) throw std::invalid_argument("image augmentation: copies must be >= 0");

@@ -28,7 +28,6 @@ struct ImageAugmentationConfig {
   uint64_t seed = 1;
 };
 ANDP_CONFIG_JSON(ImageAugmentationConfig, copies, max_shift, max_rotation_deg, seed)
-std::string to_string(const ImageAugmentationConfig& config);
 
 // Throws std::invalid_argument on copies < 0, a negative or non-finite shift or rotation.
 void validate(const ImageAugmentationConfig& config);

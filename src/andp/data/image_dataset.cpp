@@ -35,13 +35,6 @@ std::string base_folder(const DemoSet& set, const ImageLoadConfig& config) {
 
 }  // namespace
 
-std::string to_string(const ImageLoadConfig& c) {
-  std::ostringstream ss;
-  ss << "ImageLoadConfig{width=" << c.width << ", height=" << c.height
-     << ", accept_colour=" << (c.accept_colour ? "true" : "false") << ", base_dir='" << c.base_dir << "'}";
-  return ss.str();
-}
-
 GreyPicture load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
                             const std::string& context) {
   const std::string where = (context.empty() ? std::string() : context + ": ") + path + ": ";
@@ -126,7 +119,7 @@ ImageMatrix load_images(const DemoSet& set, const ImageLoadConfig& config) {
 ImageMatrix load_images(const DemoSet& set, const std::vector<int>& demo_indices,
                         const ImageLoadConfig& config) {
   if (config.width < 0 || config.height < 0)
-    throw std::invalid_argument("load_images: " + to_string(config) + ": sizes must be >= 0");
+    throw std::invalid_argument("load_images: " + describe(config) + ": sizes must be >= 0");
   const std::string source = set.source.empty() ? std::string("<demo set>") : set.source;
   if (!set.has_image_column)
     throw std::runtime_error(source + ": no column named 'image' (the header needs demo,t,<states>,image)");

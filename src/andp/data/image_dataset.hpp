@@ -32,7 +32,6 @@ struct ImageLoadConfig {
   std::string base_dir;       // folder the paths are relative to; empty = the folder of set.source
 };
 ANDP_CONFIG_JSON(ImageLoadConfig, width, height, accept_colour, base_dir)
-std::string to_string(const ImageLoadConfig& config);
 
 struct ImageMatrix {
   std::vector<std::uint8_t> grey;  // picture s at grey.data() + s * height * width, rows contiguous

@@ -5,6 +5,18 @@
 
 namespace andp {
 
+void Model::require_state_model() const {
+  if (needs_image())
+    throw std::runtime_error("model kind '" + kind() +
+                             "' with a cnn network needs camera images: it cannot run as a state-only policy "
+                             "(use make_image_policy and set_image)");
+}
+
+void Model::require_image_model() const {
+  if (!needs_image())
+    throw std::runtime_error("model kind '" + kind() + "' has no image network: use make_policy");
+}
+
 std::vector<double> to_std_vector(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size) {

@@ -38,6 +38,9 @@ class Model : public std::enable_shared_from_this<Model> {
   std::shared_ptr<const T> self() const {
     return std::static_pointer_cast<const T>(shared_from_this());
   }
+  // The errors of make_policy on an image model and make_image_policy on a state model, in one wording.
+  void require_state_model() const;
+  void require_image_model() const;
 };
 
 // Scratch memory of one training caller, sized for a maximum batch.

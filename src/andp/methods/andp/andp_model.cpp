@@ -245,15 +245,12 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_pred, 
 }
 
 std::unique_ptr<VelocityField> AndpModel::make_policy() const {
-  if (needs_image())
-    throw std::runtime_error(
-        "model kind 'andp' with a cnn network needs camera images: it cannot run "
-        "as a state-only policy (use make_image_policy and set_image)");
+  require_state_model();
   return std::make_unique<AndpStatePolicy>(self<AndpModel>());
 }
 
 std::unique_ptr<ImageVelocityField> AndpModel::make_image_policy() const {
-  if (!needs_image()) throw std::runtime_error("model kind 'andp' has no image network: use make_policy");
+  require_image_model();
   return std::make_unique<AndpImagePolicy>(self<AndpModel>());
 }
 

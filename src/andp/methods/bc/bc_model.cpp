@@ -65,15 +65,12 @@ void BcModel::initialize(std::mt19937_64& rng) {
 }
 
 std::unique_ptr<VelocityField> BcModel::make_policy() const {
-  if (needs_image())
-    throw std::runtime_error(
-        "model kind 'bc' with a cnn network needs camera images: it cannot run "
-        "as a state-only policy (use make_image_policy and set_image)");
+  require_state_model();
   return std::make_unique<BcPolicy>(self<BcModel>());
 }
 
 std::unique_ptr<ImageVelocityField> BcModel::make_image_policy() const {
-  if (!needs_image()) throw std::runtime_error("model kind 'bc' has no image network: use make_policy");
+  require_image_model();
   return std::make_unique<BcImagePolicy>(self<BcModel>());
 }
 

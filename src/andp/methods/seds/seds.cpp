@@ -783,7 +783,8 @@ std::unique_ptr<VelocityField> SedsModel::make_policy() const {
 }
 
 std::unique_ptr<ImageVelocityField> SedsModel::make_image_policy() const {
-  throw std::runtime_error("model kind 'seds' has no image network: use make_policy");
+  require_image_model();  // a SEDS model never has one: throws
+  return nullptr;
 }
 
 void SedsModel::write_fields(nlohmann::json& file) const { file["seds"] = to_json(); }
