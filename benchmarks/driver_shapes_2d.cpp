@@ -4,13 +4,13 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "andp/eval/certificate.hpp"
 #include "andp/eval/evaluation.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/methods/seds/seds.hpp"
-#include "andp/data/prepare.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"

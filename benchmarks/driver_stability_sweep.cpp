@@ -13,10 +13,10 @@
 #include <iostream>
 #include <numeric>
 
-#include "andp/eval/certificate.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
+#include "andp/eval/certificate.hpp"
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"

@@ -6,8 +6,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "andp/methods/andp/andp_model.hpp"
 #include "andp/core/cnn.hpp"
+#include "andp/methods/andp/andp_model.hpp"
 
 namespace {
 

@@ -6,10 +6,10 @@
 #include <atomic>
 #include <cstdlib>
 
-#include "andp/learn/learner.hpp"
 #include "andp/core/mlp.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
+#include "andp/learn/learner.hpp"
 
 extern "C" {
 void* __libc_malloc(std::size_t);
@@ -69,8 +69,8 @@ void BM_BatchedEvaluation(benchmark::State& state) {
     model->forward(x, x, ws);
     benchmark::DoNotOptimize(ws.velocity.data());
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(batch) * state.iterations(),
-                                                       benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(batch) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BatchedEvaluation)->Arg(64)->Arg(1024)->Unit(benchmark::kMicrosecond);
 

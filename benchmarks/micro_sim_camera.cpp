@@ -6,7 +6,8 @@
 // time per hand-camera frame: scene update + render + readback + grey), frames_per_s. Mesa llvmpipe (EGL
 // surfaceless, set when EGL_PLATFORM is unset; LP_NUM_THREADS=1 when unset) on a CPU machine, the NVIDIA EGL
 // driver on a GPU machine.
-//   build/bin/micro_sim_camera --benchmark_out=results/micro/micro_sim_camera.json --benchmark_out_format=json
+//   build/bin/micro_sim_camera --benchmark_out=results/micro/micro_sim_camera.json
+//   --benchmark_out_format=json
 #include <cmath>
 #include <cstdlib>
 #include <memory>

@@ -72,8 +72,8 @@ struct Config {
   double eps_fraction = 0.1;
   std::string xc_scaling = "isotropic";  // of the network's x_c input: see andp::Cnn::XcScaling
   double network_xc_noise = 0.0;         // m, see andp::ImageLearnerConfig
-  // Shifted/turned copies of the training pictures (andp/data/image_augmentation.hpp), warped at the data set's
-  // 64x64 before downsampling: the hand turns by up to ~6 deg (7 px) at a jittered start.
+  // Shifted/turned copies of the training pictures (andp/data/image_augmentation.hpp), warped at the data
+  // set's 64x64 before downsampling: the hand turns by up to ~6 deg (7 px) at a jittered start.
   andp::ImageAugmentationConfig augment;
   andp::TrainerConfig trainer;
   std::string data_dir;

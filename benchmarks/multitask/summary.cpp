@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "andp/data/demonstrations.hpp"
-#include "andp/plot/plot.hpp"
 #include "andp/eval/statistics.hpp"
+#include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
 
 namespace andp::bench::multitask {

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/eval/certificate.hpp"
 #include "andp/data/demonstrations.hpp"
+#include "andp/eval/certificate.hpp"
 
 namespace andp::bench {
 

@@ -41,7 +41,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
   app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
   app.add_flag("--describe", o.describe,
                "Print name, title, jobs, may_shard and config as JSON; run nothing");
-  app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")->capture_default_str();
+  app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     if (!shard.empty()) parse_shard(shard, o);
@@ -82,8 +83,10 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         } catch (const std::exception& e) {
           throw std::runtime_error(file + ": not a valid shard file: " + e.what());
         }
-        if (j.at("config") != spec.config) throw std::runtime_error(file + ": written with a different config");
-        if (n >= 0 && j.at("shard_count").get<int>() != n) throw std::runtime_error(file + ": shard count differs");
+        if (j.at("config") != spec.config)
+          throw std::runtime_error(file + ": written with a different config");
+        if (n >= 0 && j.at("shard_count").get<int>() != n)
+          throw std::runtime_error(file + ": shard count differs");
         n = j.at("shard_count").get<int>();
         // A shard without jobs ran no setup; the others' agree (setup depends only on config and seed).
         const int index = j.at("shard_index").get<int>();
@@ -97,7 +100,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
       }
       for (int k = 0; k < spec.num_jobs; ++k)
         if (records[k].is_null())
-          throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir + "/shards");
+          throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir +
+                                   "/shards");
     } else {
       std::vector<int> jobs;
       for (int k = o.shard_index; k < spec.num_jobs; k += o.shard_count) jobs.push_back(k);
@@ -107,7 +111,9 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         const auto tj = std::chrono::steady_clock::now();
         records[k] = spec.run_job(k);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tj).count();
-        if (o.verbose) std::cerr << "[" << spec.name << "] job " << k + 1 << "/" << spec.num_jobs << " done in " << s << " s\n";
+        if (o.verbose)
+          std::cerr << "[" << spec.name << "] job " << k + 1 << "/" << spec.num_jobs << " done in " << s
+                    << " s\n";
         mine.push_back({{"job", k}, {"record", records[k]}});
       }
       if (o.shard_count > 1) {
@@ -121,7 +127,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
                                   {"records", mine}};
         const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
         write_file_atomic(file, j.dump() + "\n");
-        std::cout << "wrote " << file << " (" << mine.size() << " jobs); run --merge once every shard is done\n";
+        std::cout << "wrote " << file << " (" << mine.size()
+                  << " jobs); run --merge once every shard is done\n";
         return 0;
       }
     }
@@ -132,8 +139,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.
     report.set_wall_seconds(o.merge ? longest_shard : wall);
     if (o.merge)
-      report.add_note("Merged from shards: longest shard " + format_number(longest_shard) + " s, all shards together " +
-                      format_number(job_seconds) + " s.");
+      report.add_note("Merged from shards: longest shard " + format_number(longest_shard) +
+                      " s, all shards together " + format_number(job_seconds) + " s.");
     report.write();
     std::cout << "wrote " << o.out_dir << "/" << spec.name << ".md (" << wall << " s)\n";
     return 0;

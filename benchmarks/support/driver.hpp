@@ -16,19 +16,19 @@
 namespace andp::bench {
 
 struct DriverOptions {
-  bool quick = false;        // reduced configuration (CI, --quick suite)
-  std::string out_dir;       // default: <source>/results/<driver name>
+  bool quick = false;   // reduced configuration (CI, --quick suite)
+  std::string out_dir;  // default: <source>/results/<driver name>
   uint64_t seed = 1;
   int shard_index = 0, shard_count = 1;  // --shard i/n: run jobs with index % n == i
-  bool merge = false;        // --merge: summarise the shard files already written, run nothing
-  bool describe = false;     // --describe: print the spec as JSON, run nothing
+  bool merge = false;                    // --merge: summarise the shard files already written, run nothing
+  bool describe = false;                 // --describe: print the spec as JSON, run nothing
   int verbose = 1;
 };
 
 struct DriverSpec {
-  std::string name;               // file stem of the results, e.g. "shapes_2d"
-  std::string title;              // heading of the Markdown report
-  nlohmann::json config;          // everything that determines the results (written into every file)
+  std::string name;       // file stem of the results, e.g. "shapes_2d"
+  std::string title;      // heading of the Markdown report
+  nlohmann::json config;  // everything that determines the results (written into every file)
   int num_jobs = 0;
   // Jobs are independent and share no files, so scripts/bench.sh runs the driver as one shard per core and
   // merges (it reads this field with --describe); false: bench.sh runs it as one process. Whatever it says,

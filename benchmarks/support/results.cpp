@@ -5,8 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/run_info.hpp"
 #include "andp/eval/statistics.hpp"
+#include "common/run_info.hpp"
 
 namespace andp::bench {
 namespace {
@@ -39,8 +39,8 @@ Table::Table(std::string title, std::vector<std::string> columns)
 
 void Table::add_row(std::vector<Cell> row) {
   if (row.size() != columns_.size())
-    throw std::invalid_argument("table '" + title_ + "': row has " + std::to_string(row.size()) + " cells, expected " +
-                                std::to_string(columns_.size()));
+    throw std::invalid_argument("table '" + title_ + "': row has " + std::to_string(row.size()) +
+                                " cells, expected " + std::to_string(columns_.size()));
   rows_.push_back(std::move(row));
 }
 
@@ -75,8 +75,10 @@ nlohmann::json Table::to_json() const {
   for (const auto& row : rows_) {
     nlohmann::json r = nlohmann::json::array();
     for (const auto& c : row) {
-      if (const auto* s = std::get_if<std::string>(&c)) r.push_back(*s);
-      else if (const auto* i = std::get_if<long long>(&c)) r.push_back(*i);
+      if (const auto* s = std::get_if<std::string>(&c))
+        r.push_back(*s);
+      else if (const auto* i = std::get_if<long long>(&c))
+        r.push_back(*i);
       else {
         const double v = std::get<double>(c);
         r.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(format_number(v)));
@@ -122,8 +124,13 @@ void Report::write() const {
      << "- seed: " << seed_ << "\n"
      << "- config:\n\n```json\n"
      << config_.dump(2) << "\n```\n";
-  nlohmann::json j = {{"title", title_}, {"config", config_}, {"seed", seed_}, {"wall_seconds", wall_seconds_},
-                      {"provenance", to_json(info)}, {"metrics", metrics_}, {"tables", nlohmann::json::array()}};
+  nlohmann::json j = {{"title", title_},
+                      {"config", config_},
+                      {"seed", seed_},
+                      {"wall_seconds", wall_seconds_},
+                      {"provenance", to_json(info)},
+                      {"metrics", metrics_},
+                      {"tables", nlohmann::json::array()}};
   for (size_t k = 0; k < tables_.size(); ++k) {
     j["tables"].push_back(tables_[k].to_json());
     const std::string csv = k == 0 ? name_ + ".csv" : name_ + "_" + std::to_string(k) + ".csv";
@@ -135,7 +142,8 @@ void Report::write() const {
 
 Percentiles percentiles_of(const std::vector<double>& values) {
   if (values.empty()) return {std::nan(""), std::nan(""), std::nan(""), 0};
-  return {percentile(values, 25), percentile(values, 50), percentile(values, 75), static_cast<int>(values.size())};
+  return {percentile(values, 25), percentile(values, 50), percentile(values, 75),
+          static_cast<int>(values.size())};
 }
 
 }  // namespace andp::bench

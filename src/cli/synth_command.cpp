@@ -12,11 +12,18 @@ void register_synth(CLI::App& app, Commands& commands) {
   auto out = std::make_shared<std::string>();
   std::string names;
   for (const auto& n : synthetic_shape_names()) names += (names.empty() ? "" : ", ") + n;
-  auto* cmd = app.add_subcommand("synth", "Write synthetic LASA-like 2-D demonstrations (" + names + ") as a demo CSV");
+  auto* cmd = app.add_subcommand(
+      "synth", "Write synthetic LASA-like 2-D demonstrations (" + names + ") as a demo CSV");
   cmd->add_option("--shape", cfg->name, "Shape name")->capture_default_str();
-  cmd->add_option("--demos", cfg->demos, "Number of demonstrations")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--samples", cfg->samples, "Samples per demonstration")->capture_default_str()->check(CLI::Range(2, 1000000));
-  cmd->add_option("--duration", cfg->duration, "Seconds per demonstration")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--demos", cfg->demos, "Number of demonstrations")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--samples", cfg->samples, "Samples per demonstration")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000000));
+  cmd->add_option("--duration", cfg->duration, "Seconds per demonstration")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--variation", cfg->variation, "Demo-to-demo variation")->capture_default_str();
   cmd->add_option("--seed", cfg->seed, "Seed")->capture_default_str();
   cmd->add_option("-o,--out", *out, "Output CSV")->required();

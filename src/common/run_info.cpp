@@ -45,7 +45,9 @@ RunInfo collect_run_info() {
   info.git_revision = run_command("git -C '" + src + "' rev-parse --short HEAD 2>/dev/null");
   if (info.git_revision.empty()) info.git_revision = "unknown";
   // Generated results are tracked but are outputs, not sources: a suite run rewriting them is not "dirty".
-  if (!run_command("git -C '" + src + "' status --porcelain --untracked-files=no -- . ':!results' 2>/dev/null").empty())
+  if (!run_command("git -C '" + src +
+                   "' status --porcelain --untracked-files=no -- . ':!results' 2>/dev/null")
+           .empty())
     info.git_revision += "+dirty";
   std::array<char, 256> host{};
   gethostname(host.data(), host.size() - 1);

@@ -25,7 +25,6 @@ void log_mujoco_warning(const char* msg) {
   if (g_log_callback) g_log_callback(msg);
 }
 
-
 std::string attribute(const std::string& text, const std::string& element, const std::string& attr) {
   const std::regex re("<" + element + "\\b[^>]*\\b" + attr + "\\s*=\\s*\"([^\"]*)\"");
   std::smatch m;

@@ -4,8 +4,8 @@
 // MuJoCo's default error handler prints "Press Enter" and calls exit(1), and warnings go to MUJOCO_LOG.TXT in
 // the working folder. Constructing a Scene (or calling install_mujoco_handlers()) replaces both process-wide:
 // errors throw std::runtime_error carrying MuJoCo's message, warnings go to the log callback.
-#include <functional>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 

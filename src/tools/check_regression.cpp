@@ -11,9 +11,7 @@
 
 #include "common/json_file.hpp"
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Compare driver metrics with committed regression thresholds"};

@@ -55,14 +55,29 @@ std::string table_markdown(const nlohmann::json& t) {
 std::string micro_markdown(const std::string& name, const nlohmann::json& j) {
   std::ostringstream os;
   os << "**" << name << "** (" << j.at("context").value("date", "") << ", "
-     << j.at("context").value("num_cpus", 0) << " CPUs)\n\n| benchmark | wall | CPU | counters |\n| --- | ---: | ---: | --- |\n";
+     << j.at("context").value("num_cpus", 0)
+     << " CPUs)\n\n| benchmark | wall | CPU | counters |\n| --- | ---: | ---: | --- |\n";
   for (const auto& b : j.at("benchmarks")) {
     const std::string agg = b.value("aggregate_name", "");
     if (!agg.empty() && agg != "median") continue;
     std::ostringstream counters;
-    static const std::vector<std::string> standard = {"name", "family_index", "per_family_instance_index",
-        "run_name", "run_type", "repetitions", "repetition_index", "threads", "iterations", "real_time", "cpu_time",
-        "time_unit", "aggregate_name", "aggregate_unit", "label", "error_occurred", "error_message"};
+    static const std::vector<std::string> standard = {"name",
+                                                      "family_index",
+                                                      "per_family_instance_index",
+                                                      "run_name",
+                                                      "run_type",
+                                                      "repetitions",
+                                                      "repetition_index",
+                                                      "threads",
+                                                      "iterations",
+                                                      "real_time",
+                                                      "cpu_time",
+                                                      "time_unit",
+                                                      "aggregate_name",
+                                                      "aggregate_unit",
+                                                      "label",
+                                                      "error_occurred",
+                                                      "error_message"};
     for (auto it = b.begin(); it != b.end(); ++it)
       if (std::find(standard.begin(), standard.end(), it.key()) == standard.end() && it->is_number())
         counters << it.key() << "=" << cell(*it) << " ";
@@ -86,16 +101,21 @@ int main(int argc, char** argv) {
     std::vector<fs::path> reports, micros;
     if (fs::exists(results))
       for (const auto& e : fs::recursive_directory_iterator(results)) {
-        if (e.path().extension() != ".json" || e.path().string().find("/shards/") != std::string::npos) continue;
-        if (e.path().parent_path().filename() == "micro") micros.push_back(e.path());
-        else if (e.path().stem() == e.path().parent_path().filename()) reports.push_back(e.path());
+        if (e.path().extension() != ".json" || e.path().string().find("/shards/") != std::string::npos)
+          continue;
+        if (e.path().parent_path().filename() == "micro")
+          micros.push_back(e.path());
+        else if (e.path().stem() == e.path().parent_path().filename())
+          reports.push_back(e.path());
       }
     std::sort(reports.begin(), reports.end());
     std::sort(micros.begin(), micros.end());
     for (const auto& p : reports) {
       const auto j = andp::read_json_file(p.string());
-      // "@@/" stands for the folder the link is read from: results/ in the README, nothing in results/README.md.
-      const std::string rel = "@@/" + fs::relative(p.parent_path(), results).string() + "/" + p.stem().string() + ".md";
+      // "@@/" stands for the folder the link is read from: results/ in the README, nothing in
+      // results/README.md.
+      const std::string rel =
+          "@@/" + fs::relative(p.parent_path(), results).string() + "/" + p.stem().string() + ".md";
       summary << "### [" << j.value("title", p.stem().string()) << "](" << rel << ")\n\n";
       if (!j.at("tables").empty()) {
         // The headline is the first table of percentiles if there is one (that is what the paper reports),
@@ -114,14 +134,17 @@ int main(int argc, char** argv) {
       summary << "wall time " << cell(j.value("wall_seconds", 0.0)) << " s, seed " << j.value("seed", 0)
               << ", git " << j.at("provenance").value("git_revision", "?") << "\n\n";
     }
-    for (const auto& p : micros) summary << micro_markdown(p.stem().string(), andp::read_json_file(p.string())) << "\n";
+    for (const auto& p : micros)
+      summary << micro_markdown(p.stem().string(), andp::read_json_file(p.string())) << "\n";
     auto with_prefix = [](std::string text, const std::string& prefix) {
-      for (size_t pos = text.find("@@/"); pos != std::string::npos; pos = text.find("@@/", pos + prefix.size()))
+      for (size_t pos = text.find("@@/"); pos != std::string::npos;
+           pos = text.find("@@/", pos + prefix.size()))
         text.replace(pos, 3, prefix);
       return text;
     };
     index << "# Results\n\nGenerated by `build/bin/collect_results` from the JSON files in this folder; "
-             "regenerate everything with `scripts/bench.sh`.\n\n" << with_prefix(summary.str(), "");
+             "regenerate everything with `scripts/bench.sh`.\n\n"
+          << with_prefix(summary.str(), "");
     andp::write_file_atomic((results / "README.md").string(), index.str());
 
     const fs::path readme = fs::path(root) / "README.md";

@@ -1,7 +1,7 @@
 #pragma once
 // Counts heap allocations made by this test binary: malloc and friends are interposed in
-// allocation_counter.cpp (which catches operator new and Eigen's aligned_malloc alike), so tests can prove that
-// control-loop calls never touch the heap.
+// allocation_counter.cpp (which catches operator new and Eigen's aligned_malloc alike), so tests can prove
+// that control-loop calls never touch the heap.
 #include <atomic>
 #include <cstddef>
 

@@ -11,7 +11,8 @@
 
 namespace andp::test {
 
-inline Vec finite_difference_gradient(const std::function<double(const Vec&)>& f, const Vec& x, double h = 1e-6) {
+inline Vec finite_difference_gradient(const std::function<double(const Vec&)>& f, const Vec& x,
+                                      double h = 1e-6) {
   Vec g(x.size());
   Vec xp = x;
   for (int k = 0; k < x.size(); ++k) {

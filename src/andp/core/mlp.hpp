@@ -11,8 +11,8 @@
 namespace andp {
 
 enum class Activation { kRelu, kTanh, kElu, kSoftplus };
-ANDP_ENUM_JSON(Activation, {Activation::kRelu, "relu"}, {Activation::kTanh, "tanh"}, {Activation::kElu, "elu"},
-               {Activation::kSoftplus, "softplus"})
+ANDP_ENUM_JSON(Activation, {Activation::kRelu, "relu"}, {Activation::kTanh, "tanh"},
+               {Activation::kElu, "elu"}, {Activation::kSoftplus, "softplus"})
 Activation activation_from_string(const std::string& name);  // "relu", "tanh", "elu", "softplus"
 std::string to_string(Activation a);
 

@@ -33,11 +33,13 @@ class WeightNetwork {
   virtual std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch) const = 0;
   // in: input_dim x n (n <= ws.max_batch()), out: output_dim x n. Caches what backward needs in ws.
   // Must not allocate for n == 1 once ws exists.
-  virtual void forward(const double* params, const ConstMatRef& in, NetworkWorkspace& ws, MatRef out) const = 0;
+  virtual void forward(const double* params, const ConstMatRef& in, NetworkWorkspace& ws,
+                       MatRef out) const = 0;
   // Given dL/dout of the last forward, ADDS dL/dparams into grad. If grad_in is non-null, writes dL/din.
   virtual void backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& ws, double* grad,
                         MatRef* grad_in = nullptr) const = 0;
-  virtual nlohmann::json to_json() const = 0;  // architecture + fixed (non-trained) data such as normalisation
+  virtual nlohmann::json to_json()
+      const = 0;  // architecture + fixed (non-trained) data such as normalisation
   virtual std::unique_ptr<WeightNetwork> clone() const = 0;
 };
 

@@ -21,8 +21,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/methods/andp/andp_model.hpp"
 #include "andp/eval/rollout.hpp"
+#include "andp/methods/andp/andp_model.hpp"
 #include "common/config_json.hpp"
 
 namespace andp {
@@ -73,8 +73,8 @@ struct StabilityCheckConfig {
   bool stop_inside_radius = false;
   uint64_t seed = 1;
 };
-ANDP_CONFIG_JSON(StabilityCheckConfig, starts, box_scale, horizon, dt, converge_fraction, max_steps, integrator,
-                 v_tolerance, stop_inside_radius, seed)
+ANDP_CONFIG_JSON(StabilityCheckConfig, starts, box_scale, horizon, dt, converge_fraction, max_steps,
+                 integrator, v_tolerance, stop_inside_radius, seed)
 
 // Per-step bound on V_{k+1} / V_k - 1 from the integrator's local error at resolution c = dt sigma (see
 // the derivation in certificate.cpp).

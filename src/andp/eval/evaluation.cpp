@@ -51,7 +51,8 @@ EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, con
     RolloutConfig rc;
     rc.dt = cfg.dt > 0 ? cfg.dt : percentile(dts, 50);
     const double duration = demo.t[demo.samples() - 1] - demo.t[0];
-    rc.max_steps = std::max(demo.samples(), static_cast<int>(std::ceil(cfg.horizon_factor * duration / rc.dt)));
+    rc.max_steps =
+        std::max(demo.samples(), static_cast<int>(std::ceil(cfg.horizon_factor * duration / rc.dt)));
     rc.integrator = cfg.integrator;
     Rollout r = rollout(field, demo.x.col(0), rc);
     const Mat path = r.x.topRows(dc);
@@ -66,10 +67,12 @@ EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, con
       }
     end = std::max(end, 2);
     s.dtw_per_point = metrics::dtw_per_point(path.leftCols(end), demo_path);
-    s.frechet = metrics::frechet_discrete(metrics::resample_by_arc_length(path.leftCols(end), cfg.frechet_points),
-                                          metrics::resample_by_arc_length(demo_path, cfg.frechet_points));
-    s.swept_area = dc == 2 ? metrics::swept_error_area_resampled(path.leftCols(end), demo_path, demo.samples())
-                           : std::numeric_limits<double>::quiet_NaN();
+    s.frechet =
+        metrics::frechet_discrete(metrics::resample_by_arc_length(path.leftCols(end), cfg.frechet_points),
+                                  metrics::resample_by_arc_length(demo_path, cfg.frechet_points));
+    s.swept_area = dc == 2
+                       ? metrics::swept_error_area_resampled(path.leftCols(end), demo_path, demo.samples())
+                       : std::numeric_limits<double>::quiet_NaN();
     s.final_distance = metrics::final_distance(path, attractor);
     s.time_to_converge = metrics::time_to_converge(r.t, path, attractor, report.radius);
     s.converged = s.final_distance < report.radius;
@@ -96,16 +99,25 @@ nlohmann::json to_json(const EvaluationReport& r) {
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   nlohmann::json per = nlohmann::json::array();
   for (const auto& s : r.demos)
-    per.push_back({{"demo", s.demo_id}, {"seds_error", num(s.seds_error)}, {"velocity_rmse", num(s.velocity_rmse)},
-                   {"cosine_error", num(s.cosine_error)}, {"dtw_per_point", num(s.dtw_per_point)},
-                   {"frechet", num(s.frechet)}, {"swept_area", num(s.swept_area)},
-                   {"final_distance", num(s.final_distance)}, {"time_to_converge", num(s.time_to_converge)},
+    per.push_back({{"demo", s.demo_id},
+                   {"seds_error", num(s.seds_error)},
+                   {"velocity_rmse", num(s.velocity_rmse)},
+                   {"cosine_error", num(s.cosine_error)},
+                   {"dtw_per_point", num(s.dtw_per_point)},
+                   {"frechet", num(s.frechet)},
+                   {"swept_area", num(s.swept_area)},
+                   {"final_distance", num(s.final_distance)},
+                   {"time_to_converge", num(s.time_to_converge)},
                    {"converged", s.converged}});
   return {{"radius", r.radius},
-          {"mean", {{"seds_error", num(r.seds_error)}, {"velocity_rmse", num(r.velocity_rmse)},
-                    {"cosine_error", num(r.cosine_error)}, {"dtw_per_point", num(r.dtw_per_point)},
-                    {"frechet", num(r.frechet)}, {"swept_area", num(r.swept_area)},
-                    {"final_distance", num(r.final_distance)}}},
+          {"mean",
+           {{"seds_error", num(r.seds_error)},
+            {"velocity_rmse", num(r.velocity_rmse)},
+            {"cosine_error", num(r.cosine_error)},
+            {"dtw_per_point", num(r.dtw_per_point)},
+            {"frechet", num(r.frechet)},
+            {"swept_area", num(r.swept_area)},
+            {"final_distance", num(r.final_distance)}}},
           {"median_time_to_converge", num(r.time_to_converge)},
           {"converged", r.converged},
           {"demos", per}};
@@ -115,11 +127,11 @@ std::string to_text(const EvaluationReport& r) {
   std::ostringstream os;
   os << std::setprecision(4);
   os << "demo   SEDS-err  vel-RMSE  cos-err   DTW/N     Frechet   SEA        final-dist  t-conv[s]\n";
-  auto row = [&](const std::string& name, double a, double b, double c, double dd, double e, double f, double g,
-                 double h) {
-    os << std::left << std::setw(6) << name << std::right << " " << std::setw(9) << a << " " << std::setw(9) << b
-       << " " << std::setw(9) << c << " " << std::setw(9) << dd << " " << std::setw(9) << e << " " << std::setw(10)
-       << f << " " << std::setw(11) << g << " " << std::setw(9) << h << "\n";
+  auto row = [&](const std::string& name, double a, double b, double c, double dd, double e, double f,
+                 double g, double h) {
+    os << std::left << std::setw(6) << name << std::right << " " << std::setw(9) << a << " " << std::setw(9)
+       << b << " " << std::setw(9) << c << " " << std::setw(9) << dd << " " << std::setw(9) << e << " "
+       << std::setw(10) << f << " " << std::setw(11) << g << " " << std::setw(9) << h << "\n";
   };
   for (const auto& s : r.demos)
     row(std::to_string(s.demo_id), s.seds_error, s.velocity_rmse, s.cosine_error, s.dtw_per_point, s.frechet,

@@ -4,9 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "andp/data/synthetic_shapes.hpp"
 #include "andp/eval/evaluation.hpp"
 #include "andp/eval/metrics.hpp"
-#include "andp/data/synthetic_shapes.hpp"
 
 namespace andp {
 namespace {
