@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
 namespace andp::bench {
@@ -79,7 +80,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
         std::ifstream in(file);
         nlohmann::json j;
         try {
-          j = nlohmann::json::parse(in);
+          j = parse_json(in);
         } catch (const std::exception& e) {
           throw std::runtime_error(file + ": not a valid shard file: " + e.what());
         }

@@ -1,7 +1,10 @@
 // CI regression check: compares the metrics of a results folder (written by the drivers, usually with
 // --quick) with the thresholds committed in benchmarks/regression_thresholds.json. Exit 0 when every metric
-// is inside its bounds, 1 otherwise (each violation is printed), 2 on a missing or malformed file.
+// is inside its bounds, 1 otherwise (each violation is printed), 2 on a missing or malformed file, a
+// thresholds file that checks nothing (empty, only comments, a misspelled bound) or an --only naming no
+// driver in it.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,7 +14,36 @@
 
 #include "common/json_file.hpp"
 
-namespace {}  // namespace
+namespace {
+
+// A thresholds file that checks nothing must not pass: it is an object of drivers, each a non-empty object of
+// metrics, each bound an object of "min" and/or "max" numbers and nothing else. Throws naming the entry.
+void validate_thresholds(const nlohmann::json& t, const std::string& path) {
+  if (!t.is_object())
+    throw std::runtime_error(path + ": must be an object of drivers, found " + t.type_name());
+  int drivers = 0;
+  for (auto driver = t.begin(); driver != t.end(); ++driver) {
+    if (driver.key().rfind("_", 0) == 0) continue;  // comments
+    const std::string where = path + ": " + driver.key();
+    if (!driver->is_object() || driver->empty())
+      throw std::runtime_error(where + ": must be a non-empty object of metrics");
+    for (auto m = driver->begin(); m != driver->end(); ++m) {
+      const std::string at = where + "." + m.key();
+      if (!m->is_object() || m->empty())
+        throw std::runtime_error(at + ": must be an object with min and/or max");
+      for (auto b = m->begin(); b != m->end(); ++b) {
+        if (b.key() != "min" && b.key() != "max")
+          throw std::runtime_error(at + ": unknown bound '" + b.key() + "' (min or max)");
+        if (!b->is_number() || !std::isfinite(b->get<double>()))
+          throw std::runtime_error(at + "." + b.key() + ": must be a finite number");
+      }
+    }
+    ++drivers;
+  }
+  if (drivers == 0) throw std::runtime_error(path + ": no thresholds (only comments or nothing)");
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Compare driver metrics with committed regression thresholds"};
@@ -23,6 +55,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const auto t = andp::read_json_file(thresholds);
+    validate_thresholds(t, thresholds);
+    for (const auto& name : only)
+      if (!t.contains(name) || name.rfind("_", 0) == 0)
+        throw std::runtime_error("--only names '" + name + "', which has no thresholds in " + thresholds);
     int violations = 0, checked = 0;
     for (auto driver = t.begin(); driver != t.end(); ++driver) {
       if (driver.key().rfind("_", 0) == 0) continue;  // comments
@@ -33,7 +69,10 @@ int main(int argc, char** argv) {
         ++violations;
         continue;
       }
-      const auto metrics = andp::read_json_file(file).value("metrics", nlohmann::json::object());
+      const auto result = andp::read_json_file(file);
+      if (!result.is_object() || !result.contains("metrics") || !result.at("metrics").is_object())
+        throw std::runtime_error(file + ": no 'metrics' object");
+      const auto& metrics = result.at("metrics");
       for (auto m = driver->begin(); m != driver->end(); ++m) {
         ++checked;
         if (!metrics.contains(m.key()) || !metrics.at(m.key()).is_number()) {
@@ -50,6 +89,7 @@ int main(int argc, char** argv) {
         violations += low || high;
       }
     }
+    if (checked == 0 && violations == 0) throw std::runtime_error("no metric was checked");
     std::cout << "regression: " << checked - violations << " passed, " << violations << " failed\n";
     return violations == 0 ? 0 : 1;
   } catch (const std::exception& e) {

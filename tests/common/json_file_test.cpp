@@ -55,4 +55,13 @@ TEST_F(JsonFile, TruncatedAndEmptyFilesAreNamed) {
   }
 }
 
+TEST_F(JsonFile, NestingBeyondTheLimitIsRefusedWhileParsing) {
+  const auto nested = [](int depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_EQ(andp::parse_json(nested(andp::kMaxJsonDepth)).size(), 1u);
+  EXPECT_THROW(andp::parse_json(nested(andp::kMaxJsonDepth + 1)), std::runtime_error);
+  // A million levels: refused at the 65th, so neither the parser nor the destructor sees the rest.
+  const std::string path = write("deep.json", R"({"provenance": )" + nested(1000000) + "}");
+  EXPECT_EQ(error_of(path), path + ": JSON nested deeper than 64 levels");
+}
+
 }  // namespace

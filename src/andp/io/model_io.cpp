@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "andp/io/method_registry.hpp"
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
 namespace andp {
@@ -94,9 +95,11 @@ ModelFile load_model(const std::string& path) {
   if (ss.str().empty()) throw std::runtime_error(path + ": model file is empty");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = parse_json(ss.str());
   } catch (const nlohmann::json::parse_error& e) {
     throw std::runtime_error(path + ": not valid JSON (truncated or corrupt?): " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
   }
   return model_from_json(j, path);
 }

@@ -93,6 +93,11 @@ TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
   EXPECT_NE(error_of(path("empty.json")).find("empty"), std::string::npos);
   write("trunc.json", good.substr(0, good.size() / 2));
   EXPECT_NE(error_of(path("trunc.json")).find("trunc.json: not valid JSON"), std::string::npos);
+  // A hostile provenance nested a million deep is refused while parsing (it used to overflow the stack).
+  write("deep.json", good.substr(0, good.rfind('}')) + R"(, "deep": )" + std::string(1000000, '[') +
+                         std::string(1000000, ']') + "}");
+  EXPECT_NE(error_of(path("deep.json")).find("deep.json: JSON nested deeper than 64 levels"),
+            std::string::npos);
 
   auto j = nlohmann::json::parse(good);
   auto variant = [&](const std::string& name, auto&& edit) {
