@@ -76,9 +76,11 @@ Mat data_box(const ModelFile& m, const std::string& demos_path, const std::strin
 }
 
 Integrator parse_integrator(const std::string& s) {
-  if (s == "euler") return Integrator::kEuler;
-  if (s == "rk4") return Integrator::kRk4;
-  throw std::runtime_error("--integrator must be euler or rk4, not '" + s + "'");
+  try {
+    return enum_from_name<Integrator>(nlohmann::json(s));  // the names of ANDP_ENUM_JSON in rollout.hpp
+  } catch (const std::invalid_argument&) {
+    throw std::runtime_error("--integrator must be euler or rk4, not '" + s + "'");
+  }
 }
 
 struct ModelOptions {

@@ -55,27 +55,16 @@ void activation_backward(Activation a, const ConstMatRef& z, MatRef delta) {
 
 }  // namespace
 
+// The names are the ones ANDP_ENUM_JSON declares in mlp.hpp: one list for files, configs and the CLI.
 Activation activation_from_string(const std::string& name) {
-  if (name == "relu") return Activation::kRelu;
-  if (name == "tanh") return Activation::kTanh;
-  if (name == "elu") return Activation::kElu;
-  if (name == "softplus") return Activation::kSoftplus;
-  throw std::invalid_argument("unknown activation '" + name + "' (expected relu, tanh, elu or softplus)");
+  try {
+    return enum_from_name<Activation>(nlohmann::json(name));
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("unknown activation '" + name + "' (expected relu, tanh, elu or softplus)");
+  }
 }
 
-std::string to_string(Activation a) {
-  switch (a) {
-    case Activation::kRelu:
-      return "relu";
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kElu:
-      return "elu";
-    case Activation::kSoftplus:
-      return "softplus";
-  }
-  return "?";
-}
+std::string to_string(Activation a) { return enum_name(a); }
 
 Mlp::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
   if (cfg_.layers.size() < 2)

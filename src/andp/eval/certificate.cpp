@@ -561,7 +561,7 @@ nlohmann::json to_json(const StabilityCheck& c) {
           {"worst_v_increase", c.worst_v_increase},
           {"v_tolerance", c.v_tolerance},
           {"radius", c.radius},
-          {"integrator", c.integrator == Integrator::kEuler ? "euler" : "rk4"},
+          {"integrator", nlohmann::json(c.integrator)},
           {"dt", c.dt},
           {"horizon", c.horizon},
           {"step_resolution", c.step_resolution},
