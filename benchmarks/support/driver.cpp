@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -77,12 +76,11 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
       for (const auto& entry : std::filesystem::directory_iterator(o.out_dir + "/shards")) {
         const std::string file = entry.path().string();
         if (file.find("/" + spec.name + ".shard-") == std::string::npos) continue;
-        std::ifstream in(file);
         nlohmann::json j;
         try {
-          j = parse_json(in);
+          j = read_json_file(file);
         } catch (const std::exception& e) {
-          throw std::runtime_error(file + ": not a valid shard file: " + e.what());
+          throw std::runtime_error(std::string("not a valid shard file: ") + e.what());
         }
         if (j.at("config") != spec.config)
           throw std::runtime_error(file + ": written with a different config");

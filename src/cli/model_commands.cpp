@@ -14,7 +14,9 @@
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "commands.hpp"
+#include "common/input_file.hpp"
 #include "common/run_info.hpp"
+#include "option_checks.hpp"
 
 namespace andp::cli {
 
@@ -42,38 +44,59 @@ Vec parse_vector(const std::string& text, const std::string& what, int expected_
 
 namespace {
 
+// A model file and its path, for messages.
+struct LoadedModel {
+  std::string path;
+  ModelFile file;
+};
+
+// The velocity estimation the model was trained with (defaults where the file records none); a field of the
+// wrong type or value is an error naming the model file.
+VelocityConfig training_velocity(const LoadedModel& m) {
+  if (!m.file.training.is_object() || !m.file.training.contains("velocity")) return VelocityConfig{};
+  const std::string where = m.path + ": field 'training.velocity'";
+  const VelocityConfig vc = read_config<VelocityConfig>(m.file.training.at("velocity"), where);
+  if (vc.smoothing_window < 1 || vc.smoothing_window % 2 == 0 || vc.smoothing_window > 1'000'001)
+    throw std::runtime_error(where + ": smoothing_window must be odd and >= 1");
+  if (!(vc.trim_speed_fraction >= 0 && vc.trim_speed_fraction < 1))
+    throw std::runtime_error(where + ": trim_speed_fraction must be in [0, 1)");
+  return vc;
+}
+
 // Demos for a model: same state dimension, velocities estimated as at training time.
-DemoSet load_demos_for(const ModelFile& m, const std::string& path) {
+DemoSet load_demos_for(const LoadedModel& m, const std::string& path) {
+  const VelocityConfig vc = training_velocity(m);
   DemoSet set = load_demo_csv(path);
-  if (set.state_dim() != m.state_dim())
+  if (set.state_dim() != m.file.state_dim())
     throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) +
-                             " state columns but the model expects " + std::to_string(m.state_dim()));
-  VelocityConfig vc;
-  if (m.training.contains("velocity")) {
-    const auto& v = m.training.at("velocity");
-    vc.smoothing_window = v.value("smoothing_window", vc.smoothing_window);
-    vc.trim_motionless = v.value("trim_motionless", vc.trim_motionless);
-    vc.trim_speed_fraction = v.value("trim_speed_fraction", vc.trim_speed_fraction);
-    vc.zero_final_velocity = v.value("zero_final_velocity", vc.zero_final_velocity);
-  }
-  estimate_velocities(set, m.controlled_dim(), vc);
+                             " state columns but the model expects " + std::to_string(m.file.state_dim()));
+  estimate_velocities(set, m.file.controlled_dim(), vc);
   return set;
 }
 
 // The states a check samples around: the demos if given, else the training data's bounding box.
-Mat data_box(const ModelFile& m, const std::string& demos_path, const std::string& model_path) {
-  if (!demos_path.empty()) return stack(load_demos_for(m, demos_path), m.controlled_dim()).x;
-  if (!m.training.contains("data") || !m.training.at("data").contains("box_lo"))
-    throw std::runtime_error(model_path + " records no training data box: pass --demos");
-  const auto lo = m.training.at("data").at("box_lo").get<std::vector<double>>();
-  const auto hi = m.training.at("data").at("box_hi").get<std::vector<double>>();
-  if (static_cast<int>(lo.size()) != m.state_dim() || hi.size() != lo.size())
-    throw std::runtime_error(model_path + ": field 'training.data.box_lo/box_hi' has the wrong size");
-  Mat box(m.state_dim(), 2);
-  box.col(0) = Eigen::Map<const Vec>(lo.data(), lo.size());
-  box.col(1) = Eigen::Map<const Vec>(hi.data(), hi.size());
+Mat data_box(const LoadedModel& m, const std::string& demos_path) {
+  if (!demos_path.empty()) return stack(load_demos_for(m, demos_path), m.file.controlled_dim()).x;
+  const nlohmann::json& training = m.file.training;
+  if (!training.is_object() || !training.contains("data") || !training.at("data").is_object() ||
+      !training.at("data").contains("box_lo"))
+    throw std::runtime_error(m.path + " records no training data box: pass --demos");
+  const std::string field = m.path + ": field 'training.data.box_lo/box_hi'";
+  Vec lo, hi;
+  try {
+    lo = read_json_vector(training.at("data"), "box_lo", m.file.state_dim());
+    hi = read_json_vector(training.at("data"), "box_hi", m.file.state_dim());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(m.path + ": training.data: " + e.what());
+  }
+  if ((hi.array() < lo.array()).any()) throw std::runtime_error(field + ": box_hi is below box_lo");
+  Mat box(m.file.state_dim(), 2);
+  box.col(0) = lo;
+  box.col(1) = hi;
   return box;
 }
+
+LoadedModel load(const std::string& path) { return {path, load_model(path)}; }
 
 Integrator parse_integrator(const std::string& s) {
   try {
@@ -92,12 +115,14 @@ struct ModelOptions {
 };
 
 int run_rollout(const ModelOptions& o) {
-  const ModelFile m = load_model(o.model);
+  require_distinct_output(o.out, "--out", {o.model, o.demos});
+  const LoadedModel loaded = load(o.model);
+  const ModelFile& m = loaded.file;
   auto policy = m.make_policy();
   std::vector<Vec> starts;
   if (!o.start.empty()) starts.push_back(parse_vector(o.start, "--start", m.state_dim()));
   if (!o.demos.empty())
-    for (const auto& demo : load_demos_for(m, o.demos).demos) starts.push_back(demo.x.col(0));
+    for (const auto& demo : load_demos_for(loaded, o.demos).demos) starts.push_back(demo.x.col(0));
   if (starts.empty()) throw std::runtime_error("rollout needs --start or --demos");
   RolloutConfig rc;
   rc.dt = o.dt;
@@ -147,8 +172,10 @@ int run_rollout(const ModelOptions& o) {
 }
 
 int run_check(const ModelOptions& o) {
-  const ModelFile m = load_model(o.model);
-  const Mat data = data_box(m, o.demos, o.model);
+  require_distinct_output(o.json, "--json", {o.model, o.demos, o.image});
+  const LoadedModel loaded = load(o.model);
+  const ModelFile& m = loaded.file;
+  const Mat data = data_box(loaded, o.demos);
   StabilityCheckConfig cfg;
   cfg.starts = o.starts;
   cfg.box_scale = o.box_scale;
@@ -156,17 +183,19 @@ int run_check(const ModelOptions& o) {
   cfg.horizon = o.horizon;  // 0: the certificate's default (covers the guaranteed time)
   cfg.dt = o.dt;            // 0: resolves the fastest system
   nlohmann::json j;
-  bool passed = false;
+  bool passed = false, matrix_part_only = false;
   const auto andp = m.as<AndpModel>();
   if (andp && m.needs_image()) {
     // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
     if (o.image.empty()) {
       MatrixCertificate mc = certify_matrices(*andp);
       add_guaranteed_time(mc, data.topRows(m.controlled_dim()), m.attractor(), cfg);
-      std::cout << o.model << ": image ANDP: matrix certificate only (pass --image for rollouts)\n"
+      // Not a certificate: part (b) checks the implementation on a picture, and none was given.
+      std::cout << o.model << ": image ANDP: matrix part only, NOT certified (the rollouts need --image): "
+                << "symmetric parts " << (mc.premise ? "positive definite" : "NOT positive definite") << "\n"
                 << to_text(mc);
-      j = {{"matrices", to_json(mc)}, {"passed", mc.premise}};
-      passed = mc.premise;
+      j = {{"matrices", to_json(mc)}, {"passed", false}, {"matrix_part_only", true}};
+      matrix_part_only = mc.premise;
     } else {
       auto policy = m.make_image_policy();
       const GreyPicture picture = load_grey_image(o.image, 0, 0, true, "--image");
@@ -202,12 +231,14 @@ int run_check(const ModelOptions& o) {
                    {"dt", cfg.dt}};
     write_file_atomic(o.json, j.dump(2) + "\n");
   }
-  return passed ? 0 : 3;
+  return passed ? 0 : matrix_part_only ? 4 : 3;
 }
 
 int run_eval(const ModelOptions& o) {
-  const ModelFile m = load_model(o.model);
-  const DemoSet set = load_demos_for(m, o.demos);
+  require_distinct_output(o.json, "--json", {o.model, o.demos});
+  const LoadedModel loaded = load(o.model);
+  const ModelFile& m = loaded.file;
+  const DemoSet set = load_demos_for(loaded, o.demos);
   auto policy = m.make_policy();
   EvaluationConfig cfg;
   cfg.integrator = parse_integrator(o.integrator);
@@ -223,12 +254,14 @@ int run_eval(const ModelOptions& o) {
 }
 
 int run_plot(const ModelOptions& o) {
-  const ModelFile m = load_model(o.model);
+  require_distinct_output(o.out, "--out", {o.model, o.demos});
+  const LoadedModel loaded = load(o.model);
+  const ModelFile& m = loaded.file;
   auto policy = m.make_policy();
   std::vector<Mat> demos, rollouts;
   DemoSet set;
   if (!o.demos.empty()) {
-    set = load_demos_for(m, o.demos);
+    set = load_demos_for(loaded, o.demos);
     EvaluationConfig cfg;
     const EvaluationReport r = evaluate_on_demos(*policy, set, m.attractor(), cfg);
     for (size_t k = 0; k < set.demos.size(); ++k) {
@@ -257,6 +290,9 @@ int run_plot(const ModelOptions& o) {
     image = plot::plot_time_series(series, cfg);
   } else {
     const Vec dims = parse_vector(o.dims, "--dims", 2);
+    if (dims[0] != std::floor(dims[0]) || dims[1] != std::floor(dims[1]) || dims[0] == dims[1])
+      throw std::runtime_error("--dims must name two different controlled dimensions by index, got '" +
+                               o.dims + "'");
     plot::FieldPlotConfig cfg;
     cfg.dim_x = static_cast<int>(dims[0]);
     cfg.dim_y = static_cast<int>(dims[1]);
@@ -272,7 +308,7 @@ int run_plot(const ModelOptions& o) {
     Vec slice = Vec::Zero(m.state_dim());
     slice.head(m.controlled_dim()) = m.attractor();
     if (m.state_dim() > m.controlled_dim()) {
-      const Mat box = data_box(m, o.demos, o.model);
+      const Mat box = data_box(loaded, o.demos);
       slice.tail(m.state_dim() - m.controlled_dim()) =
           box.rowwise().mean().tail(m.state_dim() - m.controlled_dim());
     }
@@ -318,24 +354,6 @@ int run_info(const ModelOptions& o) {
   return 0;
 }
 
-// A finite number > 0 (CLI::PositiveNumber lets "inf" through); CLI11 puts the option's name first.
-CLI::Validator positive_finite() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        double v = 0;
-        size_t used = 0;
-        try {
-          v = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != text.size() || !std::isfinite(v) || !(v > 0))
-          return "must be a finite number > 0, got '" + text + "'";
-        return "";
-      },
-      "POSITIVE");
-}
-
 CLI::App* add_model_command(CLI::App& app, const std::string& name, const std::string& help,
                             std::shared_ptr<ModelOptions> o) {
   auto* cmd = app.add_subcommand(name, help);
@@ -356,8 +374,12 @@ void register_rollout(CLI::App& app, Commands& commands) {
       cmd->add_option("--dt", o->dt, "Step [s] (ANDP: default lowered to a step the certificate covers)")
           ->capture_default_str()
           ->check(positive_finite());
-  cmd->add_option("--steps", o->steps, "Number of steps")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Number of steps")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxRolloutSteps));
+  cmd->add_option("--integrator", o->integrator, "euler or rk4")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"euler", "rk4"}));
   cmd->callback([o, dt, &commands] {
     o->dt_given = dt->count() > 0;
     commands.selected = [o] { return run_rollout(*o); };
@@ -369,9 +391,12 @@ void register_check(CLI::App& app, Commands& commands) {
   auto* cmd = add_model_command(app, "check",
                                 "Stability certificate: eigenvalues, Euler bound, random-start rollouts", o);
   cmd->add_option("--demos", o->demos, "Sample starts around these demos (default: the training data box)");
-  cmd->add_option("--starts", o->starts, "Random starts")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--starts", o->starts, "Random starts")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1'000'000));
   cmd->add_option("--box-scale", o->box_scale, "Box size relative to the data's extent")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_finite());
   cmd->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the certificate as JSON");
   o->dt = 0;
@@ -391,7 +416,9 @@ void register_eval(CLI::App& app, Commands& commands) {
   auto* cmd = add_model_command(app, "eval",
                                 "Metrics against demonstrations (velocity errors, DTW, Frechet, ...)", o);
   cmd->add_option("--demos", o->demos, "Demonstration CSV")->required();
-  cmd->add_option("--integrator", o->integrator, "euler or rk4")->capture_default_str();
+  cmd->add_option("--integrator", o->integrator, "euler or rk4")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"euler", "rk4"}));
   cmd->add_option("--json", o->json, "Also write the report as JSON");
   cmd->callback([o, &commands] { commands.selected = [o] { return run_eval(*o); }; });
 }

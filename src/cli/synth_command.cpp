@@ -4,6 +4,7 @@
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "commands.hpp"
+#include "option_checks.hpp"
 
 namespace andp::cli {
 
@@ -17,14 +18,16 @@ void register_synth(CLI::App& app, Commands& commands) {
   cmd->add_option("--shape", cfg->name, "Shape name")->capture_default_str();
   cmd->add_option("--demos", cfg->demos, "Number of demonstrations")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 10000));
   cmd->add_option("--samples", cfg->samples, "Samples per demonstration")
       ->capture_default_str()
       ->check(CLI::Range(2, 1000000));
   cmd->add_option("--duration", cfg->duration, "Seconds per demonstration")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--variation", cfg->variation, "Demo-to-demo variation")->capture_default_str();
+      ->check(positive_finite());
+  cmd->add_option("--variation", cfg->variation, "Demo-to-demo variation")
+      ->capture_default_str()
+      ->check(non_negative_finite());
   cmd->add_option("--seed", cfg->seed, "Seed")->capture_default_str();
   cmd->add_option("-o,--out", *out, "Output CSV")->required();
   cmd->callback([cfg, out, &commands] {

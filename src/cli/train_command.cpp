@@ -1,13 +1,16 @@
 #include <iostream>
 #include <memory>
 
+#include "andp/core/limits.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"
 #include "andp/learn/learner.hpp"
 #include "commands.hpp"
+#include "common/input_file.hpp"
 #include "common/run_info.hpp"
+#include "option_checks.hpp"
 
 namespace andp::cli {
 namespace {
@@ -22,14 +25,8 @@ struct TrainOptions {
   bool no_trim = false, quiet = false;
 };
 
-nlohmann::json velocity_json(const VelocityConfig& v) {
-  return {{"smoothing_window", v.smoothing_window},
-          {"trim_motionless", v.trim_motionless},
-          {"trim_speed_fraction", v.trim_speed_fraction},
-          {"zero_final_velocity", v.zero_final_velocity}};
-}
-
 int run_train(TrainOptions& o) {
+  require_distinct_output(o.out, "--out", {o.demos});
   DemoSet set = load_demo_csv(o.demos);
   const int d = set.state_dim();
   const int dc = o.controlled_dim > 0 ? o.controlled_dim : d;
@@ -67,7 +64,7 @@ int run_train(TrainOptions& o) {
   const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
   file.training = {{"learner", nlohmann::json(o.learner)},
                    {"trainer", nlohmann::json(o.trainer)},
-                   {"velocity", velocity_json(o.velocity)},
+                   {"velocity", nlohmann::json(o.velocity)},
                    {"data",
                     {{"source", o.demos},
                      {"demos", set.demos.size()},
@@ -106,34 +103,60 @@ void register_train(CLI::App& app, Commands& commands) {
     model_help += (model_help.empty() ? "" : "; ") + m.name + ": " + m.description;
   cmd->add_option("--model", o->kind, model_help)->capture_default_str();
   cmd->add_option("--controlled-dim", o->controlled_dim,
-                  "Number of leading state columns that are controlled (default: all)");
+                  "Number of leading state columns that are controlled (default: all)")
+      ->check(CLI::Range(1, kMaxStateDim));
   cmd->add_option("--attractor", o->attractor,
                   "Attractor x* as comma-separated values (default: mean demo end point)");
-  cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")->capture_default_str();
-  cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")->delimiter(',');
+  cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxSystems));
+  cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")
+      ->delimiter(',')
+      ->check(CLI::Range(1, kMaxLayerWidth));
   cmd->add_option("--eps-fraction", o->learner.eps_fraction,
                   "Floor of the symmetric parts, fraction of the data's rate")
-      ->capture_default_str();
-  cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_finite());
+  cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"relu", "tanh", "elu", "softplus"}));
   cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")
-      ->capture_default_str();
-  cmd->add_option("--optimizer", o->trainer.optimizer, "adam, lbfgs or adam+lbfgs")->capture_default_str();
-  cmd->add_option("--epochs", o->trainer.epochs, "Adam epochs")->capture_default_str();
-  cmd->add_option("--batch", o->trainer.batch_size, "Mini-batch size")->capture_default_str();
-  cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")->capture_default_str();
-  cmd->add_option("--weight-decay", o->trainer.weight_decay, "Decoupled weight decay")->capture_default_str();
-  cmd->add_option("--lbfgs-evals", o->trainer.lbfgs_max_evals, "L-BFGS evaluations")->capture_default_str();
-  cmd->add_option("--validation", o->trainer.validation_fraction, "Validation fraction")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::IsMember({"inverse_variance", "uniform"}));
+  cmd->add_option("--optimizer", o->trainer.optimizer, "adam, lbfgs or adam+lbfgs")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"adam", "lbfgs", "adam+lbfgs"}));
+  constexpr int kMaxCount = 10'000'000;
+  cmd->add_option("--epochs", o->trainer.epochs, "Adam epochs")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxCount));
+  cmd->add_option("--batch", o->trainer.batch_size, "Mini-batch size")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxCount));
+  cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")
+      ->capture_default_str()
+      ->check(positive_finite());
+  cmd->add_option("--weight-decay", o->trainer.weight_decay, "Decoupled weight decay")
+      ->capture_default_str()
+      ->check(non_negative_finite());
+  cmd->add_option("--lbfgs-evals", o->trainer.lbfgs_max_evals, "L-BFGS evaluations")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxCount));
+  cmd->add_option("--validation", o->trainer.validation_fraction, "Validation fraction, in [0, 0.9]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.9));
   cmd->add_option("--patience", o->trainer.patience, "Early-stopping patience in epochs (0 = off)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxCount));
   cmd->add_option("--max-seconds", o->trainer.max_seconds, "Wall-clock budget (0 = none)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_finite());
   cmd->add_option("--seed", o->trainer.seed, "Seed of the split, shuffling and initialisation")
       ->capture_default_str();
   cmd->add_option("--smoothing", o->velocity.smoothing_window,
                   "Moving-average window before differencing (odd)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(odd_positive());
   cmd->add_flag("--no-trim", o->no_trim, "Keep motionless head/tail samples");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o, &commands] {

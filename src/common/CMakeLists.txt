@@ -1,5 +1,5 @@
 # What the learner and the world both need and neither owns: provenance of results, atomic file writes and
-# the one way configs are printed, written and read (config_json).
-add_library(andp_common STATIC run_info.cpp config_json.cpp json_file.cpp)
+# the one way configs are printed, written and read (config_json), checked reads of input files.
+add_library(andp_common STATIC run_info.cpp config_json.cpp json_file.cpp input_file.cpp)
 target_include_directories(andp_common PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(andp_common PUBLIC nlohmann_json::nlohmann_json)

@@ -17,10 +17,21 @@ inline constexpr int kMaxJsonDepth = 64;
 nlohmann::json parse_json(std::istream& in);
 nlohmann::json parse_json(const std::string& text);
 
-// The parsed content of `path`. Throws std::runtime_error "<path>: cannot open<hint>" when the file cannot be
-// read, "<path>: not valid JSON: <parser message>" when it does not parse and "<path>: JSON nested deeper
-// than 64 levels" when it is too deep. `hint` (e.g. " (not a data set folder?)") is appended to the first
-// message only.
+// The parsed content of `path`. Throws std::runtime_error "<path>: <problem><hint>" when the file cannot be
+// read (missing, not a regular file, above kMaxInputFileBytes), "<path>: not valid JSON: <parser message>"
+// when it does not parse and "<path>: JSON nested deeper than 64 levels" when it is too deep. `hint` (e.g. "
+// (not a data set folder?)") is appended to the first message only.
 nlohmann::json read_json_file(const std::string& path, const std::string& hint = "");
+
+// What an error message quotes of a value a file or option gave: the text (or JSON) itself when short, its
+// first `max_chars` characters and its length otherwise, so that a 5 MB field does not make a 5 MB message.
+std::string excerpt(const std::string& text, std::size_t max_chars = 80);
+std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars = 80);
+
+// The integer `value` holds, which must lie in [lo, hi]. Throws std::runtime_error "field '<field>' must be
+// an integer in [lo, hi], got <value>" for anything else: a fraction (32.5), a string, a number beyond the
+// range (2^32 + 2 would otherwise wrap to 2 in an int).
+long long read_json_integer(const nlohmann::json& value, const std::string& field, long long lo,
+                            long long hi);
 
 }  // namespace andp

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "common/input_file.hpp"
+
 namespace andp::sim {
 namespace {
 
@@ -33,10 +35,13 @@ std::string attribute(const std::string& text, const std::string& element, const
 
 // MuJoCo's own messages for a missing texture or include name the element but not the file: check the files
 // first. Paths resolve against the main file's folder (+ texturedir/meshdir), as MuJoCo resolves them.
-void check_referenced_files(const std::filesystem::path& main_file) {
+// Includes are always followed: MuJoCo 2.2 loops forever (and grows memory) on a file that includes itself.
+void check_referenced_files(const std::filesystem::path& main_file, bool check_assets) {
   namespace fs = std::filesystem;
+  constexpr size_t kMaxIncludedFiles = 1000;
   const fs::path base = main_file.parent_path();
   std::vector<fs::path> files{main_file};
+  std::vector<size_t> included_by{0};  // index of the file whose <include> named files[i]
   std::vector<std::string> texts;
   for (size_t i = 0; i < files.size(); ++i) {
     texts.push_back(read_text(files[i], i == 0 ? "scene file" : "included file"));
@@ -48,9 +53,23 @@ void check_referenced_files(const std::filesystem::path& main_file) {
         throw std::runtime_error("scene '" + main_file.string() + "': included file '" + (*it)[1].str() +
                                  "' (referenced in '" + files[i].string() + "', resolved as '" +
                                  inc.string() + "') does not exist");
+      std::error_code ec;
+      const fs::path canonical = fs::weakly_canonical(inc, ec);
+      std::string chain = inc.string();
+      for (size_t k = i;; k = included_by[k]) {
+        chain = files[k].string() + " -> " + chain;
+        if (fs::weakly_canonical(files[k], ec) == canonical)
+          throw std::runtime_error("scene '" + main_file.string() + "': include cycle: " + chain);
+        if (k == 0) break;
+      }
+      if (files.size() >= kMaxIncludedFiles)
+        throw std::runtime_error("scene '" + main_file.string() + "': more than " +
+                                 std::to_string(kMaxIncludedFiles) + " included files");
       files.push_back(inc);
+      included_by.push_back(i);
     }
   }
+  if (!check_assets) return;
   std::string texturedir, meshdir, assetdir;
   for (const auto& t : texts) {
     if (auto v = attribute(t, "compiler", "texturedir"); !v.empty()) texturedir = v;
@@ -120,11 +139,7 @@ Scene::Scene(const std::string& xml_path) : Scene(SceneConfig{xml_path, true}) {
 Scene::Scene(const SceneConfig& config) : config_(config) {
   install_mujoco_handlers();
   if (config_.xml_path.empty()) throw std::runtime_error("Scene: empty scene file path");
-  if (config_.check_asset_files) {
-    check_referenced_files(config_.xml_path);
-  } else {
-    read_text(config_.xml_path, "scene file");
-  }
+  check_referenced_files(config_.xml_path, config_.check_asset_files);
   char error[1024] = "";
   mjModel* m = nullptr;
   try {
@@ -178,12 +193,7 @@ int Scene::id(mjtObj type, const std::string& name) const {
 }
 
 std::string read_text(const std::filesystem::path& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw std::runtime_error(what + " '" + path.string() + "' cannot be opened (missing or unreadable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return read_input_file(path.string(), what);
 }
 
 }  // namespace andp::sim

@@ -15,7 +15,8 @@
 
 namespace andp::sim {
 
-// The whole file as text; throws std::runtime_error "<what> '<path>' cannot be opened" if it cannot be read.
+// The whole file as text; throws std::runtime_error "<what> '<path>': <problem>" if it is missing, not a
+// regular file or too large (common/input_file.hpp).
 std::string read_text(const std::filesystem::path& path, const std::string& what);
 
 using LogCallback = std::function<void(const std::string& message)>;

@@ -8,6 +8,8 @@
 
 #include <sys/stat.h>
 
+#include "common/input_file.hpp"
+
 namespace andp::sim {
 
 namespace {
@@ -30,15 +32,15 @@ bool is_regular_file(const std::string& path) {
 }
 
 std::string read_text(const std::string& path, const std::string& referenced_from) {
-  std::ifstream in(path);
-  if (!in) {
-    throw std::runtime_error("cannot read model XML '" + path + "'" +
+  std::string text;
+  try {
+    text = read_input_file(path, "model XML");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(e.what() +
                              (referenced_from.empty() ? "" : " (included from '" + referenced_from + "')"));
   }
-  std::stringstream ss;
-  ss << in.rdbuf();
   static const std::regex comment("<!--[\\s\\S]*?-->");
-  return std::regex_replace(ss.str(), comment, "");
+  return std::regex_replace(text, comment, "");
 }
 
 // Attribute `name` of a tag body such as ` name="x" file='y.png'`; empty when absent.

@@ -3,12 +3,12 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
@@ -16,13 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error(p.string() + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_text(const fs::path& p) { return andp::read_input_file(p.string()); }
 
 std::string cell(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>();

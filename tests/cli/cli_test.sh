@@ -84,7 +84,7 @@ expect_error "wrong model version" "unsupported version 9" "$andp" info -m "$dir
 expect_error "bad start vector" "--start" "$andp" rollout -m "$dir/model.json" --start 1,abc -o "$dir/r.csv"
 expect_error "start of wrong size" "expected 2" "$andp" rollout -m "$dir/model.json" --start 1,2,3 -o "$dir/r.csv"
 expect_error "bad attractor" "--attractor" "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --attractor 1
-expect_error "unknown optimizer" "unknown optimizer" \
+expect_error "unknown optimizer" "--optimizer" \
   "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --optimizer sgd -q
 expect_error "unwritable output" "x.json" "$andp" train --demos "$dir/demos.csv" -o "$dir/model.json/x.json" -q \
   --epochs 1 --lbfgs-evals 1

@@ -5,6 +5,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "andp/core/limits.hpp"
+#include "common/json_file.hpp"
+
 namespace andp {
 namespace {
 
@@ -139,6 +142,16 @@ MlpConfig head_config(const CnnConfig& cfg, int features) {
 std::vector<Cnn::ConvLayer> conv_geometry(const CnnConfig& cfg, int* num_features, int* conv_params) {
   auto fail = [](const std::string& what) { throw std::invalid_argument("cnn config: " + what); };
   if (cfg.height < 1 || cfg.width < 1) fail("height and width must be positive");
+  if (cfg.height > kMaxLayerWidth || cfg.width > kMaxLayerWidth ||
+      static_cast<std::int64_t>(cfg.height) * cfg.width > 1024 * 1024)
+    fail("a " + std::to_string(cfg.height) + "x" + std::to_string(cfg.width) +
+         " input is above the limit of 1024x1024 pixels");
+  if (cfg.kernel > 64) fail("kernel above 64");
+  if (cfg.channels.size() > static_cast<size_t>(kMaxLayers) ||
+      cfg.fc_hidden.size() > static_cast<size_t>(kMaxLayers))
+    fail("more than " + std::to_string(kMaxLayers) + " layers");
+  for (int c : cfg.channels)
+    if (c > 1024) fail("a conv layer with more than 1024 channels");
   if (cfg.kernel < 1) fail("kernel must be >= 1");
   if (cfg.pool < 1) fail("pool must be >= 1");
   if (cfg.controlled_dim < 0) fail("controlled_dim must be >= 0");
@@ -164,7 +177,11 @@ std::vector<Cnn::ConvLayer> conv_geometry(const CnnConfig& cfg, int* num_feature
            " is too small for kernel " + std::to_string(cfg.kernel) + " and pool " +
            std::to_string(cfg.pool));
     L.weight_offset = offset;
-    offset += L.in_ch * cfg.kernel * cfg.kernel * L.out_ch;
+    const std::int64_t weights = checked_product(
+        checked_product(L.in_ch, cfg.kernel * cfg.kernel, kMaxParams, "cnn config: conv weights"), L.out_ch,
+        kMaxParams, "cnn config: conv weights");
+    if (offset + weights + L.out_ch > kMaxParams) fail("parameter count above " + std::to_string(kMaxParams));
+    offset += static_cast<int>(weights);
     L.bias_offset = offset;
     offset += L.out_ch;
     layers.push_back(L);
@@ -172,7 +189,9 @@ std::vector<Cnn::ConvLayer> conv_geometry(const CnnConfig& cfg, int* num_feature
     h = L.out_h;
     w = L.out_w;
   }
-  *num_features = in_ch * h * w;
+  *num_features =
+      static_cast<int>(checked_product(checked_product(in_ch, h, kMaxParams, "cnn config: features"), w,
+                                       kMaxLayerWidth, "cnn config: features of the last conv layer"));
   *conv_params = offset;
   return layers;
 }
@@ -434,7 +453,11 @@ Cnn Cnn::from_json(const nlohmann::json& j) {
   auto get_int = [&](const char* f) {
     if (!j.contains(f)) fail(f, "is missing");
     if (!j[f].is_number_integer()) fail(f, "must be an integer");
-    return j[f].get<int>();
+    try {
+      return static_cast<int>(read_json_integer(j[f], f, 0, kMaxLayerWidth));
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(std::string("cnn model json: ") + e.what());
+    }
   };
   auto get_double = [&](const char* f) {
     if (!j.contains(f)) fail(f, "is missing");
@@ -444,9 +467,13 @@ Cnn Cnn::from_json(const nlohmann::json& j) {
   auto get_array = [&](const char* f, bool integer) {
     if (!j.contains(f)) fail(f, "is missing");
     if (!j[f].is_array()) fail(f, "must be an array");
+    if (j[f].size() > static_cast<size_t>(kMaxLayerWidth)) fail(f, "is too long");
     for (const auto& v : j[f])
-      if (integer ? !v.is_number_integer() : !v.is_number())
-        fail(f, integer ? "must hold integers" : "must hold numbers");
+      if (integer ? !(v.is_number_integer() && v.get<std::int64_t>() >= 0 &&
+                      v.get<std::int64_t>() <= kMaxLayerWidth)
+                  : !v.is_number())
+        fail(f, integer ? "must hold integers in [0, " + std::to_string(kMaxLayerWidth) + "]"
+                        : "must hold numbers");
     return j[f];
   };
   if (j.contains("kind") && j["kind"] != "cnn") fail("kind", "is not \"cnn\"");

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "andp/core/limits.hpp"
+#include "common/json_file.hpp"
+
 namespace andp {
 namespace {
 
@@ -69,8 +72,18 @@ std::string to_string(Activation a) { return enum_name(a); }
 Mlp::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
   if (cfg_.layers.size() < 2)
     throw std::invalid_argument("mlp: layers needs at least input and output sizes");
-  for (int n : cfg_.layers)
+  if (cfg_.layers.size() > static_cast<size_t>(kMaxLayers) + 1)
+    throw std::invalid_argument("mlp: " + std::to_string(cfg_.layers.size() - 1) +
+                                " layers, above the limit of " + std::to_string(kMaxLayers));
+  std::int64_t params = 0;  // checked before the int offsets below are formed
+  for (size_t l = 0; l < cfg_.layers.size(); ++l) {
+    const int n = cfg_.layers[l];
     if (n <= 0) throw std::invalid_argument("mlp: every layer size must be positive");
+    check_size_limit(n, kMaxLayerWidth, "mlp: layer " + std::to_string(l) + " size");
+    if (l > 0) params += checked_product(n, cfg_.layers[l - 1] + 1, kMaxParams, "mlp: parameter count");
+    if (params > kMaxParams)
+      throw std::invalid_argument("mlp: parameter count is above " + std::to_string(kMaxParams));
+  }
   if (!(cfg_.input_radius >= 0) || !std::isfinite(cfg_.input_radius))
     throw std::invalid_argument("mlp: input_radius must be >= 0 (0 = no squash)");
   shift_ = Vec::Zero(input_dim());
@@ -224,7 +237,14 @@ nlohmann::json Mlp::to_json() const {
 
 Mlp Mlp::from_json(const nlohmann::json& j) {
   MlpConfig cfg;
-  cfg.layers = j.at("layers").get<std::vector<int>>();
+  const auto& layers = j.at("layers");
+  if (!layers.is_array() || layers.size() > static_cast<size_t>(kMaxLayers) + 1)
+    throw std::runtime_error("mlp: field 'layers' must be an array of at most " +
+                             std::to_string(kMaxLayers + 1) + " sizes");
+  cfg.layers.clear();
+  for (size_t l = 0; l < layers.size(); ++l)
+    cfg.layers.push_back(static_cast<int>(
+        read_json_integer(layers[l], "layers[" + std::to_string(l) + "]", 1, kMaxLayerWidth)));
   cfg.activation = activation_from_string(j.at("activation").get<std::string>());
   if (j.contains("input_radius"))
     cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)

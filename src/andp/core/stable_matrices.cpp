@@ -4,6 +4,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "andp/core/limits.hpp"
+
 namespace andp {
 
 double softplus(double x) { return std::max(x, 0.0) + std::log1p(std::exp(-std::abs(x))); }
@@ -11,6 +13,8 @@ double softplus_inverse(double y) { return y > 30.0 ? y : std::log(std::expm1(y)
 
 StableMatrices::StableMatrices(int dim, int count, double eps) : dim_(dim), count_(count), eps_(eps) {
   if (dim < 1 || count < 1) throw std::invalid_argument("stable matrices: dim and count must be >= 1");
+  check_size_limit(dim, kMaxControlledDim, "stable matrices: dim");
+  check_size_limit(count, kMaxSystems, "stable matrices: count (systems N)");
   if (!(eps > 0.0) || !std::isfinite(eps)) throw std::invalid_argument("stable matrices: eps must be > 0");
 }
 
@@ -33,8 +37,7 @@ void StableMatrices::build(const double* params, MatRef a_all) const {
   if (a_all.rows() != dim_ || a_all.cols() != dim_ * count_)
     throw std::invalid_argument("stable matrices: output block has the wrong size");
   // Fixed maximum dimension keeps this allocation-free: the controlled state is a pose at most.
-  constexpr int kMaxDim = 16;
-  if (dim_ > kMaxDim) throw std::invalid_argument("stable matrices: dim above 16 is not supported");
+  constexpr int kMaxDim = kMaxControlledDim;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDim, kMaxDim> l(dim_, dim_);
   for (int i = 0; i < count_; ++i) {
     const double* p = params + i * params_per_matrix();
@@ -57,7 +60,7 @@ void StableMatrices::build(const double* params, MatRef a_all) const {
 }
 
 void StableMatrices::backward(const double* params, const ConstMatRef& grad_a_all, double* grad) const {
-  constexpr int kMaxDim = 16;
+  constexpr int kMaxDim = kMaxControlledDim;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDim, kMaxDim> l(dim_, dim_), gl(dim_, dim_);
   for (int i = 0; i < count_; ++i) {
     const double* p = params + i * params_per_matrix();

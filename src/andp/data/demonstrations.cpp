@@ -3,18 +3,20 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 
+#include "andp/core/limits.hpp"
+#include "common/input_file.hpp"
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
 namespace andp {
 namespace {
+
+constexpr int kMaxImageColumns = 64;
 
 constexpr std::string_view kImagePrefix = "image";
 
@@ -128,17 +130,8 @@ int DemoSet::total_samples() const {
 }
 
 DemoSet load_demo_csv(const std::string& path) {
-  namespace fs = std::filesystem;
   const CsvError err(path);
-  std::error_code ec;
-  if (!fs::exists(path, ec)) err.file("cannot open: no such file");
-  if (fs::is_directory(path, ec)) err.file("cannot read: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) err.file("cannot open for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) err.file("read error");
-  std::string text = ss.str();
+  std::string text = read_input_file(path);  // a regular file of bounded size, or an error naming it
   if (starts_with(text, "\xEF\xBB\xBF")) text.erase(0, 3);  // UTF-8 byte order mark
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) err.file("empty file");
 
@@ -185,14 +178,18 @@ DemoSet load_demo_csv(const std::string& path) {
       if (parse_int(fields[0], probe) == ParseResult::kOk)
         err.at(line_no, "missing header: first line is data; expected a header 'demo,t,<state names...>'");
       if (fields.size() < 2 || fields[0] != "demo" || fields[1] != "t")
-        err.at(line_no, "wrong header '" + std::string(body) +
+        err.at(line_no, "wrong header '" + excerpt(std::string(body)) +
                             "': the first two columns must be named 'demo' and 't'");
+      if (fields.size() > static_cast<size_t>(kMaxStateDim) + 2 + kMaxImageColumns)
+        err.at(line_no, "wrong header: " + std::to_string(fields.size()) + " columns; at most " +
+                            std::to_string(kMaxStateDim) + " state columns (and " +
+                            std::to_string(kMaxImageColumns) + " image columns) are supported");
       std::set<std::string_view> seen;
       for (size_t c = 2; c < fields.size(); ++c) {
         const std::string_view name = fields[c];
         if (name.empty()) err.at(line_no, "wrong header: column " + std::to_string(c + 1) + " has no name");
         if (name == "demo" || name == "t" || !seen.insert(name).second)
-          err.at(line_no, "wrong header: column name '" + std::string(name) + "' appears twice");
+          err.at(line_no, "wrong header: column name '" + excerpt(std::string(name)) + "' appears twice");
         if (name == kImagePrefix) {
           set.has_image_column = true;
           columns.push_back({Column::kImage, 0});
@@ -205,6 +202,9 @@ DemoSet load_demo_csv(const std::string& path) {
         }
       }
       if (d == 0) err.at(line_no, "wrong header: no state columns after 'demo,t'");
+      if (d > kMaxStateDim)
+        err.at(line_no, "wrong header: " + std::to_string(d) + " state columns, above the limit of " +
+                            std::to_string(kMaxStateDim));
       have_header = true;
       continue;
     }
@@ -219,9 +219,11 @@ DemoSet load_demo_csv(const std::string& path) {
       case ParseResult::kOk:
         break;
       case ParseResult::kOutOfRange:
-        err.at(line_no, "field 1 ('demo'): demo id '" + std::string(fields[0]) + "' is out of range");
+        err.at(line_no,
+               "field 1 ('demo'): demo id '" + excerpt(std::string(fields[0])) + "' is out of range");
       default:
-        err.at(line_no, "field 1 ('demo'): demo id '" + std::string(fields[0]) + "' is not an integer");
+        err.at(line_no,
+               "field 1 ('demo'): demo id '" + excerpt(std::string(fields[0])) + "' is not an integer");
     }
     if (!in_demo || id != cur.id) {
       if (in_demo) finish_demo();
@@ -239,22 +241,25 @@ DemoSet load_demo_csv(const std::string& path) {
     cur.last_line = line_no;
 
     auto field_error = [&](size_t c, const std::string& name, const std::string& problem) {
-      err.at(line_no, "field " + std::to_string(c + 1) + " ('" + name + "'): " + problem);
+      err.at(line_no, "field " + std::to_string(c + 1) + " ('" + excerpt(name) + "'): " + problem);
     };
     auto number = [&](size_t c, const std::string& name) {
       const std::string_view field = fields[c];
       if (field.empty()) field_error(c, name, "empty field");
       double v = 0.0;
       const ParseResult r = parse_double(field, v);
-      if (r == ParseResult::kOutOfRange) field_error(c, name, "'" + std::string(field) + "' is out of range");
-      if (r != ParseResult::kOk) field_error(c, name, "'" + std::string(field) + "' is not a number");
-      if (!std::isfinite(v)) field_error(c, name, "'" + std::string(field) + "' is not finite (NaN/Inf)");
+      if (r == ParseResult::kOutOfRange)
+        field_error(c, name, "'" + excerpt(std::string(field)) + "' is out of range");
+      if (r != ParseResult::kOk)
+        field_error(c, name, "'" + excerpt(std::string(field)) + "' is not a number");
+      if (!std::isfinite(v))
+        field_error(c, name, "'" + excerpt(std::string(field)) + "' is not finite (NaN/Inf)");
       return v;
     };
 
     const double t = number(1, "t");
     if (!cur.t.empty() && !(t > cur.t.back()))
-      err.at(line_no, "time " + std::string(fields[1]) + " is not greater than the previous time " +
+      err.at(line_no, "time " + excerpt(std::string(fields[1])) + " is not greater than the previous time " +
                           format_double(cur.t.back()) + " of demo " + std::to_string(id) +
                           " (time must increase strictly within a demo)");
     cur.t.push_back(t);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -12,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "andp/methods/image_input.hpp"
+#include "common/input_file.hpp"
 #include "common/json_file.hpp"
 
 namespace andp {
@@ -33,20 +36,75 @@ std::string base_folder(const DemoSet& set, const ImageLoadConfig& config) {
   return parent.empty() ? std::string(".") : parent.string();
 }
 
+std::uint32_t big_endian(const std::string& b, std::size_t at, int bytes) {
+  std::uint32_t v = 0;
+  for (int k = 0; k < bytes; ++k) v = (v << 8) | static_cast<unsigned char>(b[at + k]);
+  return v;
+}
+
+std::uint32_t little_endian(const std::string& b, std::size_t at, int bytes) {
+  std::uint32_t v = 0;
+  for (int k = bytes - 1; k >= 0; --k) v = (v << 8) | static_cast<unsigned char>(b[at + k]);
+  return v;
+}
+
 }  // namespace
+
+ImageHeader read_image_header(const std::string& b) {
+  ImageHeader h;
+  auto clamp = [](std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, 1 << 30)); };
+  if (b.size() >= 24 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(12, 4, "IHDR") == 0) {
+    h = {true, clamp(big_endian(b, 16, 4)), clamp(big_endian(b, 20, 4))};
+  } else if (b.size() >= 26 && b[0] == 'B' && b[1] == 'M') {
+    const auto w = static_cast<std::int32_t>(little_endian(b, 18, 4));
+    const auto hh = static_cast<std::int32_t>(little_endian(b, 22, 4));  // negative: stored top-down
+    h = {true, clamp(std::abs(static_cast<std::int64_t>(w))), clamp(std::abs(static_cast<std::int64_t>(hh)))};
+  } else if (b.size() >= 3 && b[0] == '\xFF' && b[1] == '\xD8') {
+    // JPEG: walk the segments to the first start-of-frame marker (C0-CF except C4, C8, CC).
+    std::size_t at = 2;
+    while (at + 9 <= b.size() && b[at] == '\xFF') {
+      const unsigned marker = static_cast<unsigned char>(b[at + 1]);
+      if (marker == 0xFF) {  // fill byte
+        ++at;
+        continue;
+      }
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        h = {true, clamp(big_endian(b, at + 7, 2)), clamp(big_endian(b, at + 5, 2))};
+        break;
+      }
+      at += 2 + big_endian(b, at + 2, 2);
+    }
+  } else if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
+    // PNM stores every pixel (at least one bit each): the file size bounds the pixel count.
+    std::istringstream in(b.substr(2, 256));
+    std::int64_t w = 0, hh = 0;
+    in >> w >> hh;  // comments between the fields are rare; a failed read leaves 0 and is refused
+    h = {true, clamp(w), clamp(hh)};
+  }
+  return h;
+}
+
+namespace {}  // namespace
 
 GreyPicture load_grey_image(const std::string& path, int expect_width, int expect_height, bool accept_colour,
                             const std::string& context) {
   const std::string where = (context.empty() ? std::string() : context + ": ") + path + ": ";
-  std::error_code ec;
-  const auto status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) throw std::runtime_error(where + "no such file");
-  if (fs::is_directory(status)) throw std::runtime_error(where + "is a directory, not an image");
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw std::runtime_error(where + "cannot open for reading");
+  std::string bytes;
+  try {
+    bytes = read_input_file(path, "", kMaxImageFileBytes);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error((context.empty() ? std::string() : context + ": ") + e.what());
   }
-  const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+  // A small compressed file can hold a huge picture: the size in the header is checked before decoding.
+  const ImageHeader header = read_image_header(bytes);
+  if (!header.known_format) throw std::runtime_error(where + "cannot decode: not a PNG, JPEG, BMP or PNM image");
+  if (header.width < 1 || header.height < 1 ||
+      static_cast<std::int64_t>(header.width) * header.height > kMaxImagePixels)
+    throw std::runtime_error(where + "size " + std::to_string(header.width) + "x" +
+                             std::to_string(header.height) + " in the header; at most " +
+                             std::to_string(kMaxImagePixels) + " pixels are accepted");
+  const cv::Mat raw =
+      cv::imdecode(cv::_InputArray(bytes.data(), static_cast<int>(bytes.size())), cv::IMREAD_UNCHANGED);
   if (raw.empty()) throw std::runtime_error(where + "cannot decode (not an image, or corrupt)");
   if (raw.depth() != CV_8U)
     throw std::runtime_error(where + "bit depth is not 8 (OpenCV depth " + std::to_string(raw.depth()) +

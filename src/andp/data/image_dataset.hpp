@@ -13,6 +13,7 @@
 // grey value for them.
 //
 // Every defect throws std::runtime_error "<csv>: demo <id>, sample <j> (t = <t> s): <file>: <problem>".
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,19 @@ struct ImageMatrix {
 ImageMatrix load_images(const DemoSet& set, const ImageLoadConfig& config = {});
 ImageMatrix load_images(const DemoSet& set, const std::vector<int>& demo_indices,
                         const ImageLoadConfig& config = {});
+
+// The largest picture decoded (4096 x 4096) and the largest image file read: a 1.5 MB PNG can claim
+// 20000 x 20000 pixels, 6.7 GB decoded.
+inline constexpr std::int64_t kMaxImagePixels = 4096ll * 4096;
+inline constexpr std::uintmax_t kMaxImageFileBytes = 64ull << 20;
+
+// The format and size an image file's header claims (PNG, JPEG, BMP, PNM), read before decoding;
+// known_format false for anything else.
+struct ImageHeader {
+  bool known_format = false;
+  int width = 0, height = 0;
+};
+ImageHeader read_image_header(const std::string& file_bytes);
 
 // One image file as an 8-bit grey picture, with the conversion rules above. `context` prefixes error
 // messages. expect_width/height 0 accept any size.

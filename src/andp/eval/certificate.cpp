@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "andp/core/cnn.hpp"
+#include "andp/core/mlp.hpp"
 #include "andp/eval/rollout.hpp"
 #include "andp/eval/statistics.hpp"
 
@@ -338,10 +340,58 @@ StabilityCheck run_check(BatchStepper& stepper, VelocityField& field, const Mat&
   return r;
 }
 
+// The typical size of x_c in the data the network was normalised on (|std| over the controlled entries), 0
+// when the network does not record it.
+double normalisation_scale(const AndpModel& model) {
+  const int dc = model.config().controlled_dim;
+  if (const auto* mlp = dynamic_cast<const Mlp*>(&model.network()))
+    return mlp->input_scale().head(dc).cwiseInverse().norm();
+  if (const auto* cnn = dynamic_cast<const Cnn*>(&model.network())) return cnn->xc_std().norm();
+  return 0;
+}
+
+// Why a check that passed would prove nothing, or "" when it is meaningful: numbers that over- or underflow
+// (eps = 1e300 gives sigma^2 = inf, an Euler bound of 0 and a horizon of 1e-299 s), or a start box shrunk
+// onto the attractor, far below the data the model was trained on.
+std::string vacuity(const AndpModel& model, const MatrixCertificate& m, const StabilityCheck& e) {
+  std::ostringstream why;
+  why << std::setprecision(4);
+  const auto normal = [](double v) { return std::isnormal(v) && v > 0; };
+  if (m.premise && (!normal(m.sigma * m.sigma) || !normal(m.euler_step_bound) || !normal(1 / m.sigma)))
+    why << "the systems' scale is outside double precision (mu = " << m.mu << ", sigma = " << m.sigma
+        << " 1/s, Euler bound " << m.euler_step_bound << " s); ";
+  if (!normal(e.dt) || !normal(e.horizon) || !normal(e.radius))
+    why << "degenerate check: dt " << e.dt << " s, horizon " << e.horizon << " s, radius " << e.radius
+        << "; ";
+  const double magnitude = model.attractor().lpNorm<Eigen::Infinity>();
+  if (e.radius < kMinRelativeRadius * magnitude)
+    why << "the radius r = " << e.radius << " is below " << kMinRelativeRadius
+        << " x |x*| = " << kMinRelativeRadius * magnitude
+        << ": the start box has collapsed onto the attractor; ";
+  const double scale = normalisation_scale(model);
+  const double box = 2 * m.farthest_start;
+  if (scale > 0 && box < kMinBoxToDataScale * scale)
+    why << "the start box (R0 = " << m.farthest_start << ") is below " << kMinBoxToDataScale
+        << " of the data scale the network was normalised on (" << scale << "): it does not cover the data; ";
+  std::string out = why.str();
+  if (out.size() >= 2) out.resize(out.size() - 2);
+  return out;
+}
+
+void check_config(const StabilityCheckConfig& cfg) {
+  if (cfg.starts < 1) throw std::invalid_argument("stability check: starts must be >= 1");
+  if (!(cfg.box_scale > 0) || !std::isfinite(cfg.box_scale))
+    throw std::invalid_argument("stability check: box_scale must be finite and > 0");
+  if (!(cfg.converge_fraction > 0) || !(cfg.converge_fraction < 1))
+    throw std::invalid_argument("stability check: converge_fraction must be in (0, 1)");
+}
+
 Certificate certify_with(const AndpModel& model, BatchStepper* stepper, VelocityField& policy,
                          const Mat& data, const StabilityCheckConfig& cfg) {
   if (policy.controlled_dim() != model.config().controlled_dim)
     throw std::invalid_argument("certify: the policy's controlled_dim does not match the model's");
+  check_config(cfg);
+  if (!data.allFinite()) throw std::invalid_argument("certify: the data box holds a non-finite value");
   Certificate c;
   MatrixCertificate& m = c.matrices;
   m = certify_matrices(model);
@@ -364,9 +414,12 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
   c.empirical.step_within_bound = c.empirical.dt < m.euler_step_bound;
 
   const StabilityCheck& e = c.empirical;
-  c.passed = m.premise && e.diverged == 0 && e.converged == e.starts && e.monotone == e.starts;
+  const std::string vacuous = vacuity(model, m, e);
+  c.passed =
+      m.premise && e.diverged == 0 && e.converged == e.starts && e.monotone == e.starts && vacuous.empty();
   std::ostringstream why;
   why << std::setprecision(4);
+  if (!vacuous.empty()) why << "nothing was certified: " << vacuous << "; ";
   if (!m.positive_definite) why << "mu = " << m.mu << " <= 0: some A_i + A_i^T is not positive definite; ";
   if (!std::isfinite(m.metric_condition)) why << "the metric R is singular; ";
   if (e.monotone < e.starts)
@@ -482,6 +535,7 @@ ConvergenceTimes run_convergence(BatchStepper& stepper, int dc, const Mat& data,
 
 StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec& attractor,
                                const StabilityCheckConfig& cfg, const Mat& lyapunov_factor) {
+  check_config(cfg);
   FieldStepper stepper(field, cfg.integrator);
   return run_check(stepper, field, data, attractor, cfg, lyapunov_factor);
 }

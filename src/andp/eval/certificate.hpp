@@ -31,6 +31,12 @@ namespace andp {
 inline constexpr double kStepResolution = 0.25;
 // Default horizon of the certificate's rollouts, relative to the guaranteed time.
 inline constexpr double kHorizonFactor = 1.5;
+// A certificate is refused as vacuous (it would prove nothing) when its radius is below kMinRelativeRadius x
+// |x*|_inf (a start box collapsed onto the attractor), when the start box is below kMinBoxToDataScale of the
+// data scale the network was normalised on, or when mu, sigma, the step or the horizon leave double's
+// normal range (a model with eps = 1e300).
+inline constexpr double kMinRelativeRadius = 1e-6;
+inline constexpr double kMinBoxToDataScale = 1e-3;
 
 struct MatrixCertificate {
   std::vector<double> lambda_min_sym;  // lambda_min(A_i + A_i^T) per certified system (> 0 required)
@@ -113,8 +119,10 @@ StabilityCheck check_stability(VelocityField& field, const Mat& data, const Vec&
 struct Certificate {
   MatrixCertificate matrices;
   StabilityCheck empirical;
-  bool passed = false;  // the premise holds and the numerical check agrees with the proof
-  std::string reason;   // why it failed (empty when passed)
+  // The premise holds, the numerical check agrees with the proof and the check is not vacuous (see
+  // kMinRelativeRadius).
+  bool passed = false;
+  std::string reason;  // why it failed (empty when passed)
 };
 
 Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& data,

@@ -62,9 +62,13 @@ Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {
       throw std::invalid_argument("rollout: x0(" + std::to_string(i) + ") is not finite");
   if (!(cfg.dt > 0.0) || !std::isfinite(cfg.dt))
     throw std::invalid_argument("rollout: RolloutConfig.dt = " + std::to_string(cfg.dt) + " must be > 0");
-  if (cfg.max_steps <= 0)
+  if (cfg.max_steps <= 0 || cfg.max_steps > kMaxRolloutSteps)
     throw std::invalid_argument("rollout: RolloutConfig.max_steps = " + std::to_string(cfg.max_steps) +
-                                " must be > 0");
+                                " must be in [1, " + std::to_string(kMaxRolloutSteps) + "]");
+  if (static_cast<std::int64_t>(cfg.max_steps + 1) * d > kMaxRolloutValues)
+    throw std::invalid_argument("rollout: " + std::to_string(cfg.max_steps) + " steps of a " +
+                                std::to_string(d) + "-D state are more than " +
+                                std::to_string(kMaxRolloutValues) + " values to store");
   if (!(cfg.stop_radius >= 0.0) || !std::isfinite(cfg.stop_radius))
     throw std::invalid_argument("rollout: RolloutConfig.stop_radius = " + std::to_string(cfg.stop_radius) +
                                 " must be >= 0 and finite");

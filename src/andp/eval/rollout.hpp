@@ -3,6 +3,8 @@
 // Units: time in seconds, the state in whatever units the field was trained on. Only the controlled part
 // x_c (the first controlled_dim() entries) is integrated; the non-controlled part x_nc is held at its start
 // value, since a rollout has no simulator to tell it how x_nc evolves.
+#include <cstdint>
+
 #include "andp/core/velocity_field.hpp"
 #include "common/config_json.hpp"
 
@@ -11,9 +13,13 @@ namespace andp {
 enum class Integrator { kEuler, kRk4 };
 ANDP_ENUM_JSON(Integrator, {Integrator::kEuler, "euler"}, {Integrator::kRk4, "rk4"})
 
+// The longest rollout stored (its states are kept: 10^7 steps of a 2-D state are 240 MB).
+inline constexpr int kMaxRolloutSteps = 10'000'000;
+inline constexpr std::int64_t kMaxRolloutValues = 50'000'000;
+
 struct RolloutConfig {
-  double dt = 0.01;  // s, integration step
-  int max_steps = 3000;
+  double dt = 0.01;      // s, integration step
+  int max_steps = 3000;  // at most kMaxRolloutSteps
   Integrator integrator = Integrator::kEuler;
   // Stop early once |x_c - attractor| < stop_radius (0 = never). Needs field.attractor() to be non-empty.
   double stop_radius = 0.0;

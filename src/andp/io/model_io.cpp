@@ -1,10 +1,10 @@
 #include "andp/io/model_io.hpp"
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
+#include "andp/core/limits.hpp"
 #include "andp/io/method_registry.hpp"
+#include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
 
@@ -58,11 +58,17 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
       throw std::runtime_error("unsupported version " + std::to_string(version) +
                                " (this build reads version " + std::to_string(kModelFormatVersion) + ")");
     ModelFile m;
+    if (!j.contains("kind") || !j.at("kind").is_string())
+      throw std::runtime_error("field 'kind' must be a string");
     const std::string kind = j.at("kind").get<std::string>();
-    const int d = read_json_int(j, "state_dim"), dc = read_json_int(j, "controlled_dim");
-    if (d < 1 || dc < 1 || dc > d)
-      throw std::runtime_error("fields 'state_dim'/'controlled_dim' are inconsistent");
-    if (j.contains("state_names")) m.state_names = j.at("state_names").get<std::vector<std::string>>();
+    const int d = read_json_int(j, "state_dim", 1, kMaxStateDim);
+    const int dc = read_json_int(j, "controlled_dim", 1, d);
+    if (j.contains("state_names")) {
+      const auto& names = j.at("state_names");
+      if (!names.is_array() || names.size() > static_cast<size_t>(d))
+        throw std::runtime_error("field 'state_names' must be an array of at most state_dim strings");
+      m.state_names = names.get<std::vector<std::string>>();
+    }
     if (!m.state_names.empty() && static_cast<int>(m.state_names.size()) != d)
       throw std::runtime_error("field 'state_names' has " + std::to_string(m.state_names.size()) +
                                " entries, state_dim is " + std::to_string(d));
@@ -70,7 +76,8 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
     try {
       method = &find_method(kind);
     } catch (const std::invalid_argument&) {
-      throw std::runtime_error("unknown model kind '" + kind + "' (expected " + method_names_text() + ")");
+      throw std::runtime_error("unknown model kind '" + excerpt(kind) + "' (expected " + method_names_text() +
+                               ")");
     }
     m.model = method->from_fields(j, d, dc);
     if (j.contains("training")) m.training = j.at("training");
@@ -88,14 +95,11 @@ void save_model(const std::string& path, const ModelFile& model) {
 }
 
 ModelFile load_model(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open model file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (ss.str().empty()) throw std::runtime_error(path + ": model file is empty");
+  const std::string text = read_input_file(path, "model file");
+  if (text.empty()) throw std::runtime_error(path + ": model file is empty");
   nlohmann::json j;
   try {
-    j = parse_json(ss.str());
+    j = parse_json(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw std::runtime_error(path + ": not valid JSON (truncated or corrupt?): " + e.what());
   } catch (const std::runtime_error& e) {

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "common/input_file.hpp"
+
 namespace andp::lasa {
 namespace {
 
@@ -130,7 +132,7 @@ Shape load_shape(const std::string& path) {
   g_last_matio_message.clear();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw std::runtime_error(path + ": no such file. " + data_help());
-  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": not a regular file");
+  require_input_file(path);  // a regular file of bounded size: libmatio would block on a FIFO
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw std::runtime_error(path + ": not a MAT file (libmatio cannot open it)" + matio_detail());
   const mat_ft version = Mat_GetVersion(mat.get());

@@ -176,12 +176,35 @@ std::vector<Stage> chain(const std::string& optimizer) {
 
 }  // namespace
 
+void check_config(const TrainerConfig& cfg) {
+  const auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument("trainer config: " + what);
+  };
+  require(cfg.batch_size >= 1, "batch_size must be >= 1, got " + std::to_string(cfg.batch_size));
+  require(cfg.epochs >= 0, "epochs must be >= 0, got " + std::to_string(cfg.epochs));
+  require(cfg.learning_rate > 0 && std::isfinite(cfg.learning_rate), "learning_rate must be finite and > 0");
+  require(cfg.weight_decay >= 0 && std::isfinite(cfg.weight_decay), "weight_decay must be finite and >= 0");
+  require(cfg.beta1 >= 0 && cfg.beta1 < 1 && cfg.beta2 >= 0 && cfg.beta2 < 1,
+          "beta1 and beta2 must be in [0, 1)");
+  require(cfg.adam_eps > 0 && std::isfinite(cfg.adam_eps), "adam_eps must be finite and > 0");
+  require(cfg.lbfgs_max_evals >= 1,
+          "lbfgs_max_evals must be >= 1, got " + std::to_string(cfg.lbfgs_max_evals));
+  require(cfg.lbfgs_ftol_rel >= 0 && std::isfinite(cfg.lbfgs_ftol_rel),
+          "lbfgs_ftol_rel must be finite and >= 0");
+  // At most 90 %: the rest is what the model is fitted on.
+  require(cfg.validation_fraction >= 0 && cfg.validation_fraction <= 0.9,
+          "validation_fraction must be in [0, 0.9], got " + std::to_string(cfg.validation_fraction));
+  require(cfg.patience >= 0, "patience must be >= 0 (0 = off), got " + std::to_string(cfg.patience));
+  require(cfg.max_seconds >= 0 && std::isfinite(cfg.max_seconds),
+          "max_seconds must be finite and >= 0 (0 = none)");
+  require(cfg.log_every >= 0, "log_every must be >= 0");
+}
+
 TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig& cfg, std::ostream* log) {
   if (initial.size() != objective.num_params())
     throw std::invalid_argument("train: initial parameters have the wrong size");
   const std::vector<Stage> stages = chain(cfg.optimizer);
-  if (cfg.batch_size < 1 || cfg.epochs < 0 || !(cfg.learning_rate > 0))
-    throw std::invalid_argument("train: batch_size >= 1, epochs >= 0 and learning_rate > 0 are required");
+  check_config(cfg);
   Run run{objective, cfg, log, Clock::now(), std::mt19937_64(cfg.seed), {}, {}, {}, {}};
   run.split = split_samples(objective.num_samples(), cfg.validation_fraction, run.rng);
   if (run.split.train.empty()) throw std::invalid_argument("train: no training samples left after the split");

@@ -43,6 +43,10 @@ struct TrainResult {
 };
 
 // Trains from `initial` and returns the best parameters found. Progress lines go to `log` (nullptr = quiet).
+// Throws std::invalid_argument "trainer config: <field> must be ..." for a value out of its range (train()
+// calls it first; option parsers call it to reject a bad value before any data is read).
+void check_config(const TrainerConfig& cfg);
+
 TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig& cfg, std::ostream* log);
 
 }  // namespace andp

@@ -1,7 +1,10 @@
 #include "andp/methods/model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+
+#include "common/json_file.hpp"
 
 namespace andp {
 
@@ -35,10 +38,9 @@ Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expe
   return v;
 }
 
-int read_json_int(const nlohmann::json& j, const std::string& field) {
-  if (!j.contains(field) || !j.at(field).is_number_integer())
-    throw std::runtime_error("field '" + field + "' must be an integer");
-  return j.at(field).get<int>();
+int read_json_int(const nlohmann::json& j, const std::string& field, int lo, int hi) {
+  if (!j.is_object() || !j.contains(field)) throw std::runtime_error("missing field '" + field + "'");
+  return static_cast<int>(read_json_integer(j.at(field), field, lo, hi));
 }
 
 std::unique_ptr<WeightNetwork> read_network_field(const nlohmann::json& file) {

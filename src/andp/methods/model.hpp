@@ -5,6 +5,7 @@
 //   RegressionModel  the batched forward/backward that the one velocity-regression objective
 //                    (learn/objective.hpp) trains, for methods fitted by gradient descent.
 // Methods are registered by name in io/method_registry.cpp.
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -71,7 +72,9 @@ namespace andp {
 // Helpers for the methods' model-file fields: errors name the field.
 std::vector<double> to_std_vector(const Vec& v);
 Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size);  // -1: any size
-int read_json_int(const nlohmann::json& j, const std::string& field);
+// The integer field, in [lo, hi]: a fraction, a string or a value out of range is an error naming the field.
+int read_json_int(const nlohmann::json& j, const std::string& field, int lo = std::numeric_limits<int>::min(),
+                  int hi = std::numeric_limits<int>::max());
 std::unique_ptr<WeightNetwork> read_network_field(const nlohmann::json& file);  // the field "network"
 
 }  // namespace andp

@@ -220,7 +220,7 @@ TEST_F(DemoFiles, MissingUnreadableAndEmptyFiles) {
     andp::load_demo_csv(dir_.string());
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), dir_.string() + ": cannot read: is a directory");
+    EXPECT_EQ(std::string(e.what()), dir_.string() + ": cannot read: is a folder, not a regular file");
   }
   const std::string path = csv_;
   EXPECT_EQ(load_error(""), path + ": empty file");

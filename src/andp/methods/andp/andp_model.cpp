@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "andp/core/limits.hpp"
 #include "andp/methods/andp/image_policy.hpp"
 
 namespace andp {
@@ -266,14 +267,16 @@ void AndpModel::write_fields(nlohmann::json& j) const {
 
 std::shared_ptr<AndpModel> AndpModel::from_fields(const nlohmann::json& j, int d, int dc) {
   auto network = read_network_field(j);
-  const int num_params = read_json_int(j, "num_params");
+  const int num_params = read_json_int(j, "num_params", 0, static_cast<int>(kMaxParams));
   const Vec params = read_json_vector(j, "params", num_params);
   if (!j.contains("andp")) throw std::runtime_error("missing field 'andp'");
   const auto& a = j.at("andp");
   AndpConfig cfg;
   cfg.state_dim = d;
   cfg.controlled_dim = dc;
-  cfg.num_systems = read_json_int(a, "num_systems");
+  cfg.num_systems = read_json_int(a, "num_systems", 1, kMaxSystems);
+  if (!a.contains("eps") || !a.at("eps").is_number())
+    throw std::runtime_error("field 'andp.eps' must be a number");
   cfg.eps = a.at("eps").get<double>();
   if (!(cfg.eps > 0) || !std::isfinite(cfg.eps)) throw std::runtime_error("field 'andp.eps' must be > 0");
   if (a.contains("learned_metric")) {  // absent in files written before the metric existed: R = I

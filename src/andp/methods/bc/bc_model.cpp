@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "andp/core/limits.hpp"
+
 namespace andp {
 namespace {
 
@@ -83,7 +85,7 @@ void BcModel::write_fields(nlohmann::json& j) const {
 
 std::shared_ptr<BcModel> BcModel::from_fields(const nlohmann::json& j, int d, int dc) {
   auto network = read_network_field(j);
-  const int num_params = read_json_int(j, "num_params");
+  const int num_params = read_json_int(j, "num_params", 0, static_cast<int>(kMaxParams));
   const Vec params = read_json_vector(j, "params", num_params);
   // Image-baseline files written before BC took any network kept their fields under "cnn_bc".
   const char* field = j.contains("bc") || !j.contains("cnn_bc") ? "bc" : "cnn_bc";

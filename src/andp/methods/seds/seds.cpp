@@ -12,7 +12,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "andp/core/limits.hpp"
 #include "andp/core/nlopt_minimizer.hpp"
+#include "common/json_file.hpp"
 
 namespace andp {
 
@@ -735,10 +737,11 @@ nlohmann::json SedsModel::to_json() const {
 SedsModel SedsModel::from_json(const nlohmann::json& j) {
   const auto& kind = field(j, "kind", "model");
   if (!kind.is_string() || kind.get<std::string>() != "seds")
-    throw std::runtime_error("seds json: model.kind must be \"seds\", got " + kind.dump());
+    throw std::runtime_error("seds json: model.kind must be \"seds\", got " + json_excerpt(kind));
   const auto& dj = field(j, "dim", "model");
-  if (!dj.is_number_integer() || dj.get<long long>() < 1 || dj.get<long long>() > 1000)
-    throw std::runtime_error("seds json: model.dim must be an integer in [1, 1000], got " + dj.dump());
+  if (!dj.is_number_integer() || dj.get<long long>() < 1 || dj.get<long long>() > kMaxStateDim)
+    throw std::runtime_error("seds json: model.dim must be an integer in [1, " +
+                             std::to_string(kMaxStateDim) + "], got " + json_excerpt(dj));
   const Eigen::Index d = dj.get<Eigen::Index>();
   const Vec attractor = read_vec(field(j, "attractor", "model"), d, "model.attractor");
   const auto& cj = field(j, "components", "model");
