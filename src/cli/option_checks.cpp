@@ -37,8 +37,9 @@ CLI::Validator non_negative_finite() {
 }
 
 CLI::Validator odd_positive() {
-  return number_check([](double v) { return v >= 1 && v == std::floor(v) && std::fmod(v, 2.0) == 1.0 && v < 1e6; },
-                      "an odd integer >= 1", "ODD");
+  return number_check(
+      [](double v) { return v >= 1 && v == std::floor(v) && std::fmod(v, 2.0) == 1.0 && v < 1e6; },
+      "an odd integer >= 1", "ODD");
 }
 
 }  // namespace andp::cli

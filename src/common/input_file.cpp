@@ -27,16 +27,18 @@ std::string megabytes(std::uintmax_t bytes) { return std::to_string(bytes >> 20)
 
 }  // namespace
 
-std::uintmax_t require_input_file(const std::string& path, const std::string& what, std::uintmax_t max_bytes) {
+std::uintmax_t require_input_file(const std::string& path, const std::string& what,
+                                  std::uintmax_t max_bytes) {
   struct stat st {};
   if (path.empty()) throw std::runtime_error((what.empty() ? "input" : what) + ": empty file name");
   if (::stat(path.c_str(), &st) != 0) {
     const int err = errno;
-    throw std::runtime_error(prefix(path, what) +
-                             "cannot open: " + (err == ENOENT ? std::string("no such file") : std::strerror(err)));
+    throw std::runtime_error(prefix(path, what) + "cannot open: " +
+                             (err == ENOENT ? std::string("no such file") : std::strerror(err)));
   }
   if (!S_ISREG(st.st_mode))
-    throw std::runtime_error(prefix(path, what) + "cannot read: is " + file_type(st.st_mode) + ", not a regular file");
+    throw std::runtime_error(prefix(path, what) + "cannot read: is " + file_type(st.st_mode) +
+                             ", not a regular file");
   const auto size = static_cast<std::uintmax_t>(st.st_size);
   if (size > max_bytes)
     throw std::runtime_error(prefix(path, what) + "cannot read: " + megabytes(size) + ", above the " +

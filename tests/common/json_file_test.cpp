@@ -44,7 +44,8 @@ TEST_F(JsonFile, ReadsAValidDocument) {
 
 TEST_F(JsonFile, AMissingFileIsNamedWithTheHint) {
   const std::string path = (dir_ / "absent.json").string();
-  EXPECT_EQ(error_of(path, " (not a data set folder?)"), path + ": cannot open: no such file (not a data set folder?)");
+  EXPECT_EQ(error_of(path, " (not a data set folder?)"),
+            path + ": cannot open: no such file (not a data set folder?)");
 }
 
 TEST_F(JsonFile, TruncatedAndEmptyFilesAreNamed) {

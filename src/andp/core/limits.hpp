@@ -16,10 +16,10 @@ inline constexpr int kMaxLayers = 64;
 inline constexpr std::int64_t kMaxParams = 20'000'000;  // 160 MB of doubles
 
 // a * b, or std::invalid_argument "<what> overflows" when the product is above `limit` (a, b >= 0).
-inline std::int64_t checked_product(std::int64_t a, std::int64_t b, std::int64_t limit, const std::string& what) {
+inline std::int64_t checked_product(std::int64_t a, std::int64_t b, std::int64_t limit,
+                                    const std::string& what) {
   if (a < 0 || b < 0) throw std::invalid_argument(what + " is negative");
-  if (a != 0 && b > limit / a)
-    throw std::invalid_argument(what + " is above " + std::to_string(limit));
+  if (a != 0 && b > limit / a) throw std::invalid_argument(what + " is above " + std::to_string(limit));
   return a * b;
 }
 

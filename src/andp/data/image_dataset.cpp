@@ -97,7 +97,8 @@ GreyPicture load_grey_image(const std::string& path, int expect_width, int expec
   }
   // A small compressed file can hold a huge picture: the size in the header is checked before decoding.
   const ImageHeader header = read_image_header(bytes);
-  if (!header.known_format) throw std::runtime_error(where + "cannot decode: not a PNG, JPEG, BMP or PNM image");
+  if (!header.known_format)
+    throw std::runtime_error(where + "cannot decode: not a PNG, JPEG, BMP or PNM image");
   if (header.width < 1 || header.height < 1 ||
       static_cast<std::int64_t>(header.width) * header.height > kMaxImagePixels)
     throw std::runtime_error(where + "size " + std::to_string(header.width) + "x" +

@@ -187,7 +187,8 @@ TEST_F(ImageFiles, MissingWrongSizeAndCorruptFilesNameCsvDemoSampleAndFile) {
 
   fs::remove(dir_ / "img/7_1.png");
   fs::create_directories(dir_ / "img/7_1.png");
-  expect_error([&] { andp::load_images(set, small()); }, {csv, "demo 7", "sample 1", "is a folder, not a regular file"});
+  expect_error([&] { andp::load_images(set, small()); },
+               {csv, "demo 7", "sample 1", "is a folder, not a regular file"});
 
   // An image list that does not match the samples (a hand-built set) is caught, not read out of bounds.
   DemoSet broken = set;
