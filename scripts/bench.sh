@@ -28,32 +28,18 @@ bin=${ANDP_BUILD_DIR:-$root/build}/bin
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 
-wanted() {  # wanted NAME: true if --only is empty or lists NAME
-  [ -z "$only" ] && return 0
-  case ",$only," in *",$1,"*) return 0 ;; esac
-  return 1
-}
-
-driver_args() {  # driver_args EXE QUICK: the options a driver runs with
-  args=($2)
-  if [ "$(basename "$1")" = driver_lasa ]; then args+=(--data "${ANDP_LASA_DIR:-}"); fi
-}
-may_shard() {  # may_shard EXE QUICK: true if the driver says its jobs may run as shards
-  driver_args "$1" "$2"
-  local d
-  d=$("$1" "${args[@]}" --describe 2>/dev/null) && [[ $d == *'"may_shard":true'* ]]
-}
+# shellcheck source-path=SCRIPTDIR source=lib/drivers.sh
+. "$root/scripts/lib/drivers.sh"
 
 jobs=()
-for exe in "$bin"/micro_*; do [ -x "$exe" ] && wanted "$(basename "$exe")" && jobs+=("$exe"); done
-for exe in "$bin"/driver_*; do
-  name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
-  [ -x "$exe" ] && wanted "$name" && jobs+=("$exe")
-done
+for exe in "$bin"/micro_*; do [ -x "$exe" ] && andp_wanted "$(basename "$exe")" "$only" && jobs+=("$exe"); done
+while read -r exe; do jobs+=("$exe"); done < <(andp_drivers "$bin" "$only")
 if [ $list -eq 1 ]; then
   for exe in "${jobs[@]}"; do
     name=$(basename "$exe")
-    case "$name" in driver_*) may_shard "$exe" "$quick" && name="$name (sharded)" ;; esac
+    case "$name" in
+      driver_*) andp_driver_args "$exe" "$quick"; andp_may_shard "$exe" "${args[@]}" && name="$name (sharded)" ;;
+    esac
     echo "$name"
   done
   exit 0
@@ -76,16 +62,12 @@ for k in "${!jobs[@]}"; do
         --benchmark_context=git_revision="$rev" --benchmark_context=quick="${quick:+1}" || status=$?
       ;;
     driver_*)
-      if [ "$name" = driver_lasa ] && [ -z "${ANDP_LASA_DIR:-}" ]; then
-        echo "   skipped: set ANDP_LASA_DIR to your copy of the LASA handwriting data set's DataSet/ folder"
-        echo "   (free for non-commercial academic use; it may not be redistributed, so it is not shipped here)"
-        continue
-      fi
-      driver_args "$exe" "$quick"
-      if may_shard "$exe" "$quick"; then
+      andp_lasa_missing "$exe" && continue
+      andp_driver_args "$exe" "$quick"
+      if andp_may_shard "$exe" "${args[@]}"; then
         # The same --shard/--merge a cluster job array uses.
         n=${ANDP_BENCH_SHARDS:-$(nproc)}
-        short=${name#driver_}; short=${short#sim_}
+        short=$(andp_driver_short "$name")
         rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
         pids=()
         for ((i = 0; i < n; i++)); do

@@ -1,10 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project builds against. As root it installs what is missing; otherwise
 # it prints the exact apt-get line and exits non-zero.
+#   scripts/install_deps.sh --slurm   instead: a single-node Slurm (controller, node daemon, client, munge) for
+#                                     the optional ctest slurm_sweep (tests/slurm/slurm_sweep_test.sh)
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libnlopt-cxx-dev nlohmann-json3-dev
   libcli11-dev libmatio-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev clang-format)
+case "${1:-}" in
+  "") ;;
+  --slurm) PACKAGES=(slurmctld slurmd slurm-client munge) ;;
+  *) echo "install_deps.sh: unknown option '$1' (none, or --slurm)" >&2; exit 2 ;;
+esac
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
