@@ -34,6 +34,16 @@ if(TARGET driver_shapes_2d)
   add_test(NAME bench_may_shard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_may_shard_test.sh
            ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_shapes_2d>)
 endif()
+# Sweeps on Slurm (scripts/slurm): the submission plan without Slurm, and end to end on a single-node Slurm
+# the test brings up itself (as root it installs Debian's packages; it skips where it cannot run).
+if(TARGET driver_stability_sweep)
+  add_test(NAME slurm_submit_plan COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_submit_plan_test.sh
+           ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_stability_sweep>)
+  add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep_test.sh
+           ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_stability_sweep>)
+  set_tests_properties(slurm_submit_plan PROPERTIES LABELS slurm)
+  set_tests_properties(slurm_sweep PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 
 # The pouring experiment end to end in its quick setting (12 spheres, 2 replicates, short training): every
 # ANDP rollout must converge (within 10 mm / 2 deg after 15 s: quick training leaves it slower, measured

@@ -34,8 +34,9 @@ extra_args=() sbatch_extra=() fixed=() orig=("$@") submitted=()
 while [ $# -gt 0 ]; do
   case "$1" in --*=*) set -- "${1%%=*}" "${1#*=}" "${@:2}" ;; esac  # --opt=value as --opt value
   case "$1" in
-    --quick|--hold|--dry-run|-h|--help|--) ;;
-    -*) if [ $# -lt 2 ] || [ -z "$2" ]; then die "$1 needs a value (see --help)"; fi ;;
+    --only|--arg|--shards|--cpus-per-task|--mem|--time|--resources|--partition|--account|--qos|--max-running|\
+      --out|--run-dir|--resubmit-failed)
+      if [ $# -lt 2 ] || [ -z "$2" ]; then die "$1 needs a value (see --help)"; fi ;;
   esac
   case "$1" in
     --quick) quick=--quick; fixed+=("$1") ;;
