@@ -22,11 +22,32 @@ slurm_state() {  # slurm_state FILE: prints "ok", "missing" or "failed: <the rec
   else read -r line <"$1"; echo "failed: $line"; fi
 }
 
-slurm_not_ok() {  # slurm_not_ok RUN KEY N: prints the shard indices 0..N-1 that did not record exit 0
+slurm_shard_file() {  # slurm_shard_file OUT_DIR KEY I N: where the driver writes shard I of N (its harness)
+  echo "$1/shards/$2.shard-$3-of-$4.json"
+}
+
+slurm_shard() {  # slurm_shard RUN KEY I N OUT_DIR: "ok", "missing", "failed: <line>" or "lost: <shard file>"
+  local s
+  s=$(slurm_state "$1/state/$2.shard-$3.rc")
+  # A shard that ended well but whose file is gone (deleted, or the folder cleared by a later submission into
+  # the same results folder) must run again before a merge.
+  if [ "$s" = ok ] && [ "$4" -gt 1 ] && [ ! -f "$(slurm_shard_file "$5" "$2" "$3" "$4")" ]; then
+    s="lost: $(slurm_shard_file "$5" "$2" "$3" "$4")"
+  fi
+  echo "$s"
+}
+
+slurm_not_ok() {  # slurm_not_ok RUN KEY N OUT_DIR: prints the shard indices 0..N-1 that must run (again)
   local i
   for ((i = 0; i < $3; i++)); do
-    [ "$(slurm_rc "$1/state/$2.shard-$i.rc")" = 0 ] || echo "$i"
+    [ "$(slurm_shard "$1" "$2" "$i" "$3" "$4")" = ok ] || echo "$i"
   done
+}
+
+slurm_merge_done() {  # slurm_merge_done RUN KEY N OUT_DIR: true if the run wrote the report and it is still there
+  local what=merge
+  [ "$3" -gt 1 ] || what=shard-0
+  [ "$(slurm_rc "$1/state/$2.$what.rc")" = 0 ] && [ -f "$4/$2.md" ]
 }
 
 slurm_log() {  # slurm_log RUN KEY WHAT: the newest log of WHAT (shard-I-of-N or merge), or a placeholder
@@ -43,11 +64,6 @@ slurm_job_name() {  # slurm_job_name RUN KEY: the sbatch --job-name of KEY's job
 
 slurm_active() {  # slurm_active RUN KEY: prints the queued or running job ids of KEY in RUN (squeue)
   squeue -h -o %i --name="$(slurm_job_name "$1" "$2")"
-}
-
-slurm_merge_done() {  # slurm_merge_done RUN KEY N: true if the driver's report is written
-  if [ "$3" -gt 1 ]; then [ "$(slurm_rc "$1/state/$2.merge.rc")" = 0 ]
-  else [ "$(slurm_rc "$1/state/$2.shard-0.rc")" = 0 ]; fi
 }
 
 slurm_record() {  # slurm_record FILE RC SECONDS [NOTE]: writes FILE atomically in the state format

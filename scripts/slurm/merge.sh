@@ -10,15 +10,22 @@ lib=$1 run=$2 key=$3 n=$4 exe=$5
 shift 5
 # shellcheck source-path=SCRIPTDIR source=lib.sh
 . "$lib/lib.sh"
+out_dir=""  # where the driver writes (its --out), from the driver's env file
+# shellcheck source=/dev/null
+. "$run/drivers/$key.env"
+[ -n "$out_dir" ] || { echo "merge.sh: $run/drivers/$key.env names no out_dir" >&2; exit 2; }
 state="$run/state/$key.merge.rc"
 rm -f "$state"
 t0=$(date +%s)
 bad=()
 for ((i = 0; i < n; i++)); do
-  s=$(slurm_state "$run/state/$key.shard-$i.rc")
+  s=$(slurm_shard "$run" "$key" "$i" "$n" "$out_dir")
   [ "$s" = ok ] && continue
   bad+=("$i")
-  [ "$s" = missing ] && s="no exit status recorded (never started, or killed before it could write one)"
+  case "$s" in
+    missing) s="recorded no exit status (never started, or killed before it could write one)" ;;
+    lost:*) s="ended well but its file ${s#lost: } is gone" ;;
+  esac
   echo "merge $key: shard $i/$n $s; log: $(slurm_log "$run" "$key" "shard-$i-of-$n")" >&2
 done
 if [ ${#bad[@]} -gt 0 ]; then

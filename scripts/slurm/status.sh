@@ -62,10 +62,11 @@ for key in "${keys[@]}"; do
   unfinished="not finished"
   [ -n "$ids" ] || unfinished="MISSING: no exit status recorded and no job queued (never ran, or was killed)"
   for ((i = 0; i < n; i++)); do
-    s=$(slurm_state "$run/state/$key.shard-$i.rc")
+    s=$(slurm_shard "$run" "$key" "$i" "$n" "$out_dir")
     case "$s" in
       ok) echo "  shard $i/$n: ok" ;;
       missing) echo "  shard $i/$n: $unfinished" ;;
+      lost:*) echo "  shard $i/$n: LOST: ended well, but its file ${s#lost: } is gone" ;;
       *) echo "  shard $i/$n: FAILED (${s#failed: }); log: $(slurm_log "$run" "$key" "shard-$i-of-$n")" ;;
     esac
   done
@@ -79,9 +80,14 @@ for key in "${keys[@]}"; do
   fi
   if [ -n "$ids" ]; then
     echo "  queued or running: jobs ${ids//$'\n'/ }"; busy_n=$((busy_n + 1))
-  elif slurm_merge_done "$run" "$key" "$n"; then
+  elif slurm_merge_done "$run" "$key" "$n" "$out_dir"; then
     echo "  report: $out_dir/$key.md"; done_n=$((done_n + 1))
   else
+    what=merge
+    [ "$n" -gt 1 ] || what=shard-0
+    if [ "$(slurm_rc "$run/state/$key.$what.rc")" = 0 ] && [ ! -f "$out_dir/$key.md" ]; then
+      echo "  report: MISSING (the run wrote $out_dir/$key.md, which is gone)"
+    fi
     failed_n=$((failed_n + 1))
   fi
 done

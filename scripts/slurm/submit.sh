@@ -162,10 +162,12 @@ if [ -n "$resubmit" ]; then
   for key in "${keys[@]}"; do
     # shellcheck source=/dev/null
     . "$run/drivers/$key.env"
-    if slurm_merge_done "$run" "$key" "$n"; then echo "$key: done, nothing to resubmit"; continue; fi
+    if slurm_merge_done "$run" "$key" "$n" "$out_dir"; then echo "$key: done, nothing to resubmit"; continue; fi
     cpus=${o_cpus:-$cpus} mem=${o_mem:-$mem} time=${o_time:-$time}
     [ $dry -eq 1 ] || write_driver_env "$run/drivers/$key.env"
-    failed=$(slurm_not_ok "$run" "$key" "$n" | paste -sd, -)
+    # The shards to run again; none (all there) means the merge alone. Unsharded: the one task writes the report.
+    failed=0
+    [ "$n" -eq 1 ] || failed=$(slurm_not_ok "$run" "$key" "$n" "$out_dir" | paste -sd, -)
     submit_driver "$key" "$failed" 1
     count=$((count + 1))
   done

@@ -162,7 +162,8 @@ for i in 0 1 2; do
 done
 ls "$tmp/sweep/logs/stability_sweep.merge."*.log >/dev/null 2>&1 || fail "no log of the merge"
 grep -q "1 done, 0 failed" "$tmp/status.out" || fail "status.sh: $(cat "$tmp/status.out")"
-"$submit" --resubmit-failed "$tmp/sweep" | grep -q "nothing to resubmit" || fail "resubmit of a finished run"
+"$submit" --resubmit-failed "$tmp/sweep" >"$tmp/nothing.out" || fail "resubmit of a finished run failed"
+grep -q "nothing to resubmit" "$tmp/nothing.out" || fail "resubmit of a finished run: $(cat "$tmp/nothing.out")"
 echo "sweep: 3 shards and the merge on Slurm in $sweep_s s, report equals the single run"
 passed=$((passed + 1))
 
@@ -207,6 +208,23 @@ grep -q "(shards 1 of 3)" "$tmp/resubmit.out" || fail "resubmit did not submit s
 grep -q "time=6" "$tmp/broken/drivers/stability_sweep.env" || fail "the resubmission's --time was not kept"
 same "$tmp/single" "$tmp/results2/stability_sweep" stability_sweep || fail "report after the resubmission differs"
 echo "resubmission: shard 1 alone, then the merge; report equals the single run"
+passed=$((passed + 1))
+
+# 7. Results lost after the run (the report and shard 2's file deleted): status.sh says so, and a resubmission
+# runs shard 2 and the merge again, nothing else.
+rm "$tmp/results/stability_sweep/stability_sweep.md" "$tmp/results/stability_sweep/shards/stability_sweep.shard-2-of-3.json"
+rc=0
+"$status" "$tmp/sweep" >"$tmp/status4.out" || rc=$?
+[ $rc -eq 1 ] || { cat "$tmp/status4.out"; fail "status.sh with lost results exited $rc, not 1"; }
+for want in "shard 2/3: LOST" "report: MISSING"; do
+  grep -q "$want" "$tmp/status4.out" || fail "status.sh does not say '$want': $(cat "$tmp/status4.out")"
+done
+"$submit" --resubmit-failed "$tmp/sweep" >"$tmp/resubmit2.out" || { cat "$tmp/resubmit2.out"; fail "resubmit"; }
+grep -q "(shards 2 of 3), merge job" "$tmp/resubmit2.out" || fail "not shard 2 alone: $(cat "$tmp/resubmit2.out")"
+"$status" "$tmp/sweep" --wait --timeout 300 --poll 1 >"$tmp/status5.out" ||
+  { cat "$tmp/status5.out"; fail "status.sh after resubmitting the lost shard"; }
+same "$tmp/single" "$tmp/results/stability_sweep" stability_sweep >/dev/null || fail "report after rerunning the lost shard"
+echo "lost results: shard 2 and the merge ran again, report equals the single run"
 passed=$((passed + 1))
 
 echo "slurm_sweep: the test's sweep took $sweep_s s on Slurm, the whole test $(($(date +%s) - t_start)) s"
