@@ -15,25 +15,7 @@ driver=$bin/driver_stability_sweep
 t_start=$(date +%s)
 skip() { echo "SKIP: $*"; exit 77; }
 
-# 1. The packages: Debian's, installed here when root (an apt failure is a skip, not a failure).
-have_slurm() {
-  local c
-  for c in slurmctld slurmd sbatch squeue sinfo scontrol scancel munged munge; do
-    command -v "$c" >/dev/null || PATH=$PATH:/usr/sbin command -v "$c" >/dev/null || return 1
-  done
-}
-[ "$(id -u)" -eq 0 ] || skip "needs root (slurmd runs the jobs as root here); as root it installs its packages"
-export PATH=$PATH:/usr/sbin
-if ! have_slurm; then
-  echo "installing Slurm and munge (scripts/install_deps.sh --slurm) ..."
-  "$root/scripts/install_deps.sh" --slurm >/tmp/andp_slurm_install.log 2>&1 || {
-    tail -5 /tmp/andp_slurm_install.log
-    skip "cannot install slurmctld slurmd slurm-client munge (log above)"
-  }
-  have_slurm || skip "Slurm's commands are still missing after installing its packages"
-fi
-
-# 2. A private single-node cluster in a temporary folder.
+# 1. A temporary folder for everything the test makes, removed on every exit path.
 tmp=$(mktemp -d /tmp/andp_slurm_test.XXXXXX)
 chmod 755 "$tmp"  # munged wants every folder above its socket searchable
 pids=()
@@ -62,13 +44,35 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 fail() { echo "FAIL: $*"; exit 1; }
+mkdir -p "$tmp/log"
 
+# 2. The packages: Debian's, installed here when root (an apt failure is a skip, not a failure).
+have_slurm() {
+  local c
+  for c in slurmctld slurmd sbatch squeue sinfo scontrol scancel munged munge; do
+    command -v "$c" >/dev/null || return 1
+  done
+}
+[ "$(id -u)" -eq 0 ] || skip "needs root (slurmd runs the jobs as root here); as root it installs its packages"
+export PATH=$PATH:/usr/sbin  # the daemons live there
+if ! have_slurm; then
+  echo "installing Slurm and munge (scripts/install_deps.sh --slurm) ..."
+  "$root/scripts/install_deps.sh" --slurm >"$tmp/log/install.log" 2>&1 || {
+    tail -5 "$tmp/log/install.log"
+    skip "cannot install slurmctld slurmd slurm-client munge (log above)"
+  }
+  have_slurm || skip "Slurm's commands are still missing after installing its packages"
+fi
+
+# 3. A private single-node cluster in the temporary folder.
 free_port() {  # a TCP port nobody listens on, other than the ones in $*
-  local port used
-  used=$(awk 'NR > 1 && $4 == "0A" { split($2, a, ":"); print strtonum("0x" a[2]) }' /proc/net/tcp /proc/net/tcp6 2>/dev/null)
+  local port used=" " hex
+  # Listening sockets (state 0A) of /proc/net/tcp*: local address "IP:PORT", the port in hex.
+  while read -r hex; do used+="$((16#$hex)) "; done < <(awk 'NR > 1 && $4 == "0A" { sub(/.*:/, "", $2); print $2 }' \
+    /proc/net/tcp /proc/net/tcp6 2>/dev/null)
   while :; do
     port=$((20000 + RANDOM % 40000))
-    grep -qx "$port" <<<"$used" || [[ " $* " == *" $port "* ]] || { echo "$port"; return; }
+    [[ $used == *" $port "* || " $* " == *" $port "* ]] || { echo "$port"; return; }
   done
 }
 
@@ -135,7 +139,7 @@ fi
 echo "slurm: node $host idle after $(($(date +%s) - t_start)) s (ports $p1, $p2; $tmp)"
 passed=0
 
-# 3. The reference: the same driver and options in one process.
+# 4. The reference: the same driver and options in one process.
 export EGL_PLATFORM=surfaceless LP_NUM_THREADS=1
 "$driver" --quick --verbose 0 --out "$tmp/single" >/dev/null || fail "single-process run"
 "$driver" --quick --seed 2 --verbose 0 --out "$tmp/seed2" >/dev/null || fail "single-process run, seed 2"
@@ -146,7 +150,7 @@ same "$tmp/single" "$tmp/seed2" stability_sweep >/dev/null && fail "same_report.
 submit=$root/scripts/slurm/submit.sh status=$root/scripts/slurm/status.sh
 sub=(--only stability_sweep --quick --shards 3 --cpus-per-task 1 --mem 200M --time 5)
 
-# 4. A sweep through submit.sh: 3 array tasks and the merge, all succeed, and the report is the single run's.
+# 5. A sweep through submit.sh: 3 array tasks and the merge, all succeed, and the report is the single run's.
 t0=$(date +%s)
 "$submit" "${sub[@]}" --out "$tmp/results" --run-dir "$tmp/sweep" >"$tmp/submit.out" ||
   { cat "$tmp/submit.out"; fail "submit.sh"; }
@@ -167,7 +171,7 @@ grep -q "nothing to resubmit" "$tmp/nothing.out" || fail "resubmit of a finished
 echo "sweep: 3 shards and the merge on Slurm in $sweep_s s, report equals the single run"
 passed=$((passed + 1))
 
-# 5. A shard that fails for real: a folder where shard 1 writes its file. Submitted held, so the obstacle
+# 6. A shard that fails for real: a folder where shard 1 writes its file. Submitted held, so the obstacle
 # is in place before any task starts.
 "$submit" "${sub[@]}" --out "$tmp/results2" --run-dir "$tmp/broken" --hold >"$tmp/submit2.out" ||
   { cat "$tmp/submit2.out"; fail "submit.sh --hold"; }
@@ -194,7 +198,7 @@ sed 's/^/  | /' "$tmp/status2.out"
 echo "failed shard: named by the merge and by status.sh (above), nothing merged"
 passed=$((passed + 1))
 
-# 6. Resubmit only the failed shard (and the merge): shards 0 and 2 keep their first run.
+# 7. Resubmit only the failed shard (and the merge): shards 0 and 2 keep their first run.
 rm -rf "$tmp/results2/stability_sweep/shards/stability_sweep.shard-1-of-3.json"
 before0=$(cat "$tmp/broken/state/stability_sweep.shard-0.rc") before2=$(cat "$tmp/broken/state/stability_sweep.shard-2.rc")
 "$submit" --resubmit-failed "$tmp/broken" --time 6 >"$tmp/resubmit.out" || { cat "$tmp/resubmit.out"; fail "resubmit"; }
@@ -210,7 +214,7 @@ same "$tmp/single" "$tmp/results2/stability_sweep" stability_sweep || fail "repo
 echo "resubmission: shard 1 alone, then the merge; report equals the single run"
 passed=$((passed + 1))
 
-# 7. Results lost after the run (the report and shard 2's file deleted): status.sh says so, and a resubmission
+# 8. Results lost after the run (the report and shard 2's file deleted): status.sh says so, and a resubmission
 # runs shard 2 and the merge again, nothing else.
 rm "$tmp/results/stability_sweep/stability_sweep.md" "$tmp/results/stability_sweep/shards/stability_sweep.shard-2-of-3.json"
 rc=0
