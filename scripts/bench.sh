@@ -7,7 +7,8 @@
 #   scripts/bench.sh --list     print what would run ("(sharded)": one shard per core, then merged)
 # Drivers are build/bin/driver_<name>; the LASA driver runs when ANDP_LASA_DIR points at the data set.
 # A driver whose --describe says "may_shard" (its jobs are independent and share no files) runs as
-# ANDP_BENCH_SHARDS (default: one per core) shards side by side, then --merge: what a cluster job array does.
+# ANDP_BENCH_SHARDS (default: one per core) shards side by side, then --merge: what a cluster job array does
+# (scripts/slurm/submit.sh; both take the drivers and their options from scripts/lib/drivers.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 quick="" only="" list=0
