@@ -59,7 +59,9 @@ slurm_log() {  # slurm_log RUN KEY WHAT: the newest log of WHAT (shard-I-of-N or
 }
 
 slurm_job_name() {  # slurm_job_name RUN KEY: the sbatch --job-name of KEY's jobs in RUN (unique per run)
-  echo "andp.$(basename "$1").$2"
+  local sum
+  sum=$(printf '%s' "$1" | cksum)
+  echo "andp.$(basename "$1").${sum%% *}.$2"  # the checksum of the full path: two runs named alike differ
 }
 
 slurm_active() {  # slurm_active RUN KEY: prints the queued or running job ids of KEY in RUN (squeue)

@@ -10,6 +10,8 @@ lib=$1 run=$2 key=$3 n=$4 exe=$5
 shift 5
 # shellcheck source-path=SCRIPTDIR source=lib.sh
 . "$lib/lib.sh"
+# As scripts/bench.sh: Mesa's offscreen renderer on a CPU node, one thread (a site may not pass them on).
+export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless} LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 out_dir=""  # where the driver writes (its --out), from the driver's env file
 # shellcheck source=/dev/null
 . "$run/drivers/$key.env"

@@ -18,7 +18,7 @@
 #   --dry-run              print the sbatch commands, submit and change nothing
 # A resubmission keeps the run's drivers, shards and options; --cpus-per-task, --mem, --time, --max-running,
 # --hold and sbatch options after `--` may change (e.g. a longer --time after a time-out) and are kept.
-# Then: scripts/slurm/status.sh RUN [--wait]. Exit: 0 submitted, 1 sbatch failed, 2 bad usage.
+# Then: scripts/slurm/status.sh RUN [--wait]. Exit: 0 submitted, 1 sbatch failed, 2 bad usage or refused.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)

@@ -11,6 +11,8 @@ lib=$1 run=$2 key=$3 n=$4 exe=$5
 shift 5
 # shellcheck source-path=SCRIPTDIR source=lib.sh
 . "$lib/lib.sh"
+# As scripts/bench.sh: Mesa's offscreen renderer on a CPU node, one thread (a site may not pass them on).
+export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless} LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 i=${SLURM_ARRAY_TASK_ID:?task.sh: not a job array task (submit it with scripts/slurm/submit.sh)}
 state="$run/state/$key.shard-$i.rc"
 rm -f "$state"
