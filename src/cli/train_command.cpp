@@ -46,6 +46,7 @@ int run_train(TrainOptions& o) {
   if (log)
     *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << data.x.cols()
          << " samples, d=" << d << ", d_c=" << dc << "\n";
+  for (const auto& w : data.warnings) std::cerr << "[data] warning: " << o.demos << ": " << w << "\n";
 
   const Method* method = nullptr;
   try {

@@ -1,5 +1,7 @@
 #include "common/config_json.hpp"
 
+#include "common/json_file.hpp"
+
 namespace andp {
 namespace {
 
@@ -8,6 +10,10 @@ std::string type_name(const nlohmann::json& j) {
   if (j.is_number_integer()) return "integer";
   if (j.is_number_float()) return "number";
   return j.type_name();
+}
+
+std::string with_article(const std::string& noun) {
+  return (noun.find_first_of("aeiou") == 0 ? "an " : "a ") + noun;
 }
 
 bool same_kind(const nlohmann::json& given, const nlohmann::json& reference) {
@@ -22,7 +28,8 @@ void check(const nlohmann::json& given, const nlohmann::json& reference, const s
   const std::string where = source + ": " + (path.empty() ? "(top level)" : path);
   if (reference.is_null()) return;
   if (!same_kind(given, reference))
-    throw std::invalid_argument(where + ": expected a " + type_name(reference) + ", got " + given.dump());
+    throw std::invalid_argument(where + ": expected " + with_article(type_name(reference)) + ", got " +
+                                json_excerpt(given));
   if (reference.is_object()) {
     for (const auto& item : given.items()) {
       const std::string key_path = path.empty() ? item.key() : path + "." + item.key();

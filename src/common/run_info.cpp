@@ -75,18 +75,24 @@ void write_file_atomic(const std::string& path, const std::string& text) {
                                dir_ec.message());
   }
   const fs::path tmp = target.string() + ".tmp." + std::to_string(getpid());
+  std::error_code ec;
+  bool written = false;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
     out << text;
     out.flush();
-    if (!out) throw std::runtime_error(path + ": write failed (disk full?)");
+    written = static_cast<bool>(out);
   }
-  std::error_code ec;
+  if (!written) {
+    fs::remove(tmp, ec);  // the previous file, if any, is untouched
+    throw std::runtime_error(path + ": write failed (disk full?)");
+  }
   fs::rename(tmp, target, ec);
   if (ec) {
-    fs::remove(tmp);
-    throw std::runtime_error(path + ": cannot replace: " + ec.message());
+    const std::string why = ec.message();
+    fs::remove(tmp, ec);
+    throw std::runtime_error(path + ": cannot replace: " + why);
   }
 }
 

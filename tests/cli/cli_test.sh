@@ -97,5 +97,86 @@ expect_error "infinite check dt" "--dt" "$andp" check -m "$dir/model.json" --dt 
 expect_error "negative rollout dt" "--dt" "$andp" rollout -m "$dir/model.json" --start 1,2 --dt -0.1 -o "$dir/r.csv"
 expect_error "no subcommand" "subcommand" "$andp"
 
+
+# Hostile input: every option is checked against its range and named; special files are refused at once;
+# an output never overwrites an input.
+for bad_option in "--validation 1.5" "--systems 0" "--hidden 0" "--hidden 2147483647" "--controlled-dim 0" \
+  "--controlled-dim -1" "--patience -1" "--lbfgs-evals 0" "--weight-decay -0.1" "--max-seconds -5" \
+  "--epochs -1" "--lr 0" "--lr inf" "--smoothing 4" "--eps-fraction 0" "--activation sigmoid"; do
+  # shellcheck disable=SC2086
+  expect_error "train $bad_option" "${bad_option%% *}" "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" -q \
+    $bad_option
+done
+expect_error "rollout steps overflow" "--steps" "$andp" rollout -m "$dir/model.json" --start 1,2 --steps 2147483647 \
+  -o "$dir/r.csv"
+for scale in -5 0 nan; do
+  expect_error "check --box-scale $scale" "--box-scale" "$andp" check -m "$dir/model.json" --box-scale "$scale"
+done
+expect_error "check --starts 0" "--starts" "$andp" check -m "$dir/model.json" --starts 0
+expect_error "plot --dims -0.5,1" "--dims" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --dims -0.5,1 \
+  -o "$dir/p.png"
+mkfifo "$dir/fifo"
+expect_error "FIFO as demos" "FIFO" timeout 10 "$andp" train --demos "$dir/fifo" -o "$dir/x.json" -q
+expect_error "FIFO as model" "FIFO" timeout 10 "$andp" info -m "$dir/fifo"
+expect_error "/dev/zero as model" "is a device" timeout 10 "$andp" info -m /dev/zero
+expect_error "/dev/zero as demos" "is a device" timeout 10 "$andp" train --demos /dev/zero -o "$dir/x.json" -q
+cp "$dir/demos.csv" "$dir/keep.csv"
+expect_error "train over its demos" "is the input file" "$andp" train --demos "$dir/keep.csv" -o "$dir/keep.csv" -q
+cmp -s "$dir/demos.csv" "$dir/keep.csv" && ok || bad "train overwrote its input"
+cp "$dir/model.json" "$dir/keep.json"
+expect_error "rollout over the model" "is the input file" "$andp" rollout -m "$dir/keep.json" --start 1,2 \
+  -o "$dir/keep.json"
+expect_error "plot over the demos" "is the input file" "$andp" plot -m "$dir/model.json" --demos "$dir/keep.csv" \
+  -o "$dir/keep.csv"
+expect_error "check --json over the model" "is the input file" "$andp" check -m "$dir/keep.json" --json "$dir/keep.json"
+cmp -s "$dir/model.json" "$dir/keep.json" && ok || bad "a command overwrote its model file"
+python3 - "$dir/model.json" "$dir/bad_velocity.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); j["training"]["velocity"]["smoothing_window"] = "x"
+json.dump(j, open(sys.argv[2], "w"))
+PY
+expect_error "bad training.velocity" "bad_velocity.json: field 'training.velocity'" \
+  "$andp" eval -m "$dir/bad_velocity.json" --demos "$dir/demos.csv"
+# The certificate cannot pass on nothing: a model whose scale overflows double, a box shrunk onto x*.
+python3 - "$dir/model.json" "$dir" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); d = sys.argv[2]
+k = json.loads(json.dumps(j)); k["andp"]["eps"] = 1e300; json.dump(k, open(d + "/eps.json", "w"))
+k = json.loads(json.dumps(j)); a = k["andp"]["attractor"]
+k["training"]["data"]["box_lo"] = a; k["training"]["data"]["box_hi"] = [v + 1e-9 for v in a]
+json.dump(k, open(d + "/shrunk.json", "w"))
+PY
+for m in eps shrunk; do
+  "$andp" check -m "$dir/$m.json" --starts 20 >"$dir/$m.txt" 2>&1; status=$?
+  if [ $status -eq 3 ] && grep -q "FAILED: nothing was certified" "$dir/$m.txt"; then ok; else
+    bad "check of the $m model: exit $status, $(tail -3 "$dir/$m.txt")"; fi
+done
+# An image ANDP without --image: the matrix part only, exit 4, never PASSED. A small CNN model is written
+# by hand (8x8 picture); its parameter count comes from the loader's own message.
+python3 - "$dir" <<'PY'
+import json, sys
+d = sys.argv[1]
+def model(n):
+    return {"format": "andp-model", "version": 1, "kind": "andp", "state_dim": 2, "controlled_dim": 2,
+            "andp": {"num_systems": 2, "eps": 0.1, "learned_metric": False, "attractor": [0, 0]},
+            "network": {"kind": "cnn", "height": 8, "width": 8, "channels": [1], "kernel": 3, "pool": 2,
+                        "controlled_dim": 2, "fc_hidden": [4], "outputs": 2, "activation": "relu",
+                        "pixel_mean": 0, "pixel_std": 1, "xc_mean": [0, 0], "xc_std": [1, 1]},
+            "num_params": n, "params": [0.1] * n,
+            "training": {"data": {"box_lo": [-1, -1], "box_hi": [1, 1]}}}
+json.dump(model(1), open(d + "/image_probe.json", "w"))
+PY
+n=$("$andp" info -m "$dir/image_probe.json" 2>&1 | sed -n 's/.*architecture has \([0-9]*\).*/\1/p')
+python3 - "$dir" "$n" <<'PY'
+import json, sys
+d, n = sys.argv[1], int(sys.argv[2])
+j = json.load(open(d + "/image_probe.json")); j["num_params"] = n; j["params"] = [0.1] * n
+json.dump(j, open(d + "/image_model.json", "w"))
+PY
+"$andp" check -m "$dir/image_model.json" --starts 20 >"$dir/image_check.txt" 2>&1; status=$?
+if [ $status -eq 4 ] && grep -q "matrix part only, NOT certified" "$dir/image_check.txt" &&
+  ! grep -q PASSED "$dir/image_check.txt"; then ok; else
+  bad "image model without --image: exit $status, $(head -3 "$dir/image_check.txt")"; fi
+
 echo "cli: $passes passed, $fails failed"
 [ $fails -eq 0 ]

@@ -66,3 +66,39 @@ TEST_F(JsonFile, NestingBeyondTheLimitIsRefusedWhileParsing) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string integer_error(const nlohmann::json& v, long long lo, long long hi) {
+  try {
+    andp::read_json_integer(v, "n", lo, hi);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(JsonInteger, ReadsIntegersInRangeAndRefusesEverythingElse) {
+  EXPECT_EQ(andp::read_json_integer(nlohmann::json(7), "n", 1, 10), 7);
+  EXPECT_EQ(andp::read_json_integer(nlohmann::json(-3), "n", -5, 10), -3);
+  EXPECT_EQ(integer_error(nlohmann::json(32.5), 1, 100),
+            "field 'n' must be an integer in [1, 100], got 32.5");
+  // 2^32 + 2 would wrap to 2 in an int.
+  EXPECT_EQ(integer_error(nlohmann::json(4294967298ll), 1, 2147483647),
+            "field 'n' must be an integer in [1, 2147483647], got 4294967298");
+  EXPECT_NE(integer_error(nlohmann::json(18446744073709551615ull), 0, 10), "no error");
+  EXPECT_NE(integer_error(nlohmann::json(-1), 0, 10), "no error");
+  EXPECT_NE(integer_error(nlohmann::json("7"), 0, 10), "no error");
+  EXPECT_NE(integer_error(nlohmann::json(nullptr), 0, 10), "no error");
+}
+
+TEST(JsonExcerpt, QuotesLongValuesInPart) {
+  EXPECT_EQ(andp::excerpt("short"), "short");
+  const std::string five_mb(5 << 20, 'x');
+  const std::string e = andp::excerpt(five_mb);
+  EXPECT_LT(e.size(), 120u);
+  EXPECT_NE(e.find("(5242880 characters)"), std::string::npos);
+  EXPECT_LT(andp::json_excerpt(nlohmann::json(five_mb)).size(), 120u);
+}
+
+}  // namespace

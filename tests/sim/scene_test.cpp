@@ -176,6 +176,26 @@ TEST(Scene, MissingIncludeErrorNamesTheIncludedFile) {
   }
 }
 
+// MuJoCo 2.2 loops forever, growing memory, on a scene that includes itself: refused before it loads.
+TEST(Scene, AnIncludeCycleIsRefusedNamingTheChain) {
+  TempDir dir;
+  const std::string self = dir.write("self.xml", "<mujoco><include file=\"self.xml\"/></mujoco>");
+  dir.write("b.xml", "<mujoco><include file=\"a.xml\"/></mujoco>");
+  const std::string a = dir.write("a.xml", "<mujoco><include file=\"b.xml\"/></mujoco>");
+  for (const std::string& path : {self, a}) {
+    for (bool check : {true, false}) {
+      try {
+        Scene scene(SceneConfig{path, check});
+        FAIL() << "no exception for " << path;
+      } catch (const std::runtime_error& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find("include cycle"), std::string::npos) << msg;
+        EXPECT_NE(msg.find(path + " -> "), std::string::npos) << msg;
+      }
+    }
+  }
+}
+
 TEST(Scene, LookupErrorsNameTheMissingObject) {
   Scene scene(model_path("panda.xml"));
   try {

@@ -341,12 +341,17 @@ StabilityCheck run_check(BatchStepper& stepper, VelocityField& field, const Mat&
 }
 
 // The typical size of x_c in the data the network was normalised on (|std| over the controlled entries), 0
-// when the network does not record it.
+// when the network does not record it (no normalisation fitted: the identity map).
 double normalisation_scale(const AndpModel& model) {
   const int dc = model.config().controlled_dim;
-  if (const auto* mlp = dynamic_cast<const Mlp*>(&model.network()))
-    return mlp->input_scale().head(dc).cwiseInverse().norm();
-  if (const auto* cnn = dynamic_cast<const Cnn*>(&model.network())) return cnn->xc_std().norm();
+  if (const auto* mlp = dynamic_cast<const Mlp*>(&model.network())) {
+    const bool fitted = !mlp->input_shift().isZero(0.0) || !mlp->input_scale().isOnes(0.0);
+    return fitted ? mlp->input_scale().head(dc).cwiseInverse().norm() : 0.0;
+  }
+  if (const auto* cnn = dynamic_cast<const Cnn*>(&model.network())) {
+    const bool fitted = !cnn->xc_mean().isZero(0.0) || !cnn->xc_std().isOnes(0.0);
+    return fitted ? cnn->xc_std().norm() : 0.0;
+  }
   return 0;
 }
 

@@ -53,7 +53,7 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
     if (!j.is_object() || j.value("format", "") != kModelFormat)
       throw std::runtime_error("not an ANDP model file (field 'format' must be \"" +
                                std::string(kModelFormat) + "\")");
-    const int version = read_json_int(j, "version");
+    const int version = read_json_int(j, "version", 0);
     if (version != kModelFormatVersion)
       throw std::runtime_error("unsupported version " + std::to_string(version) +
                                " (this build reads version " + std::to_string(kModelFormatVersion) + ")");

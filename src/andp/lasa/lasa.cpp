@@ -256,7 +256,7 @@ void save_shape(const std::string& path, const DemoSet& set) {
                              "-D and " + std::to_string(set.demos.size()) + " demo(s)");
   // Write next to the target, then rename: no half-written file in place of a good one.
   const std::string tmp = path + ".tmp";
-  {
+  try {
     MatPtr mat(Mat_CreateVer(tmp.c_str(), nullptr, MAT_FT_MAT5));
     if (!mat) throw std::runtime_error(path + ": cannot create MAT file" + matio_detail());
     auto write = [&](matvar_t* v) {
@@ -296,10 +296,18 @@ void save_shape(const std::string& path, const DemoSet& set) {
     }
     if (Mat_VarWrite(mat.get(), cell, MAT_COMPRESSION_NONE) != 0)
       throw std::runtime_error(path + ": cannot write variable 'demos'" + matio_detail());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);  // no temporary left beside the target
+    throw;
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot rename " + tmp + ": " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    fs::remove(tmp, ec);
+    throw std::runtime_error(path + ": cannot rename " + tmp + ": " + why);
+  }
 }
 
 }  // namespace andp::lasa

@@ -45,7 +45,11 @@ int read_json_int(const nlohmann::json& j, const std::string& field, int lo, int
 
 std::unique_ptr<WeightNetwork> read_network_field(const nlohmann::json& file) {
   if (!file.contains("network")) throw std::runtime_error("missing field 'network'");
-  return weight_network_from_json(file.at("network"));
+  try {
+    return weight_network_from_json(file.at("network"));
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("field 'network': ") + e.what());
+  }
 }
 
 }  // namespace andp

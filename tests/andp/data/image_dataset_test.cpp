@@ -1,5 +1,6 @@
 #include "andp/data/image_dataset.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -161,6 +162,37 @@ TEST_F(ImageFiles, ColourIsConvertedWithTheLumaWeightsOrRejected) {
   cv::Mat deep(3, 4, CV_16UC1, cv::Scalar(1000));
   write_mat("img/d.png", deep);
   expect_error([&] { andp::load_grey_image((dir_ / "img/d.png").string(), 4, 3, true, ""); }, {"bit depth"});
+}
+
+// A small file can claim a huge picture (a 1.5 MB PNG of 20000 x 20000 pixels decodes to 6.7 GB): the size
+// in the header is checked before anything is decoded.
+TEST_F(ImageFiles, AHugePictureIsRefusedFromItsHeaderBeforeDecoding) {
+  cv::Mat small(3, 4, CV_8UC1, cv::Scalar(9));
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", small, png));
+  ASSERT_EQ(andp::read_image_header(std::string(png.begin(), png.end())).width, 4);
+  // Rewrite the IHDR size to 20000 x 20000 (big-endian at bytes 16..23; the CRC is not checked first).
+  for (int k = 0; k < 2; ++k) {
+    const uint32_t v = 20000;
+    for (int b = 0; b < 4; ++b) png[16 + 4 * k + b] = static_cast<uchar>(v >> (24 - 8 * b));
+  }
+  const std::string path = (dir_ / "img/huge.png").string();
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size());
+  expect_error([&] { andp::load_grey_image(path, 0, 0, true, "ctx"); },
+               {"ctx", path, "size 20000x20000 in the header", "at most 16777216 pixels"});
+  // JPEG and BMP headers are read too; anything else is not decoded at all.
+  std::vector<uchar> jpg, bmp;
+  ASSERT_TRUE(cv::imencode(".jpg", small, jpg));
+  ASSERT_TRUE(cv::imencode(".bmp", small, bmp));
+  const auto jh = andp::read_image_header(std::string(jpg.begin(), jpg.end()));
+  const auto bh = andp::read_image_header(std::string(bmp.begin(), bmp.end()));
+  EXPECT_TRUE(jh.known_format && jh.width == 4 && jh.height == 3);
+  EXPECT_TRUE(bh.known_format && bh.width == 4 && bh.height == 3);
+  EXPECT_FALSE(andp::read_image_header("GIF89a....").known_format);
+  // A FIFO given as an image is refused without blocking.
+  const std::string fifo = (dir_ / "img/pipe.png").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  expect_error([&] { andp::load_grey_image(fifo, 0, 0, true, ""); }, {fifo, "FIFO"});
 }
 
 TEST_F(ImageFiles, MissingImageColumnNamesTheCsv) {

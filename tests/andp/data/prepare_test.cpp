@@ -81,3 +81,48 @@ TEST(Prepare, RejectsAnAttractorOfTheWrongSizeAndMissingVelocities) {
 }
 
 }  // namespace
+
+namespace {
+
+DemoSet shapes(double scale) {
+  andp::ShapeConfig c;
+  c.name = "angle";
+  c.demos = 4;
+  c.samples = 100;
+  DemoSet set = andp::make_synthetic_shape(c);
+  for (auto& d : set.demos) d.x *= scale;
+  return set;
+}
+
+TEST(Prepare, DemosThatDoNotShareAGoalAreNamed) {
+  EXPECT_TRUE(andp::prepare(shapes(1), 2, VelocityConfig{}).warnings.empty());
+  DemoSet set = shapes(1);
+  auto& off = set.demos[2];
+  const double extent = 100;  // the angle shape spans about 100 units
+  for (int j = 0; j < off.samples(); ++j) off.x(0, j) += 0.5 * extent * j / (off.samples() - 1.0);
+  const andp::PreparedData p = andp::prepare(set, 2, VelocityConfig{});
+  // The stray demo, and the default attractor (the mean end point), which it pulls away from the others.
+  ASSERT_EQ(p.warnings.size(), 2u);
+  EXPECT_NE(p.warnings[0].find("demo " + std::to_string(off.id) + " ends"), std::string::npos)
+      << p.warnings[0];
+  EXPECT_NE(p.warnings[0].find("may not share one goal"), std::string::npos);
+  EXPECT_NE(p.warnings[1].find("the attractor is"), std::string::npos) << p.warnings[1];
+  // Given where the other demos end, only the stray demo is named.
+  const Vec goal = set.demos[0].x.col(set.demos[0].samples() - 1);
+  EXPECT_EQ(andp::prepare(set, 2, VelocityConfig{}, goal).warnings.size(), 1u);
+}
+
+TEST(Prepare, DataAtAScaleTheLearnersAreNotTestedOnIsRefusedWithTheReason) {
+  EXPECT_NO_THROW(andp::prepare(shapes(1e-5), 2, VelocityConfig{}));
+  EXPECT_NO_THROW(andp::prepare(shapes(1e5), 2, VelocityConfig{}));
+  for (double scale : {1e-12, 1e12}) {
+    try {
+      andp::prepare(shapes(scale), 2, VelocityConfig{});
+      ADD_FAILURE() << "scale " << scale << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("rescale the data"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "andp/allocation_counter.hpp"
 #include "andp/core/mlp.hpp"
@@ -116,6 +117,55 @@ TEST(Certificate, RandomStartsFarOutsideTheDataConverge) {
   EXPECT_NEAR(c.empirical.dt * c.matrices.sigma, kStepResolution, 1e-12);
   EXPECT_TRUE(c.reason.empty()) << c.reason;
   EXPECT_NE(to_text(c).find("PASSED"), std::string::npos);
+}
+
+// A check that would prove nothing fails with the reason instead of passing.
+TEST(Certificate, VacuousChecksFailWithTheReason) {
+  // eps = 1e300: every number of the proof overflows (sigma^2 = inf, Euler bound 0, horizon ~1e-299 s).
+  MlpConfig mc;
+  mc.layers = {2, 8, 3};
+  AndpConfig ac;
+  ac.num_systems = 3;
+  ac.eps = 1e300;
+  auto huge = std::make_shared<AndpModel>(ac, std::make_unique<Mlp>(mc), Vec::Zero(2));
+  std::mt19937_64 rng(1);
+  huge->initialize(2e300, 0.1, rng);
+  StabilityCheckConfig cfg;
+  cfg.starts = 20;
+  const Certificate h = certify(huge, square_data(1), cfg);
+  EXPECT_FALSE(h.passed) << to_text(h);
+  EXPECT_NE(h.reason.find("outside double precision"), std::string::npos) << h.reason;
+
+  // A start box shrunk onto the attractor, far below the data the network was normalised on.
+  auto model = random_model(3, 1.0);
+  auto& mlp = dynamic_cast<Mlp&>(model->mutable_network());
+  mlp.set_input_normalization(Vec::Zero(2), Vec::Constant(2, 0.05));  // data std 20 per coordinate
+  const Certificate ok = certify(model, square_data(20), cfg);
+  EXPECT_TRUE(ok.passed) << to_text(ok);
+  const Certificate tiny = certify(model, square_data(1e-9), cfg);
+  EXPECT_FALSE(tiny.passed) << to_text(tiny);
+  EXPECT_NE(tiny.reason.find("does not cover the data"), std::string::npos) << tiny.reason;
+
+  // A box collapsed onto an attractor far from the origin: the radius is below the coordinates' resolution.
+  AndpConfig far_cfg;
+  far_cfg.num_systems = 3;
+  auto far = std::make_shared<AndpModel>(far_cfg, std::make_unique<Mlp>(mc), Vec::Constant(2, 1e3));
+  far->initialize(1.0, 0.1, rng);
+  Mat box(2, 2);
+  box << 1e3, 1e3 + 1e-7, 1e3, 1e3 + 1e-7;
+  const Certificate collapsed = certify(far, box, cfg);
+  EXPECT_FALSE(collapsed.passed) << to_text(collapsed);
+  EXPECT_NE(collapsed.reason.find("collapsed onto the attractor"), std::string::npos) << collapsed.reason;
+
+  // Settings that check nothing are refused up front.
+  for (double scale : {0.0, -5.0, std::numeric_limits<double>::infinity()}) {
+    StabilityCheckConfig bad = cfg;
+    bad.box_scale = scale;
+    EXPECT_THROW(certify(model, square_data(20), bad), std::invalid_argument) << scale;
+  }
+  StabilityCheckConfig none = cfg;
+  none.starts = 0;
+  EXPECT_THROW(certify(model, square_data(20), none), std::invalid_argument);
 }
 
 TEST(Certificate, BatchedRolloutsMatchThePolicyRollouts) {

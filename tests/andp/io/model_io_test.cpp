@@ -7,6 +7,7 @@
 
 #include "andp/core/mlp.hpp"
 #include "andp/methods/bc/bc_model.hpp"
+#include "common/json_file.hpp"
 
 namespace andp {
 namespace {
@@ -132,6 +133,48 @@ TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
             std::string::npos);
   EXPECT_NE(variant("names.json", [](auto& k) { k["state_names"] = {"a"}; }).find("state_names"),
             std::string::npos);
+}
+
+// Sizes from a hostile file are checked before anything is allocated; each refusal names the field.
+TEST_F(ModelIo, HostileSizesAreRefusedBeforeAllocatingAndNamed) {
+  save_model(path("good.json"), model_);
+  const auto good = read_json_file(path("good.json"));
+  auto variant = [&](const std::string& name, auto&& edit) {
+    auto k = good;
+    edit(k);
+    write(name, k.dump());
+    return error_of(path(name));
+  };
+  const auto expect = [](const std::string& error, const std::string& needle) {
+    EXPECT_NE(error.find(needle), std::string::npos) << error;
+  };
+  // A hidden layer of 50000 units (it used to crash every command) and one whose size overflows an int.
+  expect(variant("wide.json",
+                 [](auto& k) {
+                   k["network"]["layers"] = {3, 50000, 5};
+                 }),
+         "field 'network': field 'layers[1]' must be an integer in [1, 16384], got 50000");
+  expect(variant("huge.json",
+                 [](auto& k) {
+                   k["network"]["layers"] = {3, 2147483647, 2147483647, 5};
+                 }),
+         "layers[1]' must be an integer in [1, 16384]");
+  expect(variant("frac.json", [](auto& k) { k["network"]["layers"] = {3, 32.5, 5}; }), "got 32.5");
+  // N = 2e7 asked for 5.8 GB before the parameter count was compared.
+  expect(variant("n.json", [](auto& k) { k["andp"]["num_systems"] = 20000000; }),
+         "field 'num_systems' must be an integer in [1, 1024], got 20000000");
+  expect(variant("dim.json", [](auto& k) { k["state_dim"] = 4294967298ll; }),
+         "field 'state_dim' must be an integer in [1, 256], got 4294967298");
+  expect(variant("version.json", [](auto& k) { k["version"] = 1099511627776ll; }),
+         "field 'version' must be an integer in [0, 2147483647], got 1099511627776");
+  expect(variant("params.json", [](auto& k) { k["num_params"] = 3000000000ll; }), "field 'num_params'");
+  expect(variant("kind.json", [](auto& k) { k["kind"] = std::string(5 << 20, 'k'); }),
+         "(5242880 characters)");
+  EXPECT_LT(variant("kind2.json", [](auto& k) { k["kind"] = std::string(5 << 20, 'k'); }).size(), 400u);
+  // A million-deep document is refused while parsing (it used to overflow the stack).
+  write("deep.json", "{\"format\": \"andp-model\", \"provenance\": " + std::string(1000000, '[') +
+                         std::string(1000000, ']') + "}");
+  expect(error_of(path("deep.json")), "nested deeper than 64 levels");
 }
 
 TEST_F(ModelIo, AFailedSaveLeavesTheOldFile) {

@@ -123,3 +123,36 @@ TEST(Trainer, RejectsAnUnknownOptimizerByName) {
 
 }  // namespace
 }  // namespace andp
+
+namespace andp {
+namespace {
+
+// No out-of-range setting reaches the loop: a validation fraction of 1.5 used to overflow a buffer.
+TEST(Trainer, RefusesSettingsOutOfTheirRangeNamingTheField) {
+  const auto error_of = [](auto&& edit) {
+    TrainerConfig c;
+    edit(c);
+    try {
+      check_config(c);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of([](TrainerConfig&) {}), "no error");
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.validation_fraction = 1.5; }).find("validation_fraction"),
+            std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.validation_fraction = -0.1; }).find("validation_fraction"),
+            std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.patience = -1; }).find("patience"), std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.lbfgs_max_evals = 0; }).find("lbfgs_max_evals"),
+            std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.weight_decay = -1; }).find("weight_decay"), std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.max_seconds = -2; }).find("max_seconds"), std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.learning_rate = std::nan(""); }).find("learning_rate"),
+            std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.batch_size = 0; }).find("batch_size"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace andp
