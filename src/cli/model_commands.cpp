@@ -96,7 +96,13 @@ Mat data_box(const LoadedModel& m, const std::string& demos_path) {
   return box;
 }
 
-LoadedModel load(const std::string& path) { return {path, load_model(path)}; }
+// Every command validates what it may use of the file's training record up front, so a broken field is
+// named with the model file by `info` and `check` too, not only later by `eval`.
+LoadedModel load(const std::string& path) {
+  LoadedModel m{path, load_model(path)};
+  training_velocity(m);
+  return m;
+}
 
 Integrator parse_integrator(const std::string& s) {
   try {
@@ -321,7 +327,8 @@ int run_plot(const ModelOptions& o) {
 }
 
 int run_info(const ModelOptions& o) {
-  const ModelFile m = load_model(o.model);
+  const LoadedModel loaded = load(o.model);
+  const ModelFile& m = loaded.file;
   std::cout << o.model << "\n  kind: " << m.kind() << "\n  state_dim: " << m.state_dim()
             << "\n  controlled_dim: " << m.controlled_dim() << "\n  attractor: " << m.attractor().transpose()
             << "\n";

@@ -115,6 +115,13 @@ done
 expect_error "check --starts 0" "--starts" "$andp" check -m "$dir/model.json" --starts 0
 expect_error "plot --dims -0.5,1" "--dims" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --dims -0.5,1 \
   -o "$dir/p.png"
+python3 -c "
+import sys
+n = 100000
+print('demo,t,' + ','.join('x%d' % k for k in range(n)))
+for j in range(3): print('1,%d,' % j + ','.join(['0.5'] * n))" >"$dir/wide.csv"
+expect_error "100000 state columns" "at most 256 state columns" timeout 20 "$andp" train --demos "$dir/wide.csv" \
+  -o "$dir/x.json" -q
 mkfifo "$dir/fifo"
 expect_error "FIFO as demos" "FIFO" timeout 10 "$andp" train --demos "$dir/fifo" -o "$dir/x.json" -q
 expect_error "FIFO as model" "FIFO" timeout 10 "$andp" info -m "$dir/fifo"
@@ -135,7 +142,11 @@ import json, sys
 j = json.load(open(sys.argv[1])); j["training"]["velocity"]["smoothing_window"] = "x"
 json.dump(j, open(sys.argv[2], "w"))
 PY
-expect_error "bad training.velocity" "bad_velocity.json: field 'training.velocity'" \
+for cmd in info check; do
+  expect_error "bad training.velocity ($cmd)" "bad_velocity.json: field 'training.velocity'" \
+    "$andp" "$cmd" -m "$dir/bad_velocity.json"
+done
+expect_error "bad training.velocity (eval)" "bad_velocity.json: field 'training.velocity'" \
   "$andp" eval -m "$dir/bad_velocity.json" --demos "$dir/demos.csv"
 # The certificate cannot pass on nothing: a model whose scale overflows double, a box shrunk onto x*.
 python3 - "$dir/model.json" "$dir" <<'PY'
