@@ -47,6 +47,9 @@ int run_train(TrainOptions& o) {
     *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << data.x.cols()
          << " samples, d=" << d << ", d_c=" << dc << "\n";
   for (const auto& w : data.warnings) std::cerr << "[data] warning: " << o.demos << ": " << w << "\n";
+  if (set.has_image_column || !set.extra_image_names.empty())
+    std::cerr << "[data] warning: " << o.demos << ": its image column(s) are not read: andp train fits a "
+              << "state model (image models are trained by the multi-task driver)\n";
 
   const Method* method = nullptr;
   try {
