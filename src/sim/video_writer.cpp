@@ -44,14 +44,23 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, const V
   const bool want_mp4 = ends_with(path, ".mp4") || ends_with(path, ".MP4");
   if (want_mp4) {
     tmp_path_ = temporary_name(path, ".mp4");
-    if (writer_.open(tmp_path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config.fps, size, true)) {
-      path_ = path;
-      fourcc_ = "mp4v";
-      return;
+    // H.264 ('avc1': browsers and slide software play it) where OpenCV's FFmpeg backend has an encoder
+    // (libx264 in Debian's build; it needs even frame sizes), else MPEG-4 part 2 ('mp4v'), which players but
+    // not browsers decode.
+    const bool even = width % 2 == 0 && height % 2 == 0;
+    for (const char* code : {"avc1", "mp4v"}) {
+      if (code[0] == 'a' && !even) continue;
+      if (writer_.open(tmp_path_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc(code[0], code[1], code[2], code[3]),
+                       config.fps, size, true)) {
+        path_ = path;
+        fourcc_ = code;
+        return;
+      }
+      std::remove(tmp_path_.c_str());
     }
-    std::remove(tmp_path_.c_str());
     if (!config.allow_avi_fallback) {
-      throw std::runtime_error("VideoWriter '" + path + "': this OpenCV build cannot write MP4 (mp4v)");
+      throw std::runtime_error("VideoWriter '" + path +
+                               "': this OpenCV build cannot write MP4 (avc1 or mp4v)");
     }
   }
   path_ = want_mp4 || !ends_with(path, ".avi") ? strip_extension(path) + ".avi" : path;

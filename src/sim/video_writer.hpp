@@ -1,6 +1,7 @@
 #pragma once
-// Writes BGR frames of a fixed size to a video: MP4 (fourcc 'mp4v') when the path ends in .mp4 and the OpenCV
-// build can encode it, otherwise Motion-JPEG AVI. Frames go to a temporary file next to the target that is
+// Writes BGR frames of a fixed size to a video: when the path ends in .mp4, H.264 MP4 (fourcc 'avc1', what
+// browsers play) where OpenCV's FFmpeg backend can encode it and the frame size is even, else MPEG-4 MP4
+// ('mp4v'), else Motion-JPEG AVI. Frames go to a temporary file next to the target that is
 // renamed onto it by close(), so a crash or an exception never leaves a half-written video in place of a good
 // one. Destroying the writer without close() discards the temporary file.
 #include <string>

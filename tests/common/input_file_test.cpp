@@ -77,7 +77,9 @@ TEST_F(InputFile, AnOutputMayNotBeAnInput) {
   fs::create_symlink(in, link);
   const std::string hard = (dir_ / "hard.csv").string();
   fs::create_hard_link(in, hard);
-  EXPECT_NE(error_of([&] { andp::require_distinct_output(in, "--out", {in}); }).find("--out '" + in + "' is the input file"),
+  EXPECT_NE(error_of([&] {
+              andp::require_distinct_output(in, "--out", {in});
+            }).find("--out '" + in + "' is the input file"),
             std::string::npos);
   // The same file through a link or another name is still the same file.
   EXPECT_NE(error_of([&] { andp::require_distinct_output(link, "--out", {in}); }), "no error");

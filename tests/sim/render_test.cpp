@@ -428,6 +428,15 @@ TEST(VideoWriter, WritesAReadableVideoAndRenamesOnClose) {
     ++frames;
   }
   EXPECT_EQ(frames, 12);
+  // Debian 12's OpenCV encodes H.264 through FFmpeg's libx264: the file must be H.264, not MPEG-4 part 2.
+  EXPECT_EQ(w.fourcc(), "avc1");
+  const int code = static_cast<int>(cap.get(cv::CAP_PROP_FOURCC));
+  const std::string tag{static_cast<char>(code & 0xff), static_cast<char>((code >> 8) & 0xff),
+                        static_cast<char>((code >> 16) & 0xff), static_cast<char>((code >> 24) & 0xff)};
+  EXPECT_TRUE(tag == "avc1" || tag == "h264" || tag == "H264") << "stream fourcc '" << tag << "'";
+  // An odd frame size cannot be H.264 in 4:2:0: MPEG-4 part 2 then.
+  VideoWriter odd(dir + "/odd.mp4", 161, 121);
+  EXPECT_EQ(odd.fourcc(), "mp4v");
 }
 
 TEST(VideoWriter, GreyFramesAviAndErrors) {
