@@ -260,6 +260,9 @@ int run_eval(const ModelOptions& o) {
 }
 
 int run_plot(const ModelOptions& o) {
+  const std::string ext = o.out.size() >= 4 ? o.out.substr(o.out.size() - 4) : "";
+  if (ext != ".png" && ext != ".PNG")
+    throw std::runtime_error("--out '" + o.out + "': andp plot writes PNG only; give a name ending in .png");
   require_distinct_output(o.out, "--out", {o.model, o.demos});
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;

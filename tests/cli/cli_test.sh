@@ -122,6 +122,8 @@ print('demo,t,' + ','.join('x%d' % k for k in range(n)))
 for j in range(3): print('1,%d,' % j + ','.join(['0.5'] * n))" >"$dir/wide.csv"
 expect_error "100000 state columns" "at most 256 state columns" timeout 20 "$andp" train --demos "$dir/wide.csv" \
   -o "$dir/x.json" -q
+expect_error "plot to a .pdf name" "writes PNG only" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" \
+  -o "$dir/field.pdf"
 mkfifo "$dir/fifo"
 expect_error "FIFO as demos" "FIFO" timeout 10 "$andp" train --demos "$dir/fifo" -o "$dir/x.json" -q
 expect_error "FIFO as model" "FIFO" timeout 10 "$andp" info -m "$dir/fifo"
