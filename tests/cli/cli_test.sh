@@ -135,8 +135,9 @@ cmp -s "$dir/demos.csv" "$dir/keep.csv" && ok || bad "train overwrote its input"
 cp "$dir/model.json" "$dir/keep.json"
 expect_error "rollout over the model" "is the input file" "$andp" rollout -m "$dir/keep.json" --start 1,2 \
   -o "$dir/keep.json"
-expect_error "plot over the demos" "is the input file" "$andp" plot -m "$dir/model.json" --demos "$dir/keep.csv" \
-  -o "$dir/keep.csv"
+cp "$dir/demos.csv" "$dir/demos_named.png"  # a demo file under a .png name: the output check still sees it
+expect_error "plot over the demos" "is the input file" "$andp" plot -m "$dir/model.json" \
+  --demos "$dir/demos_named.png" -o "$dir/demos_named.png"
 expect_error "check --json over the model" "is the input file" "$andp" check -m "$dir/keep.json" --json "$dir/keep.json"
 cmp -s "$dir/model.json" "$dir/keep.json" && ok || bad "a command overwrote its model file"
 python3 - "$dir/model.json" "$dir/bad_velocity.json" <<'PY'
