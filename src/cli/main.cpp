@@ -9,6 +9,10 @@ int main(int argc, char** argv) {
   CLI::App app{"andp: learn stable Autonomous Neural Dynamic Policies from demonstrations"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "andp 0.1.0");
+  // Options from a file: TOML or INI, one [section] per command, e.g. [train] epochs = 200 (CLI11's reader;
+  // an unknown key is an error).
+  app.set_config("--config", "", "Read options from a TOML/INI file ([train] epochs = 200, ...)");
+  app.allow_config_extras(false);
   andp::cli::Commands commands;
   andp::cli::register_train(app, commands);
   andp::cli::register_rollout(app, commands);

@@ -1,3 +1,4 @@
+#include <csignal>
 #include <iostream>
 #include <memory>
 
@@ -9,6 +10,7 @@
 #include "andp/learn/learner.hpp"
 #include "commands.hpp"
 #include "common/input_file.hpp"
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 #include "option_checks.hpp"
 
@@ -24,6 +26,21 @@ struct TrainOptions {
   VelocityConfig velocity;
   bool no_trim = false, quiet = false;
 };
+
+// Ctrl-C during training: the trainer stops at its next epoch or evaluation and the best model so far is
+// saved (stop_reason "interrupted"); a second Ctrl-C ends the program at once.
+extern "C" void on_interrupt(int) {
+  request_stop();
+  std::signal(SIGINT, SIG_DFL);
+}
+
+// "<out>.loss.csv" beside the model ("model.json" -> "model.loss.csv").
+std::string loss_curve_path(const std::string& model_path) {
+  const std::string stem = model_path.size() > 5 && model_path.compare(model_path.size() - 5, 5, ".json") == 0
+                               ? model_path.substr(0, model_path.size() - 5)
+                               : model_path;
+  return stem + ".loss.csv";
+}
 
 int run_train(TrainOptions& o) {
   require_distinct_output(o.out, "--out", {o.demos});
@@ -55,13 +72,17 @@ int run_train(TrainOptions& o) {
   try {
     method = &find_method(o.kind);
   } catch (const std::invalid_argument&) {
-    throw std::runtime_error("--model must be " + method_names_text() + ", not '" + o.kind + "'");
+    throw std::runtime_error("--kind must be " + method_names_text() + ", not '" + excerpt(o.kind) + "'");
   }
   MethodConfig mc;
   mc.learner = o.learner;
   mc.trainer = o.trainer;
   mc.seds.seed = o.trainer.seed;
+  clear_stop_request();
+  const auto previous = std::signal(SIGINT, on_interrupt);
   const MethodFit fit = method->train(MethodData{data.x, data.xdot, attractor, Mat()}, mc, log);
+  std::signal(SIGINT, previous);
+  const bool interrupted = stop_requested();
   ModelFile file;
   file.model = fit.model;
   file.state_names = set.state_names;
@@ -84,6 +105,11 @@ int run_train(TrainOptions& o) {
   }
   file.provenance = to_json(collect_run_info());
   save_model(o.out, file);
+  if (fit.training) write_file_atomic(loss_curve_path(o.out), loss_curve_csv(*fit.training));
+  if (interrupted) {
+    std::cout << "interrupted: wrote the best model so far to " << o.out << "\n";
+    return 130;  // the shell's code for a SIGINT
+  }
   std::cout << "wrote " << o.out << " (" << o.kind;
   if (fit.training)
     std::cout << ", train loss " << fit.training->train_loss << ", validation loss "
@@ -99,13 +125,15 @@ int run_train(TrainOptions& o) {
 void register_train(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<TrainOptions>();
   auto* cmd =
-      app.add_subcommand("train", "Train an ANDP (or the behaviour-cloning baseline) from a demo CSV");
+      app.add_subcommand("train", "Train an ANDP, or the BC or SEDS baseline (--kind), from a demo CSV");
   cmd->add_option("--demos", o->demos, "Demonstration CSV (docs/demo_format.md)")->required();
   cmd->add_option("-o,--out", o->out, "Model file to write (JSON)")->required();
   std::string model_help;
   for (const auto& m : methods())
     model_help += (model_help.empty() ? "" : "; ") + m.name + ": " + m.description;
-  cmd->add_option("--model", o->kind, model_help)->capture_default_str();
+  cmd->add_option("--kind", o->kind, model_help)->capture_default_str();
+  // -m/--model names a model file in every other command; here it used to be the kind.
+  auto* old_kind = cmd->add_option("--model", o->kind)->group("");
   cmd->add_option("--controlled-dim", o->controlled_dim,
                   "Number of leading state columns that are controlled (default: all)")
       ->check(CLI::Range(1, kMaxStateDim));
@@ -163,7 +191,11 @@ void register_train(CLI::App& app, Commands& commands) {
       ->check(odd_positive());
   cmd->add_flag("--no-trim", o->no_trim, "Keep motionless head/tail samples");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
-  cmd->callback([o, &commands] {
+  cmd->callback([o, old_kind, &commands] {
+    if (old_kind->count() > 0)
+      throw CLI::ValidationError("--model",
+                                 "the method is now chosen with --kind (andp, bc, seds); -m/--model "
+                                 "names a model file in the other commands");
     o->learner.seed = o->trainer.seed;
     commands.selected = [o] { return run_train(*o); };
   });

@@ -56,7 +56,7 @@ grep -q "warning: --dt 0.5 s is not below the model's certified Euler step bound
 expect_ok "plot" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" -o "$dir/field.png"
 [ -s "$dir/field.png" ] && ok || bad "plot wrote no PNG"
 expect_ok "plot time series" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --time-series -o "$dir/ts.png"
-expect_ok "train bc" "$andp" train --model bc --demos "$dir/demos.csv" -o "$dir/bc.json" --epochs 20 --lbfgs-evals 20 -q
+expect_ok "train bc" "$andp" train --kind bc --demos "$dir/demos.csv" -o "$dir/bc.json" --epochs 20 --lbfgs-evals 20 -q
 "$andp" check -m "$dir/bc.json" --starts 50 >/dev/null 2>&1; [ $? -ne 0 ] && ok || bad "bc check should not pass"
 
 # Bad input: each exits non-zero, names the input, and never crashes.
@@ -191,6 +191,31 @@ PY
 if [ $status -eq 4 ] && grep -q "matrix part only, NOT certified" "$dir/image_check.txt" &&
   ! grep -q PASSED "$dir/image_check.txt"; then ok; else
   bad "image model without --image: exit $status, $(head -3 "$dir/image_check.txt")"; fi
+
+# The method is --kind; --model in train says so.
+expect_error "train --model" "--kind" "$andp" train --model bc --demos "$dir/demos.csv" -o "$dir/x.json" -q
+expect_ok "train seds" "$andp" train --kind seds --demos "$dir/demos.csv" -o "$dir/seds.json" -q
+# A loss curve beside the model: one row per Adam epoch (40 here) after the header.
+rows=$(grep -c '^adam,' "$dir/model.loss.csv" 2>/dev/null || echo 0)
+[ "$rows" -eq 40 ] && head -1 "$dir/model.loss.csv" | grep -q '^stage,step,train_loss,validation_loss$' && ok ||
+  bad "model.loss.csv: $rows Adam rows, header $(head -1 "$dir/model.loss.csv" 2>&1)"
+# Options from a file (CLI11's TOML/INI reader); an unknown key is an error naming it.
+printf '[train]\nepochs = 3\nlbfgs-evals = 2\nsystems = 3\n' >"$dir/train.toml"
+expect_ok "train --config" "$andp" --config "$dir/train.toml" train --demos "$dir/demos.csv" -o "$dir/cfg.json" -q
+"$andp" info -m "$dir/cfg.json" | grep -q "systems N: 3" && ok || bad "--config: systems not read from the file"
+printf '[train]\nepochz = 3\n' >"$dir/typo.toml"
+expect_error "config with an unknown key" "epochz" "$andp" --config "$dir/typo.toml" train --demos "$dir/demos.csv" \
+  -o "$dir/x.json" -q
+# Ctrl-C during training keeps the best model so far (exit 130) and the file loads.
+"$andp" train --demos "$dir/demos.csv" -o "$dir/interrupted.json" --epochs 1000000 --patience 0 -q \
+  >"$dir/int.txt" 2>&1 &
+pid=$!
+sleep 3  # loading takes milliseconds: it is training by then (a million epochs take hours)
+kill -INT $pid
+wait $pid; status=$?
+if [ $status -eq 130 ] && grep -q "interrupted: wrote the best model so far" "$dir/int.txt" &&
+  "$andp" info -m "$dir/interrupted.json" | grep -q '"stop_reason":"interrupted"'; then ok; else
+  bad "Ctrl-C during training: exit $status, $(cat "$dir/int.txt")"; fi
 
 echo "cli: $passes passed, $fails failed"
 [ $fails -eq 0 ]

@@ -1,6 +1,7 @@
 #include "andp/learn/trainer.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -98,6 +99,8 @@ void adam_stage(Run& run, Vec& p) {
     const double val = run.score(p, epoch_loss);
     run.result.train_curve.push_back(epoch_loss);
     run.result.validation_curve.push_back(val);
+    run.result.curve_stage.push_back("adam");
+    run.result.curve_step.push_back(epoch);
     run.result.epochs = epoch;
     since_best = run.tracker.offer(val, epoch_loss, p) ? 0 : since_best + 1;
     if (run.log && cfg.log_every > 0 && (epoch % cfg.log_every == 0 || epoch == 1))
@@ -113,6 +116,10 @@ void adam_stage(Run& run, Vec& p) {
     }
     if (cfg.max_seconds > 0 && seconds_since(run.t0) > cfg.max_seconds) {
       run.result.stop_reason = "time budget";
+      break;
+    }
+    if (stop_requested()) {
+      run.result.stop_reason = "interrupted";
       break;
     }
   }
@@ -143,20 +150,22 @@ void lbfgs_stage(Run& run, Vec& p) {
       run.tracker.offer(val, loss, x);
       run.result.train_curve.push_back(loss);
       run.result.validation_curve.push_back(val);
+      run.result.curve_stage.push_back("lbfgs");
+      run.result.curve_step.push_back(evals);
       if (run.log)
         *run.log << "[train] lbfgs eval " << std::setw(5) << evals << "  train " << std::scientific
                  << std::setprecision(3) << loss << "  val " << val << std::defaultfloat << "  ("
                  << std::fixed << std::setprecision(1) << seconds_since(run.t0) << " s)\n"
                  << std::defaultfloat << std::flush;
     }
-    *stop = cfg.max_seconds > 0 && seconds_since(run.t0) > cfg.max_seconds;
+    *stop = (cfg.max_seconds > 0 && seconds_since(run.t0) > cfg.max_seconds) || stop_requested();
     return loss + penalty;
   };
   NloptSettings settings;
   settings.max_evals = cfg.lbfgs_max_evals;
   settings.ftol_rel = cfg.lbfgs_ftol_rel;
   const NloptOutcome out = nlopt_minimize(f, p, settings);
-  run.result.stop_reason = out.forced ? "time budget" : out.stop_reason;
+  run.result.stop_reason = !out.forced ? out.stop_reason : stop_requested() ? "interrupted" : "time budget";
   if (out.x.allFinite()) {
     const double train_loss = run.objective.evaluate(out.x, run.split.train, nullptr);
     if (std::isfinite(train_loss)) run.tracker.offer(run.score(out.x, train_loss), train_loss, out.x);
@@ -175,6 +184,25 @@ std::vector<Stage> chain(const std::string& optimizer) {
 }
 
 }  // namespace
+
+namespace {
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "request_stop() must be safe in a signal handler");
+}  // namespace
+
+void request_stop() { g_stop_requested.store(true); }
+void clear_stop_request() { g_stop_requested.store(false); }
+bool stop_requested() { return g_stop_requested.load(); }
+
+std::string loss_curve_csv(const TrainResult& r) {
+  std::ostringstream os;
+  os << "stage,step,train_loss,validation_loss\n" << std::setprecision(17);
+  for (size_t k = 0; k < r.train_curve.size(); ++k)
+    os << (k < r.curve_stage.size() ? r.curve_stage[k] : "") << ","
+       << (k < r.curve_step.size() ? r.curve_step[k] : 0) << "," << r.train_curve[k] << ","
+       << (k < r.validation_curve.size() ? r.validation_curve[k] : r.train_curve[k]) << "\n";
+  return os.str();
+}
 
 void check_config(const TrainerConfig& cfg) {
   const auto require = [](bool ok, const std::string& what) {
@@ -212,7 +240,11 @@ TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig&
   run.result.stop_reason = "finished";
 
   Vec p = initial;
-  for (Stage stage : stages) stage(run, p);
+  for (Stage stage : stages) {
+    if (stop_requested()) break;  // an interrupted chain skips its later stages
+    stage(run, p);
+  }
+  if (stop_requested()) run.result.stop_reason = "interrupted";
 
   BestTracker& tracker = run.tracker;
   TrainResult& result = run.result;

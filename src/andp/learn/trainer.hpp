@@ -38,9 +38,22 @@ struct TrainResult {
   double train_loss = 0, validation_loss = 0;
   int epochs = 0, evaluations = 0;
   double seconds = 0;
-  std::string stop_reason;
-  std::vector<double> train_curve, validation_curve;  // per Adam epoch / L-BFGS log point
+  std::string stop_reason;  // "interrupted" after request_stop()
+  // One point per Adam epoch, then one per log_every L-BFGS evaluations (none when log_every is 0).
+  std::vector<double> train_curve, validation_curve;
+  std::vector<std::string> curve_stage;  // "adam" or "lbfgs", per point
+  std::vector<int> curve_step;           // the epoch or the evaluation, per point
 };
+
+// Asks every running train() in this process to stop at its next epoch or evaluation and return the best
+// parameters so far (stop_reason "interrupted"); safe to call from a signal handler. clear_stop_request()
+// re-arms it.
+void request_stop();
+void clear_stop_request();
+bool stop_requested();
+
+// The loss curve as CSV: "stage,step,train_loss,validation_loss", one row per curve point.
+std::string loss_curve_csv(const TrainResult& result);
 
 // Trains from `initial` and returns the best parameters found. Progress lines go to `log` (nullptr = quiet).
 // Throws std::invalid_argument "trainer config: <field> must be ..." for a value out of its range (train()
