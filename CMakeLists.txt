@@ -48,6 +48,13 @@ if(ANDP_NATIVE_ARCH)
 endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# What built the binaries, recorded in every results file's provenance (the same seed can give other numbers
+# with another compiler or -march).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _andp_build_type)
+set(ANDP_BUILD_DESCRIPTION
+    "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}, flags: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_andp_build_type}}, native_arch=${ANDP_NATIVE_ARCH}")
+string(STRIP "${ANDP_BUILD_DESCRIPTION}" ANDP_BUILD_DESCRIPTION)
+add_compile_definitions(ANDP_BUILD_DESCRIPTION="${ANDP_BUILD_DESCRIPTION}")
 
 add_subdirectory(src/common)
 add_subdirectory(src/andp)

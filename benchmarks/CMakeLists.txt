@@ -21,6 +21,24 @@ file(GLOB DRIVER_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 add_library(andp_bench_support STATIC ${DRIVER_SUPPORT_SOURCES})
 target_include_directories(andp_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(andp_bench_support PUBLIC andp andp_plot CLI11::CLI11)
+# The fingerprint of the code that trains the drivers' cached models (the learner, common and the drivers'
+# own training code) and of the build: generated/code_fingerprint.hpp, regenerated when any of them changes.
+file(GLOB_RECURSE FINGERPRINT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/andp/*.[ch]pp
+     ${PROJECT_SOURCE_DIR}/src/common/*.[ch]pp ${CMAKE_CURRENT_SOURCE_DIR}/multitask/*.[ch]pp
+     ${CMAKE_CURRENT_SOURCE_DIR}/pouring/*.[ch]pp ${CMAKE_CURRENT_SOURCE_DIR}/support/*.[ch]pp)
+set(FINGERPRINT_LIST ${PROJECT_BINARY_DIR}/generated/code_fingerprint_sources.txt)
+string(REPLACE ";" "\n" _fingerprint_lines "${FINGERPRINT_SOURCES}")
+file(GENERATE OUTPUT ${FINGERPRINT_LIST} CONTENT "${_fingerprint_lines}\n")
+set(FINGERPRINT_HEADER ${PROJECT_BINARY_DIR}/generated/code_fingerprint.hpp)
+add_custom_command(
+  OUTPUT ${FINGERPRINT_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DLIST_FILE=${FINGERPRINT_LIST} -DROOT=${PROJECT_SOURCE_DIR}
+          "-DBUILD=${ANDP_BUILD_DESCRIPTION}" -DOUTPUT=${FINGERPRINT_HEADER} -P
+          ${PROJECT_SOURCE_DIR}/cmake/code_fingerprint.cmake
+  DEPENDS ${FINGERPRINT_SOURCES} ${FINGERPRINT_LIST} ${PROJECT_SOURCE_DIR}/cmake/code_fingerprint.cmake
+  COMMENT "Fingerprint of the learner's sources and build flags")
+add_custom_target(andp_code_fingerprint DEPENDS ${FINGERPRINT_HEADER})
+
 file(GLOB DRIVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/driver_*.cpp)
 foreach(src ${DRIVER_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -33,6 +51,8 @@ foreach(src ${DRIVER_SOURCES})
   file(GLOB DRIVER_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${short}/*.cpp)
   add_executable(${name} ${src} ${DRIVER_PARTS})
   target_link_libraries(${name} PRIVATE andp_bench_support)
+  target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)
+  add_dependencies(${name} andp_code_fingerprint)
   if(name STREQUAL "driver_lasa")
     target_link_libraries(${name} PRIVATE andp_lasa)
   endif()

@@ -5,6 +5,7 @@
 #   scripts/bench.sh --quick    reduced settings (about 2 minutes)
 #   scripts/bench.sh --only shapes_2d,micro_policy   selected drivers / benchmarks
 #   scripts/bench.sh --list     print what would run ("(sharded)": one shard per core, then merged)
+#   scripts/bench.sh --no-cache retrain every model a driver caches (build/multitask_cache), ANDP_NO_CACHE=1
 # Drivers are build/bin/driver_<name>; the LASA driver runs when ANDP_LASA_DIR points at the data set.
 # A driver whose --describe says "may_shard" (its jobs are independent and share no files) runs as
 # ANDP_BENCH_SHARDS (default: one per core) shards side by side, then --merge: what a cluster job array does
@@ -18,7 +19,8 @@ while [ $# -gt 0 ]; do
     --only) only="$2"; shift ;;
     --only=*) only="${1#--only=}" ;;
     --list) list=1 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --no-cache) export ANDP_NO_CACHE=1 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift

@@ -1,5 +1,7 @@
 #include "multitask/multitask.hpp"
 
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -11,17 +13,39 @@
 #include "andp/data/prepare.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/learn/image_learner.hpp"
+#include "code_fingerprint.hpp"
+#include "common/json_file.hpp"
+#include "common/run_info.hpp"
 #include "tools/multitask_dataset.hpp"
 
 namespace andp::bench::multitask {
 namespace {
 
+// FNV-1a, 64 bit: the key must not depend on the standard library's std::hash.
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// A cached model is reused only if the same config, the same code and the same build made it: the key holds
+// the config, the fingerprint of the learner's sources and build flags, and with -march=native the CPU.
 std::string cache_path(const Config& cfg, const std::string& kind, int seed) {
-  const std::size_t h = std::hash<std::string>{}(cfg.to_json().dump());
+  std::string key = cfg.to_json().dump() + "|" + ANDP_CODE_FINGERPRINT;
+  if (std::string(ANDP_BUILD_DESCRIPTION).find("native_arch=ON") != std::string::npos)
+    key += "|" + andp::cpu_model();
   std::ostringstream os;
-  os << ANDP_SOURCE_DIR << "/build/multitask_cache/" << kind << "_seed" << seed << "_" << std::hex << h
-     << ".json";
+  os << ANDP_SOURCE_DIR << "/build/multitask_cache/" << kind << "_seed" << seed << "_" << std::hex
+     << fnv1a(key) << ".json";
   return os.str();
+}
+
+// ANDP_NO_CACHE=1 (scripts/bench.sh --no-cache) retrains every model; the fresh ones replace the cached.
+bool cache_allowed() {
+  const char* v = std::getenv("ANDP_NO_CACHE");
+  if (v == nullptr || std::string(v).empty() || std::string(v) == "0") return true;
+  if (std::string(v) == "1") return false;
+  throw std::runtime_error("ANDP_NO_CACHE must be 0 or 1, not '" + andp::excerpt(v) + "'");
 }
 
 }  // namespace
@@ -125,7 +149,7 @@ Data load_data(const Config& cfg) {
 
 andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::string& kind, int seed) {
   const std::string path = cache_path(cfg, kind, seed);
-  if (std::filesystem::exists(path)) return andp::load_model(path);
+  if (cache_allowed() && std::filesystem::exists(path)) return andp::load_model(path);
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
   andp::ImageLearnerConfig lc;
   lc.cnn = cfg.cnn;

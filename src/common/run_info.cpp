@@ -25,6 +25,8 @@ std::string run_command(const std::string& cmd) {
   return out;
 }
 
+}  // namespace
+
 std::string cpu_model() {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
@@ -36,8 +38,6 @@ std::string cpu_model() {
   }
   return "unknown cpu";
 }
-
-}  // namespace
 
 RunInfo collect_run_info() {
   RunInfo info;
@@ -57,11 +57,19 @@ RunInfo collect_run_info() {
   std::array<char, 32> stamp{};
   std::strftime(stamp.data(), stamp.size(), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   info.started_utc = stamp.data();
+#ifdef ANDP_BUILD_DESCRIPTION
+  info.build = ANDP_BUILD_DESCRIPTION;
+#else
+  info.build = "unknown";
+#endif
   return info;
 }
 
 nlohmann::json to_json(const RunInfo& info) {
-  return {{"git_revision", info.git_revision}, {"machine", info.machine}, {"started_utc", info.started_utc}};
+  return {{"git_revision", info.git_revision},
+          {"machine", info.machine},
+          {"started_utc", info.started_utc},
+          {"build", info.build}};
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {
