@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ANDP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ANDP_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks and the experiment drivers" ON)
 option(ANDP_BUILD_SIM "Build the MuJoCo simulation layer" ON)
+option(ANDP_BUILD_PYTHON "Build the Python package andp (pybind11, numpy)" ON)
 # The CNN's GEMMs are 2.7x faster with the host's vector units (AVX2/AVX-512) than with baseline SSE2
 # (measured: 40 vs 107 ms per training step of 64 images). Binaries are built where they run; turn this off
 # to build portable binaries for another machine.
@@ -39,8 +40,15 @@ if(ANDP_BUILD_SIM)
   set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mj_inc_ok}")
   find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 endif()
+if(ANDP_BUILD_PYTHON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 REQUIRED CONFIG)
+endif()
 
-add_compile_options(-Wall -Wextra -Wpedantic)
+# The static libraries are linked into the Python extension too, which needs position-independent code.
+# -fno-semantic-interposition keeps GCC's inlining (and so the floating-point results) as without -fPIC.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-Wall -Wextra -Wpedantic -fno-semantic-interposition)
 if(ANDP_NATIVE_ARCH)
   # GCC 12 reports false -Wmaybe-uninitialized and -Warray-bounds inside its own AVX-512 intrinsics when
   # Eigen uses them on fixed-size vectors.
@@ -48,6 +56,9 @@ if(ANDP_NATIVE_ARCH)
 endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Installed programs find models/ under the install prefix when the source folder is gone (common/data_path).
+include(GNUInstallDirs)
+set(ANDP_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/andp")
 
 add_subdirectory(src/common)
 add_subdirectory(src/andp)
@@ -56,6 +67,11 @@ if(ANDP_BUILD_SIM)
   add_subdirectory(src/tools)
 endif()
 add_subdirectory(src/cli)
+if(ANDP_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+# cmake --install: headers, libraries, the CLI, models/ and the CMake package andp (cmake/).
+include(cmake/andp_install.cmake)
 
 # Benchmarks before tests: some tests run the drivers (sharding, quick regression).
 if(ANDP_BUILD_BENCHMARKS)

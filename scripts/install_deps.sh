@@ -6,7 +6,8 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libnlopt-cxx-dev nlohmann-json3-dev
   libcli11-dev libmatio-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
-  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev clang-format)
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev clang-format pybind11-dev python3-dev python3-numpy
+  python3-pytest)
 case "${1:-}" in
   "") ;;
   --slurm) PACKAGES=(slurmctld slurmd slurm-client munge) ;;

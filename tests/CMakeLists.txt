@@ -54,3 +54,11 @@ if(ANDP_BUILD_SIM AND ANDP_BUILD_BENCHMARKS)
                    --require-fraction 0.75 --require-converged --converge-mm 10)
   set_tests_properties(pouring_quick PROPERTIES LABELS sim TIMEOUT 300)
 endif()
+
+# The Python package (python/), as a user imports it from the build tree.
+if(TARGET andp_python)
+  add_test(NAME python_package COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_package PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
+                                                 LABELS python TIMEOUT 600)
+endif()

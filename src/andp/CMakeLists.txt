@@ -16,7 +16,7 @@ foreach(area ${ANDP_AREAS})
   list(APPEND ANDP_SOURCES ${area_sources})
 endforeach()
 add_library(andp STATIC ${ANDP_SOURCES})
-target_include_directories(andp PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(andp PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src> $<INSTALL_INTERFACE:include>)
 # OpenCV reads and resizes pictures inside the library only: the public headers take GreyImage views.
 target_link_libraries(andp PUBLIC andp_common Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE NLopt::nlopt ${OpenCV_LIBS})

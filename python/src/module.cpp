@@ -1,0 +1,544 @@
+// The Python module _andp: model files, policies, rollouts, the certificate, the metrics, training of every
+// registered method (io/method_registry.hpp: nothing here switches on the model kind) and the LASA loader.
+// The package andp (python/andp/__init__.py) re-exports it. Arrays are numpy float64 with samples as rows
+// (arrays.hpp); configs are dicts read strictly by the learner's own config readers (unknown keys, wrong
+// types and bad values are errors naming the field); reports come back as dicts.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "andp/data/demonstrations.hpp"
+#include "andp/data/image_dataset.hpp"
+#include "andp/data/prepare.hpp"
+#include "andp/data/synthetic_shapes.hpp"
+#include "andp/eval/certificate.hpp"
+#include "andp/eval/evaluation.hpp"
+#include "andp/eval/metrics.hpp"
+#include "andp/eval/rollout.hpp"
+#include "andp/io/method_registry.hpp"
+#include "andp/io/model_io.hpp"
+#include "andp/lasa/lasa.hpp"
+#include "andp/methods/image_input.hpp"
+#include "arrays.hpp"
+#include "common/config_json.hpp"
+#include "common/run_info.hpp"
+
+namespace andp::python {
+namespace {
+
+// A policy with its own workspace (ModelFile::make_policy / make_image_policy). Not thread-safe, like the
+// C++ policy: one per thread. The GIL is kept during evaluate, so Python threads cannot race on it.
+struct Policy {
+  std::unique_ptr<VelocityField> field;
+  ImageVelocityField* image = nullptr;  // the same object when the model reads a camera picture
+};
+
+Policy make_policy(const ModelFile& file) {
+  Policy p;
+  if (file.needs_image()) {
+    auto image = file.make_image_policy();
+    p.image = image.get();
+    p.field = std::move(image);
+  } else {
+    p.field = file.make_policy();
+  }
+  return p;
+}
+
+// A picture for an image policy: a uint8 (H, W) grey picture of any size (network_pixels resizes it), or
+// the network's H*W float pixels in training units.
+void set_image(ImageVelocityField& policy, const py::handle& image) {
+  if (py::isinstance<py::array>(image) &&
+      py::reinterpret_borrow<py::array>(image).dtype().is(py::dtype::of<std::uint8_t>())) {
+    auto a = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(image);
+    if (a.ndim() != 2)
+      throw py::value_error("image: a uint8 picture must have shape (H, W), got " + shape_text(a));
+    policy.set_image(GreyImage{a.data(), static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
+                               static_cast<int>(a.shape(1))});
+    return;
+  }
+  policy.set_image_pixels(as_vector(image, "image", policy.image_height() * policy.image_width()));
+}
+
+// The policy for rollouts and checks: an image model needs `image`.
+Policy policy_with_image(const ModelFile& file, const py::handle& image, const char* what) {
+  Policy p = make_policy(file);
+  if (p.image) {
+    if (image.is_none())
+      throw py::value_error(std::string(what) + ": this image model needs image= (a uint8 picture or " +
+                            std::to_string(p.image->image_height() * p.image->image_width()) + " pixels)");
+    set_image(*p.image, image);
+  } else if (!image.is_none()) {
+    throw py::value_error(std::string(what) + ": image= given, but this " + file.kind() +
+                          " model reads no picture");
+  }
+  return p;
+}
+
+Mat to_mat(const py::handle& obj, const char* what, int d = -1) {
+  const CArray a = as_array(obj, what, 2);
+  return as_columns(a, what, d);
+}
+
+// The states a check samples around: `data` ((M, d) states) if given, else the training record's box.
+Mat check_data(const ModelFile& file, const py::handle& data) {
+  if (!data.is_none()) return to_mat(data, "data", file.state_dim());
+  const nlohmann::json& t = file.training;
+  if (!t.is_object() || !t.contains("data") || !t.at("data").is_object() ||
+      !t.at("data").contains("box_lo") || !t.at("data").contains("box_hi"))
+    throw py::value_error("the model records no training data box (training.data.box_lo/box_hi): pass data=");
+  Mat box(file.state_dim(), 2);
+  box.col(0) = read_json_vector(t.at("data"), "box_lo", file.state_dim());
+  box.col(1) = read_json_vector(t.at("data"), "box_hi", file.state_dim());
+  if ((box.col(1).array() < box.col(0).array()).any())
+    throw py::value_error("training.data: box_hi is below box_lo");
+  return box;
+}
+
+MethodConfig method_config(const nlohmann::json& j) {
+  if (!j.is_object()) throw std::invalid_argument("config: expected a dict, got " + j.dump());
+  MethodConfig mc;
+  for (const auto& item : j.items()) {
+    const std::string& k = item.key();
+    if (k == "learner")
+      mc.learner = read_config<LearnerConfig>(item.value(), "config.learner");
+    else if (k == "image")
+      mc.image = read_config<ImageLearnerConfig>(item.value(), "config.image");
+    else if (k == "trainer")
+      mc.trainer = read_config<TrainerConfig>(item.value(), "config.trainer");
+    else if (k == "seds")
+      mc.seds = read_config<SedsConfig>(item.value(), "config.seds");
+    else
+      throw std::invalid_argument("config: unknown key '" + k + "' (learner, image, trainer or seds)");
+  }
+  return mc;
+}
+
+// Trains `method` through the registry and records the fit as `andp train` does.
+ModelFile fit(const std::string& method_name, const MethodData& data, const MethodConfig& mc,
+              nlohmann::json source, std::vector<std::string> state_names, bool verbose) {
+  const Method& method = find_method(method_name);
+  MethodFit f;
+  {
+    py::gil_scoped_release release;
+    f = method.train(data, mc, verbose ? &std::cerr : nullptr);
+  }
+  ModelFile file;
+  file.model = f.model;
+  file.state_names = std::move(state_names);
+  const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
+  source["samples"] = data.x.cols();
+  source["box_lo"] = to_std_vector(lo);
+  source["box_hi"] = to_std_vector(hi);
+  // Each method reads the parts of the config that concern it; all of them are recorded.
+  file.training = {{"method", method.name},
+                   {"data", source},
+                   {"learner", nlohmann::json(mc.learner)},
+                   {"image", nlohmann::json(mc.image)},
+                   {"trainer", nlohmann::json(mc.trainer)},
+                   {"seds", nlohmann::json(mc.seds)},
+                   {"result", f.summary}};
+  if (f.training) {
+    const TrainResult& r = *f.training;
+    file.training["result"] = {{"train_loss", r.train_loss}, {"validation_loss", r.validation_loss},
+                               {"epochs", r.epochs},         {"lbfgs_evaluations", r.evaluations},
+                               {"seconds", r.seconds},       {"stop_reason", r.stop_reason}};
+  }
+  file.provenance = to_json(collect_run_info());
+  return file;
+}
+
+py::dict demo_dict(const Demonstration& d) {
+  py::dict out;
+  out["id"] = d.id;
+  out["t"] = to_numpy(Vec(d.t));
+  out["x"] = to_rows(Mat(d.x));
+  out["xdot"] = d.xdot.size() ? py::object(to_rows(Mat(d.xdot))) : py::object(py::none());
+  out["images"] = d.images;
+  return out;
+}
+
+void bind_demos(py::module_& m) {
+  py::class_<DemoSet>(m, "Demos", "Demonstrations: a demo CSV's contents (docs/demo_format.md)")
+      .def_static(
+          "from_arrays",
+          [](const py::list& demos, const std::vector<std::string>& state_names) {
+            DemoSet set;
+            set.state_names = state_names;
+            set.source = "arrays";
+            int id = 0;
+            for (const auto& item : demos) {
+              const auto pair = item.cast<py::tuple>();
+              if (pair.size() != 2) throw py::value_error("from_arrays: each demo is a (t, x) pair");
+              Demonstration d;
+              d.id = ++id;
+              d.t = as_vector(pair[0], "t");
+              d.x = to_mat(pair[1], "x", static_cast<int>(state_names.size()));
+              set.demos.push_back(std::move(d));
+            }
+            validate_demo_set(set);
+            return set;
+          },
+          py::arg("demos"), py::arg("state_names"),
+          "Demos from a list of (t (T,), x (T, d)) pairs; ids 1, 2, ... in order")
+      .def_property_readonly("state_names", [](const DemoSet& s) { return s.state_names; })
+      .def_property_readonly("state_dim", &DemoSet::state_dim)
+      .def_property_readonly("source", [](const DemoSet& s) { return s.source; })
+      .def_property_readonly("has_image_column", [](const DemoSet& s) { return s.has_image_column; })
+      .def_property_readonly("total_samples", &DemoSet::total_samples)
+      .def("__len__", [](const DemoSet& s) { return s.demos.size(); })
+      .def(
+          "demo",
+          [](const DemoSet& s, int k) {
+            if (k < 0 || k >= static_cast<int>(s.demos.size()))
+              throw py::index_error("demo " + std::to_string(k) + ": the set has " +
+                                    std::to_string(s.demos.size()) + " demos");
+            return demo_dict(s.demos[k]);
+          },
+          py::arg("index"), "Demo `index` (0-based) as a dict: id, t (T,), x (T, d), xdot (T, d_c) or None")
+      .def(
+          "save", [](const DemoSet& s, const std::string& path) { save_demo_csv(path, s); }, py::arg("path"));
+  m.def("load_demos", &load_demo_csv, py::arg("path"), "Reads and validates a demo CSV");
+  m.def(
+      "synthetic_demos",
+      [](const py::object& config) {
+        return make_synthetic_shape(
+            read_config<ShapeConfig>(to_json_value(config), "synthetic_demos config"));
+      },
+      py::arg("config") = py::none(), "LASA-like 2-D demos (andp synth); config: name, demos, samples, ...");
+  m.def("synthetic_shape_names", &synthetic_shape_names);
+}
+
+void bind_policy(py::module_& m) {
+  py::class_<Policy>(m, "Policy", "A policy with its own workspace; one per thread")
+      .def_property_readonly("state_dim", [](const Policy& p) { return p.field->state_dim(); })
+      .def_property_readonly("controlled_dim", [](const Policy& p) { return p.field->controlled_dim(); })
+      .def_property_readonly("needs_image", [](const Policy& p) { return p.image != nullptr; })
+      .def(
+          "evaluate",
+          [](Policy& p, const py::handle& x, const py::handle& out) -> py::object {
+            const int d = p.field->state_dim(), dc = p.field->controlled_dim();
+            const CArray xa = as_array(x, "x", 1);
+            if (xa.shape(0) != d)
+              throw py::value_error("x: expected shape (" + std::to_string(d) + ",), got " + shape_text(xa));
+            const Eigen::Map<const Vec> xm(xa.data(), d);
+            if (out.is_none()) {
+              py::array_t<double> o(dc);
+              Eigen::Map<Vec> om(o.mutable_data(), dc);
+              p.field->evaluate(xm, om);
+              return std::move(o);
+            }
+            MutMap om = as_output(out, "out", dc, 1);
+            p.field->evaluate(xm, om.col(0));
+            return py::reinterpret_borrow<py::object>(out);
+          },
+          py::arg("x"), py::arg("out") = py::none(),
+          "xdot_c = f(x) for one state x (d,); written into out (d_c,) when given (no allocation)")
+      .def(
+          "evaluate_batch",
+          [](Policy& p, const py::handle& x, const py::handle& out) -> py::object {
+            const int d = p.field->state_dim(), dc = p.field->controlled_dim();
+            const CArray xa = as_array(x, "x", 2);
+            const ConstMap xm = as_columns(xa, "x", d);
+            py::object result = out.is_none() ? py::object(py::array_t<double>({xm.cols(), Eigen::Index(dc)}))
+                                              : py::reinterpret_borrow<py::object>(out);
+            MutMap om = as_output(result, "out", dc, xm.cols());
+            for (Eigen::Index k = 0; k < xm.cols(); ++k) p.field->evaluate(xm.col(k), om.col(k));
+            return result;
+          },
+          py::arg("x"), py::arg("out") = py::none(), "f for each row of x (M, d) -> (M, d_c), no copies")
+      .def(
+          "set_image",
+          [](Policy& p, const py::handle& image) {
+            if (!p.image) throw py::value_error("set_image: this policy reads no picture");
+            set_image(*p.image, image);
+          },
+          py::arg("image"), "uint8 (H, W) picture of any size, or the network's H*W pixels in [0, 1]")
+      .def_property_readonly("image_shape",
+                             [](const Policy& p) -> py::object {
+                               if (!p.image) return py::none();
+                               return py::make_tuple(p.image->image_height(), p.image->image_width());
+                             })
+      .def(
+          "_cpp_seconds_per_call",
+          [](Policy& p, const py::handle& x, int calls) {
+            const int d = p.field->state_dim(), dc = p.field->controlled_dim();
+            const Vec xv = as_vector(x, "x", d);
+            Vec out(dc);
+            const auto t0 = std::chrono::steady_clock::now();
+            for (int k = 0; k < calls; ++k) p.field->evaluate(xv, out);
+            const auto t1 = std::chrono::steady_clock::now();
+            return std::chrono::duration<double>(t1 - t0).count() / calls;
+          },
+          py::arg("x"), py::arg("calls"), "The C++ call timed in a C++ loop (for the overhead measurement)");
+}
+
+void bind_model(py::module_& m) {
+  py::class_<ModelFile>(m, "Model", "A model file: any registered method's trained model and its record")
+      .def_property_readonly("kind", &ModelFile::kind)
+      .def_property_readonly("state_dim", &ModelFile::state_dim)
+      .def_property_readonly("controlled_dim", &ModelFile::controlled_dim)
+      .def_property_readonly("attractor", [](const ModelFile& f) { return to_numpy(f.attractor()); })
+      .def_property_readonly("needs_image", &ModelFile::needs_image)
+      .def_property_readonly("state_names", [](const ModelFile& f) { return f.state_names; })
+      .def_property_readonly("training", [](const ModelFile& f) { return from_json_value(f.training); })
+      .def_property_readonly("provenance", [](const ModelFile& f) { return from_json_value(f.provenance); })
+      .def("to_dict", [](const ModelFile& f) { return from_json_value(model_to_json(f)); })
+      .def(
+          "save", [](const ModelFile& f, const std::string& path) { save_model(path, f); }, py::arg("path"))
+      .def("policy", &make_policy, "A fresh policy (own workspace) for a control loop")
+      .def(
+          "rollout",
+          [](const ModelFile& f, const py::handle& x0, const py::object& config, const py::handle& image) {
+            const RolloutConfig cfg = read_config<RolloutConfig>(to_json_value(config), "rollout config");
+            Policy p = policy_with_image(f, image, "rollout");
+            const Vec start = as_vector(x0, "x0", f.state_dim());
+            Rollout r;
+            {
+              py::gil_scoped_release release;
+              r = rollout(*p.field, start, cfg);
+            }
+            py::dict out;
+            out["t"] = to_numpy(std::move(r.t));
+            out["x"] = to_rows(std::move(r.x));
+            out["stopped_early"] = r.stopped_early;
+            return out;
+          },
+          py::arg("x0"), py::arg("config") = py::none(), py::arg("image") = py::none(),
+          "Rollout from x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns t, x (T, d)")
+      .def(
+          "certificate",
+          [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
+            const auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "certificate config");
+            const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
+            const Mat states = check_data(f, data);
+            Policy p = policy_with_image(f, image, "certificate");
+            Certificate c;
+            {
+              py::gil_scoped_release release;
+              c = p.image ? certify(*model, *p.field, states, cfg) : certify(model, states, cfg);
+            }
+            return from_json_value(to_json(c));
+          },
+          py::arg("data") = py::none(), py::arg("config") = py::none(), py::arg("image") = py::none(),
+          "The ANDP's stability certificate (andp check) around data (M, d) or the training box")
+      .def(
+          "check_stability",
+          [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
+            auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "check_stability config");
+            if (cfg.horizon <= 0) cfg.horizon = 10.0;  // as andp check: no guaranteed time to cover
+            const Mat states = check_data(f, data);
+            Policy p = policy_with_image(f, image, "check_stability");
+            StabilityCheck e;
+            {
+              py::gil_scoped_release release;
+              e = check_stability(*p.field, states, f.attractor(), cfg);
+            }
+            nlohmann::json j = to_json(e);
+            j["passed"] = e.converged == e.starts && e.monotone == e.starts;
+            return from_json_value(j);
+          },
+          py::arg("data") = py::none(), py::arg("config") = py::none(), py::arg("image") = py::none(),
+          "Empirical stability check of any model (rollouts from random starts)")
+      .def(
+          "evaluate_on_demos",
+          [](const ModelFile& f, DemoSet demos, const py::object& config, const py::object& velocity) {
+            const auto cfg = read_config<EvaluationConfig>(to_json_value(config), "evaluation config");
+            const auto vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
+            if (demos.state_dim() != f.state_dim())
+              throw py::value_error(demos.source + " has " + std::to_string(demos.state_dim()) +
+                                    " state columns but the model expects " + std::to_string(f.state_dim()));
+            estimate_velocities(demos, f.controlled_dim(), vc);
+            auto policy = f.make_policy();
+            EvaluationReport r;
+            {
+              py::gil_scoped_release release;
+              r = evaluate_on_demos(*policy, demos, f.attractor(), cfg);
+            }
+            return from_json_value(to_json(r));
+          },
+          py::arg("demos"), py::arg("config") = py::none(), py::arg("velocity") = py::none(),
+          "The metrics of andp eval: velocity errors at the demo states and rollout errors per demo");
+  m.def("load_model", &load_model, py::arg("path"), "Reads and validates a model file");
+}
+
+void bind_training(py::module_& m) {
+  m.def("methods", [] {
+    py::list out;
+    for (const Method& method : methods()) {
+      py::dict d;
+      d["name"] = method.name;
+      d["description"] = method.description;
+      d["file_aliases"] = method.file_aliases;
+      d["trains_on_images"] = method.trains_on_images;
+      out.append(d);
+    }
+    return out;
+  });
+  m.def(
+      "train",
+      [](const std::string& method, const py::handle& x, const py::handle& xdot, const py::handle& attractor,
+         const py::handle& pixels, const py::object& config, const std::vector<std::string>& state_names,
+         bool verbose) {
+        const MethodConfig mc = method_config(to_json_value(config));
+        MethodData data;
+        data.x = to_mat(x, "x");
+        data.xdot = to_mat(xdot, "xdot");
+        data.attractor = as_vector(attractor, "attractor");
+        if (!pixels.is_none()) data.pixels = to_mat(pixels, "pixels");
+        return fit(method, data, mc, {{"source", "arrays"}}, state_names, verbose);
+      },
+      py::arg("method"), py::arg("x"), py::arg("xdot"), py::arg("attractor"), py::arg("pixels") = py::none(),
+      py::arg("config") = py::none(), py::arg("state_names") = std::vector<std::string>(),
+      py::arg("verbose") = false,
+      "Trains a registered method on x (M, d), xdot (M, d_c), attractor (d_c,); for an image model x holds "
+      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds} dicts");
+  m.def(
+      "train_demos",
+      [](const DemoSet& demos, const std::string& method, int controlled_dim, const py::handle& attractor,
+         const py::object& velocity, const py::object& images, const py::object& config, bool verbose) {
+        const MethodConfig mc = method_config(to_json_value(config));
+        const int dc = controlled_dim > 0 ? controlled_dim : demos.state_dim();
+        std::optional<VelocityConfig> vc;
+        if (!velocity.is_none()) vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
+        std::optional<Vec> target;
+        if (!attractor.is_none()) target = as_vector(attractor, "attractor", dc);
+        const PreparedData data = prepare(demos, dc, vc, target);
+        for (const auto& w : data.warnings)
+          PyErr_WarnEx(PyExc_UserWarning, (demos.source + ": " + w).c_str(), 1);
+        MethodData md{data.x, data.xdot, data.attractor, Mat()};
+        nlohmann::json source = {{"source", demos.source}, {"demos", demos.demos.size()}};
+        if (!images.is_none()) {
+          const auto ic = read_config<ImageLoadConfig>(to_json_value(images), "images config");
+          const ImageMatrix pictures = load_images(data.demos, ic);
+          md.pixels = pictures.network_pixels(mc.image.cnn.height, mc.image.cnn.width);
+          md.x = data.x.topRows(dc);
+          source["images"] = nlohmann::json(ic);
+        }
+        return fit(method, md, mc, source, demos.state_names, verbose);
+      },
+      py::arg("demos"), py::arg("method") = "andp", py::arg("controlled_dim") = 0,
+      py::arg("attractor") = py::none(), py::arg("velocity") = py::dict(), py::arg("images") = py::none(),
+      py::arg("config") = py::none(), py::arg("verbose") = false,
+      "Trains on demos as andp train does (prepare(): attractor, velocities, trimming). velocity=None keeps "
+      "the demos' velocities (LASA); images={...} (width, height, ...) trains an image model on the image "
+      "column");
+}
+
+// (T, d) arrays, samples as rows, like every array of the package.
+void bind_metrics(py::module_& parent) {
+  py::module_ m = parent.def_submodule("metrics", "Metrics of the stable-DS literature (eval/metrics.hpp)");
+  using F2 = double (*)(const Mat&, const Mat&);
+  const auto two = [&m](const char* name, F2 f, const char* doc) {
+    m.def(
+        name, [f](const py::handle& a, const py::handle& b) { return f(to_mat(a, "a"), to_mat(b, "b")); },
+        py::arg("a"), py::arg("b"), doc);
+  };
+  two("velocity_rmse", &metrics::velocity_rmse, "LPV-DS RMSE of v_demo vs v_pred (T, d)");
+  two("cosine_error", &metrics::cosine_error, "LPV-DS e-dot");
+  two("dtw", &metrics::dtw, "Unnormalised DTW distance");
+  two("dtw_per_point", &metrics::dtw_per_point, "DTW / warping-path length");
+  two("dtw_open_begin_per_point", &metrics::dtw_open_begin_per_point, "Open-begin DTW per point");
+  two("frechet_discrete", &metrics::frechet_discrete, "Discrete Frechet distance");
+  two("swept_error_area", &metrics::swept_error_area, "Swept error area of time-aligned curves");
+  m.def(
+      "seds_error",
+      [](const py::handle& a, const py::handle& b, double r, double q) {
+        return metrics::seds_error(to_mat(a, "v_demo"), to_mat(b, "v_pred"), r, q);
+      },
+      py::arg("v_demo"), py::arg("v_pred"), py::arg("r") = 0.6, py::arg("q") = 0.4);
+  m.def(
+      "v_rmse",
+      [](const py::handle& x, const py::handle& a, const py::handle& b, const py::handle& att,
+         double radius) {
+        return metrics::v_rmse(to_mat(x, "x"), to_mat(a, "v_demo"), to_mat(b, "v_pred"),
+                               as_vector(att, "attractor"), radius);
+      },
+      py::arg("x"), py::arg("v_demo"), py::arg("v_pred"), py::arg("attractor"), py::arg("radius") = 1e-3);
+  m.def(
+      "swept_error_area_resampled",
+      [](const py::handle& a, const py::handle& b, int n) {
+        return metrics::swept_error_area_resampled(to_mat(a, "a"), to_mat(b, "b"), n);
+      },
+      py::arg("a"), py::arg("b"), py::arg("n"));
+  m.def(
+      "resample_by_arc_length",
+      [](const py::handle& a, int n) { return to_rows(metrics::resample_by_arc_length(to_mat(a, "a"), n)); },
+      py::arg("a"), py::arg("n"));
+  m.def(
+      "final_distance",
+      [](const py::handle& x, const py::handle& att) {
+        return metrics::final_distance(to_mat(x, "x"), as_vector(att, "attractor"));
+      },
+      py::arg("x"), py::arg("attractor"));
+  m.def(
+      "time_to_converge",
+      [](const py::handle& t, const py::handle& x, const py::handle& att, double radius) {
+        return metrics::time_to_converge(as_vector(t, "t"), to_mat(x, "x"), as_vector(att, "attractor"),
+                                         radius);
+      },
+      py::arg("t"), py::arg("x"), py::arg("attractor"), py::arg("radius"));
+  m.def(
+      "max_distance_increase",
+      [](const py::handle& x, const py::handle& att) {
+        return metrics::max_distance_increase(to_mat(x, "x"), as_vector(att, "attractor"));
+      },
+      py::arg("x"), py::arg("attractor"));
+}
+
+void bind_lasa(py::module_& parent) {
+  py::module_ m =
+      parent.def_submodule("lasa", "The LASA handwriting data set's loader (the data is not shipped)");
+  m.def("shape_names", &lasa::shape_names);
+  m.def("single_pattern_names", &lasa::single_pattern_names);
+  m.def("violates_quadratic_lyapunov", &lasa::violates_quadratic_lyapunov, py::arg("name"));
+  m.def(
+      "load_shape",
+      [](const std::string& path) {
+        lasa::Shape s = lasa::load_shape(path);
+        py::dict out;
+        out["name"] = s.name;
+        out["path"] = s.path;
+        out["dt"] = s.dt;
+        out["demo_dt"] = s.demo_dt;
+        out["demos"] = std::move(s.demos);
+        return out;
+      },
+      py::arg("path"), "One shape's .mat file: name, path, dt, demo_dt, demos (Demos, with the stored vel)");
+  m.def(
+      "open_folder",
+      [](const std::string& dir) {
+        const lasa::Folder f = lasa::open_folder(dir);
+        py::dict out;
+        out["dir"] = f.dir;
+        out["names"] = f.names;
+        out["missing"] = f.missing;
+        return out;
+      },
+      py::arg("dir"));
+  m.def("subsample", &lasa::subsample, py::arg("demos"), py::arg("factor"));
+  m.def("save_shape", &lasa::save_shape, py::arg("path"), py::arg("demos"),
+        "Writes 2-D demos as a LASA-format MAT file (for tests; the real data is never written)");
+  m.def("data_help", &lasa::data_help);
+}
+
+}  // namespace
+}  // namespace andp::python
+
+PYBIND11_MODULE(_andp, m) {
+  using namespace andp::python;
+  m.doc() = "Autonomous Neural Dynamic Policies: the C++ learner's Python binding";
+  bind_demos(m);
+  bind_policy(m);
+  bind_model(m);
+  bind_training(m);
+  bind_metrics(m);
+  bind_lasa(m);
+}
