@@ -29,7 +29,8 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/models DESTINATION ${CMAKE_INSTALL_DATAD
 set(_andp_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/andp)
 install(EXPORT andpTargets NAMESPACE andp:: DESTINATION ${_andp_cmake_dir})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/andpConfig.cmake.in
-                              ${PROJECT_BINARY_DIR}/andpConfig.cmake INSTALL_DESTINATION ${_andp_cmake_dir})
+                              ${PROJECT_BINARY_DIR}/andpConfig.cmake INSTALL_DESTINATION ${_andp_cmake_dir}
+                              PATH_VARS CMAKE_INSTALL_DATADIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/andpConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/andpConfig.cmake ${PROJECT_BINARY_DIR}/andpConfigVersion.cmake
         DESTINATION ${_andp_cmake_dir})

@@ -62,3 +62,8 @@ if(TARGET andp_python)
   set_tests_properties(python_package PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
                                                  LABELS python TIMEOUT 600)
 endif()
+# cmake --install, then a robot controller built out of tree against the installed package (examples/).
+add_test(NAME install_and_control_loop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} "${Python3_EXECUTABLE}")
+set_tests_properties(install_and_control_loop PROPERTIES LABELS install TIMEOUT 900)

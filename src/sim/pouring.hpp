@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include "common/config_json.hpp"
+#include "common/data_path.hpp"
 #include "common/eigen_json.hpp"
 #include "sim/panda_sim.hpp"
 #include "sim/scene.hpp"
@@ -22,7 +23,7 @@
 namespace andp::sim {
 
 struct PouringSceneConfig {
-  std::string template_path = std::string(ANDP_SOURCE_DIR) + "/models/pouring_scene.xml";
+  std::string template_path = data_path("models/pouring_scene.xml");
   int num_particles = 30;          // 1..200 (20-50 measured stable and fast)
   double particle_radius = 0.006;  // m
   double particle_mass = 0.001;    // kg
