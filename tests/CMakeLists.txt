@@ -54,3 +54,16 @@ if(ANDP_BUILD_SIM AND ANDP_BUILD_BENCHMARKS)
                    --require-fraction 0.75 --require-converged --converge-mm 10)
   set_tests_properties(pouring_quick PROPERTIES LABELS sim TIMEOUT 300)
 endif()
+
+# The Python package (python/), as a user imports it from the build tree.
+if(TARGET andp_python)
+  add_test(NAME python_package COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_package PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
+                                                 LABELS python TIMEOUT 600)
+endif()
+# cmake --install, then a robot controller built out of tree against the installed package (examples/).
+add_test(NAME install_and_control_loop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} "${Python3_EXECUTABLE}")
+set_tests_properties(install_and_control_loop PROPERTIES LABELS install TIMEOUT 900)
