@@ -41,6 +41,11 @@ if(ANDP_BUILD_SIM)
   find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 endif()
 if(ANDP_BUILD_PYTHON)
+  # numpy, pytest and pybind11 are Debian's packages, built for Debian's interpreter: prefer it over another
+  # python3 earlier on PATH (pyenv, a virtualenv) unless Python3_EXECUTABLE is given.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the package (Debian's)")
+  endif()
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 2.10 REQUIRED CONFIG)
 endif()
