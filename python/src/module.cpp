@@ -144,13 +144,7 @@ ModelFile fit(const std::string& method_name, const MethodData& data, const Meth
                    {"image", nlohmann::json(mc.image)},
                    {"trainer", nlohmann::json(mc.trainer)},
                    {"seds", nlohmann::json(mc.seds)},
-                   {"result", f.summary}};
-  if (f.training) {
-    const TrainResult& r = *f.training;
-    file.training["result"] = {{"train_loss", r.train_loss}, {"validation_loss", r.validation_loss},
-                               {"epochs", r.epochs},         {"lbfgs_evaluations", r.evaluations},
-                               {"seconds", r.seconds},       {"stop_reason", r.stop_reason}};
-  }
+                   {"result", f.training ? summary_json(*f.training) : f.summary}};
   file.provenance = to_json(collect_run_info());
   return file;
 }

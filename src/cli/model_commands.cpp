@@ -44,10 +44,11 @@ Vec parse_vector(const std::string& text, const std::string& what, int expected_
 
 namespace {
 
-// A model file and its path, for messages.
+// A model file, its path (for messages) and the velocity estimation it was trained with.
 struct LoadedModel {
   std::string path;
   ModelFile file;
+  VelocityConfig velocity;
 };
 
 // The velocity estimation the model was trained with (defaults where the file records none); a field of the
@@ -65,7 +66,7 @@ VelocityConfig training_velocity(const LoadedModel& m) {
 
 // Demos for a model: same state dimension, velocities estimated as at training time.
 DemoSet load_demos_for(const LoadedModel& m, const std::string& path) {
-  const VelocityConfig vc = training_velocity(m);
+  const VelocityConfig& vc = m.velocity;
   DemoSet set = load_demo_csv(path);
   if (set.state_dim() != m.file.state_dim())
     throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) +
@@ -99,8 +100,8 @@ Mat data_box(const LoadedModel& m, const std::string& demos_path) {
 // Every command validates what it may use of the file's training record up front, so a broken field is
 // named with the model file by `info` and `check` too, not only later by `eval`.
 LoadedModel load(const std::string& path) {
-  LoadedModel m{path, load_model(path)};
-  training_velocity(m);
+  LoadedModel m{path, load_model(path), {}};
+  m.velocity = training_velocity(m);
   return m;
 }
 

@@ -94,15 +94,9 @@ int run_train(TrainOptions& o) {
                     {{"source", o.demos},
                      {"demos", set.demos.size()},
                      {"samples", data.x.cols()},
-                     {"box_lo", std::vector<double>(lo.data(), lo.data() + lo.size())},
-                     {"box_hi", std::vector<double>(hi.data(), hi.data() + hi.size())}}},
-                   {"result", fit.summary}};
-  if (fit.training) {
-    const TrainResult& result = *fit.training;
-    file.training["result"] = {{"train_loss", result.train_loss}, {"validation_loss", result.validation_loss},
-                               {"epochs", result.epochs},         {"lbfgs_evaluations", result.evaluations},
-                               {"seconds", result.seconds},       {"stop_reason", result.stop_reason}};
-  }
+                     {"box_lo", to_std_vector(lo)},
+                     {"box_hi", to_std_vector(hi)}}},
+                   {"result", fit.training ? summary_json(*fit.training) : fit.summary}};
   file.provenance = to_json(collect_run_info());
   save_model(o.out, file);
   if (fit.training) write_file_atomic(loss_curve_path(o.out), loss_curve_csv(*fit.training));

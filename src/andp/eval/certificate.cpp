@@ -206,7 +206,6 @@ StabilityCheck run_check(BatchStepper& stepper, VelocityField& field, const Mat&
   const int d = field.state_dim(), dc = field.controlled_dim();
   if (data.rows() != d || data.cols() < 1) throw std::invalid_argument("stability check: data must be d x M");
   if (attractor.size() != dc) throw std::invalid_argument("stability check: attractor must have d_c entries");
-  if (cfg.starts < 0) throw std::invalid_argument("stability check: starts must be >= 0");
   if (cfg.dt < 0 || cfg.horizon < 0 || !std::isfinite(cfg.dt) || !std::isfinite(cfg.horizon))
     throw std::invalid_argument("stability check: dt and horizon must be finite and >= 0 (0 = default)");
   const Mat factor = lyapunov_factor.size() ? lyapunov_factor : Mat::Identity(dc, dc);

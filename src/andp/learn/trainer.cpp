@@ -194,6 +194,12 @@ void request_stop() { g_stop_requested.store(true); }
 void clear_stop_request() { g_stop_requested.store(false); }
 bool stop_requested() { return g_stop_requested.load(); }
 
+nlohmann::json summary_json(const TrainResult& r) {
+  return {{"train_loss", r.train_loss}, {"validation_loss", r.validation_loss},
+          {"epochs", r.epochs},         {"lbfgs_evaluations", r.evaluations},
+          {"seconds", r.seconds},       {"stop_reason", r.stop_reason}};
+}
+
 std::string loss_curve_csv(const TrainResult& r) {
   std::ostringstream os;
   os << "stage,step,train_loss,validation_loss\n" << std::setprecision(17);

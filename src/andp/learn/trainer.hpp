@@ -52,6 +52,10 @@ void request_stop();
 void clear_stop_request();
 bool stop_requested();
 
+// What a model file's training record says of a run: losses, epochs, L-BFGS evaluations, seconds, stop
+// reason.
+nlohmann::json summary_json(const TrainResult& result);
+
 // The loss curve as CSV: "stage,step,train_loss,validation_loss", one row per curve point.
 std::string loss_curve_csv(const TrainResult& result);
 
