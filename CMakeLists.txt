@@ -17,6 +17,11 @@ option(ANDP_BUILD_SIM "Build the MuJoCo simulation layer" ON)
 # (measured: 40 vs 107 ms per training step of 64 images). Binaries are built where they run; turn this off
 # to build portable binaries for another machine.
 option(ANDP_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" ON)
+# Sanitizers for every target, e.g. -DANDP_SANITIZE=address,undefined (scripts/sanitize.sh builds build-asan/
+# so). Undefined behaviour aborts at its first report instead of printing and going on, so a test fails on it.
+set(ANDP_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+# libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh). The libraries get coverage instrumentation.
+option(ANDP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 
 # Every dependency is a Debian 12 package (scripts/install_deps.sh); nothing is downloaded at build time.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -46,6 +51,16 @@ if(ANDP_NATIVE_ARCH)
   # Eigen uses them on fixed-size vectors.
   add_compile_options(-march=native -Wno-maybe-uninitialized -Wno-array-bounds)
 endif()
+if(ANDP_SANITIZE)
+  add_compile_options(-fsanitize=${ANDP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${ANDP_SANITIZE})
+endif()
+if(ANDP_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ANDP_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -53,14 +68,18 @@ add_subdirectory(src/common)
 add_subdirectory(src/andp)
 if(ANDP_BUILD_SIM)
   add_subdirectory(src/sim)
-  add_subdirectory(src/tools)
 endif()
+add_subdirectory(src/tools)
 add_subdirectory(src/cli)
 
 # Benchmarks before tests: some tests run the drivers (sharding, quick regression).
 if(ANDP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(benchmarks)
+endif()
+
+if(ANDP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(ANDP_BUILD_TESTS)

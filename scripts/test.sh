@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Installs missing packages, checks formatting (scripts/check_format.sh), builds, runs the whole test suite
-# with ctest, then the quick benchmark suite and the stability regression check against
-# benchmarks/regression_thresholds.json.
-#   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # ctest only
+# with ctest, then the library, CLI and unit tests under ASan + UBSan (scripts/sanitize.sh, build-asan/), the
+# fuzz targets on their corpus and for 30 s each (scripts/fuzz.sh, build-fuzz/), then the quick benchmark
+# suite and the stability regression check against benchmarks/regression_thresholds.json.
+#   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # no quick suite
+#   ANDP_SKIP_SANITIZERS=1 scripts/test.sh    # no sanitizer build, no fuzzing (CI runs both)
+#   ANDP_FUZZ_SECONDS=300 scripts/test.sh     # fuzz each target longer
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install_deps.sh"
@@ -14,7 +17,17 @@ export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 (cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 900)
 
-[ "${ANDP_SKIP_QUICK_SUITE:-0}" = 1 ] && exit 0
+# A sanitizer or fuzzer failure is reported at the end, after the quick suite has run too.
+sanitizers=0
+if [ "${ANDP_SKIP_SANITIZERS:-0}" = 1 ]; then
+  echo "sanitizers: skipped (ANDP_SKIP_SANITIZERS=1)"
+else
+  "$root/scripts/sanitize.sh" || sanitizers=1
+  "$root/scripts/fuzz.sh" --seconds "${ANDP_FUZZ_SECONDS:-30}" || sanitizers=1
+  [ $sanitizers -eq 0 ] || echo "sanitizers: FAILED (the sanitizer build's tests or a fuzz target, above)"
+fi
+
+[ "${ANDP_SKIP_QUICK_SUITE:-0}" = 1 ] && exit $sanitizers
 # The quick suite writes into the build folder, never over the committed results/.
 quick="$build/quick_results"
 rm -rf "$quick"
@@ -34,4 +47,5 @@ done
 status=0
 "$build/bin/check_regression" --results "$quick" || status=$?
 [ ${#failed[@]} -eq 0 ] || { echo "quick suite failed: ${failed[*]}"; exit 1; }
+[ $sanitizers -eq 0 ] || exit 1
 exit $status

@@ -5,7 +5,6 @@
 // driver in it.
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -13,37 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/json_file.hpp"
-
-namespace {
-
-// A thresholds file that checks nothing must not pass: it is an object of drivers, each a non-empty object of
-// metrics, each bound an object of "min" and/or "max" numbers and nothing else. Throws naming the entry.
-void validate_thresholds(const nlohmann::json& t, const std::string& path) {
-  if (!t.is_object())
-    throw std::runtime_error(path + ": must be an object of drivers, found " + t.type_name());
-  int drivers = 0;
-  for (auto driver = t.begin(); driver != t.end(); ++driver) {
-    if (driver.key().rfind("_", 0) == 0) continue;  // comments
-    const std::string where = path + ": " + driver.key();
-    if (!driver->is_object() || driver->empty())
-      throw std::runtime_error(where + ": must be a non-empty object of metrics");
-    for (auto m = driver->begin(); m != driver->end(); ++m) {
-      const std::string at = where + "." + m.key();
-      if (!m->is_object() || m->empty())
-        throw std::runtime_error(at + ": must be an object with min and/or max");
-      for (auto b = m->begin(); b != m->end(); ++b) {
-        if (b.key() != "min" && b.key() != "max")
-          throw std::runtime_error(at + ": unknown bound '" + b.key() + "' (min or max)");
-        if (!b->is_number() || !std::isfinite(b->get<double>()))
-          throw std::runtime_error(at + "." + b.key() + ": must be a finite number");
-      }
-    }
-    ++drivers;
-  }
-  if (drivers == 0) throw std::runtime_error(path + ": no thresholds (only comments or nothing)");
-}
-
-}  // namespace
+#include "tools/regression_thresholds.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Compare driver metrics with committed regression thresholds"};
@@ -55,7 +24,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const auto t = andp::read_json_file(thresholds);
-    validate_thresholds(t, thresholds);
+    andp::validate_thresholds(t, thresholds);
     for (const auto& name : only)
       if (!t.contains(name) || name.rfind("_", 0) == 0)
         throw std::runtime_error("--only names '" + name + "', which has no thresholds in " + thresholds);

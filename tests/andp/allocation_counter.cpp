@@ -6,6 +6,7 @@ namespace andp::test {
 std::atomic<std::size_t> g_allocations{0};
 }
 
+#ifndef ANDP_SANITIZER_ALLOCATOR
 // glibc exports its allocator under __libc_* names; defining malloc here interposes it for the whole process.
 extern "C" {
 void* __libc_malloc(std::size_t);
@@ -37,3 +38,4 @@ int posix_memalign(void** out, std::size_t a, std::size_t n) {
 }
 void free(void* p) { __libc_free(p); }
 }
+#endif  // ANDP_SANITIZER_ALLOCATOR

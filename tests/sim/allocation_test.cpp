@@ -1,5 +1,7 @@
 // The control step must not touch the heap: global operator new is replaced in this binary and counts calls
-// while counting is switched on; MuJoCo's own allocator (mju_user_malloc) is counted too.
+// while counting is switched on; MuJoCo's own allocator (mju_user_malloc) is counted too. Under a sanitizer
+// with its own allocator (ASan) the replacement is left out, so that its new/delete checks stay on, and the
+// counting tests skip themselves.
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -11,11 +13,19 @@
 #include "sim/run_log.hpp"
 #include "sim_test_support.hpp"
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define ANDP_SANITIZER_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define ANDP_SANITIZER_ALLOCATOR 1
+#endif
+#endif
+
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 
-void* counted_alloc(std::size_t n) {
+[[maybe_unused]] void* counted_alloc(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
@@ -28,6 +38,7 @@ void* mujoco_counted_malloc(std::size_t n) {
 void mujoco_free(void* p) { std::free(p); }
 }  // namespace
 
+#ifndef ANDP_SANITIZER_ALLOCATOR
 void* operator new(std::size_t n) { return counted_alloc(n); }
 void* operator new[](std::size_t n) { return counted_alloc(n); }
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
@@ -42,9 +53,18 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace andp::sim {
 namespace {
+
+#ifdef ANDP_SANITIZER_ALLOCATOR
+#define ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS()                                                            \
+  GTEST_SKIP() << "allocations are not counted under a sanitizer (it replaces operator new); the Release " \
+                  "build runs this check"
+#else
+#define ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS() (void)0
+#endif
 
 struct CountScope {
   CountScope() {
@@ -56,6 +76,7 @@ struct CountScope {
 };
 
 TEST(Allocation, CounterSeesAllocations) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   // The counter works: a vector allocation is counted.
   long n = 0;
   {
@@ -68,6 +89,7 @@ TEST(Allocation, CounterSeesAllocations) {
 }
 
 TEST(Allocation, ControlStepDoesNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   mju_user_malloc = mujoco_counted_malloc;
   mju_user_free = mujoco_free;
   {

@@ -130,13 +130,17 @@ int DemoSet::total_samples() const {
 }
 
 DemoSet load_demo_csv(const std::string& path) {
-  const CsvError err(path);
-  std::string text = read_input_file(path);  // a regular file of bounded size, or an error naming it
+  return parse_demo_csv(read_input_file(path),
+                        path);  // a regular file of bounded size, or an error naming it
+}
+
+DemoSet parse_demo_csv(std::string text, const std::string& source) {
+  const CsvError err(source);
   if (starts_with(text, "\xEF\xBB\xBF")) text.erase(0, 3);  // UTF-8 byte order mark
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) err.file("empty file");
 
   DemoSet set;
-  set.source = path;
+  set.source = source;
   std::vector<Column> columns;  // for fields 2.. of a row
   bool have_header = false;
   int d = 0;

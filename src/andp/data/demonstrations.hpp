@@ -58,6 +58,8 @@ ANDP_CONFIG_JSON(VelocityConfig, smoothing_window, trim_motionless, trim_speed_f
 
 // Reads and validates a demonstration CSV. Throws std::runtime_error naming file and line on any defect.
 DemoSet load_demo_csv(const std::string& path);
+// The same for the content of a file: `source` names it in DemoSet::source and in every error message.
+DemoSet parse_demo_csv(std::string text, const std::string& source);
 
 // Writes `set` in the format above, atomically (write_file_atomic). Doubles are written in the shortest
 // form that parses back to the same bits (at most 17 significant digits), so save -> load is exact.

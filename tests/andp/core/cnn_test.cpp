@@ -406,6 +406,7 @@ TEST(Cnn, AndpModelFullGradientMatchesFiniteDifferences) {
 }
 
 TEST(Cnn, SingleImageForwardDoesNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   for (const CnnConfig& cfg : {small_cnn_config(), CnnConfig{}}) {
     Cnn cnn(cfg);
     const Vec p = random_params(cnn, 51);

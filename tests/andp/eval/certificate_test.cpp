@@ -388,6 +388,7 @@ TEST(ConvergenceTimes, BatchedAndpPathMatchesTheFieldPath) {
 }
 
 TEST(Rollout, ControlLoopStepDoesNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   auto model = random_model(2, 1.0);
   AndpStatePolicy policy(model);
   RolloutWorkspace ws(policy);

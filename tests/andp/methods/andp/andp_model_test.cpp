@@ -239,6 +239,7 @@ TEST(AndpModel, LyapunovDerivativeIsNegativeEverywhere) {
 }
 
 TEST(AndpModel, SingleSampleEvaluationDoesNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   for (const bool learned_metric : {false, true}) {
     auto model = make_model(2, 2, 8, Activation::kRelu, 1, 1.0, learned_metric);
     AndpStatePolicy policy(model);

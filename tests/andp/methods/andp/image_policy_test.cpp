@@ -192,6 +192,7 @@ TEST(ImageAndp, CertifyRunsTheRolloutsOnTheGivenImagePolicy) {
 }
 
 TEST(ImageAndp, EvaluateAndSetImageDoNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
   AndpImagePolicy policy(trained_andp().model);
   const Vec img = sign_image(1);
   Vec x(2), v(2);

@@ -345,6 +345,7 @@ TEST(Seds, PolicyMatchesPredictAndDoesNotAllocate) {
   for (int k = 0; k < f.model->num_components(); ++k)
     expect += w[k] / w.sum() * f.model->components()[k].a * xt;
   EXPECT_LT((pred.col(0) - expect).norm(), 1e-9 * expect.norm());
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();  // the checks above ran
   Vec x = x0;
   const std::size_t allocs = test::count_allocations([&] {
     for (int i = 0; i < 100; ++i) policy.evaluate(x, y);
