@@ -29,7 +29,7 @@ cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Deb
   -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" -DANDP_SANITIZE=address,undefined -DANDP_BUILD_FUZZERS=ON \
   -DANDP_BUILD_TESTS=OFF -DANDP_BUILD_SIM=OFF -DANDP_BUILD_BENCHMARKS=OFF -DANDP_NATIVE_ARCH=OFF \
   "${launcher[@]}" >/dev/null
-cmake --build "$build" -j "$jobs" --target "${targets[@]/#/fuzz_}"
+cmake --build "$build" -j "$jobs" --target fuzzers
 echo "fuzz: build in $(($(date +%s) - t0)) s"
 
 # Hostile inputs too big for the repository (the committed corpus stays small): regenerated on every run.
@@ -72,7 +72,7 @@ for name in "${targets[@]}"; do
   if "$exe" "${limits[@]}" "${inputs[@]}" >"$log" 2>&1; then
     echo "fuzz: $name: ${#inputs[@]} corpus inputs ok in $(($(date +%s) - t1)) s"
   else
-    echo "fuzz: $name: FAILED on a corpus input: $(grep '^Running:' "$log" | tail -1 | cut -d' ' -f2-)"
+    echo "fuzz: $name: FAILED on a corpus input: $(grep -a '^Running:' "$log" | tail -1 | cut -d' ' -f2-)"
     tail -40 "$log"
     status=1
     continue
@@ -85,9 +85,9 @@ for name in "${targets[@]}"; do
   log="$build/fuzz_$name.log"
   if "$exe" "${limits[@]}" -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 \
     -artifact_prefix="$artifacts" "$work" "$corpus" >"$log" 2>&1; then
-    echo "fuzz: $name: $(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') inputs in ${seconds} s, no finding"
+    echo "fuzz: $name: $(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') inputs in ${seconds} s, no finding"
   else
-    echo "fuzz: $name: FINDING; reproducer: $(grep -o "Test unit written to .*" "$log" | tail -1 | cut -d' ' -f5-)"
+    echo "fuzz: $name: FINDING; reproducer: $(grep -ao "Test unit written to .*" "$log" | tail -1 | cut -d' ' -f5-)"
     tail -60 "$log"
     echo "fuzz: reproduce with: $exe <reproducer>; once fixed, copy it into fuzz/corpus/$name/"
     status=1

@@ -5,7 +5,17 @@ add_executable(andp_tests ${ANDP_TEST_SOURCES})
 target_include_directories(andp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The LASA loader tests write synthetic MAT files with libmatio.
 target_link_libraries(andp_tests PRIVATE andp andp_plot andp_lasa GTest::gtest_main GTest::gmock PkgConfig::MATIO)
-gtest_discover_tests(andp_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
+if(ANDP_SANITIZE)
+  # A sanitized process takes about 1 s to start and rebuilds the shared fixtures (trained models) each time:
+  # two processes (GoogleTest shards, for ctest -j2) instead of one per test (measured: 384 s -> see README).
+  foreach(shard 0 1)
+    add_test(NAME andp_tests_shard_${shard} COMMAND andp_tests)
+    set_tests_properties(andp_tests_shard_${shard} PROPERTIES LABELS andp
+                         ENVIRONMENT "GTEST_TOTAL_SHARDS=2;GTEST_SHARD_INDEX=${shard}")
+  endforeach()
+else()
+  gtest_discover_tests(andp_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
+endif()
 
 if(ANDP_BUILD_SIM)
   file(GLOB SIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp)

@@ -28,6 +28,10 @@ std::string_view trim(std::string_view s) {
 
 bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
 
+// The format has no quoting: a double quote, or a carriage return inside a line, cannot be written back.
+bool has_quote_or_cr(std::string_view s) { return s.find_first_of("\"\r") != std::string_view::npos; }
+constexpr const char* kNoQuoting = "contains a double quote or carriage return (the format has no quoting)";
+
 std::vector<std::string_view> split_fields(std::string_view line) {
   std::vector<std::string_view> out;
   size_t start = 0;
@@ -194,6 +198,8 @@ DemoSet parse_demo_csv(std::string text, const std::string& source) {
         if (name.empty()) err.at(line_no, "wrong header: column " + std::to_string(c + 1) + " has no name");
         if (name == "demo" || name == "t" || !seen.insert(name).second)
           err.at(line_no, "wrong header: column name '" + excerpt(std::string(name)) + "' appears twice");
+        if (has_quote_or_cr(name))
+          err.at(line_no, "wrong header: column name '" + excerpt(std::string(name)) + "' " + kNoQuoting);
         if (name == kImagePrefix) {
           set.has_image_column = true;
           columns.push_back({Column::kImage, 0});
@@ -275,10 +281,11 @@ DemoSet parse_demo_csv(std::string text, const std::string& source) {
         cur.x[base + col.index] = number(c, set.state_names[col.index]);
         continue;
       }
-      if (fields[c].empty())
-        field_error(c,
-                    col.kind == Column::kImage ? std::string(kImagePrefix) : set.extra_image_names[col.index],
-                    "empty field");
+      const std::string& name =
+          col.kind == Column::kImage ? std::string(kImagePrefix) : set.extra_image_names[col.index];
+      if (fields[c].empty()) field_error(c, name, "empty field");
+      if (has_quote_or_cr(fields[c]))
+        field_error(c, name, "'" + excerpt(std::string(fields[c])) + "' " + kNoQuoting);
       if (col.kind == Column::kImage)
         cur.images.emplace_back(fields[c]);
       else

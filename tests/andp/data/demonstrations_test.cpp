@@ -243,6 +243,24 @@ TEST_F(DemoFiles, HeaderErrorsNameFileAndLine) {
   EXPECT_EQ(load_error("demo,t,x\n# nothing\n"), p + ":2: no data rows after the header");
 }
 
+// The format has no quoting: what save_demo_csv could not write back is refused on load (found by fuzzing:
+// fuzz/corpus/demo_csv/regress_fuzz_name_with_cr.csv, a carriage return inside a column name).
+TEST_F(DemoFiles, QuotesAndCarriageReturnsInsideFieldsAreRefused) {
+  const std::string p = csv_;
+  const std::string why = "contains a double quote or carriage return (the format has no quoting)";
+  EXPECT_EQ(load_error("demo,t,x\ry\n1,0,0\n1,1,1\n"), p + ":1: wrong header: column name 'x\ry' " + why);
+  EXPECT_EQ(load_error("demo,t,\"x\"\n1,0,0\n1,1,1\n"), p + ":1: wrong header: column name '\"x\"' " + why);
+  EXPECT_EQ(load_error("demo,t,x,image\n1,0,0,a.png\n1,1,1,b\"c.png\n"),
+            p + ":3: field 4 ('image'): 'b\"c.png' " + why);
+  EXPECT_EQ(load_error("demo,t,x,image_w\n1,0,0,a\r.png\n1,1,1,b.png\n"),
+            p + ":2: field 4 ('image_w'): 'a\r.png' " + why);
+  // A line may still end in \r\n, and the same text parses from memory under the name it is given.
+  const DemoSet set = andp::parse_demo_csv("demo,t,x,image\r\n1,0,0,a.png\r\n1,1,1,b.png\r\n", "memory.csv");
+  EXPECT_EQ(set.source, "memory.csv");
+  EXPECT_EQ(set.demos.at(0).images, (std::vector<std::string>{"a.png", "b.png"}));
+  EXPECT_NO_THROW(andp::validate_demo_set(set));
+}
+
 TEST_F(DemoFiles, RowErrorsNameFileLineFieldAndProblem) {
   const std::string p = csv_;
   const std::string head = "# two states\ndemo,t,x,y\n1,0.0,1,2\n";  // data starts at line 3
