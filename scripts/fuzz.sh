@@ -83,7 +83,9 @@ for name in "${targets[@]}"; do
   artifacts="$build/artifacts/$name/"
   mkdir -p "$work" "$artifacts"
   log="$build/fuzz_$name.log"
-  if "$exe" "${limits[@]}" -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 \
+  dict=()  # the format's keywords, which random mutation rarely spells
+  [ -f "$root/fuzz/$name.dict" ] && dict=(-dict="$root/fuzz/$name.dict")
+  if "$exe" "${limits[@]}" "${dict[@]}" -max_total_time="$seconds" -max_len=65536 -print_final_stats=1 \
     -artifact_prefix="$artifacts" "$work" "$corpus" >"$log" 2>&1; then
     echo "fuzz: $name: $(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') inputs in ${seconds} s, no finding"
   else

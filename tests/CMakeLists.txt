@@ -7,7 +7,7 @@ target_include_directories(andp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(andp_tests PRIVATE andp andp_plot andp_lasa GTest::gtest_main GTest::gmock PkgConfig::MATIO)
 if(ANDP_SANITIZE)
   # A sanitized process takes about 1 s to start and rebuilds the shared fixtures (trained models) each time:
-  # two processes (GoogleTest shards, for ctest -j2) instead of one per test (measured: 384 s -> see README).
+  # two processes (GoogleTest shards, for ctest -j2) instead of one per test (the ctest took 384 s, now 122 s).
   foreach(shard 0 1)
     add_test(NAME andp_tests_shard_${shard} COMMAND andp_tests)
     set_tests_properties(andp_tests_shard_${shard} PROPERTIES LABELS andp
