@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds the library, the CLI and the unit tests with AddressSanitizer and UndefinedBehaviorSanitizer into
-# build-asan/ (g++, -O1, assertions on; no simulation, no benchmarks) and runs their ctest: a memory error,
-# a leak or undefined behaviour anywhere the tests reach fails the test that reached it. The tests that count
-# heap allocations skip themselves there (the sanitizer owns malloc); the Release build runs them.
+# build-asan/ (g++, -O1, assertions on; no simulation, benchmarks or Python package) and runs their ctest: a
+# memory error, a leak or undefined behaviour anywhere the tests reach fails the test that reached it. The
+# tests that count heap allocations skip themselves there (the sanitizer owns malloc); the Release build runs
+# them.
 #   scripts/sanitize.sh            build and test
 #   ANDP_ASAN_BUILD_DIR=dir ...    another build folder
 set -euo pipefail
@@ -15,7 +16,7 @@ t0=$(date +%s)
 # float-cast-overflow: a JSON or CSV number too large for the int it is read into; GCC's "undefined" omits it.
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DANDP_SANITIZE=address,undefined,float-cast-overflow -DANDP_BUILD_SIM=OFF -DANDP_BUILD_BENCHMARKS=OFF \
-  -DANDP_NATIVE_ARCH=OFF "${launcher[@]}" >/dev/null
+  -DANDP_BUILD_PYTHON=OFF -DANDP_NATIVE_ARCH=OFF "${launcher[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
 t1=$(date +%s)
 echo "sanitize: build in $((t1 - t0)) s"
@@ -23,6 +24,9 @@ echo "sanitize: build in $((t1 - t0)) s"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 status=0
-(cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 1800) || status=$?
+# Not here: the install test (it builds an example against the installed libraries without the sanitizer's
+# flags) and the Python package (a sanitized module needs the runtime preloaded into python).
+(cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 1800 -LE '^(install|python)$') ||
+  status=$?
 echo "sanitize: tests in $(($(date +%s) - t1)) s"
 exit $status
