@@ -49,6 +49,7 @@
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
+#include "support/saved_models.hpp"
 
 namespace andp::bench {
 namespace {
@@ -114,7 +115,8 @@ std::map<std::string, DemoSet> load_shapes(const lasa::Folder& folder, const Set
 
 // One (shape, split, method, training seed) job: train on the split's 4 demos, score on the other 3.
 nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, DemoSet>& shapes,
-                       const Settings& s, uint64_t seed, int job, int verbose) {
+                       const Settings& s, const DriverOptions& o, uint64_t seed, int job) {
+  const int verbose = o.verbose;
   const std::vector<std::string>& method_names = s.methods;
   const int methods = static_cast<int>(s.methods.size());
   const int rep = job % s.seeds, rest = job / s.seeds;
@@ -170,6 +172,19 @@ nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, D
             {"rollout_blew_up", false},
             {"test_demos", static_cast<int>(test.demos.size())},
             {"fit_error", e.what()}};
+  }
+  if (saving_models(o)) {
+    // <shape>_split<k>_seed<r>_<method>.json beside the split's demos (subsampled x2, recorded velocities).
+    const std::string stem = name + "_split" + std::to_string(split);
+    save_trained_model(o, stem + "_seed" + std::to_string(rep) + "_" + method_names[method], fit, s.recipe,
+                       train_seed, data.x, train.state_names,
+                       {{"source", folder.path(name)},
+                        {"train_demos", train_idx},
+                        {"subsample", kSubsample},
+                        {"demos_csv", stem + "_train.csv"},
+                        {"held_out_csv", stem + "_test.csv"}});
+    save_driver_demos(o, stem + "_train", train);
+    save_driver_demos(o, stem + "_test", test);
   }
   VelocityField& policy = *fit.policy;
   // Convergence in useful time (ANDP): from convergence_starts random starts in 3x the training data's box,
@@ -658,14 +673,13 @@ int main(int argc, char** argv) {
     spec.num_jobs =
         static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
     const uint64_t seed = o.seed;
-    const int verbose = o.verbose;
     auto shapes = std::make_shared<std::map<std::string, DemoSet>>();
     spec.setup = [folder, s, shapes](const std::vector<int>& jobs) {
       *shapes = load_shapes(folder, s, jobs);
       return nlohmann::json();
     };
-    spec.run_job = [folder, shapes, s, seed, verbose](int job) {
-      return run_job(folder, *shapes, s, seed, job, verbose);
+    spec.run_job = [folder, shapes, s, seed, &o](int job) {
+      return run_job(folder, *shapes, s, o, seed, job);
     };
     spec.summarize = [s, folder](const std::vector<nlohmann::json>& records, const nlohmann::json&,
                                  Report& report) {

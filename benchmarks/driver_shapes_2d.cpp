@@ -13,7 +13,9 @@
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
+#include "support/figure_data.hpp"
 #include "support/recipe.hpp"
+#include "support/saved_models.hpp"
 
 using namespace andp;
 using andp::bench::Table;
@@ -128,6 +130,20 @@ int main(int argc, char** argv) {
         }
       }
       const MethodFit fit = method.train(md, mc, nullptr);
+      if (bench::saving_models(o)) {
+        // <shape>_seed<i>_<method>.json beside the demos it was trained and scored on.
+        const std::string stem = job.shape + "_seed" + std::to_string(job.seed);
+        nlohmann::json training = bench::method_training(
+            method.name, mc, fit.training ? summary_json(*fit.training) : fit.summary, nlohmann::json(vc));
+        training["data"] = {{"source", stem + "_train.csv"},
+                            {"demos", train_set.demos.size()},
+                            {"held_out", stem + "_test.csv"}};
+        bench::save_driver_model(
+            o, stem + "_" + job.method,
+            bench::driver_model_file(fit.model, data.x, train_set.state_names, std::move(training)));
+        bench::save_driver_demos(o, stem + "_train", train_set);
+        bench::save_driver_demos(o, stem + "_test", test_set);
+      }
       policy = fit.model->make_policy();
       seconds = fit.seconds;
       if (const auto andp = std::dynamic_pointer_cast<AndpModel>(fit.model)) {
@@ -158,8 +174,9 @@ int main(int argc, char** argv) {
         pc.width = 600;
         pc.height = 540;
         pc.title = job.shape + ": " + job.method + " (held-out demos, rollouts)";
-        plot::save_png(o.out_dir + "/field_" + job.shape + "_" + job.method + ".png",
-                       plot::plot_field(*policy, demos, rollouts, pc));
+        const std::string stem = "field_" + job.shape + "_" + job.method;
+        plot::save_png(o.out_dir + "/" + stem + ".png", plot::plot_field(*policy, demos, rollouts, pc));
+        bench::write_field_csv(bench::figure_data_path(o.out_dir, stem), *policy, demos, rollouts, pc);
       }
       return nlohmann::json{{"shape", job.shape},
                             {"method", job.method},

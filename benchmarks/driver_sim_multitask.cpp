@@ -26,6 +26,7 @@
 
 #include "multitask/multitask.hpp"
 #include "support/driver.hpp"
+#include "support/saved_models.hpp"
 
 using namespace andp::bench::multitask;
 
@@ -119,12 +120,17 @@ int main(int argc, char** argv) {
     // written atomically.
     spec.may_shard = true;
     auto model_key = [](const Job& job) { return job.model + std::to_string(job.seed); };
-    spec.setup = [=](const std::vector<int>& mine) -> json {
+    const std::string name = spec.name;
+    spec.setup = [=, &options](const std::vector<int>& mine) -> json {
       *data = std::make_unique<Data>(load_data(*cfg));
       for (const int k : mine) {  // only the models of this shard's seeds
         const Job& job = jobs->at(k);
-        if (!models->count(model_key(job)))
-          models->emplace(model_key(job), train_or_load(*cfg, **data, job.model, job.seed));
+        if (models->count(model_key(job))) continue;
+        const auto& mf =
+            models->emplace(model_key(job), train_or_load(*cfg, **data, job.model, job.seed)).first->second;
+        // --save-models: <driver>_<model>_seed<k>.json (the cached file's content).
+        andp::bench::save_driver_model(options, name + "_" + job.model + "_seed" + std::to_string(job.seed),
+                                       mf);
       }
       *world = std::make_unique<World>(std::string(ANDP_SOURCE_DIR) + "/models/multitask_scene.xml");
       return nullptr;

@@ -16,6 +16,7 @@
 
 #include "pouring/pouring.hpp"
 #include "support/driver.hpp"
+#include "support/saved_models.hpp"
 
 using namespace andp::bench::pouring;
 
@@ -71,6 +72,24 @@ int main(int argc, char** argv) {
     // options.out_dir is set (default results/pouring) before setup runs.
     spec.setup = [&, s](const std::vector<int>&) {
       shared = build_shared(s, options.out_dir);
+      if (andp::bench::saving_models(options)) {
+        // pouring_<method>_seed<k>.json beside pouring_demos.csv, the demos both were trained on.
+        const std::string seed = "_seed" + std::to_string(s.seed);
+        for (const bool is_andp : {true, false}) {
+          std::shared_ptr<andp::Model> model = shared->andp_model;
+          if (!is_andp) model = shared->bc_model;
+          json training = {{"learner", json(shared->learner)},
+                           {"trainer", json(shared->trainer)},
+                           {"velocity", json(shared->velocity)},
+                           {"data", {{"source", "pouring_demos.csv"}, {"demos", shared->demos.demos.size()}}},
+                           {"result", andp::summary_json(is_andp ? shared->andp_result : shared->bc_result)}};
+          andp::bench::save_driver_model(
+              options, std::string("pouring_") + (is_andp ? "andp" : "bc") + seed,
+              andp::bench::driver_model_file(model, shared->train_x, shared->demos.state_names,
+                                             std::move(training)));
+        }
+        andp::bench::save_driver_demos(options, "pouring_demos", shared->demos);
+      }
       return setup_record(*shared);
     };
     spec.run_job = [&, R, S](int k) {

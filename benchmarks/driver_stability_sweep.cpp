@@ -20,6 +20,7 @@
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
+#include "support/saved_models.hpp"
 
 namespace andp::bench {
 namespace {
@@ -34,7 +35,7 @@ struct Settings {
   Recipe recipe;
 };
 
-nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
+nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_seed, int job) {
   const auto& methods = recipe_methods();
   const int nm = static_cast<int>(methods.size());
   const std::string& method = methods[job % nm];
@@ -56,6 +57,14 @@ nlohmann::json run_job(const Settings& s, uint64_t base_seed, int job) {
     std::cerr << "[stability_sweep] " << shape << " seed " << seed << " " << method
               << ": fit failed: " << e.what() << "\n";
     return {{"shape", shape}, {"seed", seed}, {"method", method}, {"fit_error", e.what()}};
+  }
+  if (saving_models(o)) {
+    // <shape>_seed<seed>_<method>.json beside the demos it was trained on.
+    const std::string stem = shape + "_seed" + std::to_string(seed);
+    save_trained_model(o, stem + "_" + method, t, s.recipe, seed, data.x, data.demos.state_names,
+                       {{"source", stem + "_demos.csv"}, {"demos", data.demos.demos.size()}},
+                       nlohmann::json(VelocityConfig{}));
+    save_driver_demos(o, stem + "_demos", data.demos);
   }
   StabilityCheckConfig cfg = s.check;
   cfg.seed = seed;
@@ -295,7 +304,7 @@ int main(int argc, char** argv) {
     spec.num_jobs = static_cast<int>(s.shapes.size()) * s.seeds * static_cast<int>(recipe_methods().size());
     spec.may_shard = true;
     const uint64_t seed = o.seed;
-    spec.run_job = [s, seed](int job) { return run_job(s, seed, job); };
+    spec.run_job = [s, seed, &o](int job) { return run_job(s, o, seed, job); };
     spec.summarize = [s](const std::vector<nlohmann::json>& records, const nlohmann::json&, Report& report) {
       summarize(s, records, report);
     };

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job: installs missing Debian packages, builds, runs every micro-benchmark and experiment driver,
-# and regenerates the tables under results/.
+# regenerates the tables under results/, and draws the vector figures (PDF, SVG) from them into
+# build/figures (scripts/figures.py). The models the drivers train go to build/models/<driver>/.
 #   scripts/bench.sh            full paper settings
 #   scripts/bench.sh --quick    reduced settings (about 2 minutes)
 #   scripts/bench.sh --only shapes_2d,micro_policy   selected drivers / benchmarks
@@ -93,5 +94,9 @@ for k in "${!jobs[@]}"; do
   [ $status -eq 0 ] || failed+=("$name")
 done
 if [ -x "$bin/collect_results" ]; then "$bin/collect_results" --root "$root"; fi
+# The paper's vector figures from the results just written (and those of the drivers not run this time).
+figures=${ANDP_BUILD_DIR:-$root/build}/figures
+echo "== figures (PDF, SVG) into $figures"
+/usr/bin/python3 "$root/scripts/figures.py" --results "$root/results" --out "$figures" || failed+=(figures)
 echo "== done in $(( $(date +%s) - t_all )) s"
 if [ ${#failed[@]} -gt 0 ]; then echo "failed: ${failed[*]}" >&2; exit 1; fi

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project builds against. As root it installs what is missing; otherwise
 # it prints the exact apt-get line and exits non-zero. clang and libclang-rt-14-dev (libFuzzer, clang's
-# sanitizer runtimes) are for scripts/fuzz.sh; the project itself builds with g++.
+# sanitizer runtimes) are for scripts/fuzz.sh; the project itself builds with g++. python3-matplotlib draws the
+# vector figures (scripts/figures.py).
 #   scripts/install_deps.sh --slurm   instead: a single-node Slurm (controller, node daemon, client, munge) for
 #                                     the optional ctest slurm_sweep (tests/slurm/slurm_sweep_test.sh)
 set -euo pipefail
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libnlopt-cxx-dev nlohmann-json3-dev
   libcli11-dev libmatio-dev libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev clang-format clang libclang-rt-14-dev pybind11-dev
-  python3-dev python3-numpy python3-pytest)
+  python3-dev python3-numpy python3-pytest python3-matplotlib)
 case "${1:-}" in
   "") ;;
   --slurm) PACKAGES=(slurmctld slurmd slurm-client munge) ;;

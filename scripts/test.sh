@@ -44,6 +44,12 @@ for exe in "$build"/bin/driver_*; do
     echo "quick suite: $name FAILED; log:"; tail -20 "$quick/$name.log"; failed+=("$name")
   fi
 done
+# The vector figures of the quick suite's results (a few seconds; scripts/figures.py).
+if /usr/bin/python3 "$root/scripts/figures.py" --results "$quick" --out "$build/quick_figures"; then
+  echo "quick suite: figures ok"
+else
+  echo "quick suite: figures FAILED"; failed+=(figures)
+fi
 status=0
 "$build/bin/check_regression" --results "$quick" || status=$?
 [ ${#failed[@]} -eq 0 ] || { echo "quick suite failed: ${failed[*]}"; exit 1; }

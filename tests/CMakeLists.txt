@@ -44,6 +44,32 @@ if(TARGET driver_shapes_2d)
   add_test(NAME bench_may_shard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_may_shard_test.sh
            ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_shapes_2d>)
 endif()
+# driver_shapes_2d --quick --save-models once (a fixture): its saved models must work with the CLI (info,
+# eval, plot, check) and its results must draw as vector figures (python/andp_figures, with a fixture in
+# every input format and the malformed-input checks).
+set(ANDP_FIGURES_TEST_DIR ${PROJECT_BINARY_DIR}/test_figures)
+if(TARGET driver_shapes_2d)
+  add_test(NAME shapes_2d_quick_output
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/shapes_2d_quick_output.sh
+                   $<TARGET_FILE:driver_shapes_2d> ${ANDP_FIGURES_TEST_DIR})
+  set_tests_properties(shapes_2d_quick_output PROPERTIES FIXTURES_SETUP shapes_2d_quick TIMEOUT 600)
+  add_test(NAME driver_saved_models COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/saved_models_test.sh
+                                            $<TARGET_FILE:andp_cli> ${ANDP_FIGURES_TEST_DIR}/models)
+  set_tests_properties(driver_saved_models PROPERTIES FIXTURES_REQUIRED shapes_2d_quick)
+  set(ANDP_FIGURES_QUICK ${ANDP_FIGURES_TEST_DIR}/results)
+endif()
+# Pure Python: runs without the Python package too (Debian's interpreter, which has its matplotlib).
+set(ANDP_FIGURES_PYTHON ${Python3_EXECUTABLE})
+if(NOT ANDP_FIGURES_PYTHON)
+  find_program(ANDP_FIGURES_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  find_program(ANDP_FIGURES_PYTHON NAMES python3)
+endif()
+add_test(NAME figures_module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures/figures_test.sh
+                                     ${ANDP_FIGURES_PYTHON} ${PROJECT_SOURCE_DIR} "${ANDP_FIGURES_QUICK}")
+set_tests_properties(figures_module PROPERTIES SKIP_RETURN_CODE 77 LABELS python TIMEOUT 300)
+if(TARGET driver_shapes_2d)
+  set_tests_properties(figures_module PROPERTIES FIXTURES_REQUIRED shapes_2d_quick)
+endif()
 # Sweeps on Slurm (scripts/slurm): the submission plan without Slurm, and end to end on a single-node Slurm
 # the test brings up itself (as root it installs Debian's packages; it skips where it cannot run).
 if(TARGET driver_stability_sweep)

@@ -10,6 +10,7 @@
 #include "andp/eval/statistics.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
+#include "support/figure_data.hpp"
 
 namespace andp::bench::multitask {
 namespace {
@@ -269,6 +270,12 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
     pc.dim_names = {"x [m]", "y [m]", "z [m]"};
     pc.title = caption;
     andp::plot::save_png(report.path(file), andp::plot::plot_time_series(ss, pc));
+    // The same series for the vector figure (python/andp_figures), one group per legend entry.
+    std::vector<std::string> groups;
+    for (const auto& se : ss) groups.push_back(se.label);
+    andp::bench::write_time_series_csv(
+        andp::bench::figure_data_path(report.dir(), file.substr(0, file.size() - 4)), ss, groups,
+        pc.dim_names);
     report.add_figure(file, caption);
   };
   for (const std::string s : {"sine", "line", "curve"})

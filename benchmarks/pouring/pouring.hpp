@@ -79,6 +79,11 @@ struct Shared {
   std::shared_ptr<andp::AndpModel> andp_model;
   std::shared_ptr<andp::BcModel> bc_model;
   andp::TrainResult andp_result, bc_result;
+  // How both were trained (their model files' training section): configs, states, velocity estimation.
+  andp::LearnerConfig learner;
+  andp::TrainerConfig trainer;
+  andp::VelocityConfig velocity;
+  Mat train_x;
 };
 
 // The pose trajectory as states: x = [p; scale * r], r the orientation coordinates relative to R_star.

@@ -128,6 +128,10 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   tc.validation_fraction = 0.1;
   tc.seed = s.seed;
   tc.log_every = 0;
+  sh->learner = lc;
+  sh->trainer = tc;
+  sh->velocity = vc;
+  sh->train_x = data.x;
   auto a = andp::train_andp(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
   sh->andp_model = a.model;
   sh->andp_result = a.result;

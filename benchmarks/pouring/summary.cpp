@@ -4,6 +4,7 @@
 #include "andp/eval/statistics.hpp"
 #include "andp/plot/plot.hpp"
 #include "pouring/pouring.hpp"
+#include "support/figure_data.hpp"
 
 namespace andp::bench::pouring {
 namespace {
@@ -158,6 +159,13 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   pc.dim_names = {"x [m]", "y [m]", "z [m]", "s r_x [m]", "s r_y [m]", "s r_z [m]"};
   pc.title = "Pouring: TCP pose (orientation relative to the attractor) - demos, ANDP and BC replicates";
   andp::plot::save_png(report.path("pouring_time_series.png"), andp::plot::plot_time_series(series, pc));
+  // The same series for the vector figure (python/andp_figures): demos, then the replicates.
+  std::vector<std::string> groups(setup_demos.size(), "demos");
+  for (const auto& r : recs)
+    if (r.contains("trajectory"))
+      groups.push_back(r.at("method") == "ANDP" ? "ANDP rollouts" : "BC rollouts");
+  andp::bench::write_time_series_csv(andp::bench::figure_data_path(report.dir(), "pouring_time_series"),
+                                     series, groups, pc.dim_names, 150);
   report.add_figure("pouring_time_series.png", "TCP position and orientation coordinates over time");
 
   if (video.contains("video"))

@@ -41,6 +41,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
   app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
   app.add_flag("--describe", o.describe,
                "Print name, title, jobs, may_shard and config as JSON; run nothing");
+  app.add_option("--save-models", o.save_models_dir,
+                 "Also write every trained model as DIR/<job>.json (andp check/plot/eval read them)");
   app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")
       ->capture_default_str();
   try {

@@ -1,7 +1,8 @@
 #pragma once
 // The harness every experiment driver runs on. A driver is a list of independent jobs (one training run,
 // one rollout, one replicate) plus a summary that turns the jobs' records into tables. The harness gives
-// every driver the same command line (--quick, --out, --seed, --shard i/n, --merge, --describe), shards jobs
+// every driver the same command line (--quick, --out, --seed, --shard i/n, --merge, --describe,
+// --save-models), shards jobs
 // for a cluster job array, and writes results with their provenance (config, seed, git revision, machine,
 // wall time).
 #include <CLI/CLI.hpp>
@@ -22,6 +23,8 @@ struct DriverOptions {
   int shard_index = 0, shard_count = 1;  // --shard i/n: run jobs with index % n == i
   bool merge = false;                    // --merge: summarise the shard files already written, run nothing
   bool describe = false;                 // --describe: print the spec as JSON, run nothing
+  // --save-models DIR: every trained model as DIR/<job name>.json (support/saved_models.hpp); empty: off.
+  std::string save_models_dir;
   int verbose = 1;
 };
 

@@ -27,6 +27,8 @@ andp_drivers() {  # andp_drivers BIN ONLY: prints the driver executables in BIN 
 andp_driver_args() {  # andp_driver_args EXE QUICK: sets the array `args` to the options the driver runs with
   args=()
   [ -n "$2" ] && args+=("$2")
+  # The trained models go into the build folder (EXE is <build>/bin/driver_*), never into results/.
+  args+=(--save-models "$(cd "$(dirname "$1")/.." && pwd)/models/$(andp_driver_short "$1")")
   if [ "$(basename "$1")" = driver_lasa ]; then args+=(--data "${ANDP_LASA_DIR:-}"); fi
   return 0
 }

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Fixture of the saved-models and figures tests: driver_shapes_2d --quick with --save-models, its results in
+# OUT/results/shapes_2d (tables, figure data) and its models in OUT/models.
+#   shapes_2d_quick_output.sh DRIVER OUT
+set -euo pipefail
+driver="$1" out="$2"
+rm -rf "$out"
+mkdir -p "$out"
+"$driver" --quick --verbose 0 --out "$out/results/shapes_2d" --save-models "$out/models" >"$out/driver.log" 2>&1 ||
+  { tail -20 "$out/driver.log"; echo "FAIL: $driver --quick --save-models" >&2; exit 1; }
+n=$(find "$out/models" -name '*.json' | wc -l)
+[ "$n" -eq 8 ] || { echo "FAIL: expected 8 models (2 shapes x 4 methods), found $n" >&2; exit 1; }
+echo "shapes_2d --quick --save-models: $n models in $out/models"
