@@ -15,7 +15,7 @@ std::string num(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
+  std::snprintf(buf, sizeof buf, "%.5g", v);
   return buf;
 }
 
@@ -25,6 +25,26 @@ std::vector<int> subsample(int n, int max_points) {
   if (n <= 0) return out;
   const int step = (n + max_points - 2) / (max_points - 1);
   for (int k = 0; k < n - 1; k += std::max(step, 1)) out.push_back(k);
+  out.push_back(n - 1);
+  return out;
+}
+
+// Columns of the 2-D path (rows a, b of m) at about equal arc length, first and last kept, at most
+// max_points + 1: a rollout spends most of its samples near the attractor, where equal time steps would leave
+// its fast part as a few corners.
+std::vector<int> subsample_path(const Mat& m, int a, int b, int max_points) {
+  const int n = static_cast<int>(m.cols());
+  std::vector<double> s(n, 0.0);
+  for (int k = 1; k < n; ++k) s[k] = s[k - 1] + std::hypot(m(a, k) - m(a, k - 1), m(b, k) - m(b, k - 1));
+  std::vector<int> out;
+  if (n == 0) return out;
+  const double step = s[n - 1] / (max_points - 1);
+  double next = 0;
+  for (int k = 0; k < n - 1; ++k)
+    if (s[k] >= next) {
+      out.push_back(k);
+      next = s[k] + step;
+    }
   out.push_back(n - 1);
   return out;
 }
@@ -64,7 +84,7 @@ void write_field_csv(const std::string& path, VelocityField& field, const std::v
     }
   auto paths = [&](const std::vector<Mat>& ms, const char* kind) {
     for (size_t k = 0; k < ms.size(); ++k)
-      for (const int c : subsample(static_cast<int>(ms[k].cols()), max_points))
+      for (const int c : subsample_path(ms[k], cfg.dim_x, cfg.dim_y, max_points))
         os << kind << "," << k << "," << num(ms[k](cfg.dim_x, c)) << "," << num(ms[k](cfg.dim_y, c))
            << ",,\n";
   };

@@ -103,6 +103,12 @@ def read_field_csv(path):
     if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys)) and np.all(np.diff(xs) > 0)
             and np.all(np.diff(ys) > 0)):
         raise FigureError(f"{path}: the grid's x and y must be finite and increasing")
+    for name, a in (("x", xs), ("y", ys)):
+        step = (a[-1] - a[0]) / (n - 1)
+        if np.max(np.abs(np.diff(a) - step)) > 1e-3 * step:
+            raise FigureError(f"{path}: the grid's {name} values are not equally spaced")
+    # The file's values are rounded: the grid they stand for (streamplot needs exact spacing).
+    xs, ys = np.linspace(xs[0], xs[-1], n), np.linspace(ys[0], ys[-1], n)
     return {
         "xs": xs,
         "ys": ys,

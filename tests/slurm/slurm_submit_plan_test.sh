@@ -28,7 +28,7 @@ out=$(plan --only stability_sweep --quick --shards 3 --partition debug --max-run
 array=$(grep "^sbatch .*task.sh" <<<"$out") || fail "no array line: $out"
 merge=$(grep "^sbatch .*merge.sh" <<<"$out") || fail "no merge line: $out"
 for want in "--array=0-2%2" "--cpus-per-task=1" "--mem=1G" "--time=00:30:00" "--partition=debug" "--qos=low" \
-  "--output=$dir/run/logs/stability_sweep.shard-%a-of-3.%A.log" "stability_sweep 3 $bin/driver_stability_sweep --quick --out $dir/out/stability_sweep"; do
+  "--output=$dir/run/logs/stability_sweep.shard-%a-of-3.%A.log" "stability_sweep 3 $bin/driver_stability_sweep --quick --save-models $(dirname "$bin")/models/stability_sweep --out $dir/out/stability_sweep"; do
   [[ $array == *" $want"* ]] || fail "array line lacks '$want': $array"
 done
 for want in "--dependency=afterany:" "--partition=debug" "--qos=low" "--output=$dir/run/logs/stability_sweep.merge.%j.log"; do
