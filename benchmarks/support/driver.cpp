@@ -65,6 +65,8 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     }
     if (o.out_dir.empty()) o.out_dir = std::string(ANDP_SOURCE_DIR) + "/results/" + spec.name;
     std::filesystem::create_directories(o.out_dir);
+    // Up front, so an unusable --save-models folder stops the run before any training.
+    if (!o.save_models_dir.empty() && !o.merge) std::filesystem::create_directories(o.save_models_dir);
     if (o.verbose)
       std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
                 << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";

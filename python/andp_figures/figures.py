@@ -364,6 +364,7 @@ def box_plot_figures(report_path, out_dir, formats):
             title = table["columns"][c] + (f"\n({dropped} non-finite left out)" if dropped else "")
             ax.set_title(title, fontsize=8)
             ax.grid(True, axis="x", lw=0.3, color="#e8e8e8")
+        axes[0][0].invert_yaxis()  # the table's first row on top
         fig.suptitle(textwrap.fill(table["title"], 90), fontsize=9)
         fig.tight_layout()
         written += _save(fig, out_dir, f"{name}_table{t + 1}_box", formats)

@@ -10,4 +10,9 @@ mkdir -p "$out"
   { tail -20 "$out/driver.log"; echo "FAIL: $driver --quick --save-models" >&2; exit 1; }
 n=$(find "$out/models" -name '*.json' | wc -l)
 [ "$n" -eq 8 ] || { echo "FAIL: expected 8 models (2 shapes x 4 methods), found $n" >&2; exit 1; }
+# An unusable folder stops the run at once, naming it.
+if "$driver" --quick --verbose 0 --out "$out/bad" --save-models /dev/null/models >"$out/bad.log" 2>&1; then
+  echo "FAIL: --save-models /dev/null/models was accepted" >&2; exit 1
+fi
+grep -q "/dev/null/models" "$out/bad.log" || { cat "$out/bad.log"; echo "FAIL: the error does not name the folder" >&2; exit 1; }
 echo "shapes_2d --quick --save-models: $n models in $out/models"

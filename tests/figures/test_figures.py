@@ -55,9 +55,9 @@ def percentile(values):
             "values": values}
 
 
-def fixture_results(root):
-    """A results folder with one driver of each kind of figure data, in the drivers' formats."""
-    shapes = os.path.join(root, "shapes_2d")
+def fixture_results(root, parts=("shapes_2d", "multitask", "pouring")):
+    """A results folder with one driver of each kind of figure data, in the drivers' formats (those in parts)."""
+    shapes = os.path.join(root, "shapes_2d" if "shapes_2d" in parts else "unused")
     for m in ("andp", "bc"):
         write(os.path.join(shapes, "figure_data", f"field_s_shape_{m}.csv"), field_csv())
     report = {
@@ -74,12 +74,17 @@ def fixture_results(root):
         ],
     }
     write(os.path.join(shapes, "shapes_2d.json"), json.dumps(report))
+    if "shapes_2d" not in parts:
+        import shutil
+
+        shutil.rmtree(shapes)
     lines = ["series,group,t,x [m],y [m],z [m]"]
     for s, group in enumerate(["demo (sine)", "ANDP", "plain CNN"]):
         for k in range(50):
             t = 0.3 * k
             lines.append(f"{s},{group},{t},{0.4 + 0.01 * s * math.sin(t)},{0.1 * math.cos(t)},{0.3 - 0.001 * k}")
-    write(os.path.join(root, "multitask", "figure_data", "multitask_sine.csv"), "\n".join(lines) + "\n")
+    if "multitask" in parts:
+        write(os.path.join(root, "multitask", "figure_data", "multitask_sine.csv"), "\n".join(lines) + "\n")
     pouring = {
         "title": "Pouring",
         "tables": [
@@ -89,7 +94,8 @@ def fixture_results(root):
              "rows": [[1, 90, 100, 0], [2, 100, 100, 0], [3, 50, 91.7, 8.3]]},
         ],
     }
-    write(os.path.join(root, "pouring", "pouring.json"), json.dumps(pouring))
+    if "pouring" in parts:
+        write(os.path.join(root, "pouring", "pouring.json"), json.dumps(pouring))
 
 
 def test_fixture_figures(tmp_path):
@@ -117,7 +123,7 @@ def test_fixture_figures(tmp_path):
 
 def test_png_and_bad_figure_names(tmp_path):
     results = str(tmp_path / "results")
-    fixture_results(results)
+    fixture_results(results, ["multitask", "pouring"])
     written = af.make_figures(results, str(tmp_path / "png"), ["png"])
     assert written and all(p.endswith(".png") for p in written)
     with open(written[0], "rb") as f:
@@ -164,12 +170,12 @@ def test_malformed_input_is_refused_naming_the_file(tmp_path, name, text, messag
 
 def test_command_line(tmp_path):
     results = str(tmp_path / "results")
-    fixture_results(results)
+    fixture_results(results, ["pouring"])
     script = os.path.join(ROOT, "scripts", "figures.py")
     out = subprocess.run([sys.executable, script, "--results", results, "--out", str(tmp_path / "f")],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert "wrote 14 files" in out.stdout
+    assert "wrote 4 files" in out.stdout
     bad = os.path.join(results, "pouring", "pouring.json")
     write(bad, "[]")
     out = subprocess.run([sys.executable, script, "--results", results, "--out", str(tmp_path / "g")],
