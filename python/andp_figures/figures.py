@@ -166,7 +166,7 @@ def _cell_value(v, where):
 def _check_cell(cell, where):
     if cell is None or isinstance(cell, str) or (isinstance(cell, (int, float)) and not isinstance(cell, bool)):
         return
-    if isinstance(cell, dict) and "values" in cell:  # a percentile cell
+    if isinstance(cell, dict) and ("values" in cell or "median" in cell):  # a percentile cell
         missing = [k for k in ("p25", "median", "p75", "n", "values") if k not in cell]
         if missing:
             raise FigureError(f"{where}: percentile cell lacks {', '.join(missing)}")
