@@ -64,13 +64,3 @@ foreach(src ${DRIVER_SOURCES})
   endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${BENCH_OUT})
 endforeach()
-
-# End-to-end tests of drivers, run as a user runs them (scripts in tests/bench).
-if(ANDP_BUILD_TESTS)
-  add_test(NAME driver_lasa_end_to_end
-           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/lasa_driver_test.sh $<TARGET_FILE:driver_lasa>)
-  add_test(NAME driver_stability_sweep_end_to_end
-           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/stability_sweep_test.sh
-                   $<TARGET_FILE:driver_stability_sweep>)
-  set_tests_properties(driver_lasa_end_to_end driver_stability_sweep_end_to_end PROPERTIES LABELS bench TIMEOUT 300)
-endif()

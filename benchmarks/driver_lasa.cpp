@@ -339,10 +339,12 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   };
 
   if (s.cv) {  // recipe selection: only the held-out training demo of each fold is scored
+    std::vector<std::string> cv_cols = cols;
+    cv_cols.push_back("converged");
     Table cv(
         "Recipe selection: 4-fold cross-validation inside demos 1-4 (train on 3, score the 4th), mean over "
         "shapes and folds",
-        cols);
+        cv_cols);
     for (const auto& method : method_names) {
       for (const auto& [label, keep] : groups) {
         const auto recs = select(method, -1, keep);
@@ -350,11 +352,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         int converged = 0, scored = 0;
         for (const auto* r : recs)
           converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
-        std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size() / 4) + ", " +
-                                             std::to_string(converged) + "/" + std::to_string(scored) +
-                                             " conv.)"};
+        std::vector<Cell> row = {method, label + " (" + std::to_string(recs.size() / 4) + ")"};
         const auto m = metric_cells(recs);
         row.insert(row.end(), m.begin(), m.end());
+        row.push_back(CountOf{converged, scored});
         cv.add_row(row);
       }
     }
@@ -420,7 +421,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       edot_s.push_back(mean_of(edot));
       dtwd_s.push_back(mean_of(dtwd));
       per_seed.add_row({method, static_cast<long long>(r), train_seed, rmse_s.back(), edot_s.back(),
-                        dtwd_s.back(), std::to_string(converged) + "/" + std::to_string(scored), max_train});
+                        dtwd_s.back(), CountOf{converged, scored}, max_train});
     }
     if (rmse_s.size() > 1)
       per_seed.add_row({method, std::string("worst seed"), std::string("-"),
@@ -479,7 +480,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       int converged = 0, scored = 0;
       for (const auto* r : recs)
         converged += r->at("converged").get<int>(), scored += r->at("test_demos").get<int>();
-      row.push_back(std::to_string(converged) + "/" + std::to_string(scored));
+      row.push_back(CountOf{converged, scored});
       per_shape.add_row(row);
       if (lasa::violates_quadratic_lyapunov(shape)) separate.add_row(row);
     }
@@ -503,7 +504,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         shapes.insert(r->at("shape").get<std::string>());
       }
       const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
-      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0} : percentiles_of(e);
+      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0, {}} : percentiles_of(e);
       journal.add_row({method, label + " (" + std::to_string(shapes.size()) + ")",
                        static_cast<long long>(recs.size()), mean_of(e), p.p25, p.median, p.p75, mean_of(rmse),
                        mean_of(t)});
@@ -519,7 +520,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       std::vector<double> e;
       for (const auto* r : recs) e.push_back(number_of(r->at("seds_error")));
       const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
-      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0} : percentiles_of(e);
+      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0, {}} : percentiles_of(e);
       journal_shape.add_row({shape, method, mean_of(e), p.p25, p.median, p.p75});
     }
   report.add_table(journal_shape);

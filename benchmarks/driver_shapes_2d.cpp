@@ -192,7 +192,7 @@ int main(int argc, char** argv) {
           "Lyapunov function (ANDP, SEDS) allows: read its row as the cost of the guarantee.");
       Table per_shape("Per shape (median over seeds)",
                       {"shape", "method", "SEDS err train", "SEDS err test", "DTW/N test", "Frechet test",
-                       "demos conv.", "far conv. %", "V mono. %", "train s"});
+                       "demos conv. %", "far conv. %", "V mono. %", "train s"});
       Table overall("All shapes: percentiles (p25 / median / p75) over shapes and seeds",
                     {"method", "SEDS err test", "DTW/N test", "far conv. %", "train s", "runs"});
       for (const auto& method : s->methods) {
@@ -212,19 +212,14 @@ int main(int argc, char** argv) {
             secs.push_back(r.at("train_seconds").get<double>());
           }
           auto med = [](const std::vector<double>& v) { return bench::percentiles_of(v).median; };
-          per_shape.add_row({shape, method, med(e_tr), med(e_te), med(dtw), med(fr),
-                             bench::format_number(100 * med(conv), 3) + " %", med(far), med(mono),
-                             med(secs)});
+          per_shape.add_row({shape, method, med(e_tr), med(e_te), med(dtw), med(fr), 100 * med(conv),
+                             med(far), med(mono), med(secs)});
           all_err.insert(all_err.end(), e_te.begin(), e_te.end());
           all_dtw.insert(all_dtw.end(), dtw.begin(), dtw.end());
           all_far.insert(all_far.end(), far.begin(), far.end());
           all_time.insert(all_time.end(), secs.begin(), secs.end());
         }
-        auto pct = [](const std::vector<double>& v) {
-          const auto p = bench::percentiles_of(v);
-          return bench::format_number(p.p25, 3) + " / " + bench::format_number(p.median, 3) + " / " +
-                 bench::format_number(p.p75, 3);
-        };
+        auto pct = [](const std::vector<double>& v) { return bench::percentiles_of(v); };
         overall.add_row({method, pct(all_err), pct(all_dtw), pct(all_far), pct(all_time),
                          static_cast<long long>(all_err.size())});
       }

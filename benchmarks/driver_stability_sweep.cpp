@@ -180,11 +180,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     report.add_metric(method + ".min_monotone_fraction", min_mono);
     report.add_metric(method + ".failed_fits", failed);
     if (cert_models) report.add_metric(method + ".certificates_passed_fraction", double(certs) / cert_models);
-    per_method.add_row(
-        {method, static_cast<long long>(models), static_cast<long long>(failed),
-         static_cast<long long>(all_conv), min_conv, models ? sum_conv / models : 0.0, min_mono,
-         static_cast<long long>(diverged), worst_ratio, worst_v,
-         cert_models ? std::to_string(certs) + "/" + std::to_string(cert_models) : std::string("-")});
+    per_method.add_row({method, static_cast<long long>(models), static_cast<long long>(failed),
+                        static_cast<long long>(all_conv), min_conv, models ? sum_conv / models : 0.0,
+                        min_mono, static_cast<long long>(diverged), worst_ratio, worst_v,
+                        cert_models ? Cell(CountOf{certs, cert_models}) : Cell(std::string("-"))});
   }
   report.add_table(per_method);
   Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +

@@ -25,8 +25,9 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:strict_strin
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 status=0
 # Not here: the install test (it builds an example against the installed libraries without the sanitizer's
-# flags) and the Python package (a sanitized module needs the runtime preloaded into python).
-(cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 1800 -LE '^(install|python)$') ||
+# flags), the Python package (a sanitized module needs the runtime preloaded into python) and the README
+# commands (their shown numbers come from the Release build).
+(cd "$build" && ctest --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 1800 -LE '^(install|python|readme)$') ||
   status=$?
 echo "sanitize: tests in $(($(date +%s) - t1)) s"
 exit $status

@@ -30,10 +30,40 @@ if(ANDP_BUILD_SIM)
   endif()
 endif()
 
+# The experiments' result tables (benchmarks/support), built with the drivers.
+if(TARGET andp_bench_support)
+  add_executable(bench_support_tests ${CMAKE_CURRENT_SOURCE_DIR}/bench/results_test.cpp)
+  target_link_libraries(bench_support_tests PRIVATE andp_bench_support GTest::gtest_main)
+  gtest_discover_tests(bench_support_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
+endif()
+
+# End-to-end tests of drivers, run as a user runs them (scripts in tests/bench). They lived in
+# benchmarks/CMakeLists.txt, before enable_testing(), where CMake ignored them.
+if(TARGET driver_lasa)
+  add_test(NAME driver_lasa_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/lasa_driver_test.sh
+                                               $<TARGET_FILE:driver_lasa>)
+  add_test(NAME driver_stability_sweep_end_to_end
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/stability_sweep_test.sh $<TARGET_FILE:driver_stability_sweep>)
+  set_tests_properties(driver_lasa_end_to_end driver_stability_sweep_end_to_end PROPERTIES LABELS bench TIMEOUT 300)
+endif()
+
 # The command line is tested as a user runs it: scripts in tests/cli.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
   add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:andp_cli>)
 endif()
+# Every command block of the README: run here (the worked example, its shown output, the Python example) or
+# by the test its marker names (tests/readme/readme_test.py).
+# Label readme: the sanitizer run leaves it out (its -O1 portable build prints other last digits).
+if(TARGET andp_python)
+  set(ANDP_README_PYTHON_PATH ${PROJECT_BINARY_DIR}/python)
+  set(ANDP_README_PYTHON ${Python3_EXECUTABLE})
+else()
+  find_program(ANDP_README_PYTHON python3 REQUIRED)
+endif()
+add_test(NAME readme_commands
+         COMMAND ${ANDP_README_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme/readme_test.py --source
+                 ${PROJECT_SOURCE_DIR} --andp $<TARGET_FILE:andp_cli> --python-path "${ANDP_README_PYTHON_PATH}")
+set_tests_properties(readme_commands PROPERTIES LABELS readme TIMEOUT 900)
 # The architecture: the learner's folders, the world and common include only what they may.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layering_test.sh)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh

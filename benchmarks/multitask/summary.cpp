@@ -14,11 +14,10 @@
 namespace andp::bench::multitask {
 namespace {
 
-std::string pct3(const std::vector<double>& v, double scale, int digits = 3) {
-  if (v.empty()) return "-";
-  const auto p = andp::bench::percentiles_of(v);
-  auto f = [&](double x) { return andp::bench::format_number(x * scale, digits); };
-  return f(p.p25) + " / " + f(p.median) + " / " + f(p.p75);
+using andp::bench::CountOf;
+
+andp::bench::Percentiles pct3(const std::vector<double>& v, double scale) {
+  return andp::bench::percentiles_of(v, scale);
 }
 
 struct Collected {
@@ -92,7 +91,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
 
   Table main("Closed-loop runs: percentiles (25th / median / 75th) over seeds, starts and signs",
              {"experiment", "model", "runs", "final distance [mm]", "within 5 mm", "time to converge [s]",
-              "DTW/N to shown sign's demo [mm]", "task identified"});
+              "DTW/N to shown sign's demo [mm]", "task identified [%]"});
   Table push("Pushes: deviation from the unpushed run's path, recovery = back within 1 cm of it and staying",
              {"push", "model", "pushes", "peak deviation [mm]", "recovery time [s]", "recovered",
               "final within 5 mm"});
@@ -125,8 +124,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
       cert.add_row({static_cast<long long>(r["seed"].get<int>()), c["sign"].get<std::string>(),
                     *std::min_element(lam.begin(), lam.end()),
                     c["matrices"]["euler_step_bound"].get<double>(),
-                    std::to_string(e["converged"].get<int>()) + "/" + std::to_string(e["starts"].get<int>()),
-                    std::to_string(e["monotone"].get<int>()) + "/" + std::to_string(e["starts"].get<int>()),
+                    CountOf{e["converged"].get<int>(), e["starts"].get<int>()},
+                    CountOf{e["monotone"].get<int>(), e["starts"].get<int>()},
                     1000 * e["worst_final_distance"].get<double>(), c["passed"].get<bool>() ? "yes" : "NO"});
       cert_passed.add(c["passed"].get<bool>());
     }
@@ -179,14 +178,12 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   }
   for (const auto& [exp, models] : by)
     for (const auto& [model, c] : models)
-      main.add_row({exp, model, static_cast<long long>(c.n), pct3(c.final_d, 1000),
-                    std::to_string(c.within) + "/" + std::to_string(c.n), pct3(c.ttc, 1), pct3(c.dtw, 1000),
-                    andp::bench::format_number(100.0 * c.ident / std::max(1, c.n), 3) + " %"});
+      main.add_row({exp, model, static_cast<long long>(c.n), pct3(c.final_d, 1000), CountOf{c.within, c.n},
+                    pct3(c.ttc, 1), pct3(c.dtw, 1000), 100.0 * c.ident / std::max(1, c.n)});
   for (const auto& [name, models] : pushes)
     for (const auto& [model, st] : models)
       push.add_row({name, model, static_cast<long long>(st.n), pct3(st.peak, 1000), pct3(st.rec, 1),
-                    std::to_string(st.recovered) + "/" + std::to_string(st.n),
-                    std::to_string(st.within) + "/" + std::to_string(st.runs)});
+                    CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
   report.add_table(main);
   report.add_table(push);
   report.add_table(cert);

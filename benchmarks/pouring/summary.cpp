@@ -112,8 +112,7 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   goals.add_row({std::string("median = 100 %"), sa.median, std::string(sa.median >= 100 ? "yes" : "no")});
   goals.add_row({std::string("25th percentile >= 90 %"), sa.p25, std::string(sa.p25 >= 90 ? "yes" : "no")});
   goals.add_row({std::string("no replicate below 50 %"), sa.min, std::string(sa.min >= 50 ? "yes" : "no")});
-  goals.add_row({std::string("every ANDP rollout (protocol + sweep) converges"),
-                 std::to_string(all_conv) + " / " + std::to_string(n_andp),
+  goals.add_row({std::string("every ANDP rollout (protocol + sweep) converges"), CountOf{all_conv, n_andp},
                  std::string(all_conv == n_andp ? "yes" : "no")});
   report.add_table(goals);
   std::ostringstream note;

@@ -1,5 +1,6 @@
 #include "support/results.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -11,10 +12,35 @@
 namespace andp::bench {
 namespace {
 
+// Percentile cells keep 3 significant digits in Markdown whatever the table's digits: three numbers side by
+// side are read as a spread, not as values to copy.
+constexpr int kPercentileDigits = 3;
+
 std::string cell_text(const Cell& c, int digits) {
   if (const auto* s = std::get_if<std::string>(&c)) return *s;
   if (const auto* i = std::get_if<long long>(&c)) return std::to_string(*i);
+  if (const auto* p = std::get_if<Percentiles>(&c)) {
+    if (p->count == 0) return "-";
+    const int d = std::min(digits, kPercentileDigits);
+    return format_number(p->p25, d) + " / " + format_number(p->median, d) + " / " + format_number(p->p75, d);
+  }
+  if (const auto* k = std::get_if<CountOf>(&c)) return std::to_string(k->count) + "/" + std::to_string(k->of);
   return format_number(std::get<double>(c), digits);
+}
+
+nlohmann::json number_json(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(format_number(v));
+}
+
+// How many CSV fields a column takes: 3 if any row holds Percentiles there, 2 for CountOf, else 1.
+enum class ColumnShape { kPlain, kPercentiles, kCountOf };
+
+ColumnShape column_shape(const std::vector<std::vector<Cell>>& rows, size_t k) {
+  for (const auto& row : rows) {
+    if (std::holds_alternative<Percentiles>(row[k])) return ColumnShape::kPercentiles;
+    if (std::holds_alternative<CountOf>(row[k])) return ColumnShape::kCountOf;
+  }
+  return ColumnShape::kPlain;
 }
 
 std::string csv_escape(const std::string& s) {
@@ -60,11 +86,39 @@ std::string Table::to_markdown(int digits) const {
 }
 
 std::string Table::to_csv() const {
+  std::vector<ColumnShape> shapes(columns_.size());
+  for (size_t k = 0; k < columns_.size(); ++k) shapes[k] = column_shape(rows_, k);
+  std::vector<std::string> header;
+  for (size_t k = 0; k < columns_.size(); ++k) {
+    if (shapes[k] == ColumnShape::kPercentiles) {
+      for (const char* part : {" p25", " median", " p75"}) header.push_back(columns_[k] + part);
+    } else if (shapes[k] == ColumnShape::kCountOf) {
+      header.push_back(columns_[k]);
+      header.push_back(columns_[k] + " of");
+    } else {
+      header.push_back(columns_[k]);
+    }
+  }
   std::ostringstream os;
-  for (size_t k = 0; k < columns_.size(); ++k) os << (k ? "," : "") << csv_escape(columns_[k]);
+  for (size_t k = 0; k < header.size(); ++k) os << (k ? "," : "") << csv_escape(header[k]);
   os << "\n";
   for (const auto& row : rows_) {
-    for (size_t k = 0; k < row.size(); ++k) os << (k ? "," : "") << csv_escape(cell_text(row[k], 17));
+    std::vector<std::string> fields;
+    for (size_t k = 0; k < row.size(); ++k) {
+      const Cell& c = row[k];
+      if (shapes[k] == ColumnShape::kPercentiles) {
+        const auto* p = std::get_if<Percentiles>(&c);
+        for (double v : {p ? p->p25 : 0, p ? p->median : 0, p ? p->p75 : 0})
+          fields.push_back(p && p->count > 0 ? format_number(v, 17) : "");
+      } else if (shapes[k] == ColumnShape::kCountOf) {
+        const auto* n = std::get_if<CountOf>(&c);
+        fields.push_back(n ? std::to_string(n->count) : "");
+        fields.push_back(n ? std::to_string(n->of) : "");
+      } else {
+        fields.push_back(cell_text(c, 17));
+      }
+    }
+    for (size_t k = 0; k < fields.size(); ++k) os << (k ? "," : "") << csv_escape(fields[k]);
     os << "\n";
   }
   return os.str();
@@ -75,13 +129,22 @@ nlohmann::json Table::to_json() const {
   for (const auto& row : rows_) {
     nlohmann::json r = nlohmann::json::array();
     for (const auto& c : row) {
-      if (const auto* s = std::get_if<std::string>(&c))
+      if (const auto* s = std::get_if<std::string>(&c)) {
         r.push_back(*s);
-      else if (const auto* i = std::get_if<long long>(&c))
+      } else if (const auto* i = std::get_if<long long>(&c)) {
         r.push_back(*i);
-      else {
-        const double v = std::get<double>(c);
-        r.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(format_number(v)));
+      } else if (const auto* p = std::get_if<Percentiles>(&c)) {
+        nlohmann::json values = nlohmann::json::array();
+        for (double v : p->values) values.push_back(number_json(v));
+        r.push_back({{"p25", number_json(p->p25)},
+                     {"median", number_json(p->median)},
+                     {"p75", number_json(p->p75)},
+                     {"n", p->count},
+                     {"values", values}});
+      } else if (const auto* k = std::get_if<CountOf>(&c)) {
+        r.push_back({{"count", k->count}, {"of", k->of}});
+      } else {
+        r.push_back(number_json(std::get<double>(c)));
       }
     }
     rows.push_back(r);
@@ -140,10 +203,12 @@ void Report::write() const {
   write_file_atomic(path(name_ + ".md"), md.str());
 }
 
-Percentiles percentiles_of(const std::vector<double>& values) {
-  if (values.empty()) return {std::nan(""), std::nan(""), std::nan(""), 0};
-  return {percentile(values, 25), percentile(values, 50), percentile(values, 75),
-          static_cast<int>(values.size())};
+Percentiles percentiles_of(const std::vector<double>& values, double scale) {
+  if (values.empty()) return {std::nan(""), std::nan(""), std::nan(""), 0, {}};
+  std::vector<double> scaled(values.size());
+  for (size_t k = 0; k < values.size(); ++k) scaled[k] = scale * values[k];
+  return {percentile(scaled, 25), percentile(scaled, 50), percentile(scaled, 75),
+          static_cast<int>(scaled.size()), scaled};
 }
 
 }  // namespace andp::bench

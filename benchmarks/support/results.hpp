@@ -9,7 +9,23 @@
 
 namespace andp::bench {
 
-using Cell = std::variant<std::string, double, long long>;
+// The 25th, 50th and 75th percentiles of a set of values, kept with the values (scaled to the column's unit)
+// so the JSON can feed a box plot. Markdown shows "p25 / median / p75" to 3 significant digits; the CSV
+// splits the column into "<column> p25", "<column> median" and "<column> p75".
+struct Percentiles {
+  double p25, median, p75;
+  int count;
+  std::vector<double> values;
+};
+// k of n (runs converged, pushes recovered). Markdown shows "k/n"; the CSV splits the column into
+// "<column>" (k) and "<column> of" (n).
+struct CountOf {
+  long long count, of;
+};
+
+// A string in a Percentiles or CountOf column ("-": not applicable) is an empty field in the CSV, so every
+// CSV field below a number-valued header is a number or empty.
+using Cell = std::variant<std::string, double, long long, Percentiles, CountOf>;
 
 class Table {
  public:
@@ -19,7 +35,9 @@ class Table {
   const std::vector<std::string>& columns() const { return columns_; }
   const std::vector<std::vector<Cell>>& rows() const { return rows_; }
   std::string to_markdown(int significant_digits = 4) const;
-  std::string to_csv() const;  // full precision
+  std::string to_csv() const;  // full precision, one number per field (Percentiles and CountOf split)
+  // Rows of cells: numbers as numbers (non-finite ones as "inf"/"nan"), Percentiles as {"p25", "median",
+  // "p75", "n", "values"}, CountOf as {"count", "of"}, strings as strings.
   nlohmann::json to_json() const;
 
  private:
@@ -58,11 +76,7 @@ class Report {
   unsigned long long seed_ = 0;
 };
 
-// Row helpers for percentile tables: "p25 / median / p75" of values.
-struct Percentiles {
-  double p25, median, p75;
-  int count;
-};
-Percentiles percentiles_of(const std::vector<double>& values);
+// The percentiles of values * scale (e.g. 1000: metres to millimetres); an empty set gives NaNs and count 0.
+Percentiles percentiles_of(const std::vector<double>& values, double scale = 1);
 
 }  // namespace andp::bench

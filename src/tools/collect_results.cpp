@@ -18,15 +18,26 @@ namespace {
 
 std::string read_text(const fs::path& p) { return andp::read_input_file(p.string()); }
 
-std::string cell(const nlohmann::json& v) {
-  if (v.is_string()) return v.get<std::string>();
+std::string number_text(const nlohmann::json& v, int digits) {
+  if (v.is_string()) return v.get<std::string>();  // "inf", "nan"
   if (v.is_number_integer()) return std::to_string(v.get<long long>());
-  if (v.is_number()) {
-    std::ostringstream os;
-    os.precision(4);
-    os << v.get<double>();
-    return os.str();
+  std::ostringstream os;
+  os.precision(digits);
+  os << v.get<double>();
+  return os.str();
+}
+
+// The drivers' table cells (benchmarks/support/results.hpp): numbers, strings, percentiles
+// {"p25", "median", "p75", ...} shown as in their Markdown, and counts {"count", "of"} as "k/n".
+std::string cell(const nlohmann::json& v) {
+  if (v.is_string() || v.is_number()) return number_text(v, 4);
+  if (v.is_object() && v.contains("median")) {
+    if (v.value("n", 0) == 0) return "-";
+    return number_text(v.at("p25"), 3) + " / " + number_text(v.at("median"), 3) + " / " +
+           number_text(v.at("p75"), 3);
   }
+  if (v.is_object() && v.contains("count") && v.contains("of"))
+    return number_text(v.at("count"), 4) + "/" + number_text(v.at("of"), 4);
   return v.dump();
 }
 

@@ -35,7 +35,12 @@ if grep -qi 'nan' "$tmp/out"/lasa*.csv; then grep -i nan "$tmp/out"/lasa*.csv >&
 if grep -E '(^|,)"?(andp|seds)"?,' "$tmp/out"/lasa*.csv | grep -qiE '(^|,)-?inf(,|$)'; then
   fail "non-finite numbers in the ANDP/SEDS rows"
 fi
-[ "$(grep -cE '(^|,)"?(andp|seds)"?,' "$tmp/out/lasa_1.csv")" -eq 4 ] || fail "per-shape table: expected 4 ANDP/SEDS rows"
+# The per-shape table: the CSV whose header starts with shape,method and ends with the convergence count.
+per_shape=$(grep -lE '^shape,method,.*,converged,converged of$' "$tmp/out"/lasa*.csv | head -1)
+[ -n "$per_shape" ] || fail "no per-shape table (shape,method,...,converged,converged of)"
+[ "$(grep -cE '(^|,)"?(andp|seds)"?,' "$per_shape")" -eq 4 ] || fail "per-shape table: expected 4 ANDP/SEDS rows"
 # ANDP converges on every synthetic test demo (its field is globally stable).
-grep -E '^"?(Angle|CShape)"?,"?andp"?,' "$tmp/out/lasa_1.csv" | grep -q '3/3' || fail "ANDP did not converge on all test demos"
+# The table's last two fields are "converged" and "converged of" (the tidy CSV splits k/n).
+grep -E '^"?(Angle|CShape)"?,"?andp"?,' "$per_shape" | awk -F, '{ n++; if ($(NF-1) != 3 || $NF != 3) bad++ }
+  END { exit (n == 2 && bad == 0) ? 0 : 1 }' || fail "ANDP did not converge on all test demos"
 echo "lasa driver end-to-end: OK"

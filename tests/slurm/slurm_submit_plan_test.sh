@@ -38,6 +38,12 @@ done
 [ ! -e "$dir/out" ] || fail "--dry-run created the results folder"
 passed=$((passed + 1))
 
+# 1b. --arg passes driver options through, in order (the README's `--arg --seeds --arg 5`).
+out=$(plan --only stability_sweep --quick --shards 2 --arg --seeds --arg 5) || fail "dry run with --arg: $out"
+grep -q -- "stability_sweep 2 $bin/driver_stability_sweep --quick --seeds 5 --out " <<<"$out" ||
+  fail "--arg --seeds --arg 5 not passed to the driver: $out"
+passed=$((passed + 1))
+
 # 2. The array never exceeds the driver's jobs (6 in quick mode); --mem/--time/--cpus-per-task override.
 out=$(plan --only stability_sweep --quick --shards 100 --mem 300M --time 10 --cpus-per-task 2) || fail "$out"
 grep -q -- "--array=0-5 " <<<"$out" || fail "--shards 100 not capped at the 6 jobs: $out"
