@@ -34,6 +34,14 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh)
   add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:andp_cli>)
 endif()
+# `andp train` for every kind of demo file (image column, orientation columns), run as a user runs it; the
+# test writes its PNGs with OpenCV and reads the model files back with the library.
+add_executable(cli_kinds_tests ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_kinds_test.cpp)
+target_link_libraries(cli_kinds_tests PRIVATE andp GTest::gtest_main ${OpenCV_LIBS})
+target_include_directories(cli_kinds_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(cli_kinds_tests PRIVATE ANDP_CLI_PATH="$<TARGET_FILE:andp_cli>")
+add_dependencies(cli_kinds_tests andp_cli)
+gtest_discover_tests(cli_kinds_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 # The architecture: the learner's folders, the world and common include only what they may.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layering_test.sh)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh

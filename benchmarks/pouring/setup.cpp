@@ -1,6 +1,7 @@
 #include <filesystem>
 #include <random>
 
+#include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
 #include "pouring/pouring.hpp"
 
@@ -47,12 +48,7 @@ json to_json(const Settings& s) {
 
 Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart,
                 double scale) {
-  Mat x(6, tr.size());
-  for (int k = 0; k < tr.size(); ++k) {
-    x.col(k).head<3>() = tr.position[k];
-    x.col(k).tail<3>() = scale * andp::orientation_coordinates(tr.rotation[k], R_star, chart);
-  }
-  return x;
+  return andp::pose_states(tr.position, tr.rotation, andp::PoseChart{chart, R_star, scale});
 }
 
 std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir) {
@@ -80,14 +76,14 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
     sh->demo_fraction.push_back(ep.fraction_in_bowl);
   }
   // Attractor: mean final position and chordal mean final orientation of the recorded (untrimmed) demos.
-  Mat3 sumR = Mat3::Zero();
+  std::vector<Mat3> final_rotations;
   sh->p_star.setZero();
   for (const auto& tr : sh->demo_poses) {
-    sumR += tr.rotation.back();
+    final_rotations.push_back(tr.rotation.back());
     sh->p_star += tr.position.back();
   }
   sh->p_star /= sh->demo_poses.size();
-  sh->R_star = andp::nearest_rotation(sumR);
+  sh->R_star = andp::chordal_mean(final_rotations);
   sh->attractor = Vec::Zero(6);
   sh->attractor.head<3>() = sh->p_star;
 

@@ -22,6 +22,7 @@
 #include "andp/eval/evaluation.hpp"
 #include "andp/eval/metrics.hpp"
 #include "andp/eval/rollout.hpp"
+#include "andp/io/method_data.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"
 #include "andp/lasa/lasa.hpp"
@@ -407,16 +408,13 @@ void bind_training(py::module_& m) {
         const PreparedData data = prepare(demos, dc, vc, target);
         for (const auto& w : data.warnings)
           PyErr_WarnEx(PyExc_UserWarning, (demos.source + ": " + w).c_str(), 1);
-        MethodData md{data.x, data.xdot, data.attractor, Mat()};
         nlohmann::json source = {{"source", demos.source}, {"demos", demos.demos.size()}};
+        std::optional<ImageLoadConfig> ic;
         if (!images.is_none()) {
-          const auto ic = read_config<ImageLoadConfig>(to_json_value(images), "images config");
-          const ImageMatrix pictures = load_images(data.demos, ic);
-          md.pixels = pictures.network_pixels(mc.image.cnn.height, mc.image.cnn.width);
-          md.x = data.x.topRows(dc);
-          source["images"] = nlohmann::json(ic);
+          ic = read_config<ImageLoadConfig>(to_json_value(images), "images config");
+          source["images"] = nlohmann::json(*ic);
         }
-        return fit(method, md, mc, source, demos.state_names, verbose);
+        return fit(method, method_data_for(data, ic, mc.image), mc, source, demos.state_names, verbose);
       },
       py::arg("demos"), py::arg("method") = "andp", py::arg("controlled_dim") = 0,
       py::arg("attractor") = py::none(), py::arg("velocity") = py::dict(), py::arg("images") = py::none(),

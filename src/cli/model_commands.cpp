@@ -1,10 +1,12 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
+#include "andp/data/pose_demos.hpp"
 #include "andp/eval/certificate.hpp"
 #include "andp/eval/evaluation.hpp"
 #include "andp/eval/rollout.hpp"
@@ -14,6 +16,7 @@
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "commands.hpp"
+#include "demo_columns.hpp"
 #include "common/input_file.hpp"
 #include "common/run_info.hpp"
 #include "option_checks.hpp"
@@ -44,11 +47,13 @@ Vec parse_vector(const std::string& text, const std::string& what, int expected_
 
 namespace {
 
-// A model file, its path (for messages) and the velocity estimation it was trained with.
+// A model file, its path (for messages), the velocity estimation it was trained with and, for a pose policy,
+// the orientation chart of its states.
 struct LoadedModel {
   std::string path;
   ModelFile file;
   VelocityConfig velocity;
+  std::optional<PoseConversion> pose;
 };
 
 // The velocity estimation the model was trained with (defaults where the file records none); a field of the
@@ -64,10 +69,51 @@ VelocityConfig training_velocity(const LoadedModel& m) {
   return vc;
 }
 
-// Demos for a model: same state dimension, velocities estimated as at training time.
+// The orientation chart a pose policy was trained with (training.orientation), if any.
+std::optional<PoseConversion> training_pose(const LoadedModel& m) {
+  if (!m.file.training.is_object() || !m.file.training.contains("orientation")) return std::nullopt;
+  PoseConversion pc =
+      pose_conversion_from_json(m.file.training.at("orientation"), m.path + ": field 'training.orientation'");
+  if (pc.columns.first + 3 > m.file.controlled_dim())
+    throw std::runtime_error(m.path + ": field 'training.orientation': first_state_row " +
+                             std::to_string(pc.columns.first) + " leaves no room for 3 orientation rows in the " +
+                             std::to_string(m.file.controlled_dim()) + " controlled dimensions");
+  return pc;
+}
+
+// A pose policy's demos in its states: the orientation columns it was trained on, through its chart.
+DemoSet pose_states_for(const LoadedModel& m, const DemoSet& set) {
+  const PoseConversion& pc = *m.pose;
+  const auto oc = find_orientation_columns(set.state_names, set.source);
+  if (!oc || oc->kind != pc.columns.kind || oc->first != pc.columns.first) {
+    std::string names;
+    for (const auto& n : pc.columns.names()) names += (names.empty() ? "" : ",") + n;
+    throw std::runtime_error(set.source + ": " + m.path + " is a pose policy trained on the orientation columns " +
+                             names + " at state column " + std::to_string(pc.columns.first) +
+                             "; this file does not have them there");
+  }
+  return to_pose_states(set, *oc, pc.chart);
+}
+
+// Demos for a model: same state dimension, velocities estimated as at training time. A pose policy's demos
+// are converted to its chart; an image model reads x_c only. The columns not read are named.
 DemoSet load_demos_for(const LoadedModel& m, const std::string& path) {
   const VelocityConfig& vc = m.velocity;
   DemoSet set = load_demo_csv(path);
+  if (m.pose)
+    set = pose_states_for(m, set);
+  else
+    refuse_orientation_columns(set, m.path, "the model was trained without --orientation");
+  std::vector<UnusedColumn> unused =
+      unused_image_columns(set, false, "the commands read states; an image model's picture is --image");
+  if (m.file.needs_image() && set.state_dim() > m.file.state_dim()) {
+    // The image model's state is x_c: the further columns (x_nc at training) are not read.
+    for (int k = m.file.state_dim(); k < set.state_dim(); ++k)
+      unused.push_back({set.state_names[k], "not controlled: an image model sees the picture and x_c only"});
+    set.state_names.resize(m.file.state_dim());
+    for (auto& demo : set.demos) demo.x = Mat(demo.x.topRows(m.file.state_dim()));
+  }
+  report_unused_columns(path, unused);
   if (set.state_dim() != m.file.state_dim())
     throw std::runtime_error(path + " has " + std::to_string(set.state_dim()) +
                              " state columns but the model expects " + std::to_string(m.file.state_dim()));
@@ -100,8 +146,9 @@ Mat data_box(const LoadedModel& m, const std::string& demos_path) {
 // Every command validates what it may use of the file's training record up front, so a broken field is
 // named with the model file by `info` and `check` too, not only later by `eval`.
 LoadedModel load(const std::string& path) {
-  LoadedModel m{path, load_model(path), {}};
+  LoadedModel m{path, load_model(path), {}, std::nullopt};
   m.velocity = training_velocity(m);
+  m.pose = training_pose(m);
   return m;
 }
 
@@ -192,6 +239,9 @@ int run_check(const ModelOptions& o) {
   nlohmann::json j;
   bool passed = false, matrix_part_only = false;
   const auto andp = m.as<AndpModel>();
+  if (!o.image.empty() && !m.needs_image())
+    throw std::runtime_error("--image applies to an image model; " + o.model + " is a state " + m.kind() +
+                             " model");
   if (andp && m.needs_image()) {
     // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
     if (o.image.empty()) {
@@ -220,14 +270,29 @@ int run_check(const ModelOptions& o) {
     j = to_json(c);
     passed = c.passed;
   } else {
-    auto policy = m.make_policy();
     if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
-    const StabilityCheck e = check_stability(*policy, data, m.attractor(), cfg);
+    StabilityCheck e;
+    if (m.needs_image()) {
+      // An image baseline: the empirical check with the network seeing one picture, as for the ANDP.
+      if (o.image.empty())
+        throw std::runtime_error(o.model + ": an image " + m.kind() + " model: the rollouts need --image");
+      auto policy = m.make_image_policy();
+      const GreyPicture picture = load_grey_image(o.image, 0, 0, true, "--image");
+      FixedImageField field(*policy,
+                            network_pixels(picture.view(), policy->image_height(), policy->image_width()));
+      e = check_stability(field, data, m.attractor(), cfg);
+      std::cout << o.model << " with image " << o.image << ":";
+    } else {
+      auto policy = m.make_policy();
+      e = check_stability(*policy, data, m.attractor(), cfg);
+      std::cout << o.model << ":";
+    }
     passed = e.converged == e.starts && e.monotone == e.starts;
-    std::cout << o.model << ": " << m.kind() << " model: no stability structure to certify; empirical check "
+    std::cout << " " << m.kind() << " model: no stability structure to certify; empirical check "
               << (passed ? "passed" : "FAILED") << "\n"
               << to_text(e);
     j = {{"empirical", to_json(e)}, {"passed", passed}};
+    if (m.needs_image()) j["image"] = o.image;
   }
   if (!o.json.empty()) {
     j["model"] = o.model;
@@ -359,6 +424,13 @@ int run_info(const ModelOptions& o) {
   } else if (bc) {
     std::cout << "  parameters: " << bc->num_params()
               << "\n  network: " << bc->network().to_json().at("layers").dump() << "\n";
+  }
+  if (loaded.pose) {
+    const Eigen::IOFormat row(Eigen::FullPrecision, 0, ", ", "; ", "", "", "[", "]");
+    const PoseConversion& pc = *loaded.pose;
+    std::cout << "  orientation: " << pc.columns.kind_name() << " columns -> chart " << to_string(pc.chart.chart)
+              << " x rotation scale " << pc.chart.rotation_scale << " in state rows " << pc.columns.first << ".."
+              << pc.columns.first + 2 << ", R* = " << pc.chart.R_star.format(row) << "\n";
   }
   if (m.training.contains("result")) std::cout << "  training: " << m.training.at("result").dump() << "\n";
   if (!m.provenance.is_null()) std::cout << "  provenance: " << m.provenance.dump() << "\n";

@@ -3,12 +3,17 @@
 #include <memory>
 
 #include "andp/core/limits.hpp"
+#include "andp/core/cnn.hpp"
 #include "andp/data/demonstrations.hpp"
+#include "andp/data/image_dataset.hpp"
+#include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
+#include "andp/io/method_data.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"
 #include "andp/learn/learner.hpp"
 #include "commands.hpp"
+#include "demo_columns.hpp"
 #include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
@@ -25,6 +30,21 @@ struct TrainOptions {
   TrainerConfig trainer;
   VelocityConfig velocity;
   bool no_trim = false, quiet = false;
+  // Image models (a demo file with an `image` column).
+  bool ignore_images = false;
+  ImageLearnerConfig image;  // cnn size and layers, x_c scaling and noise; N, eps, weighting from above
+  ImageLoadConfig images = default_image_load();
+  // Pose demos: "logmap" or "euler" (empty: no orientation chart).
+  std::string orientation;
+  double rotation_scale = 1.0;
+  // Options that only one kind of model reads: given for the other, they are refused.
+  std::vector<CLI::Option*> image_only, state_only, pose_only;
+
+  static ImageLoadConfig default_image_load() {
+    ImageLoadConfig c;
+    c.width = c.height = 0;  // every picture the size of the first (the network resizes them)
+    return c;
+  }
 };
 
 // Ctrl-C during training: the trainer stops at its next epoch or evaluation and the best model so far is
@@ -42,61 +62,195 @@ std::string loss_curve_path(const std::string& model_path) {
   return stem + ".loss.csv";
 }
 
+// Refuses the first option of `options` that was given: `why` says what reads it instead.
+void refuse_given(const std::vector<CLI::Option*>& options, const std::string& why) {
+  for (const CLI::Option* opt : options)
+    if (opt->count() > 0) throw std::runtime_error(opt->get_name() + " " + why);
+}
+
+// Pose demos: the orientation block becomes chart rows relative to R*, and the attractor [p*; 0] (the
+// orientation rows of R* itself are exactly 0). R* is the orientation in --attractor if given, else the
+// chordal mean of the demos' recorded final orientations. Returns the controlled dimension of the result.
+int convert_pose_demos(const TrainOptions& o, DemoSet& set, int dc_file, PoseConversion& pc,
+                       std::optional<Vec>& attractor) {
+  const auto oc = find_orientation_columns(set.state_names, o.demos);
+  if (!oc)
+    throw std::runtime_error("--orientation " + o.orientation + ": " + o.demos +
+                             " has no orientation columns (rx,ry,rz: a rotation vector, or qw,qx,qy,qz: a unit "
+                             "quaternion; docs/demo_format.md)");
+  const std::vector<std::string> names = oc->names();
+  if (oc->first + oc->count() > dc_file)
+    throw std::runtime_error("--controlled-dim " + std::to_string(dc_file) + " leaves the orientation column '" +
+                             names.back() + "' of " + o.demos + " out of the controlled part: it is state column " +
+                             std::to_string(oc->first + oc->count()) + ", and the orientation must be controlled");
+  pc.columns = *oc;
+  pc.chart.chart = o.orientation == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
+  pc.chart.rotation_scale = o.rotation_scale;
+  Vec given;
+  if (!o.attractor.empty()) {
+    given = parse_vector(o.attractor, "--attractor", dc_file);
+    pc.chart.R_star =
+        rotation_from_columns(given.segment(oc->first, oc->count()), oc->kind, "--attractor (orientation part)");
+  } else {
+    pc.chart.R_star = chordal_mean(final_orientations(set, *oc));
+  }
+  set = to_pose_states(set, *oc, pc.chart);
+  const int dc = dc_file - (oc->count() - 3);
+  Vec a = Vec::Zero(dc);
+  if (o.attractor.empty()) {
+    a = mean_final_point(set, dc);  // the recorded ends, as prepare() takes them
+  } else {
+    const int after = dc_file - oc->first - oc->count();
+    a.head(oc->first) = given.head(oc->first);
+    a.tail(after) = given.tail(after);
+  }
+  a.segment<3>(oc->first).setZero();
+  attractor = a;
+  return dc;
+}
+
 int run_train(TrainOptions& o) {
   require_distinct_output(o.out, "--out", {o.demos});
-  DemoSet set = load_demo_csv(o.demos);
-  const int d = set.state_dim();
-  const int dc = o.controlled_dim > 0 ? o.controlled_dim : d;
-  if (dc > d)
-    throw std::runtime_error("--controlled-dim " + std::to_string(dc) + " exceeds the " + std::to_string(d) +
-                             " state columns of " + o.demos);
-  // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
-  o.velocity.trim_motionless = !o.no_trim;
-  const PreparedData data = prepare(
-      set, dc, o.velocity,
-      o.attractor.empty() ? std::nullopt : std::optional<Vec>(parse_vector(o.attractor, "--attractor", dc)));
-  const Vec& attractor = data.attractor;
-  if (!o.hidden.empty()) o.learner.hidden = o.hidden;
-  o.learner.activation = activation_from_string(o.activation);
-  if (o.quiet) o.trainer.log_every = 0;
-  std::ostream* log = o.quiet ? nullptr : &std::cerr;
-  if (log)
-    *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << data.x.cols()
-         << " samples, d=" << d << ", d_c=" << dc << "\n";
-  for (const auto& w : data.warnings) std::cerr << "[data] warning: " << o.demos << ": " << w << "\n";
-  if (set.has_image_column || !set.extra_image_names.empty())
-    std::cerr << "[data] warning: " << o.demos << ": its image column(s) are not read: andp train fits a "
-              << "state model (image models are trained by the multi-task driver)\n";
-
   const Method* method = nullptr;
   try {
     method = &find_method(o.kind);
   } catch (const std::invalid_argument&) {
     throw std::runtime_error("--kind must be " + method_names_text() + ", not '" + excerpt(o.kind) + "'");
   }
+  DemoSet set = load_demo_csv(o.demos);
+  const int dc_file = o.controlled_dim > 0 ? o.controlled_dim : set.state_dim();
+  if (dc_file > set.state_dim())
+    throw std::runtime_error("--controlled-dim " + std::to_string(dc_file) + " exceeds the " +
+                             std::to_string(set.state_dim()) + " state columns of " + o.demos);
+
+  // Orientation columns are never read as Euclidean coordinates.
+  std::optional<PoseConversion> pose;
+  std::optional<Vec> attractor;
+  int dc = dc_file;
+  if (o.orientation.empty()) {
+    refuse_given(o.pose_only, "applies to pose demos: it needs --orientation logmap|euler");
+    refuse_orientation_columns(set, "andp train",
+                               "pass --orientation logmap (or euler) to learn on chart coordinates relative to "
+                               "the attractor orientation, or rename the columns to fit them as plain state");
+    if (!o.attractor.empty()) attractor = parse_vector(o.attractor, "--attractor", dc_file);
+  } else {
+    pose.emplace();
+    dc = convert_pose_demos(o, set, dc_file, *pose, attractor);
+  }
+  const int d = set.state_dim();
+
+  // An `image` column trains an image model unless --ignore-images.
+  if (o.ignore_images && !set.has_image_column)
+    throw std::runtime_error("--ignore-images: " + o.demos + " has no column named 'image'");
+  const bool image_model = set.has_image_column && !o.ignore_images;
+  if (image_model && !method->trains_on_images)
+    throw std::runtime_error("--kind " + method->name + " cannot train on images, but " + o.demos +
+                             " has an image column: pass --ignore-images to fit " + method->name +
+                             " on its state columns");
+  if (image_model)
+    refuse_given(o.state_only, "sets the state model's network, but " + o.demos +
+                                   " has an image column, which trains an image model (its head: --cnn-hidden; "
+                                   "--ignore-images fits a state model)");
+  else
+    refuse_given(o.image_only, "applies to an image model, but " +
+                                   (set.has_image_column ? std::string("--ignore-images fits a state model")
+                                                         : o.demos + " has no column named 'image'"));
+
+  if (!o.hidden.empty()) o.learner.hidden = o.hidden;
+  o.learner.activation = activation_from_string(o.activation);
+  o.image.num_systems = o.learner.num_systems;
+  o.image.eps_fraction = o.learner.eps_fraction;
+  o.image.loss_weighting = o.learner.loss_weighting;
+  o.image.seed = o.trainer.seed;
+  if (image_model) {
+    CnnConfig cc = o.image.cnn;
+    cc.controlled_dim = dc;
+    cc.outputs = method->name == "bc" ? dc : o.image.num_systems;
+    try {
+      const Cnn probe(cc);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("--image-width " + std::to_string(cc.width) + " --image-height " +
+                               std::to_string(cc.height) + " --cnn-kernel " + std::to_string(cc.kernel) +
+                               " --cnn-pool " + std::to_string(cc.pool) + " --cnn-channels/--cnn-hidden: " +
+                               e.what());
+    }
+  }
+  if (o.quiet) o.trainer.log_every = 0;
+  o.velocity.trim_motionless = !o.no_trim;
+  std::ostream* log = o.quiet ? nullptr : &std::cerr;
+
+  nlohmann::json options = {{"demos", o.demos},
+                            {"out", o.out},
+                            {"kind", method->name},
+                            {"model", image_model ? "image" : "state"},
+                            {"controlled_dim", dc},
+                            {"attractor", o.attractor.empty() ? "mean demo end point" : o.attractor},
+                            {"ignore_images", o.ignore_images},
+                            {"orientation", o.orientation.empty() ? "none" : o.orientation},
+                            {"rotation_scale", o.rotation_scale},
+                            {"velocity", o.velocity}};
+  if (image_model) options["images"] = o.images;
+  if (log) *log << "[train] " << describe_json(options) << "\n";
+
+  // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
+  const PreparedData data = prepare(set, dc, o.velocity, attractor);
+  std::vector<UnusedColumn> unused =
+      unused_image_columns(set, image_model, "ignored: --ignore-images fits a state model");
+  if (image_model)
+    for (int k = dc; k < d; ++k)
+      unused.push_back({set.state_names[k], "not controlled: an image model sees the picture and x_c only"});
+  report_unused_columns(o.demos, unused);
+  if (pose && log) {
+    const Eigen::IOFormat row(Eigen::FullPrecision, 0, ", ", "; ", "", "", "[", "]");
+    *log << "[data] " << o.demos << ": orientation " << pose->columns.kind_name() << " -> chart "
+         << to_string(pose->chart.chart) << " x " << pose->chart.rotation_scale << " (state rows "
+         << pose->columns.first << ".." << pose->columns.first + 2 << "), R* = "
+         << pose->chart.R_star.format(row) << "\n";
+  }
+  std::optional<ImageLoadConfig> images;
+  if (image_model) images = o.images;
+  const MethodData md = method_data_for(data, images, o.image);
+  if (log)
+    *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << md.x.cols()
+         << " samples, d=" << d << ", d_c=" << dc
+         << (image_model ? ", images " + std::to_string(o.image.cnn.width) + "x" +
+                               std::to_string(o.image.cnn.height) + " (network input)"
+                         : std::string())
+         << "\n";
+  for (const auto& w : data.warnings) std::cerr << "[data] warning: " << o.demos << ": " << w << "\n";
+
   MethodConfig mc;
   mc.learner = o.learner;
+  mc.image = o.image;
   mc.trainer = o.trainer;
   mc.seds.seed = o.trainer.seed;
   clear_stop_request();
   const auto previous = std::signal(SIGINT, on_interrupt);
-  const MethodFit fit = method->train(MethodData{data.x, data.xdot, attractor, Mat()}, mc, log);
+  const MethodFit fit = method->train(md, mc, log);
   std::signal(SIGINT, previous);
   const bool interrupted = stop_requested();
   ModelFile file;
   file.model = fit.model;
   file.state_names = set.state_names;
-  const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
-  file.training = {{"learner", nlohmann::json(o.learner)},
+  if (image_model) file.state_names.resize(dc);  // the image model's state is x_c
+  const Vec lo = md.x.rowwise().minCoeff(), hi = md.x.rowwise().maxCoeff();
+  nlohmann::json source = {{"source", o.demos},
+                           {"demos", set.demos.size()},
+                           {"samples", md.x.cols()},
+                           {"box_lo", to_std_vector(lo)},
+                           {"box_hi", to_std_vector(hi)}};
+  if (image_model) source["images"] = o.images;
+  file.training = {{"method", method->name},
+                   {"options", options},
                    {"trainer", nlohmann::json(o.trainer)},
                    {"velocity", nlohmann::json(o.velocity)},
-                   {"data",
-                    {{"source", o.demos},
-                     {"demos", set.demos.size()},
-                     {"samples", data.x.cols()},
-                     {"box_lo", to_std_vector(lo)},
-                     {"box_hi", to_std_vector(hi)}}},
+                   {"data", source},
                    {"result", fit.training ? summary_json(*fit.training) : fit.summary}};
+  if (image_model)
+    file.training["image"] = o.image;
+  else
+    file.training["learner"] = o.learner;
+  if (pose) file.training["orientation"] = to_json(*pose);
   file.provenance = to_json(collect_run_info());
   save_model(o.out, file);
   if (fit.training) write_file_atomic(loss_curve_path(o.out), loss_curve_csv(*fit.training));
@@ -132,20 +286,20 @@ void register_train(CLI::App& app, Commands& commands) {
                   "Number of leading state columns that are controlled (default: all)")
       ->check(CLI::Range(1, kMaxStateDim));
   cmd->add_option("--attractor", o->attractor,
-                  "Attractor x* as comma-separated values (default: mean demo end point)");
+                  "Attractor x* as comma-separated values of the controlled columns (default: mean demo end point; pose demos: its orientation is R*)");
   cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxSystems));
-  cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")
-      ->delimiter(',')
-      ->check(CLI::Range(1, kMaxLayerWidth));
+  o->state_only.push_back(cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")
+                              ->delimiter(',')
+                              ->check(CLI::Range(1, kMaxLayerWidth)));
   cmd->add_option("--eps-fraction", o->learner.eps_fraction,
                   "Floor of the symmetric parts, fraction of the data's rate")
       ->capture_default_str()
       ->check(positive_finite());
-  cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"relu", "tanh", "elu", "softplus"}));
+  o->state_only.push_back(cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")
+                              ->capture_default_str()
+                              ->check(CLI::IsMember({"relu", "tanh", "elu", "softplus"})));
   cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")
       ->capture_default_str()
       ->check(CLI::IsMember({"inverse_variance", "uniform"}));
@@ -184,6 +338,64 @@ void register_train(CLI::App& app, Commands& commands) {
       ->capture_default_str()
       ->check(odd_positive());
   cmd->add_flag("--no-trim", o->no_trim, "Keep motionless head/tail samples");
+  // Image models: a demo file with an `image` column (one picture per sample).
+  const std::string image_group = "Image models (an 'image' column)";
+  cmd->add_flag("--ignore-images", o->ignore_images, "Fit a state model despite an image column")
+      ->group(image_group);
+  auto image_option = [&](CLI::Option* opt) { o->image_only.push_back(opt->group(image_group)); };
+  image_option(cmd->add_option("--image-width", o->image.cnn.width,
+                               "Network input width [pixels]: every picture is area-averaged to it")
+                   ->capture_default_str()
+                   ->check(CLI::Range(1, 1024)));
+  image_option(cmd->add_option("--image-height", o->image.cnn.height, "Network input height [pixels]")
+                   ->capture_default_str()
+                   ->check(CLI::Range(1, 1024)));
+  image_option(cmd->add_option("--image-file-width", o->images.width,
+                               "Width every image file must have (0: the first picture's)")
+                   ->capture_default_str()
+                   ->check(CLI::Range(0, 4096)));
+  image_option(cmd->add_option("--image-file-height", o->images.height,
+                               "Height every image file must have (0: the first picture's)")
+                   ->capture_default_str()
+                   ->check(CLI::Range(0, 4096)));
+  image_option(cmd->add_option("--image-dir", o->images.base_dir,
+                               "Folder the image paths are relative to (default: the demo file's)"));
+  image_option(cmd->add_flag("--grey-only", "Refuse colour pictures instead of converting them to grey")
+                   ->each([o](const std::string&) { o->images.accept_colour = false; }));
+  image_option(cmd->add_option("--cnn-channels", o->image.cnn.channels, "Channels of each conv layer, e.g. 5,10")
+                   ->capture_default_str()
+                   ->delimiter(',')
+                   ->check(CLI::Range(1, 1024)));
+  image_option(cmd->add_option("--cnn-kernel", o->image.cnn.kernel, "Square conv kernel size")
+                   ->capture_default_str()
+                   ->check(CLI::Range(1, 64)));
+  image_option(cmd->add_option("--cnn-pool", o->image.cnn.pool, "Max-pool window and stride")
+                   ->capture_default_str()
+                   ->check(CLI::Range(1, 1024)));
+  image_option(cmd->add_option("--cnn-hidden", o->image.cnn.fc_hidden,
+                               "Fully connected head after the conv layers, e.g. 512,256,128,64")
+                   ->capture_default_str()
+                   ->delimiter(',')
+                   ->check(CLI::Range(1, kMaxLayerWidth)));
+  image_option(cmd->add_option("--xc-scaling", o->image.xc_scaling, "Network's x_c input: isotropic or per_dimension")
+                   ->capture_default_str()
+                   ->check(CLI::IsMember({"isotropic", "per_dimension"})));
+  image_option(cmd->add_option("--xc-noise", o->image.network_xc_noise,
+                               "Std of the noise on the network's copy of x_c (0 = off)")
+                   ->capture_default_str()
+                   ->check(non_negative_finite()));
+  // Pose demos: position columns and an orientation (rx,ry,rz or qw,qx,qy,qz; docs/demo_format.md).
+  const std::string pose_group = "Pose demos (orientation columns)";
+  cmd->add_option("--orientation", o->orientation,
+                  "Orientation chart relative to the attractor orientation R*: logmap (rotation vector) or euler "
+                  "(XYZ angles)")
+      ->group(pose_group)
+      ->check(CLI::IsMember({"logmap", "euler"}));
+  o->pose_only.push_back(cmd->add_option("--rotation-scale", o->rotation_scale,
+                                         "State units per radian of the orientation rows")
+                             ->group(pose_group)
+                             ->capture_default_str()
+                             ->check(positive_finite()));
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o, old_kind, &commands] {
     if (old_kind->count() > 0)
