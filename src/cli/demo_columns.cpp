@@ -15,7 +15,8 @@ void report_unused_columns(const std::string& csv, const std::vector<UnusedColum
   std::cerr << "\n";
 }
 
-std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_read, const std::string& reason) {
+std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_read,
+                                               const std::string& reason) {
   std::vector<UnusedColumn> out;
   if (set.has_image_column && !image_read) out.push_back({"image", reason});
   for (const auto& name : set.extra_image_names)
@@ -34,8 +35,8 @@ void refuse_orientation_columns(const DemoSet& set, const std::string& what, con
   std::string names;
   for (const auto& n : c->names()) names += (names.empty() ? "" : ",") + n;
   throw std::runtime_error(set.source + ": columns " + names + " hold an orientation (" + c->kind_name() +
-                           ", docs/demo_format.md), which " + what + " would read as Euclidean coordinates: " +
-                           remedy);
+                           ", docs/demo_format.md), which " + what +
+                           " would read as Euclidean coordinates: " + remedy);
 }
 
 }  // namespace andp::cli

@@ -20,7 +20,8 @@ void report_unused_columns(const std::string& csv, const std::vector<UnusedColum
 
 // The `image*` columns other than `image` (no command reads them), and `image` itself when `image_read` is
 // false, with `reason` for it.
-std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_read, const std::string& reason);
+std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_read,
+                                               const std::string& reason);
 
 // Throws std::runtime_error when the state columns hold a complete orientation block (rx,ry,rz or
 // qw,qx,qy,qz) that `what` would otherwise read as Euclidean coordinates; `remedy` says what to do.

@@ -16,9 +16,9 @@
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "commands.hpp"
-#include "demo_columns.hpp"
 #include "common/input_file.hpp"
 #include "common/run_info.hpp"
+#include "demo_columns.hpp"
 #include "option_checks.hpp"
 
 namespace andp::cli {
@@ -76,7 +76,8 @@ std::optional<PoseConversion> training_pose(const LoadedModel& m) {
       pose_conversion_from_json(m.file.training.at("orientation"), m.path + ": field 'training.orientation'");
   if (pc.columns.first + 3 > m.file.controlled_dim())
     throw std::runtime_error(m.path + ": field 'training.orientation': first_state_row " +
-                             std::to_string(pc.columns.first) + " leaves no room for 3 orientation rows in the " +
+                             std::to_string(pc.columns.first) +
+                             " leaves no room for 3 orientation rows in the " +
                              std::to_string(m.file.controlled_dim()) + " controlled dimensions");
   return pc;
 }
@@ -88,9 +89,9 @@ DemoSet pose_states_for(const LoadedModel& m, const DemoSet& set) {
   if (!oc || oc->kind != pc.columns.kind || oc->first != pc.columns.first) {
     std::string names;
     for (const auto& n : pc.columns.names()) names += (names.empty() ? "" : ",") + n;
-    throw std::runtime_error(set.source + ": " + m.path + " is a pose policy trained on the orientation columns " +
-                             names + " at state column " + std::to_string(pc.columns.first) +
-                             "; this file does not have them there");
+    throw std::runtime_error(
+        set.source + ": " + m.path + " is a pose policy trained on the orientation columns " + names +
+        " at state column " + std::to_string(pc.columns.first) + "; this file does not have them there");
   }
   return to_pose_states(set, *oc, pc.chart);
 }
@@ -152,6 +153,14 @@ LoadedModel load(const std::string& path) {
   return m;
 }
 
+// eval, rollout and plot run the policy on states alone; an image model needs a picture at every step.
+void require_state_model(const LoadedModel& m, const std::string& command) {
+  if (m.file.needs_image())
+    throw std::runtime_error("andp " + command + ": " + m.path + " is an image " + m.file.kind() +
+                             " model, whose network needs a camera picture at every step; `andp check -m " +
+                             m.path + " --image PICTURE` checks it with one fixed picture");
+}
+
 Integrator parse_integrator(const std::string& s) {
   try {
     return enum_from_name<Integrator>(nlohmann::json(s));  // the names of ANDP_ENUM_JSON in rollout.hpp
@@ -172,6 +181,7 @@ int run_rollout(const ModelOptions& o) {
   require_distinct_output(o.out, "--out", {o.model, o.demos});
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;
+  require_state_model(loaded, "rollout");
   auto policy = m.make_policy();
   std::vector<Vec> starts;
   if (!o.start.empty()) starts.push_back(parse_vector(o.start, "--start", m.state_dim()));
@@ -310,6 +320,7 @@ int run_eval(const ModelOptions& o) {
   require_distinct_output(o.json, "--json", {o.model, o.demos});
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;
+  require_state_model(loaded, "eval");
   const DemoSet set = load_demos_for(loaded, o.demos);
   auto policy = m.make_policy();
   EvaluationConfig cfg;
@@ -332,6 +343,7 @@ int run_plot(const ModelOptions& o) {
   require_distinct_output(o.out, "--out", {o.model, o.demos});
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;
+  require_state_model(loaded, "plot");
   auto policy = m.make_policy();
   std::vector<Mat> demos, rollouts;
   DemoSet set;
@@ -426,11 +438,12 @@ int run_info(const ModelOptions& o) {
               << "\n  network: " << bc->network().to_json().at("layers").dump() << "\n";
   }
   if (loaded.pose) {
-    const Eigen::IOFormat row(Eigen::FullPrecision, 0, ", ", "; ", "", "", "[", "]");
+    const Eigen::IOFormat row(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]");
     const PoseConversion& pc = *loaded.pose;
-    std::cout << "  orientation: " << pc.columns.kind_name() << " columns -> chart " << to_string(pc.chart.chart)
-              << " x rotation scale " << pc.chart.rotation_scale << " in state rows " << pc.columns.first << ".."
-              << pc.columns.first + 2 << ", R* = " << pc.chart.R_star.format(row) << "\n";
+    std::cout << "  orientation: " << pc.columns.kind_name() << " columns -> chart "
+              << to_string(pc.chart.chart) << " x rotation scale " << pc.chart.rotation_scale
+              << " in state rows " << pc.columns.first << ".." << pc.columns.first + 2
+              << ", R* = " << pc.chart.R_star.format(row) << "\n";
   }
   if (m.training.contains("result")) std::cout << "  training: " << m.training.at("result").dump() << "\n";
   if (!m.provenance.is_null()) std::cout << "  provenance: " << m.provenance.dump() << "\n";

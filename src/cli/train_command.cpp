@@ -2,8 +2,8 @@
 #include <iostream>
 #include <memory>
 
-#include "andp/core/limits.hpp"
 #include "andp/core/cnn.hpp"
+#include "andp/core/limits.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
 #include "andp/data/pose_demos.hpp"
@@ -13,10 +13,10 @@
 #include "andp/io/model_io.hpp"
 #include "andp/learn/learner.hpp"
 #include "commands.hpp"
-#include "demo_columns.hpp"
 #include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
+#include "demo_columns.hpp"
 #include "option_checks.hpp"
 
 namespace andp::cli {
@@ -75,22 +75,25 @@ int convert_pose_demos(const TrainOptions& o, DemoSet& set, int dc_file, PoseCon
                        std::optional<Vec>& attractor) {
   const auto oc = find_orientation_columns(set.state_names, o.demos);
   if (!oc)
-    throw std::runtime_error("--orientation " + o.orientation + ": " + o.demos +
-                             " has no orientation columns (rx,ry,rz: a rotation vector, or qw,qx,qy,qz: a unit "
-                             "quaternion; docs/demo_format.md)");
+    throw std::runtime_error(
+        "--orientation " + o.orientation + ": " + o.demos +
+        " has no orientation columns (rx,ry,rz: a rotation vector, or qw,qx,qy,qz: a unit "
+        "quaternion; docs/demo_format.md)");
   const std::vector<std::string> names = oc->names();
   if (oc->first + oc->count() > dc_file)
-    throw std::runtime_error("--controlled-dim " + std::to_string(dc_file) + " leaves the orientation column '" +
-                             names.back() + "' of " + o.demos + " out of the controlled part: it is state column " +
-                             std::to_string(oc->first + oc->count()) + ", and the orientation must be controlled");
+    throw std::runtime_error(
+        "--controlled-dim " + std::to_string(dc_file) + " leaves the orientation column '" + names.back() +
+        "' of " + o.demos + " out of the controlled part: it is state column " +
+        std::to_string(oc->first + oc->count()) + ", and the orientation must be controlled");
   pc.columns = *oc;
-  pc.chart.chart = o.orientation == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
+  pc.chart.chart =
+      o.orientation == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
   pc.chart.rotation_scale = o.rotation_scale;
   Vec given;
   if (!o.attractor.empty()) {
     given = parse_vector(o.attractor, "--attractor", dc_file);
-    pc.chart.R_star =
-        rotation_from_columns(given.segment(oc->first, oc->count()), oc->kind, "--attractor (orientation part)");
+    pc.chart.R_star = rotation_from_columns(given.segment(oc->first, oc->count()), oc->kind,
+                                            "--attractor (orientation part)");
   } else {
     pc.chart.R_star = chordal_mean(final_orientations(set, *oc));
   }
@@ -129,9 +132,10 @@ int run_train(TrainOptions& o) {
   int dc = dc_file;
   if (o.orientation.empty()) {
     refuse_given(o.pose_only, "applies to pose demos: it needs --orientation logmap|euler");
-    refuse_orientation_columns(set, "andp train",
-                               "pass --orientation logmap (or euler) to learn on chart coordinates relative to "
-                               "the attractor orientation, or rename the columns to fit them as plain state");
+    refuse_orientation_columns(
+        set, "andp train",
+        "pass --orientation logmap (or euler) to learn on chart coordinates relative to "
+        "the attractor orientation, or rename the columns to fit them as plain state");
     if (!o.attractor.empty()) attractor = parse_vector(o.attractor, "--attractor", dc_file);
   } else {
     pose.emplace();
@@ -148,9 +152,10 @@ int run_train(TrainOptions& o) {
                              " has an image column: pass --ignore-images to fit " + method->name +
                              " on its state columns");
   if (image_model)
-    refuse_given(o.state_only, "sets the state model's network, but " + o.demos +
-                                   " has an image column, which trains an image model (its head: --cnn-hidden; "
-                                   "--ignore-images fits a state model)");
+    refuse_given(o.state_only,
+                 "sets the state model's network, but " + o.demos +
+                     " has an image column, which trains an image model (its head: --cnn-hidden; "
+                     "--ignore-images fits a state model)");
   else
     refuse_given(o.image_only, "applies to an image model, but " +
                                    (set.has_image_column ? std::string("--ignore-images fits a state model")
@@ -163,16 +168,17 @@ int run_train(TrainOptions& o) {
   o.image.loss_weighting = o.learner.loss_weighting;
   o.image.seed = o.trainer.seed;
   if (image_model) {
-    CnnConfig cc = o.image.cnn;
-    cc.controlled_dim = dc;
-    cc.outputs = method->name == "bc" ? dc : o.image.num_systems;
+    // The learner sets these two; set here, the start-up line and the record show the network as trained.
+    o.image.cnn.controlled_dim = dc;
+    o.image.cnn.outputs = method->name == "bc" ? dc : o.image.num_systems;
+    const CnnConfig& cc = o.image.cnn;
     try {
       const Cnn probe(cc);
     } catch (const std::exception& e) {
       throw std::runtime_error("--image-width " + std::to_string(cc.width) + " --image-height " +
                                std::to_string(cc.height) + " --cnn-kernel " + std::to_string(cc.kernel) +
-                               " --cnn-pool " + std::to_string(cc.pool) + " --cnn-channels/--cnn-hidden: " +
-                               e.what());
+                               " --cnn-pool " + std::to_string(cc.pool) +
+                               " --cnn-channels/--cnn-hidden: " + e.what());
     }
   }
   if (o.quiet) o.trainer.log_every = 0;
@@ -183,14 +189,15 @@ int run_train(TrainOptions& o) {
                             {"out", o.out},
                             {"kind", method->name},
                             {"model", image_model ? "image" : "state"},
-                            {"controlled_dim", dc},
+                            {"controlled_dim", dc},  // the learner's (a quaternion's 4 columns are 3 rows)
+                            {"controlled_columns", dc_file},
                             {"attractor", o.attractor.empty() ? "mean demo end point" : o.attractor},
                             {"ignore_images", o.ignore_images},
                             {"orientation", o.orientation.empty() ? "none" : o.orientation},
                             {"rotation_scale", o.rotation_scale},
                             {"velocity", o.velocity}};
   if (image_model) options["images"] = o.images;
-  if (log) *log << "[train] " << describe_json(options) << "\n";
+  if (log) *log << "[options] " << describe_json(options) << "\n";
 
   // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
   const PreparedData data = prepare(set, dc, o.velocity, attractor);
@@ -201,11 +208,11 @@ int run_train(TrainOptions& o) {
       unused.push_back({set.state_names[k], "not controlled: an image model sees the picture and x_c only"});
   report_unused_columns(o.demos, unused);
   if (pose && log) {
-    const Eigen::IOFormat row(Eigen::FullPrecision, 0, ", ", "; ", "", "", "[", "]");
+    const Eigen::IOFormat row(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]");
     *log << "[data] " << o.demos << ": orientation " << pose->columns.kind_name() << " -> chart "
          << to_string(pose->chart.chart) << " x " << pose->chart.rotation_scale << " (state rows "
-         << pose->columns.first << ".." << pose->columns.first + 2 << "), R* = "
-         << pose->chart.R_star.format(row) << "\n";
+         << pose->columns.first << ".." << pose->columns.first + 2
+         << "), R* = " << pose->chart.R_star.format(row) << "\n";
   }
   std::optional<ImageLoadConfig> images;
   if (image_model) images = o.images;
@@ -286,7 +293,8 @@ void register_train(CLI::App& app, Commands& commands) {
                   "Number of leading state columns that are controlled (default: all)")
       ->check(CLI::Range(1, kMaxStateDim));
   cmd->add_option("--attractor", o->attractor,
-                  "Attractor x* as comma-separated values of the controlled columns (default: mean demo end point; pose demos: its orientation is R*)");
+                  "Attractor x* as comma-separated values of the controlled columns (default: mean demo end "
+                  "point; pose demos: its orientation is R*)");
   cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxSystems));
@@ -362,10 +370,11 @@ void register_train(CLI::App& app, Commands& commands) {
                                "Folder the image paths are relative to (default: the demo file's)"));
   image_option(cmd->add_flag("--grey-only", "Refuse colour pictures instead of converting them to grey")
                    ->each([o](const std::string&) { o->images.accept_colour = false; }));
-  image_option(cmd->add_option("--cnn-channels", o->image.cnn.channels, "Channels of each conv layer, e.g. 5,10")
-                   ->capture_default_str()
-                   ->delimiter(',')
-                   ->check(CLI::Range(1, 1024)));
+  image_option(
+      cmd->add_option("--cnn-channels", o->image.cnn.channels, "Channels of each conv layer, e.g. 5,10")
+          ->capture_default_str()
+          ->delimiter(',')
+          ->check(CLI::Range(1, 1024)));
   image_option(cmd->add_option("--cnn-kernel", o->image.cnn.kernel, "Square conv kernel size")
                    ->capture_default_str()
                    ->check(CLI::Range(1, 64)));
@@ -377,25 +386,27 @@ void register_train(CLI::App& app, Commands& commands) {
                    ->capture_default_str()
                    ->delimiter(',')
                    ->check(CLI::Range(1, kMaxLayerWidth)));
-  image_option(cmd->add_option("--xc-scaling", o->image.xc_scaling, "Network's x_c input: isotropic or per_dimension")
-                   ->capture_default_str()
-                   ->check(CLI::IsMember({"isotropic", "per_dimension"})));
+  image_option(
+      cmd->add_option("--xc-scaling", o->image.xc_scaling, "Network's x_c input: isotropic or per_dimension")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"isotropic", "per_dimension"})));
   image_option(cmd->add_option("--xc-noise", o->image.network_xc_noise,
                                "Std of the noise on the network's copy of x_c (0 = off)")
                    ->capture_default_str()
                    ->check(non_negative_finite()));
   // Pose demos: position columns and an orientation (rx,ry,rz or qw,qx,qy,qz; docs/demo_format.md).
   const std::string pose_group = "Pose demos (orientation columns)";
-  cmd->add_option("--orientation", o->orientation,
-                  "Orientation chart relative to the attractor orientation R*: logmap (rotation vector) or euler "
-                  "(XYZ angles)")
+  cmd->add_option(
+         "--orientation", o->orientation,
+         "Orientation chart relative to the attractor orientation R*: logmap (rotation vector) or euler "
+         "(XYZ angles)")
       ->group(pose_group)
       ->check(CLI::IsMember({"logmap", "euler"}));
-  o->pose_only.push_back(cmd->add_option("--rotation-scale", o->rotation_scale,
-                                         "State units per radian of the orientation rows")
-                             ->group(pose_group)
-                             ->capture_default_str()
-                             ->check(positive_finite()));
+  o->pose_only.push_back(
+      cmd->add_option("--rotation-scale", o->rotation_scale, "State units per radian of the orientation rows")
+          ->group(pose_group)
+          ->capture_default_str()
+          ->check(positive_finite()));
   cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
   cmd->callback([o, old_kind, &commands] {
     if (old_kind->count() > 0)

@@ -88,7 +88,7 @@ TEST_F(CliKinds, ImageColumnTrainsAnImageAndpThatCheckCertifiesWithAPicture) {
   const CliRun train = andp_cli("train --demos " + csv + " -o " + path("image.json") + kSmallImageModel);
   ASSERT_EQ(train.status, 0) << train.out;
   // The start-up config names the image options; the columns not read are named on one line.
-  EXPECT_NE(train.out.find("[train] "), std::string::npos) << train.out;
+  EXPECT_NE(train.out.find("[options] "), std::string::npos) << train.out;
   EXPECT_NE(train.out.find("model=image"), std::string::npos) << train.out;
   EXPECT_NE(train.out.find("columns not used: image_wrist (only the column named exactly 'image' is read), "
                            "gripper (not controlled"),
@@ -120,23 +120,30 @@ TEST_F(CliKinds, ImageColumnTrainsAnImageAndpThatCheckCertifiesWithAPicture) {
   EXPECT_NE(check.out.find("PASSED"), std::string::npos) << check.out;
   // With --demos the check samples around the demos' x_c and names the columns it does not read.
   const CliRun around = andp_cli("check -m " + path("image.json") + " --image " + path("img/2_5.png") +
-                              " --starts 20 --demos " + csv);
+                                 " --starts 20 --demos " + csv);
   EXPECT_EQ(around.status, 0) << around.out;
   EXPECT_NE(around.out.find("columns not used: image ("), std::string::npos) << around.out;
   EXPECT_NE(around.out.find("gripper (not controlled"), std::string::npos) << around.out;
   const CliRun info = andp_cli("info -m " + path("image.json"));
   EXPECT_EQ(info.status, 0) << info.out;
+  // eval runs state policies only: refused, pointing at check --image.
+  const CliRun eval = andp_cli("eval -m " + path("image.json") + " --demos " + csv);
+  EXPECT_EQ(eval.status, 1) << eval.out;
+  EXPECT_NE(eval.out.find("is an image andp model, whose network needs a camera picture"), std::string::npos)
+      << eval.out;
 }
 
 TEST_F(CliKinds, ImageColumnTrainsAnImageBc) {
   const std::string csv = image_demos();
-  const CliRun train = andp_cli("train --kind bc --demos " + csv + " -o " + path("bc.json") + kSmallImageModel);
+  const CliRun train =
+      andp_cli("train --kind bc --demos " + csv + " -o " + path("bc.json") + kSmallImageModel);
   ASSERT_EQ(train.status, 0) << train.out;
   const ModelFile m = load_model(path("bc.json"));
   EXPECT_EQ(m.kind(), "bc");
   EXPECT_TRUE(m.needs_image());
   EXPECT_EQ(m.state_dim(), 2);
-  const CliRun check = andp_cli("check -m " + path("bc.json") + " --image " + path("img/1_0.png") + " --starts 5");
+  const CliRun check =
+      andp_cli("check -m " + path("bc.json") + " --image " + path("img/1_0.png") + " --starts 5");
   EXPECT_TRUE(check.status == 0 || check.status == 3) << check.out;  // an empirical check, never an error
   EXPECT_NE(check.out.find("with image " + path("img/1_0.png") + ": bc model: no stability structure"),
             std::string::npos)
@@ -149,10 +156,11 @@ TEST_F(CliKinds, ImageColumnTrainsAnImageBc) {
 TEST_F(CliKinds, IgnoreImagesFitsAStateModelAndSaysSo) {
   const std::string csv = image_demos();
   const CliRun train = andp_cli("train --ignore-images --demos " + csv + " -o " + path("state.json") +
-                             " --epochs 5 --lbfgs-evals 5 --hidden 8 -q");
+                                " --epochs 5 --lbfgs-evals 5 --hidden 8 -q");
   ASSERT_EQ(train.status, 0) << train.out;
-  EXPECT_NE(train.out.find("columns not used: image (ignored: --ignore-images fits a state model), image_wrist"),
-            std::string::npos)
+  EXPECT_NE(
+      train.out.find("columns not used: image (ignored: --ignore-images fits a state model), image_wrist"),
+      std::string::npos)
       << train.out;
   const ModelFile m = load_model(path("state.json"));
   EXPECT_FALSE(m.needs_image());
@@ -161,7 +169,8 @@ TEST_F(CliKinds, IgnoreImagesFitsAStateModelAndSaysSo) {
   // eval reads the states and names the image columns it does not read.
   const CliRun eval = andp_cli("eval -m " + path("state.json") + " --demos " + csv);
   EXPECT_EQ(eval.status, 0) << eval.out;
-  EXPECT_NE(eval.out.find("columns not used: image (the commands read states"), std::string::npos) << eval.out;
+  EXPECT_NE(eval.out.find("columns not used: image (the commands read states"), std::string::npos)
+      << eval.out;
   const CliRun check = andp_cli("check -m " + path("state.json") + " --image " + path("img/1_0.png"));
   EXPECT_EQ(check.status, 1);
   EXPECT_NE(check.out.find("--image applies to an image model; "), std::string::npos) << check.out;
@@ -265,8 +274,8 @@ TEST_F(CliKinds, PoseDemosTrainOnChartCoordinatesRelativeToTheAttractorOrientati
       const PoseDemos p = pose_demos(kind);
       write("pose.csv", p.csv);
       const std::string model = path("pose_" + kind + "_" + chart + ".json");
-      const CliRun train = andp_cli("train --demos " + path("pose.csv") + " -o " + model + " --orientation " + chart +
-                                 " --rotation-scale 0.5 --epochs 20 --lbfgs-evals 10 --hidden 16");
+      const CliRun train = andp_cli("train --demos " + path("pose.csv") + " -o " + model + " --orientation " +
+                                    chart + " --rotation-scale 0.5 --epochs 20 --lbfgs-evals 10 --hidden 16");
       ASSERT_EQ(train.status, 0) << train.out;
       EXPECT_NE(train.out.find("orientation=" + chart), std::string::npos) << train.out;
       EXPECT_NE(train.out.find("rotation_scale=0.5"), std::string::npos) << train.out;
@@ -300,8 +309,9 @@ TEST_F(CliKinds, PoseDemosGivenAttractorSetsTheAttractorOrientation) {
   std::ostringstream attractor;
   attractor.precision(17);
   attractor << "0.4,-0.1,0.3," << r.x() << "," << r.y() << "," << r.z();
-  const CliRun train = andp_cli("train --demos " + path("pose.csv") + " -o " + path("m.json") +
-                             " --orientation logmap --epochs 3 --lbfgs-evals 3 --attractor " + attractor.str());
+  const CliRun train =
+      andp_cli("train --demos " + path("pose.csv") + " -o " + path("m.json") +
+               " --orientation logmap --epochs 3 --lbfgs-evals 3 --attractor " + attractor.str());
   ASSERT_EQ(train.status, 0) << train.out;
   const ModelFile m = load_model(path("m.json"));
   EXPECT_NEAR((m.attractor().head<3>() - p.p_star).norm(), 0, 1e-15);

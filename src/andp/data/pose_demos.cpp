@@ -20,8 +20,8 @@ std::string joined(const std::vector<std::string>& names) {
 }
 
 // The block of `names` in state_names: nullopt if none is there; throws unless all are, adjacent, in order.
-std::optional<int> find_block(const std::vector<std::string>& state_names, const std::vector<std::string>& names,
-                              const std::string& source) {
+std::optional<int> find_block(const std::vector<std::string>& state_names,
+                              const std::vector<std::string>& names, const std::string& source) {
   std::vector<int> at;
   for (const auto& n : names) {
     const auto it = std::find(state_names.begin(), state_names.end(), n);
@@ -30,13 +30,14 @@ std::optional<int> find_block(const std::vector<std::string>& state_names, const
   if (std::all_of(at.begin(), at.end(), [](int k) { return k < 0; })) return std::nullopt;
   for (size_t k = 0; k < names.size(); ++k)
     if (at[k] < 0)
-      throw std::runtime_error(source + ": orientation column '" + names[k] + "' is missing (an orientation is " +
-                               "the adjacent columns " + joined(names) + ")");
+      throw std::runtime_error(source + ": orientation column '" + names[k] +
+                               "' is missing (an orientation is " + "the adjacent columns " + joined(names) +
+                               ")");
   for (size_t k = 1; k < names.size(); ++k)
     if (at[k] != at[0] + static_cast<int>(k))
       throw std::runtime_error(source + ": orientation columns " + joined(names) +
-                               " must be adjacent and in this order; column '" + names[k] + "' is not after '" +
-                               names[k - 1] + "'");
+                               " must be adjacent and in this order; column '" + names[k] +
+                               "' is not after '" + names[k - 1] + "'");
   return at[0];
 }
 
@@ -44,7 +45,8 @@ Mat3 checked_rotation(const nlohmann::json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 3) throw std::runtime_error(where + ": must be 3 rows of 3 numbers");
   Mat3 R;
   for (int r = 0; r < 3; ++r) {
-    if (!j[r].is_array() || j[r].size() != 3) throw std::runtime_error(where + ": must be 3 rows of 3 numbers");
+    if (!j[r].is_array() || j[r].size() != 3)
+      throw std::runtime_error(where + ": must be 3 rows of 3 numbers");
     for (int c = 0; c < 3; ++c) {
       if (!j[r][c].is_number()) throw std::runtime_error(where + ": must be 3 rows of 3 numbers");
       R(r, c) = j[r][c].get<double>();
@@ -84,8 +86,8 @@ Mat3 rotation_from_columns(const Eigen::Ref<const Vec>& values, OrientationColum
                            const std::string& what) {
   const int n = kind == OrientationColumnsKind::kQuaternion ? 4 : 3;
   if (values.size() != n)
-    throw std::invalid_argument(what + ": " + std::to_string(values.size()) + " orientation values, expected " +
-                                std::to_string(n));
+    throw std::invalid_argument(what + ": " + std::to_string(values.size()) +
+                                " orientation values, expected " + std::to_string(n));
   if (!values.allFinite()) throw std::runtime_error(what + ": orientation values must be finite");
   if (kind == OrientationColumnsKind::kRotationVector) return so3_exp(values);
   const double norm = values.norm();
@@ -108,7 +110,8 @@ Vec3 pose_orientation_rows(const Mat3& R, const PoseChart& chart) {
   return chart.rotation_scale * orientation_coordinates(R, chart.R_star, chart.chart);
 }
 
-Mat pose_states(const std::vector<Vec3>& positions, const std::vector<Mat3>& rotations, const PoseChart& chart) {
+Mat pose_states(const std::vector<Vec3>& positions, const std::vector<Mat3>& rotations,
+                const PoseChart& chart) {
   if (positions.size() != rotations.size())
     throw std::invalid_argument("pose_states: " + std::to_string(positions.size()) + " positions but " +
                                 std::to_string(rotations.size()) + " rotations");
@@ -122,16 +125,17 @@ Mat pose_states(const std::vector<Vec3>& positions, const std::vector<Mat3>& rot
 
 namespace {
 
-std::string sample_context(const DemoSet& set, const Demonstration& demo, int j, const OrientationColumns& c) {
+std::string sample_context(const DemoSet& set, const Demonstration& demo, int j,
+                           const OrientationColumns& c) {
   return set.source + ": demo " + std::to_string(demo.id) + ", sample " + std::to_string(j) +
          " (t = " + std::to_string(demo.t[j]) + " s), columns " + joined(c.names());
 }
 
 void check_block(const DemoSet& set, const OrientationColumns& c) {
   if (c.first < 0 || c.first + c.count() > set.state_dim())
-    throw std::invalid_argument(set.source + ": orientation columns " + joined(c.names()) + " at state column " +
-                                std::to_string(c.first) + " do not fit the " + std::to_string(set.state_dim()) +
-                                " state columns");
+    throw std::invalid_argument(set.source + ": orientation columns " + joined(c.names()) +
+                                " at state column " + std::to_string(c.first) + " do not fit the " +
+                                std::to_string(set.state_dim()) + " state columns");
 }
 
 }  // namespace
@@ -160,9 +164,10 @@ DemoSet to_pose_states(const DemoSet& set, const OrientationColumns& columns, co
     demo.x.topRows(first) = in.x.topRows(first);
     demo.x.bottomRows(rest) = in.x.bottomRows(rest);
     for (int j = 0; j < in.samples(); ++j)
-      demo.x.col(j).segment<3>(first) = pose_orientation_rows(
-          rotation_from_columns(in.x.col(j).segment(first, n), columns.kind, sample_context(set, in, j, columns)),
-          chart);
+      demo.x.col(j).segment<3>(first) =
+          pose_orientation_rows(rotation_from_columns(in.x.col(j).segment(first, n), columns.kind,
+                                                      sample_context(set, in, j, columns)),
+                                chart);
     demo.xdot.resize(0, 0);
   }
   return out;
@@ -170,16 +175,18 @@ DemoSet to_pose_states(const DemoSet& set, const OrientationColumns& columns, co
 
 nlohmann::json to_json(const PoseConversion& c) {
   nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({c.chart.R_star(r, 0), c.chart.R_star(r, 1), c.chart.R_star(r, 2)});
+  for (int r = 0; r < 3; ++r)
+    rows.push_back({c.chart.R_star(r, 0), c.chart.R_star(r, 1), c.chart.R_star(r, 2)});
   const Eigen::Quaterniond q(c.chart.R_star);
-  return {{"chart", to_string(c.chart.chart)},
-          {"input", c.columns.kind_name()},
-          {"columns", c.columns.names()},
-          {"first_state_row", c.columns.first},
-          {"R_star", rows},
-          {"R_star_quaternion", {q.w(), q.x(), q.y(), q.z()}},
-          {"rotation_scale", c.chart.rotation_scale},
-          {"map_back", "R = R_star * phi^-1(rows / rotation_scale), rows the 3 state rows from first_state_row"}};
+  return {
+      {"chart", to_string(c.chart.chart)},
+      {"input", c.columns.kind_name()},
+      {"columns", c.columns.names()},
+      {"first_state_row", c.columns.first},
+      {"R_star", rows},
+      {"R_star_quaternion", {q.w(), q.x(), q.y(), q.z()}},
+      {"rotation_scale", c.chart.rotation_scale},
+      {"map_back", "R = R_star * phi^-1(rows / rotation_scale), rows the 3 state rows from first_state_row"}};
 }
 
 PoseConversion pose_conversion_from_json(const nlohmann::json& j, const std::string& where) {

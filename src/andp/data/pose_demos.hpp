@@ -61,7 +61,8 @@ struct PoseChart {
 Vec3 pose_orientation_rows(const Mat3& R, const PoseChart& chart);
 // Positions and rotations of one trajectory as 6 x T states [p; s r]. Throws std::invalid_argument when the
 // lists differ in length.
-Mat pose_states(const std::vector<Vec3>& positions, const std::vector<Mat3>& rotations, const PoseChart& chart);
+Mat pose_states(const std::vector<Vec3>& positions, const std::vector<Mat3>& rotations,
+                const PoseChart& chart);
 
 // The recorded final orientation of every demo (the block's values at its last sample), for R*. Throws as
 // rotation_from_columns, naming set.source, the demo and the columns.

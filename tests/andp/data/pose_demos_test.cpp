@@ -31,7 +31,8 @@ TEST(PoseDemos, FindsTheOrientationBlockOrNamesWhatIsWrong) {
             "f.csv: orientation column 'qz' is missing (an orientation is the adjacent columns qw,qx,qy,qz)");
   EXPECT_NE(message({"rx", "ry", "x", "rz"}).find("column 'rz' is not after 'ry'"), std::string::npos);
   EXPECT_NE(message({"ry", "rx", "rz"}).find("must be adjacent and in this order"), std::string::npos);
-  EXPECT_NE(message({"rx", "ry", "rz", "qw", "qx", "qy", "qz"}).find("both a rotation vector"), std::string::npos);
+  EXPECT_NE(message({"rx", "ry", "rz", "qw", "qx", "qy", "qz"}).find("both a rotation vector"),
+            std::string::npos);
 }
 
 TEST(PoseDemos, QuaternionAndRotationVectorGiveTheSameRotation) {
@@ -45,8 +46,8 @@ TEST(PoseDemos, QuaternionAndRotationVectorGiveTheSameRotation) {
   EXPECT_NEAR((rotation_from_columns(-qv, OrientationColumnsKind::kQuaternion, "q") - R).norm(), 0, 1e-14);
   EXPECT_NEAR((rotation_from_columns(rv, OrientationColumnsKind::kRotationVector, "r") - R).norm(), 0, 1e-15);
   // Within the norm tolerance the quaternion is normalised; beyond it, refused naming the context.
-  EXPECT_NEAR((rotation_from_columns(qv * (1 + 5e-4), OrientationColumnsKind::kQuaternion, "q") - R).norm(), 0,
-              1e-14);
+  EXPECT_NEAR((rotation_from_columns(qv * (1 + 5e-4), OrientationColumnsKind::kQuaternion, "q") - R).norm(),
+              0, 1e-14);
   try {
     rotation_from_columns(qv * 0.9, OrientationColumnsKind::kQuaternion, "demo 3, sample 4");
     FAIL() << "a quaternion of norm 0.9 was accepted";
@@ -137,8 +138,9 @@ TEST(PoseDemos, TheModelFileRecordReadsBackAndRejectsBadFields) {
   EXPECT_EQ(back.chart.chart, c.chart.chart);
   EXPECT_EQ(back.chart.R_star, c.chart.R_star);  // shortest round-trip doubles: exact
   EXPECT_EQ(back.chart.rotation_scale, 0.3);
-  const Eigen::Quaterniond q(j.at("R_star_quaternion")[0].get<double>(), j.at("R_star_quaternion")[1].get<double>(),
-                             j.at("R_star_quaternion")[2].get<double>(), j.at("R_star_quaternion")[3].get<double>());
+  const Eigen::Quaterniond q(
+      j.at("R_star_quaternion")[0].get<double>(), j.at("R_star_quaternion")[1].get<double>(),
+      j.at("R_star_quaternion")[2].get<double>(), j.at("R_star_quaternion")[3].get<double>());
   EXPECT_NEAR((q.toRotationMatrix() - c.chart.R_star).norm(), 0, 1e-14);
   auto message = [&](const char* key, const nlohmann::json& value) {
     nlohmann::json bad = j;
@@ -159,7 +161,8 @@ TEST(PoseDemos, TheModelFileRecordReadsBackAndRejectsBadFields) {
   EXPECT_NE(message("R_star", {{1, 0, 0}, {0, 1, 0}, {0, 0, 2}}).find("R_star: is not a rotation"),
             std::string::npos);
   EXPECT_NE(message("R_star", {{1, 0, 0}, {0, 1, 0}}).find("R_star: must be 3 rows"), std::string::npos);
-  EXPECT_NE(message("rotation_scale", -1).find("rotation_scale: must be a finite number > 0"), std::string::npos);
+  EXPECT_NE(message("rotation_scale", -1).find("rotation_scale: must be a finite number > 0"),
+            std::string::npos);
   EXPECT_NE(message("first_state_row", 1.5).find("first_state_row"), std::string::npos);
 }
 
