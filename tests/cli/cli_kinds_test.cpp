@@ -207,10 +207,25 @@ TEST_F(CliKinds, BadImageOptionsAreRefusedByName) {
     EXPECT_LT(r.status, 128) << c.args << ": " << r.out;
     EXPECT_NE(r.out.find(c.needle), std::string::npos) << c.args << ": " << r.out;
   }
+  // Colour pictures are converted to grey unless --grey-only.
+  const cv::Mat colour(16, 16, CV_8UC3, cv::Scalar(10, 120, 240));
+  ASSERT_TRUE(cv::imwrite(path("colour.png"), colour));
+  write("colour.csv",
+        "demo,t,x,y,image\n1,0,1,1,colour.png\n1,0.1,0.5,0.4,colour.png\n1,0.2,0,0,colour.png\n");
+  const std::string small =
+      " --image-width 14 --image-height 14 --cnn-channels 2 --cnn-kernel 3 --epochs 1 -q";
+  CliRun r = andp_cli("train --demos " + path("colour.csv") + out + small);
+  EXPECT_EQ(r.status, 0) << r.out;
+  r = andp_cli("train --demos " + path("colour.csv") + out + small + " --grey-only");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("colour.png: has 3 channels; a grey (1-channel) image is required"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(load_model(path("x.json")).training.at("data").at("images").at("accept_colour"), true);
+
   // Image options for a file without an image column, --ignore-images without one.
   write("plain.csv", "demo,t,x,y\n1,0,1,1\n1,0.1,0.5,0.4\n1,0.2,0,0\n");
   const std::string plain = "train --demos " + path("plain.csv") + out + " --epochs 1 ";
-  CliRun r = andp_cli(plain + "--cnn-kernel 3");
+  r = andp_cli(plain + "--cnn-kernel 3");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("--cnn-kernel applies to an image model, but "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("has no column named 'image'"), std::string::npos) << r.out;
