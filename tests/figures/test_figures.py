@@ -198,6 +198,8 @@ def test_quick_driver_output(tmp_path):
             for ext in ("pdf", "svg"):
                 assert f"shapes_2d/field_{shape}_{method}.{ext}" in names
     assert "shapes_2d/shapes_2d_fields.pdf" in names
+    # Its percentile table ("values" in every percentile cell) as box plots.
+    assert "shapes_2d/shapes_2d_table1_box.svg" in names
     for p in written:
         check_figure(p)
     # The figure data stays small (committed results: well under 1 MB per driver).

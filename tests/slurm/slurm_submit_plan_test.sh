@@ -40,7 +40,7 @@ passed=$((passed + 1))
 
 # 1b. --arg passes driver options through, in order (the README's `--arg --seeds --arg 5`).
 out=$(plan --only stability_sweep --quick --shards 2 --arg --seeds --arg 5) || fail "dry run with --arg: $out"
-grep -q -- "stability_sweep 2 $bin/driver_stability_sweep --quick --seeds 5 --out " <<<"$out" ||
+grep -q -- "stability_sweep 2 $bin/driver_stability_sweep --quick --save-models $(dirname "$bin")/models/stability_sweep --seeds 5 --out " <<<"$out" ||
   fail "--arg --seeds --arg 5 not passed to the driver: $out"
 passed=$((passed + 1))
 
