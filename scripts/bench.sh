@@ -93,10 +93,10 @@ for k in "${!jobs[@]}"; do
   echo "   $name: $([ $status -eq 0 ] && echo ok || echo "FAILED ($status)") in $(( $(date +%s) - t0 )) s"
   [ $status -eq 0 ] || failed+=("$name")
 done
-if [ -x "$bin/collect_results" ]; then "$bin/collect_results" --root "$root"; fi
 # The paper's vector figures from the results just written (and those of the drivers not run this time).
 figures=${ANDP_BUILD_DIR:-$root/build}/figures
 echo "== figures (PDF, SVG) into $figures"
 /usr/bin/python3 "$root/scripts/figures.py" --results "$root/results" --out "$figures" || failed+=(figures)
+if [ -x "$bin/collect_results" ]; then "$bin/collect_results" --root "$root"; fi
 echo "== done in $(( $(date +%s) - t_all )) s"
 if [ ${#failed[@]} -gt 0 ]; then echo "failed: ${failed[*]}" >&2; exit 1; fi
