@@ -75,6 +75,8 @@ add_dependencies(cli_kinds_tests andp_cli)
 gtest_discover_tests(cli_kinds_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 # The architecture: the learner's folders, the world and common include only what they may.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layering_test.sh)
+add_test(NAME collect_results_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/collect_results_test.sh
+                                          ${PROJECT_SOURCE_DIR} $<TARGET_FILE:collect_results>)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
          $<TARGET_FILE:check_regression>)
 if(TARGET driver_shapes_2d)

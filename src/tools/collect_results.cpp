@@ -56,8 +56,22 @@ std::string table_markdown(const nlohmann::json& t) {
   return os.str();
 }
 
+// A measurement of its own format (python/tools/measure_overhead.py): its numbers and its note, one line.
+std::string measurement_markdown(const std::string& name, const nlohmann::json& j) {
+  std::ostringstream os;
+  os << "**" << name << "**";
+  if (j.contains("what") && j.at("what").is_string()) os << ": " << j.at("what").get<std::string>();
+  os << "\n\n| quantity | value |\n| --- | ---: |\n";
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (it->is_number()) os << "| " << it.key() << " | " << cell(*it) << " |\n";
+  return os.str();
+}
+
 // Google Benchmark JSON: one row per benchmark (medians when repetitions ran), times in the file's unit.
+// Other JSON in results/micro/ (no "context" and "benchmarks") is a measurement of its own format.
 std::string micro_markdown(const std::string& name, const nlohmann::json& j) {
+  if (!j.is_object() || !j.contains("context") || !j.contains("benchmarks"))
+    return measurement_markdown(name, j);
   std::ostringstream os;
   os << "**" << name << "** (" << j.at("context").value("date", "") << ", "
      << j.at("context").value("num_cpus", 0)

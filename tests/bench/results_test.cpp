@@ -12,8 +12,8 @@ namespace {
 
 Table example_table() {
   Table t("runs", {"method", "final [mm]", "within 5 mm", "score"});
-  t.add_row({std::string("andp"), percentiles_of({0.001, 0.002, 0.003, 0.004, 0.005}, 1000), CountOf{5, 5},
-             0.5});
+  t.add_row(
+      {std::string("andp"), percentiles_of({0.001, 0.002, 0.003, 0.004, 0.005}, 1000), CountOf{5, 5}, 0.5});
   t.add_row({std::string("bc"), std::string("-"), std::string("-"), 7LL});
   return t;
 }
@@ -40,7 +40,8 @@ TEST(ResultsTable, MarkdownShowsPercentilesAndCounts) {
 TEST(ResultsTable, CsvHasOneNumberPerField) {
   const std::string csv = example_table().to_csv();
   const std::string header = csv.substr(0, csv.find('\n'));
-  EXPECT_EQ(header, "method,final [mm] p25,final [mm] median,final [mm] p75,within 5 mm,within 5 mm of,score");
+  EXPECT_EQ(header,
+            "method,final [mm] p25,final [mm] median,final [mm] p75,within 5 mm,within 5 mm of,score");
   EXPECT_NE(csv.find("\nandp,2,3,4,5,5,0.5\n"), std::string::npos) << csv;
   // Not applicable: empty fields, never "-" under a numeric header.
   EXPECT_NE(csv.find("\nbc,,,,,,7\n"), std::string::npos) << csv;
