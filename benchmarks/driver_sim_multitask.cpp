@@ -78,13 +78,13 @@ int main(int argc, char** argv) {
       cfg->cnn = andp::CnnConfig{};  // the paper's sizes are the defaults
       cfg->paper_cnn = true;
       // 2 x 968 samples (one extra x_c-noise copy), a fixed 150 epochs (~1 s each on one core: inside the
-      // issue's 3 minutes) so that the result does not depend on the machine's speed; max_seconds is only a
-      // guard. Learning rate: at 1e-3 the deep ReLU head stalled at the best constant mixture (loss 2.2 after
+      // issue's 3 minutes) so that the result does not depend on the machine's speed (no wall-clock budget:
+      // it would stop a slow machine earlier, at another model). Learning rate: at 1e-3 the deep ReLU head stalled at the best constant mixture (loss 2.2 after
       // 50 epochs, as at 3e-3 before); at 2e-4 it learns (0.39 after 120 epochs, still falling).
       cfg->augment.copies = 1;
       cfg->trainer.learning_rate = 2e-4;
       cfg->trainer.epochs = 150;
-      cfg->trainer.max_seconds = 400;
+      cfg->trainer.max_seconds = 0;
       // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not
       // 300.
       cfg->certificate_starts = 20;

@@ -82,7 +82,9 @@ Config make_config(bool quick) {
   c.cnn.fc_hidden = {128, 64};
   c.bc_fc = {128, 64, 32};
   c.trainer.epochs = 500;  // of 4 x 968 samples (the copies); quick mode trains the same models
-  c.trainer.max_seconds = 90;
+  // No wall-clock budget: a budget made a busy or slow machine train fewer epochs and so another model
+  // (measured: 405 instead of 500 epochs under load). The epoch count alone fixes the model.
+  c.trainer.max_seconds = 0;
   if (quick) {  // the CI regression run: the same ANDP recipe on one seed; fewer runs, a smaller baseline
     c.seeds = 1;
     c.starts = 2;

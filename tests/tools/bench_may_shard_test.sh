@@ -9,6 +9,23 @@ trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 passed=0
 
+# no_budgets NAME DESCRIBE_JSON: no recipe that feeds a table stops on the wall clock (a slow or busy machine
+# would train fewer epochs, so another model).
+no_budgets() {
+  local budgets
+  budgets=$(python3 -c '
+import json, sys
+def walk(v, path):
+    if isinstance(v, dict):
+        for k, x in v.items():
+            if k == "max_seconds" and isinstance(x, (int, float)) and x > 0: print(path + "." + k, "=", x)
+            walk(x, path + "." + k)
+    elif isinstance(v, list):
+        for i, x in enumerate(v): walk(x, f"{path}[{i}]")
+walk(json.loads(sys.argv[1])["config"], "config")' "$2") || fail "$1: --describe is not JSON"
+  [ -z "$budgets" ] || fail "$1: a wall-clock training budget in its config: $budgets"
+}
+
 # 1. The field decides: two stand-in drivers that differ only in what --describe says.
 mkdir -p "$dir/build/bin"
 for kind in true false; do
@@ -35,6 +52,7 @@ for exe in "$bin"/driver_*; do
   d=$("$exe" "${args[@]}" --quick --out "$dir/out_$name" --describe 2>/dev/null) || fail "$name --describe failed"
   python3 -c 'import json, sys; j = json.loads(sys.argv[1]); assert {"name", "title", "num_jobs", "may_shard", "config"} <= set(j)' "$d" ||
     fail "$name --describe: not the expected JSON: $d"
+  no_budgets "$name" "$d"
   want=true
   [ "$name" = driver_lasa ] && want=false
   [[ $d == *"\"may_shard\":$want"* ]] || fail "$name: may_shard is not $want"
@@ -42,6 +60,13 @@ for exe in "$bin"/driver_*; do
   [ ! -e "$dir/out_$name" ] || fail "$name --describe created its results folder"
   passed=$((passed + 1))
 done
+# The multi-task driver's paper-network recipe too (--paper-cnn, results/multitask_paper_cnn).
+if [ -x "$bin/driver_sim_multitask" ]; then
+  d=$("$bin/driver_sim_multitask" --paper-cnn --out "$dir/out_paper" --describe 2>/dev/null) ||
+    fail "driver_sim_multitask --paper-cnn --describe failed"
+  no_budgets "driver_sim_multitask --paper-cnn" "$d"
+  passed=$((passed + 1))
+fi
 list=$(ANDP_BUILD_DIR="$(dirname "$bin")" ANDP_LASA_DIR="$dir/lasa" bash "$root/scripts/bench.sh" --list) ||
   fail "bench.sh --list on the build failed"
 grep -qx "driver_shapes_2d (sharded)" <<<"$list" || fail "bench.sh does not shard driver_shapes_2d: $list"
