@@ -503,9 +503,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   if (!separate.rows().empty()) report.add_table(separate);
 
   // 3. ANDP-journal protocol: SEDS error over all splits.
-  Table journal("ANDP-journal protocol (" + std::to_string(s.splits) +
-                    " of the 35 4-train/3-test splits): SEDS error on the held-out demos",
-                {"method", "shapes", "fits", "mean", "p25", "median", "p75", "mean RMSE", "mean train [s]"});
+  Table journal(
+      "ANDP-journal protocol (" + std::to_string(s.splits) +
+          " of the 35 4-train/3-test splits): SEDS error on the held-out demos",
+      {"method", "shapes", "fits", "mean", "SEDS error (p25 / median / p75)", "mean RMSE", "mean train [s]"});
   for (const auto& method : method_names) {
     for (const auto& [label, keep] : groups) {
       const auto recs = select(method, -1, keep);
@@ -519,15 +520,15 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         shapes.insert(r->at("shape").get<std::string>());
       }
       const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
-      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0, {}} : percentiles_of(e);
+      const Percentiles p =
+          any_nan ? Percentiles{nan, nan, nan, static_cast<int>(e.size()), e} : percentiles_of(e);
       journal.add_row({method, label + " (" + std::to_string(shapes.size()) + ")",
-                       static_cast<long long>(recs.size()), mean_of(e), p.p25, p.median, p.p75, mean_of(rmse),
-                       mean_of(t)});
+                       static_cast<long long>(recs.size()), mean_of(e), p, mean_of(rmse), mean_of(t)});
     }
   }
   report.add_table(journal);
   Table journal_shape("ANDP-journal protocol per shape: SEDS error over the splits",
-                      {"shape", "method", "mean", "p25", "median", "p75"});
+                      {"shape", "method", "mean", "SEDS error (p25 / median / p75)"});
   for (const auto& shape : s.shapes)
     for (const auto& method : method_names) {
       const auto recs = select(method, -1, [&](const std::string& n) { return n == shape; });
@@ -535,8 +536,9 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       std::vector<double> e;
       for (const auto* r : recs) e.push_back(number_of(r->at("seds_error")));
       const bool any_nan = std::any_of(e.begin(), e.end(), [](double v) { return std::isnan(v); });
-      const Percentiles p = any_nan ? Percentiles{nan, nan, nan, 0, {}} : percentiles_of(e);
-      journal_shape.add_row({shape, method, mean_of(e), p.p25, p.median, p.p75});
+      const Percentiles p =
+          any_nan ? Percentiles{nan, nan, nan, static_cast<int>(e.size()), e} : percentiles_of(e);
+      journal_shape.add_row({shape, method, mean_of(e), p});
     }
   report.add_table(journal_shape);
   add_convergence_table();

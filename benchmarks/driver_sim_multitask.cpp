@@ -79,8 +79,9 @@ int main(int argc, char** argv) {
       cfg->paper_cnn = true;
       // 2 x 968 samples (one extra x_c-noise copy), a fixed 150 epochs (~1 s each on one core: inside the
       // issue's 3 minutes) so that the result does not depend on the machine's speed (no wall-clock budget:
-      // it would stop a slow machine earlier, at another model). Learning rate: at 1e-3 the deep ReLU head stalled at the best constant mixture (loss 2.2 after
-      // 50 epochs, as at 3e-3 before); at 2e-4 it learns (0.39 after 120 epochs, still falling).
+      // it would stop a slow machine earlier, at another model). Learning rate: at 1e-3 the deep ReLU head
+      // stalled at the best constant mixture (loss 2.2 after 50 epochs, as at 3e-3 before); at 2e-4 it learns
+      // (0.39 after 120 epochs, still falling).
       cfg->augment.copies = 1;
       cfg->trainer.learning_rate = 2e-4;
       cfg->trainer.epochs = 150;

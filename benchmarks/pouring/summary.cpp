@@ -74,24 +74,25 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   report.add_table(per);
 
   Table pct("Percentiles (numpy-linear) of % in the bowl, final pose error, time to converge",
-            {"method", "set", "n", "p25", "median", "p75", "mean", "min", "below_50", "converged",
+            {"method", "set", "n", "% in bowl (p25 / median / p75)", "mean", "min", "below_50", "converged",
              "median_pos_err_mm", "median_rot_err_deg", "median_t_converge_s"});
   auto add = [&](const std::string& method, const std::string& set, const std::vector<double>& v,
                  const std::vector<json>* rs) {
     if (v.empty()) return;
     const andp::Summary sm = andp::summarize(v);
+    const long long n = static_cast<long long>(v.size());
     long long below = 0;
     for (double x : v) below += x < 50;
     if (!rs) {
-      pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean, sm.min,
-                   below, std::string("-"), std::string("-"), std::string("-"), std::string("-")});
+      pct.add_row({method, set, n, percentiles_of(v), sm.mean, sm.min, below, std::string("-"),
+                   std::string("-"), std::string("-"), std::string("-")});
       return;
     }
     long long conv = 0;
     for (const auto& r : *rs)
       if (r.at("method") == method && r.at("set") == set) conv += r.at("converged").get<bool>();
-    pct.add_row({method, set, static_cast<long long>(v.size()), sm.p25, sm.median, sm.p75, sm.mean, sm.min,
-                 below, conv, andp::percentile(column(recs, method, set, "final_position_error_mm"), 50),
+    pct.add_row({method, set, n, percentiles_of(v), sm.mean, sm.min, below, CountOf{conv, n},
+                 andp::percentile(column(recs, method, set, "final_position_error_mm"), 50),
                  andp::percentile(column(recs, method, set, "final_orientation_error_deg"), 50),
                  andp::percentile(column(recs, method, set, "time_to_converge_s"), 50)});
   };
