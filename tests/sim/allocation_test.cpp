@@ -13,13 +13,7 @@
 #include "sim/run_log.hpp"
 #include "sim_test_support.hpp"
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define ANDP_SANITIZER_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define ANDP_SANITIZER_ALLOCATOR 1
-#endif
-#endif
+#include "../sanitizer_allocator.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
