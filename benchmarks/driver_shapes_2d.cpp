@@ -236,8 +236,8 @@ int main(int argc, char** argv) {
           all_far.insert(all_far.end(), far.begin(), far.end());
           all_time.insert(all_time.end(), secs.begin(), secs.end());
         }
-        auto pct = [](const std::vector<double>& v) { return bench::percentiles_of(v); };
-        overall.add_row({method, pct(all_err), pct(all_dtw), pct(all_far), pct(all_time),
+        overall.add_row({method, bench::percentiles_of(all_err), bench::percentiles_of(all_dtw),
+                         bench::percentiles_of(all_far), bench::percentiles_of(all_time),
                          static_cast<long long>(all_err.size())});
       }
       // What CI guards (benchmarks/regression_thresholds.json): the guarantee, per run.

@@ -17,10 +17,6 @@ namespace {
 
 using andp::bench::CountOf;
 
-andp::bench::Percentiles pct3(const std::vector<double>& v, double scale) {
-  return andp::bench::percentiles_of(v, scale);
-}
-
 struct Collected {
   std::vector<double> final_d, ttc, dtw;
   int ident = 0, within = 0, n = 0;
@@ -179,12 +175,13 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   }
   for (const auto& [exp, models] : by)
     for (const auto& [model, c] : models)
-      main.add_row({exp, model, static_cast<long long>(c.n), pct3(c.final_d, 1000), CountOf{c.within, c.n},
-                    pct3(c.ttc, 1), pct3(c.dtw, 1000), 100.0 * c.ident / std::max(1, c.n)});
+      main.add_row({exp, model, static_cast<long long>(c.n), percentiles_of(c.final_d, 1000),
+                    CountOf{c.within, c.n}, percentiles_of(c.ttc, 1), percentiles_of(c.dtw, 1000),
+                    100.0 * c.ident / std::max(1, c.n)});
   for (const auto& [name, models] : pushes)
     for (const auto& [model, st] : models)
-      push.add_row({name, model, static_cast<long long>(st.n), pct3(st.peak, 1000), pct3(st.rec, 1),
-                    CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
+      push.add_row({name, model, static_cast<long long>(st.n), percentiles_of(st.peak, 1000),
+                    percentiles_of(st.rec, 1), CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
   report.add_table(main);
   report.add_table(push);
   report.add_table(cert);
