@@ -14,10 +14,26 @@ option(ANDP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ANDP_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks and the experiment drivers" ON)
 option(ANDP_BUILD_SIM "Build the MuJoCo simulation layer" ON)
 option(ANDP_BUILD_PYTHON "Build the Python package andp (pybind11, numpy)" ON)
-# The CNN's GEMMs are 2.7x faster with the host's vector units (AVX2/AVX-512) than with baseline SSE2
-# (measured: 40 vs 107 ms per training step of 64 images). Binaries are built where they run; turn this off
-# to build portable binaries for another machine.
-option(ANDP_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" ON)
+# The instruction set of every target. x86-64-v3 (AVX2 + FMA: Intel since Haswell, AMD since Zen) is the
+# results baseline: the same seed, config and data train the same model, bit for bit, on every such CPU.
+# "native" (-march=native) adds what the build machine has beyond it (AVX-512 here: Eigen's wider packets sum
+# in another order, so another model, and a cached model is then keyed by the CPU too); "generic" is the
+# compiler's default x86-64 (SSE2), for a CPU without AVX2, and the CNN is 2.7x slower with it (40 vs 107 ms
+# per training step of 64 images measured with AVX-512).
+set(ANDP_ARCH "x86-64-v3" CACHE STRING "Instruction set: x86-64-v3 (results baseline), native or generic")
+set_property(CACHE ANDP_ARCH PROPERTY STRINGS x86-64-v3 native generic)
+if(DEFINED ANDP_NATIVE_ARCH)  # the option before ANDP_ARCH: ON meant native, OFF the compiler's default
+  if(ANDP_NATIVE_ARCH)
+    set(ANDP_ARCH native CACHE STRING "" FORCE)
+  else()
+    set(ANDP_ARCH generic CACHE STRING "" FORCE)
+  endif()
+  message(WARNING "ANDP_NATIVE_ARCH is replaced by ANDP_ARCH: building with ANDP_ARCH=${ANDP_ARCH}")
+  unset(ANDP_NATIVE_ARCH CACHE)
+endif()
+if(NOT ANDP_ARCH MATCHES "^(x86-64-v3|native|generic)$")
+  message(FATAL_ERROR "ANDP_ARCH must be x86-64-v3, native or generic, not '${ANDP_ARCH}'")
+endif()
 # Sanitizers for every target, e.g. -DANDP_SANITIZE=address,undefined (scripts/sanitize.sh builds build-asan/
 # so). Undefined behaviour aborts at its first report instead of printing and going on, so a test fails on it.
 set(ANDP_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
@@ -59,10 +75,20 @@ endif()
 # -fno-semantic-interposition keeps GCC's inlining (and so the floating-point results) as without -fPIC.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_compile_options(-Wall -Wextra -Wpedantic -fno-semantic-interposition)
-if(ANDP_NATIVE_ARCH)
-  # GCC 12 reports false -Wmaybe-uninitialized and -Warray-bounds inside its own AVX-512 intrinsics when
-  # Eigen uses them on fixed-size vectors.
-  add_compile_options(-march=native -Wno-maybe-uninitialized -Wno-array-bounds)
+if(ANDP_ARCH STREQUAL "x86-64-v3")
+  include(cmake/arch_check.cmake)
+  andp_check_x86_64_v3()
+endif()
+set(ANDP_ARCH_FLAGS)
+if(ANDP_ARCH STREQUAL "native")
+  set(ANDP_ARCH_FLAGS -march=native)
+elseif(ANDP_ARCH STREQUAL "x86-64-v3")
+  set(ANDP_ARCH_FLAGS -march=x86-64-v3)
+endif()
+if(ANDP_ARCH_FLAGS)
+  # GCC 12 reports false -Wmaybe-uninitialized and -Warray-bounds inside its own AVX intrinsics when Eigen
+  # uses them on fixed-size vectors.
+  add_compile_options(${ANDP_ARCH_FLAGS} -Wno-maybe-uninitialized -Wno-array-bounds)
 endif()
 if(ANDP_SANITIZE)
   add_compile_options(-fsanitize=${ANDP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -77,10 +103,10 @@ endif()
 # The project root, so drivers and tests find models/ and write results/ without guessing the cwd.
 add_compile_definitions(ANDP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # What built the binaries, recorded in every results file's provenance (the same seed can give other numbers
-# with another compiler or -march).
+# with another compiler or instruction set).
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _andp_build_type)
 set(ANDP_BUILD_DESCRIPTION
-    "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}, flags: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_andp_build_type}}, native_arch=${ANDP_NATIVE_ARCH}")
+    "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}, flags: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_andp_build_type}}, arch=${ANDP_ARCH}")
 string(STRIP "${ANDP_BUILD_DESCRIPTION}" ANDP_BUILD_DESCRIPTION)
 add_compile_definitions(ANDP_BUILD_DESCRIPTION="${ANDP_BUILD_DESCRIPTION}")
 # Installed programs find models/ under the install prefix when the source folder is gone (common/data_path).

@@ -32,7 +32,7 @@ struct Settings {
   // "andp_eps0.01": the same ANDP with a 10x lower floor on its convergence rate, to measure what the
   // default eps_fraction (0.1) buys far from the data and costs on it.
   std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds"};
-  int seeds = 3;
+  int seeds = 5;  // training seeds per shape (and method): a result must hold on each
   int far_starts = 500;
   double far_horizon = 40.0;  // s: 10x a demo's duration
   LearnerConfig learner;
@@ -187,8 +187,8 @@ int main(int argc, char** argv) {
                             {"far", to_json(far)},
                             {"extra", extra}};
     };
-    spec.summarize = [s](const std::vector<nlohmann::json>& records, const nlohmann::json&,
-                         bench::Report& report) {
+    spec.summarize = [s, base_seed = o.seed](const std::vector<nlohmann::json>& records,
+                                             const nlohmann::json&, bench::Report& report) {
       report.add_note(
           "Each method learns from 4 synthetic demonstrations (1000 samples, 4 s) of a shape and is scored "
           "on "
@@ -258,8 +258,30 @@ int main(int argc, char** argv) {
         if (method.rfind("andp", 0) == 0)
           report.add_metric(method + ".certificate_positive_definite_min", pd_min);
       }
+      // The spread over seeds: a goal holds only if it holds for every seed.
+      Table per_seed(
+          "Per seed (its demos and its training): medians over shapes, the worst convergence",
+          {"method", "seed", "SEDS err test", "DTW/N test", "min far conv. %", "min demos conv. %"});
+      for (const auto& method : s->methods)
+        for (int k = 0; k < s->seeds; ++k) {
+          const auto seed = static_cast<long long>(base_seed + 1000 * k);
+          std::vector<double> err, dtw;
+          double far_min = 100, demos_min = 100;
+          for (const auto& r : records) {
+            if (r.at("method") != method || r.at("seed").get<long long>() != seed) continue;
+            err.push_back(get(r, "test", "seds_error"));
+            dtw.push_back(get(r, "test", "dtw_per_point"));
+            far_min = std::min(far_min, 100.0 * get(r, "far", "converged") / get(r, "far", "starts"));
+            demos_min =
+                std::min(demos_min, 100.0 * (get(r, "train", "converged") + get(r, "test", "converged")) /
+                                        (get(r, "train", "demos") + get(r, "test", "demos")));
+          }
+          per_seed.add_row({method, seed, bench::percentiles_of(err).median,
+                            bench::percentiles_of(dtw).median, far_min, demos_min});
+        }
       report.add_table(overall);
       report.add_table(per_shape);
+      report.add_table(per_seed);
       for (const auto& method : {"andp", "bc", "seds"})
         report.add_figure("field_" + s->shapes.front() + "_" + method + ".png",
                           s->shapes.front() + ", " + std::string(method) +

@@ -27,7 +27,7 @@ namespace {
 
 struct Settings {
   std::vector<std::string> shapes;
-  int seeds = 3;
+  int seeds = 5;  // training seeds per shape (and method): a result must hold on each
   int demos = 4, samples = 250;
   StabilityCheckConfig check;        // SEDS and BC
   StabilityCheckConfig certificate;  // ANDP: step and horizon 0 = the certificate's own
@@ -253,13 +253,13 @@ int main(int argc, char** argv) {
   int starts = 0, seeds = 0;
   app.add_option("--starts", starts, "Random starts per model (default 2000; quick 200)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--seeds", seeds, "Seeds per shape and method (default 3; quick 1)")
+  app.add_option("--seeds", seeds, "Seeds per shape and method (default 5; quick 1)")
       ->check(CLI::PositiveNumber);
   return run_driver(argc, argv, app, options, [&](const DriverOptions& o) {
     Settings s;
     s.shapes = synthetic_shape_names();
     if (o.quick) s.shapes = {"angle", "s_shape"};  // one monotone, one that a quadratic V cannot follow
-    s.seeds = seeds > 0 ? seeds : (o.quick ? 1 : 3);
+    s.seeds = seeds > 0 ? seeds : (o.quick ? 1 : 5);
     s.samples = o.quick ? 150 : 250;
     s.recipe = standard_recipe(o.quick);
     s.check.starts = starts > 0 ? starts : (o.quick ? 200 : 2000);

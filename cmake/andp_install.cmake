@@ -37,6 +37,7 @@ install(FILES ${PROJECT_BINARY_DIR}/andpConfig.cmake ${PROJECT_BINARY_DIR}/andpC
 
 # Eigen's vectorisation (and with it the alignment of its matrices) must be the same in the libraries and in
 # the programs built against them: the installed targets carry the instruction set they were built for.
-if(ANDP_NATIVE_ARCH)
-  set_property(TARGET andp_common APPEND PROPERTY INTERFACE_COMPILE_OPTIONS $<INSTALL_INTERFACE:-march=native>)
+if(ANDP_ARCH_FLAGS)
+  set_property(TARGET andp_common APPEND PROPERTY INTERFACE_COMPILE_OPTIONS
+                                                  $<INSTALL_INTERFACE:${ANDP_ARCH_FLAGS}>)
 endif()

@@ -10,7 +10,7 @@
 # Drivers are build/bin/driver_<name>; the LASA driver runs when ANDP_LASA_DIR points at the data set.
 # A driver whose --describe says "may_shard" (its jobs are independent and share no files) runs as
 # ANDP_BENCH_SHARDS (default: one per core) shards side by side, then --merge: what a cluster job array does
-# (scripts/slurm/submit.sh; both take the drivers and their options from scripts/lib/drivers.sh).
+# (scripts/slurm/submit.sh; both take the drivers, their options and the runner from scripts/lib/drivers.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 quick="" only="" list=0
@@ -68,24 +68,7 @@ for k in "${!jobs[@]}"; do
     driver_*)
       andp_lasa_missing "$exe" && continue
       andp_driver_args "$exe" "$quick"
-      if andp_may_shard "$exe" "${args[@]}"; then
-        # The same --shard/--merge a cluster job array uses.
-        n=${ANDP_BENCH_SHARDS:-$(nproc)}
-        short=$(andp_driver_short "$name")
-        rm -rf "$root/results/$short/shards"  # stale shards of another shard count would block the merge
-        pids=()
-        for ((i = 0; i < n; i++)); do
-          "$exe" "${args[@]}" --shard "$i/$n" --verbose 0 >"/tmp/andp_bench_${name}_$i.log" 2>&1 & pids+=($!)
-        done
-        for pid in "${pids[@]}"; do wait "$pid" || status=$?; done
-        if [ $status -eq 0 ]; then
-          "$exe" "${args[@]}" --merge --verbose 0 || status=$?
-          rm -rf "$root/results/$short/shards"
-        else
-          for ((i = 0; i < n; i++)); do tail -5 "/tmp/andp_bench_${name}_$i.log"; done; fi
-      else
-        "$exe" "${args[@]}" || status=$?
-      fi
+      andp_run_driver "$exe" "$root/results/$(andp_driver_short "$exe")" "${args[@]}" || status=$?
       ;;
     *) "$exe" $quick || status=$? ;;
   esac

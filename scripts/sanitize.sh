@@ -16,7 +16,7 @@ t0=$(date +%s)
 # float-cast-overflow: a JSON or CSV number too large for the int it is read into; GCC's "undefined" omits it.
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DANDP_SANITIZE=address,undefined,float-cast-overflow -DANDP_BUILD_SIM=OFF -DANDP_BUILD_BENCHMARKS=OFF \
-  -DANDP_BUILD_PYTHON=OFF -DANDP_NATIVE_ARCH=OFF "${launcher[@]}" >/dev/null
+  -DANDP_BUILD_PYTHON=OFF -DANDP_ARCH=generic "${launcher[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
 t1=$(date +%s)
 echo "sanitize: build in $((t1 - t0)) s"

@@ -2,8 +2,9 @@
 # Installs missing packages, checks formatting (scripts/check_format.sh), builds, runs the whole test suite
 # with ctest, then the library, CLI and unit tests under ASan + UBSan (scripts/sanitize.sh, build-asan/), the
 # fuzz targets on their corpus and for 30 s each (scripts/fuzz.sh, build-fuzz/), then the quick benchmark
-# suite and the stability regression check against benchmarks/regression_thresholds.json.
-#   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # no quick suite
+# suite, the stability regression check against benchmarks/regression_thresholds.json, and the reproduction
+# check's quick form (scripts/reproduce.sh --quick: a committed table regenerated and compared cell by cell).
+#   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # no quick suite, no reproduction check
 #   ANDP_SKIP_SANITIZERS=1 scripts/test.sh    # no sanitizer build, no fuzzing (CI runs both)
 #   ANDP_FUZZ_SECONDS=300 scripts/test.sh     # fuzz each target longer
 set -euo pipefail
@@ -52,6 +53,7 @@ else
 fi
 status=0
 "$build/bin/check_regression" --results "$quick" || status=$?
+"$root/scripts/reproduce.sh" --quick || status=1
 [ ${#failed[@]} -eq 0 ] || { echo "quick suite failed: ${failed[*]}"; exit 1; }
 [ $sanitizers -eq 0 ] || exit 1
 exit $status

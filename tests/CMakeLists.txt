@@ -79,6 +79,9 @@ add_test(NAME collect_results_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tool
                                           ${PROJECT_SOURCE_DIR} $<TARGET_FILE:collect_results>)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
          $<TARGET_FILE:check_regression>)
+# The reproduction check's comparison (scripts/compare_results.py, run by scripts/reproduce.sh).
+add_test(NAME compare_results_tool COMMAND ${ANDP_README_PYTHON} -m pytest -q -p no:cacheprovider
+                                           ${CMAKE_CURRENT_SOURCE_DIR}/tools/compare_results_test.py)
 if(TARGET driver_shapes_2d)
   add_test(NAME driver_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
            $<TARGET_FILE:driver_shapes_2d>)

@@ -29,10 +29,10 @@ std::uint64_t fnv1a(const std::string& text) {
 }
 
 // A cached model is reused only if the same config, the same code and the same build made it: the key holds
-// the config, the fingerprint of the learner's sources and build flags, and with -march=native the CPU.
+// the config, the fingerprint of the learner's sources and build flags, and with ANDP_ARCH=native the CPU.
 std::string cache_path(const Config& cfg, const std::string& kind, int seed) {
   std::string key = cfg.to_json().dump() + "|" + ANDP_CODE_FINGERPRINT;
-  if (std::string(ANDP_BUILD_DESCRIPTION).find("native_arch=ON") != std::string::npos)
+  if (std::string(ANDP_BUILD_DESCRIPTION).find("arch=native") != std::string::npos)
     key += "|" + andp::cpu_model();
   std::ostringstream os;
   os << ANDP_SOURCE_DIR << "/build/multitask_cache/" << kind << "_seed" << seed << "_" << std::hex

@@ -29,6 +29,28 @@ void parse_shard(const std::string& text, DriverOptions& o) {
     throw CLI::ValidationError("--shard", "need 0 <= i < n, got '" + text + "'");
 }
 
+// argv without the options that say where a run reads and writes and how it is split (--data, --out,
+// --save-models, --shard, --merge, --verbose, --describe): what is left defines the experiment.
+std::vector<std::string> experiment_options(int argc, char** argv) {
+  const std::vector<std::string> with_value = {"--data", "--out", "--save-models", "--shard", "--verbose"};
+  std::vector<std::string> out;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--merge" || a == "--describe") continue;
+    bool skip = false;
+    for (const auto& o : with_value) {
+      if (a == o) {
+        ++k;  // and its value
+        skip = true;
+      } else if (a.rfind(o + "=", 0) == 0) {
+        skip = true;
+      }
+    }
+    if (!skip) out.push_back(a);
+  }
+  return out;
+}
+
 }  // namespace
 
 int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
@@ -137,6 +159,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     }
     Report report(o.out_dir, spec.name, spec.title, spec.config);
     report.set_seed(o.seed);
+    report.set_command(std::filesystem::path(argv[0]).filename().string(), experiment_options(argc, argv));
     spec.summarize(records, setup, report);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.

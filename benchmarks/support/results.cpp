@@ -184,12 +184,17 @@ void Report::write() const {
      << "- machine: " << info.machine << "\n"
      << "- written: " << info.started_utc << "\n"
      << "- wall time: " << format_number(wall_seconds_, 4) << " s\n"
+     << "- build: " << info.build << "\n"
      << "- seed: " << seed_ << "\n"
-     << "- config:\n\n```json\n"
-     << config_.dump(2) << "\n```\n";
+     << "- command: `" << driver_ << "`";
+  for (const auto& o : options_) md << " `" << o << "`";
+  md << "\n";
+  md << "- config:\n\n```json\n" << config_.dump(2) << "\n```\n";
   nlohmann::json j = {{"title", title_},
                       {"config", config_},
                       {"seed", seed_},
+                      {"driver", driver_},
+                      {"options", options_},
                       {"wall_seconds", wall_seconds_},
                       {"provenance", to_json(info)},
                       {"metrics", metrics_},

@@ -64,6 +64,13 @@ class Report {
   void add_metric(const std::string& name, double value) { metrics_[name] = value; }
   void set_wall_seconds(double s) { wall_seconds_ = s; }
   void set_seed(unsigned long long seed) { seed_ = seed; }
+  // The driver program (its file name) and the command-line options that define the experiment (run_driver
+  // leaves out where it reads and writes and how it is split), so that scripts/reproduce.sh can run it again.
+  // Written under "driver" and "options".
+  void set_command(std::string driver, std::vector<std::string> options) {
+    driver_ = std::move(driver);
+    options_ = std::move(options);
+  }
   void write() const;
 
  private:
@@ -74,6 +81,8 @@ class Report {
   nlohmann::json metrics_ = nlohmann::json::object();
   double wall_seconds_ = 0;
   unsigned long long seed_ = 0;
+  std::string driver_;
+  std::vector<std::string> options_;
 };
 
 // The percentiles of values * scale (e.g. 1000: metres to millimetres); an empty set gives NaNs and count 0.

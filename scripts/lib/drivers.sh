@@ -54,3 +54,28 @@ andp_num_jobs() {  # andp_num_jobs EXE ARGS...: prints the driver's number of jo
   [[ $d =~ \"num_jobs\":([0-9]+) ]] || { echo "$1 --describe: no num_jobs in $d" >&2; return 1; }
   echo "${BASH_REMATCH[1]}"
 }
+
+andp_run_driver() {  # andp_run_driver EXE OUT ARGS...: runs the driver with ARGS, its tables into OUT
+  # A driver whose --describe says "may_shard" runs as ANDP_BENCH_SHARDS (default: one per core) shards side
+  # by side, then --merge: what a cluster job array does. Returns the driver's status (77: skipped).
+  local exe=$1 out=$2 status=0 n i name
+  shift 2
+  if andp_may_shard "$exe" "$@"; then
+    n=${ANDP_BENCH_SHARDS:-$(nproc)} name=$(basename "$exe")
+    rm -rf "$out/shards"  # stale shards of another shard count would block the merge
+    local pids=()
+    for ((i = 0; i < n; i++)); do
+      "$exe" "$@" --out "$out" --shard "$i/$n" --verbose 0 >"/tmp/andp_bench_${name}_$i.log" 2>&1 & pids+=($!)
+    done
+    for i in "${pids[@]}"; do wait "$i" || status=$?; done
+    if [ $status -eq 0 ]; then
+      "$exe" "$@" --out "$out" --merge --verbose 0 || status=$?
+      rm -rf "$out/shards"
+    else
+      for ((i = 0; i < n; i++)); do tail -5 "/tmp/andp_bench_${name}_$i.log"; done
+    fi
+  else
+    "$exe" "$@" --out "$out" || status=$?
+  fi
+  return $status
+}

@@ -10,7 +10,7 @@ struct RunInfo {
   std::string git_revision;  // `git rev-parse --short HEAD` of the source tree, "+dirty" if modified
   std::string machine;       // hostname, CPU model and core count
   std::string started_utc;   // ISO 8601
-  std::string build;         // compiler, build type, flags, -march=native or not (ANDP_BUILD_DESCRIPTION)
+  std::string build;         // compiler, build type, flags, instruction set (ANDP_BUILD_DESCRIPTION)
 };
 
 RunInfo collect_run_info();

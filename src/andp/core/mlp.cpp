@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "andp/core/gemm_blocking.hpp"
 #include "andp/core/limits.hpp"
 #include "common/json_file.hpp"
 
@@ -139,6 +140,7 @@ void Mlp::decay_mask(double* mask) const {
 
 std::unique_ptr<NetworkWorkspace> Mlp::make_workspace(int max_batch) const {
   if (max_batch < 1) throw std::invalid_argument("mlp: workspace batch must be >= 1");
+  fix_gemm_blocking();  // the same summation order on every CPU
   auto ws = std::make_unique<MlpWorkspace>();
   ws->capacity = max_batch;
   ws->input.resize(input_dim(), max_batch);

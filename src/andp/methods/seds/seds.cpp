@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "andp/core/gemm_blocking.hpp"
 #include "andp/core/limits.hpp"
 #include "andp/core/nlopt_minimizer.hpp"
 #include "common/json_file.hpp"
@@ -514,6 +515,7 @@ Mat SedsModel::predict(const Mat& x) const {
 SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, const SedsConfig& cfg,
                          SedsResult* result) {
   const auto t0 = std::chrono::steady_clock::now();
+  fix_gemm_blocking();  // the EM and likelihood products over all samples: the same sums on every CPU
   // ---- validation
   if (cfg.components < 1)
     throw std::invalid_argument("seds fit: config.components = " + std::to_string(cfg.components) +
