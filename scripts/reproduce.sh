@@ -9,7 +9,8 @@
 # Each results/<name>/<name>.json names the driver and the options that made it ("driver", "options"); the
 # script runs them again with the build in build/ (ANDP_BUILD_DIR), sharded as scripts/bench.sh does, and
 # needs no install or build step of its own (run scripts/build.sh first). results/micro (timings) and
-# results/multitask_samples (camera pictures) are not tables and are not compared.
+# results/multitask_samples (camera pictures) are not tables and are not compared. ANDP_RESULTS_DIR names
+# another folder of committed tables (default: results/).
 # Exit 0: every selected table reproduces; 1: one differs or its driver failed; 2: bad usage or input.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -27,6 +28,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 bin=${ANDP_BUILD_DIR:-$root/build}/bin
+results=${ANDP_RESULTS_DIR:-$root/results}
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 # shellcheck source-path=SCRIPTDIR source=lib/drivers.sh
@@ -41,21 +43,21 @@ else
 fi
 
 names=()
-for dir in "$root"/results/*/; do
+for dir in "$results"/*/; do
   name=$(basename "$dir")
   [ -f "$dir/$name.json" ] && andp_wanted "$name" "$only" && names+=("$name")
 done
 if [ -n "$only" ]; then
   IFS=, read -ra asked <<<"$only"
   for a in "${asked[@]}"; do
-    [ -f "$root/results/$a/$a.json" ] || { echo "reproduce.sh: no committed table results/$a/$a.json" >&2; exit 2; }
+    [ -f "$results/$a/$a.json" ] || { echo "reproduce.sh: no committed table $results/$a/$a.json" >&2; exit 2; }
   done
 fi
 [ ${#names[@]} -gt 0 ] || { echo "reproduce.sh: no committed tables selected" >&2; exit 2; }
 
 failed=() skipped=()
 for name in "${names[@]}"; do
-  committed="$root/results/$name/$name.json"
+  committed="$results/$name/$name.json"
   # The driver and its options, one per line, as the committed file records them.
   if ! command_lines=$(/usr/bin/python3 - "$committed" <<'EOF'
 import json, sys

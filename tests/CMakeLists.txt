@@ -83,6 +83,8 @@ add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/too
 add_test(NAME compare_results_tool COMMAND ${ANDP_README_PYTHON} -m pytest -q -p no:cacheprovider
                                            ${CMAKE_CURRENT_SOURCE_DIR}/tools/compare_results_test.py)
 if(TARGET driver_shapes_2d)
+  add_test(NAME reproduce_script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/reproduce_test.sh
+                                         ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   add_test(NAME driver_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
            $<TARGET_FILE:driver_shapes_2d>)
   add_test(NAME bench_may_shard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_may_shard_test.sh

@@ -43,7 +43,9 @@ namespace sim = andp::sim;
 
 struct Config {
   bool quick = false;
-  int seeds = 2;
+  // Training seeds (each trains its own models): a goal holds only if it holds for every seed. 6, not 5, so
+  // that 2 or 3 shards split the seeds evenly (jobs are interleaved by seed) and none trains a model twice.
+  int seeds = 6;
   int starts = 3;  // start poses per sign: 0 = the paper's, k > 0 = joint jitter
   // Start perturbations: N(0, start_jitter^2) added to each joint (start k > 0). 0.02 rad moves the TCP by
   // ~2-4 cm, the displacement of the paper's t = 0 push; the stress runs (not part of the goals, reported

@@ -100,10 +100,8 @@ Config make_config(bool quick) {
 }
 
 Data load_data(const Config& cfg) {
-  if (!std::filesystem::exists(cfg.data_dir + "/dataset.json")) {
-    std::cerr << "[multitask] recording the data set into " << cfg.data_dir << "\n";
-    andp::tools::record_multitask_dataset(cfg.data_dir, andp::tools::MultitaskRecorderConfig{});
-  }
+  if (andp::tools::record_multitask_dataset_once(cfg.data_dir, andp::tools::MultitaskRecorderConfig{}))
+    std::cerr << "[multitask] recorded the data set into " << cfg.data_dir << "\n";
   andp::MultitaskDataset ds = andp::load_multitask_dataset(cfg.data_dir);
   Data d;
   d.tasks = ds.task_names;

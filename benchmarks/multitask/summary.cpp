@@ -186,6 +186,36 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   report.add_table(push);
   report.add_table(cert);
   report.add_table(per_run_table(records));
+  // The spread over training seeds: a goal holds only if it holds for each seed's model.
+  struct SeedCounts {
+    Count mt_ident, mt_within, follows, recovered, noise_ident, stress_ident;
+  };
+  std::map<std::string, std::map<int, SeedCounts>> per_seed;  // model -> seed -> counts
+  for (const auto& r : records) {
+    if (!r.contains("metrics")) continue;
+    const std::string exp = r["experiment"];
+    SeedCounts& sc = per_seed[r["model"].get<std::string>()][r["seed"].get<int>()];
+    const bool identified = r["metrics"]["identified"].get<bool>();
+    if (exp == "multitask") {
+      sc.mt_ident.add(identified);
+      sc.mt_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
+    }
+    if (exp == "switch") sc.follows.add(identified);
+    if (exp == "noise") sc.noise_ident.add(identified);
+    if (exp == "stress") sc.stress_ident.add(identified);
+    if (exp == "push")
+      for (const auto& run : r["pushed_runs"])
+        for (const auto& p : run["pushes"]) sc.recovered.add(p["recovered"].get<bool>());
+  }
+  Table seeds("Per training seed: the goals' counts for each seed's model",
+              {"model", "seed", "multitask identified", "multitask within 5 mm", "switch followed",
+               "pushes recovered", "noise identified", "stress identified"});
+  auto count = [](const Count& c) { return CountOf{c.hit, c.n}; };
+  for (const auto& [model, by_seed] : per_seed)
+    for (const auto& [seed, sc] : by_seed)
+      seeds.add_row({model, static_cast<long long>(seed), count(sc.mt_ident), count(sc.mt_within),
+                     count(sc.follows), count(sc.recovered), count(sc.noise_ident), count(sc.stress_ident)});
+  report.add_table(seeds);
   report.add_metric("andp.certificate_passed_fraction", cert_passed.fraction());
   report.add_metric("andp.within_goal_fraction", within.fraction());
   report.add_metric("andp.task_identified_fraction", ident.fraction());

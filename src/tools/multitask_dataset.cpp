@@ -1,9 +1,15 @@
 #include "tools/multitask_dataset.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <random>
@@ -93,6 +99,25 @@ std::string image_relative_path(int demo_id, int step) {
   char name[32];
   std::snprintf(name, sizeof(name), "%04d.png", step);
   return "images/" + std::to_string(demo_id) + "/" + name;
+}
+
+bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRecorderConfig& config) {
+  if (fs::exists(fs::path(out_dir) / "dataset.json")) return false;
+  fs::path out = fs::path(out_dir);
+  if (!out.has_filename()) out = out.parent_path();
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  const std::string lock_path = out.string() + ".lock";
+  const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(lock_path + ": cannot open the lock file: " + std::strerror(errno));
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }  // closing releases the lock
+  } unlock{fd};
+  if (::flock(fd, LOCK_EX) != 0)
+    throw std::runtime_error(lock_path + ": cannot lock: " + std::string(std::strerror(errno)));
+  if (fs::exists(out / "dataset.json")) return false;  // recorded while this one waited
+  record_multitask_dataset(out.string(), config);
+  return true;
 }
 
 namespace {

@@ -58,6 +58,12 @@ struct MultitaskRecordSummary {
 MultitaskRecordSummary record_multitask_dataset(const std::string& out_dir,
                                                 const MultitaskRecorderConfig& config);
 
+// Records the data set into `out_dir` unless one is there (holds dataset.json); returns whether it recorded.
+// Under an exclusive lock on `<out_dir>.lock`, so that processes started side by side (the shards of a first
+// run on a fresh clone) record it once: the others wait, then find it. Two recorders writing one folder
+// broke both (measured).
+bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRecorderConfig& config);
+
 // Relative image path of a sample inside the data set: images/<demo id>/<step, 4 digits>.png.
 std::string image_relative_path(int demo_id, int step);
 

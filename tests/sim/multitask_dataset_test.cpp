@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -238,6 +239,31 @@ TEST_F(MultitaskDatasetTest, AFailedRunLeavesTheExistingDataSetAndOtherFoldersAl
   wrong.image_size = 1000;
   EXPECT_THROW(tools::record_multitask_dataset((tmp_->path / "w").string(), wrong), std::invalid_argument);
   EXPECT_FALSE(fs::exists(tmp_->path / "w"));
+}
+
+// Shards started side by side on a fresh clone: exactly one records, the other waits and finds its data set
+// (two recorders in one folder broke both before the lock).
+TEST_F(MultitaskDatasetTest, RecordOnceRecordsOnceForRecordersSideBySide) {
+  const fs::path out = tmp_->path / "shared" / "multitask";
+  auto cfg = reduced_config(3);
+  cfg.steps = 20;
+  int recorded[2] = {0, 0};
+  std::string errors[2];
+  auto worker = [&](int k) {
+    try {
+      recorded[k] = tools::record_multitask_dataset_once(out.string(), cfg) ? 1 : 0;
+    } catch (const std::exception& e) {
+      errors[k] = e.what();
+    }
+  };
+  std::thread a(worker, 0), b(worker, 1);
+  a.join();
+  b.join();
+  EXPECT_EQ(errors[0], "");
+  EXPECT_EQ(errors[1], "");
+  EXPECT_EQ(recorded[0] + recorded[1], 1);
+  EXPECT_EQ(load_multitask_dataset(out.string()).demos.demos[0].samples(), 20);
+  EXPECT_FALSE(tools::record_multitask_dataset_once(out.string(), cfg));  // there: nothing to do
 }
 
 }  // namespace
