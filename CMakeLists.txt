@@ -19,7 +19,8 @@ option(ANDP_BUILD_PYTHON "Build the Python package andp (pybind11, numpy)" ON)
 # "native" (-march=native) adds what the build machine has beyond it (AVX-512 here: Eigen's wider packets sum
 # in another order, so another model, and a cached model is then keyed by the CPU too); "generic" is the
 # compiler's default x86-64 (SSE2), for a CPU without AVX2, and the CNN is 2.7x slower with it (40 vs 107 ms
-# per training step of 64 images measured with AVX-512).
+# per training step of 64 images measured with AVX-512). On this project's AMD machines native is slower
+# than x86-64-v3 (27.4 vs 21.9 ms per ANDP + paper CNN training step, interleaved).
 set(ANDP_ARCH "x86-64-v3" CACHE STRING "Instruction set: x86-64-v3 (results baseline), native or generic")
 set_property(CACHE ANDP_ARCH PROPERTY STRINGS x86-64-v3 native generic)
 if(DEFINED ANDP_NATIVE_ARCH)  # the option before ANDP_ARCH: ON meant native, OFF the compiler's default

@@ -7,10 +7,10 @@
 #   scripts/reproduce.sh --only shapes_2d,pouring   the tables of results/<name>/ for these names
 #   scripts/reproduce.sh --keep DIR              leave the regenerated tables in DIR (default: a temporary one)
 # Each results/<name>/<name>.json names the driver and the options that made it ("driver", "options"); the
-# script runs them again with the build in build/ (ANDP_BUILD_DIR), sharded as scripts/bench.sh does, and
-# needs no install or build step of its own (run scripts/build.sh first). results/micro (timings) and
-# results/multitask_samples (camera pictures) are not tables and are not compared. ANDP_RESULTS_DIR names
-# another folder of committed tables (default: results/).
+# script runs them again (training every model anew) with the build in build/ (ANDP_BUILD_DIR), sharded as
+# scripts/bench.sh does; it has no install or build step of its own (run scripts/build.sh first).
+# results/micro (timings) and results/multitask_samples (camera pictures) are not tables and are not
+# compared. ANDP_RESULTS_DIR names another folder of committed tables (default: results/).
 # Exit 0: every selected table reproduces; 1: one differs or its driver failed; 2: bad usage or input.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -29,6 +29,9 @@ while [ $# -gt 0 ]; do
 done
 bin=${ANDP_BUILD_DIR:-$root/build}/bin
 results=${ANDP_RESULTS_DIR:-$root/results}
+# Every model is trained again: a cached one (build/multitask_cache) would hide a training that no longer
+# reproduces.
+export ANDP_NO_CACHE=1
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 # shellcheck source-path=SCRIPTDIR source=lib/drivers.sh
