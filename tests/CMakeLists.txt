@@ -57,6 +57,10 @@ endif()
 if(TARGET andp_python)
   set(ANDP_README_PYTHON_PATH ${PROJECT_BINARY_DIR}/python)
   set(ANDP_README_PYTHON ${Python3_EXECUTABLE})
+elseif(EXISTS /usr/bin/python3)
+  # Debian's interpreter, which has the packages install_deps.sh installs (pytest): not another python3
+  # earlier on PATH (pyenv, a virtualenv), as for the Python package.
+  set(ANDP_README_PYTHON /usr/bin/python3)
 else()
   find_program(ANDP_README_PYTHON python3 REQUIRED)
 endif()
