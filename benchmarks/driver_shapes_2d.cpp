@@ -27,6 +27,9 @@ struct Job {
   int seed;
 };
 
+// The seed of run `index` (its demos and its training) from the driver's base seed.
+uint64_t run_seed(uint64_t base, int index) { return base + 1000 * static_cast<uint64_t>(index); }
+
 struct Settings {
   std::vector<std::string> shapes;
   // "andp_eps0.01": the same ANDP with a 10x lower floor on its convergence rate, to measure what the
@@ -95,7 +98,7 @@ int main(int argc, char** argv) {
     spec.may_shard = true;
     spec.run_job = [s, jobs, &o](int k) {
       const Job& job = (*jobs)[k];
-      const uint64_t seed = o.seed + 1000 * job.seed;
+      const uint64_t seed = run_seed(o.seed, job.seed);
       ShapeConfig sc;
       sc.name = job.shape;
       sc.seed = seed;
@@ -264,7 +267,7 @@ int main(int argc, char** argv) {
           {"method", "seed", "SEDS err test", "DTW/N test", "min far conv. %", "min demos conv. %"});
       for (const auto& method : s->methods)
         for (int k = 0; k < s->seeds; ++k) {
-          const auto seed = static_cast<long long>(base_seed + 1000 * k);
+          const auto seed = static_cast<long long>(run_seed(base_seed, k));
           std::vector<double> err, dtw;
           double far_min = 100, demos_min = 100;
           for (const auto& r : records) {

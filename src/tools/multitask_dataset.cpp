@@ -69,6 +69,12 @@ double mean_abs_diff(const cv::Mat& a, const cv::Mat& b) {
   return cv::mean(diff)[0];
 }
 
+// The data set folder of `out_dir`: "dir/" is "dir", so that "dir.tmp" and "dir.lock" are its siblings.
+fs::path dataset_folder(const std::string& out_dir) {
+  fs::path out(out_dir);
+  return out.has_filename() ? out : out.parent_path();
+}
+
 // Moves the finished folder onto `out`, keeping the old data set until the new one is in place.
 void replace_folder(const fs::path& tmp, const fs::path& out) {
   std::error_code ec;
@@ -102,9 +108,8 @@ std::string image_relative_path(int demo_id, int step) {
 }
 
 bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRecorderConfig& config) {
-  if (fs::exists(fs::path(out_dir) / "dataset.json")) return false;
-  fs::path out = fs::path(out_dir);
-  if (!out.has_filename()) out = out.parent_path();
+  const fs::path out = dataset_folder(out_dir);
+  if (fs::exists(out / "dataset.json")) return false;
   if (out.has_parent_path()) fs::create_directories(out.parent_path());
   const std::string lock_path = out.string() + ".lock";
   const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
@@ -131,8 +136,7 @@ MultitaskRecordSummary record_multitask_dataset(const std::string& out_dir,
                                                 const MultitaskRecorderConfig& config) {
   validate(config);
   if (out_dir.empty()) throw std::invalid_argument("record_multitask_dataset: empty output folder");
-  fs::path out = fs::path(out_dir);
-  if (!out.has_filename()) out = out.parent_path();  // "dir/" -> "dir", so "dir.tmp" is a sibling
+  const fs::path out = dataset_folder(out_dir);
   if (fs::exists(out) && !(fs::is_directory(out) && fs::exists(out / "dataset.json")))
     throw std::runtime_error(out.string() +
                              ": exists and is not a multi-task data set (no dataset.json); "

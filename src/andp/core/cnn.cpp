@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "andp/core/gemm_blocking.hpp"
 #include "andp/core/limits.hpp"
 #include "common/json_file.hpp"
 
@@ -289,7 +288,6 @@ void Cnn::decay_mask(double* mask) const {
 
 std::unique_ptr<NetworkWorkspace> Cnn::make_workspace(int max_batch) const {
   if (max_batch < 1) throw std::invalid_argument("cnn: workspace batch must be >= 1");
-  fix_gemm_blocking();  // the same summation order on every CPU
   auto ws = std::make_unique<CnnWorkspace>();
   ws->capacity = max_batch;
   ws->pixels.resize(cfg_.height * cfg_.width, max_batch);
