@@ -1,4 +1,5 @@
 #include "common/data_path.hpp"
+#include "scratch_dir.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -11,21 +12,19 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(DataPath, SourceFolderWithModelsWins) {
-  const fs::path root = fs::temp_directory_path() / "andp_data_path_test";
-  fs::remove_all(root);
+  const andp::test::ScratchDir scratch("andp_data_path");
+  const fs::path root = scratch.path();
   fs::create_directories(root / "src" / "models");
   EXPECT_EQ(pick_data_dir((root / "src").string(), "/nowhere/share/andp"), (root / "src").string());
-  fs::remove_all(root);
 }
 
 TEST(DataPath, InstallFolderWhenTheSourcesAreGone) {
-  const fs::path root = fs::temp_directory_path() / "andp_data_path_test2";
-  fs::remove_all(root);
+  const andp::test::ScratchDir scratch("andp_data_path");
+  const fs::path root = scratch.path();
   fs::create_directories(root / "src");  // a folder without models/ is not the source tree
   EXPECT_EQ(pick_data_dir((root / "src").string(), "/opt/x/share/andp"), "/opt/x/share/andp");
   EXPECT_EQ(pick_data_dir((root / "gone").string(), "/opt/x/share/andp"), "/opt/x/share/andp");
   EXPECT_EQ(pick_data_dir("", "/opt/x/share/andp"), "/opt/x/share/andp");
-  fs::remove_all(root);
 }
 
 TEST(DataPath, BuildTreeFindsTheRepositoryModels) {

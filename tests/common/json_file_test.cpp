@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "scratch_dir.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -22,18 +24,12 @@ std::string error_of(const std::string& path, const std::string& hint = "") {
 
 class JsonFile : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / "andp_json_file_test";
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) {
     const std::string path = (dir_ / name).string();
     std::ofstream(path) << text;
     return path;
   }
-  fs::path dir_;
+  andp::test::ScratchDir dir_{"andp_json_file"};
 };
 
 TEST_F(JsonFile, ReadsAValidDocument) {

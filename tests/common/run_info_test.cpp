@@ -1,4 +1,5 @@
 #include "common/run_info.hpp"
+#include "scratch_dir.hpp"
 
 #include <sys/resource.h>
 
@@ -14,8 +15,8 @@
 
 TEST(RunInfo, AtomicWriteReplacesContentAndLeavesNoTemporary) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "andp_run_info_test";
-  fs::remove_all(dir);
+  const andp::test::ScratchDir scratch("andp_run_info");
+  const fs::path dir = scratch.path();
   const std::string path = (dir / "out.txt").string();
   andp::write_file_atomic(path, "first");
   andp::write_file_atomic(path, "second");
@@ -26,7 +27,6 @@ TEST(RunInfo, AtomicWriteReplacesContentAndLeavesNoTemporary) {
   int files = 0;
   for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 1);
-  fs::remove_all(dir);
 }
 
 TEST(RunInfo, CollectsRevisionAndMachine) {

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "andp/eval/rollout.hpp"
+#include "scratch_dir.hpp"
 
 namespace {
 
@@ -356,8 +357,8 @@ TEST(PlotTimeSeries, BadInputThrowsNamingTheSeries) {
 }
 
 TEST(SavePng, WritesADecodablePngAndBadPathThrows) {
-  const fs::path dir = fs::temp_directory_path() / "andp_plot_test";
-  fs::remove_all(dir);
+  const andp::test::ScratchDir scratch("andp_plot");
+  const fs::path dir = scratch.path();
   cv::Mat img(120, 200, CV_8UC3, cv::Scalar(10, 200, 30));
   cv::circle(img, {100, 60}, 30, cv::Scalar(0, 0, 255), cv::FILLED);
   const std::string path = (dir / "sub" / "img.png").string();
@@ -375,7 +376,6 @@ TEST(SavePng, WritesADecodablePngAndBadPathThrows) {
               testing::ThrowsMessage<std::runtime_error>(testing::HasSubstr(bad)));
   EXPECT_THROW(save_png((dir / "e.png").string(), cv::Mat()), std::invalid_argument);
   EXPECT_THROW(save_png((dir / "f.png").string(), cv::Mat(10, 10, CV_64FC1, 0.5)), std::invalid_argument);
-  fs::remove_all(dir);
 }
 
 // The real figure: a stable linear field, two demos, rollouts from their starts, and a time-series figure.
@@ -392,7 +392,8 @@ TEST(PlotExample, WritesFieldAndTimeSeriesFigures) {
   cfg.title = "Linear stable field: demonstrations and rollouts";
   cfg.x_label = "x [m]";
   cfg.y_label = "y [m]";
-  const fs::path dir = fs::temp_directory_path() / "andp_plot_example";
+  const andp::test::ScratchDir scratch("andp_plot_example");
+  const fs::path dir = scratch.path();
   const std::string field_png = (dir / "field.png").string();
   save_png(field_png, plot_field(field, demos, rollouts, cfg));
 

@@ -17,6 +17,7 @@
 #include "andp/learn/image_learner.hpp"
 #include "andp/methods/andp/image_policy.hpp"
 #include "andp/methods/bc/bc_model.hpp"
+#include "scratch_dir.hpp"
 
 namespace andp {
 namespace {
@@ -266,8 +267,8 @@ TEST(ImageBc, TrainsAndFitsTheDemoVelocities) {
 
 TEST(ImageModelFiles, RoundTripAndStatePolicyRefusesCnn) {
   const Problem p = make_problem();
-  const std::string dir = (std::filesystem::temp_directory_path() / "andp_image_model_test").string();
-  std::filesystem::create_directories(dir);
+  const andp::test::ScratchDir scratch("andp_image_model");
+  const std::string dir = scratch.path().string();
   ModelFile a;
   a.model = trained_andp().model;
   save_model(dir + "/andp.json", a);
@@ -324,7 +325,6 @@ TEST(ImageModelFiles, RoundTripAndStatePolicyRefusesCnn) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("params"), std::string::npos) << e.what();
   }
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
