@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include "andp/core/cnn.hpp"
+#include "andp/learn/objective.hpp"
 #include "andp/methods/andp/andp_model.hpp"
 
 namespace {
@@ -118,6 +119,36 @@ void BM_AndpCnnTrainStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * batch);
 }
 BENCHMARK(BM_AndpCnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+
+// The training step as the trainer runs it: the loss and gradient of one batch of 64 through
+// RegressionObjective, with the batch split into `parts` parts on their own cores
+// (TrainerConfig::batch_parts; 1 = serial). Real time: the parts run on several threads.
+void BM_AndpCnnObjectiveStep(benchmark::State& state) {
+  const int batch = 64, parts = static_cast<int>(state.range(0));
+  Setup s(batch);
+  andp::AndpConfig cfg;
+  cfg.state_dim = 3;
+  cfg.controlled_dim = 3;
+  cfg.num_systems = 8;
+  andp::AndpModel model(cfg, s.cnn.clone(), andp::Vec::Constant(3, 0.5));
+  std::mt19937_64 rng(2);
+  model.initialize(1.0, 0.1, rng);
+  andp::Vec p = model.params();
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (int k = 0; k < p.size(); ++k) p[k] += noise(rng);
+  const andp::Mat xc = s.in.bottomRows(3), target = andp::Mat::Random(3, batch);
+  andp::RegressionObjective objective(model, xc, s.in, target, andp::Vec::Ones(3), andp::kObjectiveChunk,
+                                      parts);
+  std::vector<int> samples(batch);
+  for (int k = 0; k < batch; ++k) samples[k] = k;
+  andp::Vec grad;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(objective.evaluate(p, samples, &grad));
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(BM_AndpCnnObjectiveStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 
 #include "andp/core/mlp.hpp"
@@ -106,6 +107,38 @@ void BM_TrainingEpoch(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr));
 }
 BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
+
+// The pouring-sized ANDP (6-D pose, 6-128-64-32, N = 4, batch 128, 10 % validation) on 5000 samples of a
+// linear 6-D field, 20 Adam epochs per iteration, with each batch split into `parts` (TrainerConfig::
+// batch_parts). Counter s_per_2000_epochs: the pouring recipe's 2000 epochs at this rate. Real time.
+void BM_PouringSizedTraining(benchmark::State& state) {
+  constexpr int kSamples = 5000, kEpochs = 20;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Mat x(6, kSamples), xdot(6, kSamples);
+  for (int k = 0; k < x.size(); ++k) x.data()[k] = 0.2 * g(rng);
+  xdot = -1.5 * x;
+  for (int k = 0; k < xdot.size(); ++k) xdot.data()[k] += 0.01 * g(rng);
+  LearnerConfig lc;
+  lc.hidden = {128, 64, 32};
+  lc.num_systems = 4;
+  TrainerConfig tc;
+  tc.optimizer = "adam";
+  tc.epochs = kEpochs;
+  tc.batch_size = 128;
+  tc.patience = 0;
+  tc.log_every = 0;
+  tc.batch_parts = static_cast<int>(state.range(0));
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(train_andp(x, xdot, Vec::Zero(6), lc, tc, nullptr));
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  state.counters["s_per_2000_epochs"] =
+      seconds / static_cast<double>(state.iterations()) * (2000.0 / kEpochs);
+}
+BENCHMARK(BM_PouringSizedTraining)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 
 // The default recipe (Adam 300 epochs with early stopping, then L-BFGS 400 evaluations) to its plateau.
 void BM_TrainToPlateau(benchmark::State& state) {

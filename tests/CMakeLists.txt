@@ -139,6 +139,9 @@ if(ANDP_BUILD_SIM AND ANDP_BUILD_BENCHMARKS)
            COMMAND driver_sim_pouring --quick --no-video --verbose 0 --out ${CMAKE_BINARY_DIR}/test_pouring
                    --require-fraction 0.75 --require-converged --converge-mm 10)
   set_tests_properties(pouring_quick PROPERTIES LABELS sim TIMEOUT 300)
+  add_test(NAME pouring_sweep_table COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/pouring_sweep_table.sh
+                                            $<TARGET_FILE:driver_sim_pouring> ${ANDP_README_PYTHON})
+  set_tests_properties(pouring_sweep_table PROPERTIES LABELS sim TIMEOUT 300)
 endif()
 
 # The Python package (python/), as a user imports it from the build tree.

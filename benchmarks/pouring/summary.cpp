@@ -102,6 +102,42 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
       add(method, set, column(recs, method, set, "percent_in_bowl"), &recs);
   report.add_table(pct);
 
+  // Every ANDP run of the sweep, with the open-loop rollout of the same field from the run's first pose: a
+  // run that does not converge although its open-loop rollout does is the arm's (tracking, limits, contacts);
+  // one whose open-loop rollout does not converge either is the field's (too slow or wrong within the
+  // duration).
+  Table sweep_runs("Sweep runs (ANDP): closed loop on the arm vs the field integrated open loop",
+                   {"run", "percent_in_bowl", "pos_err_mm", "rot_err_deg", "t_converge_s", "converged",
+                    "open_loop_pos_err_mm", "open_loop_rot_err_deg", "open_loop_converged",
+                    "not_converged_by", "min_singular_value"});
+  long long field_misses = 0, arm_misses = 0;
+  for (const auto& r : recs) {
+    if (r.at("method") != "ANDP" || r.at("set") != "sweep") continue;
+    const double ol_pos = r.at("open_loop_final_position_error_mm").get<double>();
+    const double ol_rot = r.at("open_loop_final_orientation_error_deg").get<double>();
+    const bool ol_conv = ol_pos <= 1000 * s.converge_position && ol_rot <= s.converge_angle;
+    const bool conv = r.at("converged").get<bool>();
+    const double t_conv = r.at("time_to_converge_s").get<double>();
+    std::string cause = "-";
+    if (!conv) {
+      cause = ol_conv ? "arm" : "field";
+      ++(ol_conv ? arm_misses : field_misses);
+    }
+    sweep_runs.add_row(
+        {static_cast<long long>(r.at("replicate").get<int>() + 1), r.at("percent_in_bowl").get<double>(),
+         r.at("final_position_error_mm").get<double>(), r.at("final_orientation_error_deg").get<double>(),
+         t_conv < 0 ? std::numeric_limits<double>::infinity() : t_conv, std::string(conv ? "yes" : "no"),
+         ol_pos, ol_rot, std::string(ol_conv ? "yes" : "no"), cause, number(r.at("min_singular_value"))});
+  }
+  if (!sweep_runs.rows().empty()) {
+    report.add_table(sweep_runs);
+    std::ostringstream why;
+    why << "Sweep runs not converged (ANDP): " << field_misses + arm_misses << " of "
+        << sweep_runs.rows().size() << "; by the field (its open-loop rollout misses the tolerance too) "
+        << field_misses << ", by the arm (the open-loop rollout converges) " << arm_misses << ".";
+    report.add_note(why.str());
+  }
+
   // Goals (not loosened): median 100 %, p25 >= 90 %, no replicate below 50 %, every ANDP rollout converges.
   Table goals("Goals (ANDP, protocol replicates)", {"goal", "measured", "met"});
   const andp::Summary sa = andp::summarize(andp_p);

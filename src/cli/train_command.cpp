@@ -321,6 +321,11 @@ void register_train(CLI::App& app, Commands& commands) {
   cmd->add_option("--batch", o->trainer.batch_size, "Mini-batch size")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxCount));
+  cmd->add_option("--batch-parts", o->trainer.batch_parts,
+                  "Split every batch into this many parts, one per core (the model depends on it, not on the "
+                  "cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxBatchParts));
   cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")
       ->capture_default_str()
       ->check(positive_finite());

@@ -28,21 +28,45 @@ class Objective {
 // Either way the loss is dimensionless: 1 means an error as large as the velocities themselves.
 Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& scheme);
 
+// Samples per chunk of the objective: the state networks' default, and the image BC's (a CNN's activations
+// are large). The image ANDP keeps the default (its recipes were measured with it).
+inline constexpr int kObjectiveChunk = 512;
+inline constexpr int kImageObjectiveChunk = 256;
+inline constexpr int kMaxBatchParts = 64;  // TrainerConfig::batch_parts
+
 // The velocity regression of any RegressionModel (ANDP, BC on a state or an image network): gathers columns
 // of (xc, net_in, target) into preallocated chunk buffers and runs the model's batched forward/backward on
 // each chunk. The chunk size bounds the memory (and fixes the summation order of the loss).
+//
+// `parts` > 1 splits every chunk into that many contiguous parts of (nearly) equal size, each run on its own
+// core with its own workspace, loss and gradient; the parts' sums are added in part order at the end. The
+// result depends on `parts` (the summation order), never on how many cores run them: the same bits on a
+// 1-core and a 16-core machine. parts = 1 is the plain serial evaluation.
 class RegressionObjective final : public Objective {
  public:
   // The model and the matrices are referenced, not copied: they must outlive the objective.
   RegressionObjective(const RegressionModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
-                      const Vec& dim_weights, int chunk = 512);
+                      const Vec& dim_weights, int chunk = kObjectiveChunk, int parts = 1);
+  ~RegressionObjective() override;
   int num_params() const override { return model_.num_params(); }
   int num_samples() const override { return static_cast<int>(target_.cols()); }
   double evaluate(const Vec& params, const std::vector<int>& samples, Vec* grad) override;
   Vec decay_mask() const override { return model_.decay_mask(); }
   void set_direction_weight(double c);  // c >= 0
+  int parts() const { return static_cast<int>(parts_.size()); }
 
  private:
+  // One part's buffers, sized for its share of a chunk.
+  struct Part {
+    std::unique_ptr<TrainWorkspace> ws;
+    Mat xc_buf, in_buf, target_buf, pred_buf, grad_buf;
+    Vec grad;  // the part's gradient over all chunks (part 0 adds into the caller's vector instead)
+    double loss = 0.0;
+  };
+  // Loss (and, with grad, gradient) of samples[first, first + n) into part.loss and grad.
+  void evaluate_part(const Vec& params, const std::vector<int>& samples, size_t first, int n, double inv_m,
+                     Part& part, double* grad);
+
   const RegressionModel& model_;
   const Mat& xc_;
   const Mat& net_in_;
@@ -50,8 +74,8 @@ class RegressionObjective final : public Objective {
   Vec dim_weights_;
   double direction_weight_ = 0.0;
   int chunk_;
-  std::unique_ptr<TrainWorkspace> ws_;
-  Mat xc_buf_, in_buf_, target_buf_, pred_buf_, grad_buf_;
+  std::vector<Part> parts_;
+  std::unique_ptr<class WorkerPool> pool_;
 };
 
 }  // namespace andp

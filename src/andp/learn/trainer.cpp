@@ -232,6 +232,9 @@ void check_config(const TrainerConfig& cfg) {
   require(cfg.max_seconds >= 0 && std::isfinite(cfg.max_seconds),
           "max_seconds must be finite and >= 0 (0 = none)");
   require(cfg.log_every >= 0, "log_every must be >= 0");
+  require(cfg.batch_parts >= 1 && cfg.batch_parts <= kMaxBatchParts,
+          "batch_parts must be in [1, " + std::to_string(kMaxBatchParts) + "], got " +
+              std::to_string(cfg.batch_parts));
 }
 
 TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig& cfg, std::ostream* log) {

@@ -28,10 +28,13 @@ struct TrainerConfig {
   double max_seconds = 0;            // wall-clock budget for the whole run (0 = none)
   uint64_t seed = 1;
   int log_every = 25;  // epochs (Adam) / evaluations (L-BFGS) between progress lines; 0 = quiet
+  // Every batch is split into this many parts, each run on its own core (RegressionObjective). It sets the
+  // summation order, so the model depends on it and not on the machine's cores; 1 = serial.
+  int batch_parts = 1;
 };
 ANDP_CONFIG_JSON(TrainerConfig, optimizer, epochs, batch_size, learning_rate, weight_decay, beta1, beta2,
                  adam_eps, lbfgs_max_evals, lbfgs_ftol_rel, validation_fraction, patience, max_seconds, seed,
-                 log_every)
+                 log_every, batch_parts)
 
 struct TrainResult {
   Vec params;  // best parameters (lowest validation loss, or training loss without a split)

@@ -152,6 +152,9 @@ TEST(Trainer, RefusesSettingsOutOfTheirRangeNamingTheField) {
   EXPECT_NE(error_of([](TrainerConfig& c) { c.learning_rate = std::nan(""); }).find("learning_rate"),
             std::string::npos);
   EXPECT_NE(error_of([](TrainerConfig& c) { c.batch_size = 0; }).find("batch_size"), std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.batch_parts = 0; }).find("batch_parts"), std::string::npos);
+  EXPECT_NE(error_of([](TrainerConfig& c) { c.batch_parts = kMaxBatchParts + 1; }).find("batch_parts"),
+            std::string::npos);
 }
 
 }  // namespace
