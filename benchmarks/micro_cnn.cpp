@@ -90,10 +90,10 @@ void BM_CnnHeadTrainStep(benchmark::State& state) {
 }
 BENCHMARK(BM_CnnHeadTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
 
-// A whole ANDP step (softmax mixing of 8 stable systems on top of the CNN), forward_train + backward_train.
-void BM_AndpCnnTrainStep(benchmark::State& state) {
-  const int batch = static_cast<int>(state.range(0));
-  Setup s(batch);
+// The ANDP of the paper (8 stable systems mixed by the CNN's softmax), at perturbed parameters: initialize()
+// may start the head's output at zero (uniform weights, no gradient into the convs), and the timing must
+// include the whole backward pass.
+andp::AndpModel paper_andp(const Setup& s) {
   andp::AndpConfig cfg;
   cfg.state_dim = 3;
   cfg.controlled_dim = 3;
@@ -101,12 +101,18 @@ void BM_AndpCnnTrainStep(benchmark::State& state) {
   andp::AndpModel model(cfg, s.cnn.clone(), andp::Vec::Constant(3, 0.5));
   std::mt19937_64 rng(2);
   model.initialize(1.0, 0.1, rng);
-  // initialize() may start the head's output at zero (uniform weights, no gradient into the convs): perturb
-  // it so that the timing includes the whole backward pass.
   andp::Vec p0 = model.params();
   std::normal_distribution<double> noise(0.0, 0.05);
   for (int k = 0; k < p0.size(); ++k) p0[k] += noise(rng);
   model.set_params(p0);
+  return model;
+}
+
+// A whole ANDP step, forward_train + backward_train.
+void BM_AndpCnnTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  Setup s(batch);
+  const andp::AndpModel model = paper_andp(s);
   andp::AndpWorkspace ws(model, batch);
   const andp::Mat xc = s.in.bottomRows(3), gv = andp::Mat::Random(3, batch);
   const andp::Vec p = model.params();
@@ -126,16 +132,8 @@ BENCHMARK(BM_AndpCnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
 void BM_AndpCnnObjectiveStep(benchmark::State& state) {
   const int batch = 64, parts = static_cast<int>(state.range(0));
   Setup s(batch);
-  andp::AndpConfig cfg;
-  cfg.state_dim = 3;
-  cfg.controlled_dim = 3;
-  cfg.num_systems = 8;
-  andp::AndpModel model(cfg, s.cnn.clone(), andp::Vec::Constant(3, 0.5));
-  std::mt19937_64 rng(2);
-  model.initialize(1.0, 0.1, rng);
-  andp::Vec p = model.params();
-  std::normal_distribution<double> noise(0.0, 0.05);
-  for (int k = 0; k < p.size(); ++k) p[k] += noise(rng);
+  const andp::AndpModel model = paper_andp(s);
+  const andp::Vec p = model.params();
   const andp::Mat xc = s.in.bottomRows(3), target = andp::Mat::Random(3, batch);
   andp::RegressionObjective objective(model, xc, s.in, target, andp::Vec::Ones(3), andp::kObjectiveChunk,
                                       parts);

@@ -45,21 +45,23 @@ Fixture make_fixture(bool learned_metric) {
   return f;
 }
 
+// Serial, and split into 3 parts of chunks of 8 (RegressionObjective's batch_parts).
 TEST(RegressionObjective, GradientWithDirectionTermMatchesFiniteDifferences) {
   for (const bool learned_metric : {false, true})
-    for (const double c : {0.0, 0.5}) {
-      Fixture f = make_fixture(learned_metric);
-      RegressionObjective objective(*f.model, f.x, f.x, f.target, Vec::Constant(2, 1.3));
-      objective.set_direction_weight(c);
-      std::vector<int> samples(23);
-      for (int k = 0; k < 23; ++k) samples[k] = k;
-      const Vec p = f.model->params();
-      Vec grad;
-      objective.evaluate(p, samples, &grad);
-      const auto loss = [&](const Vec& q) { return objective.evaluate(q, samples, nullptr); };
-      EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
-          << "direction weight " << c << " learned metric " << learned_metric;
-    }
+    for (const double c : {0.0, 0.5})
+      for (const auto& [chunk, parts] : std::vector<std::pair<int, int>>{{kObjectiveChunk, 1}, {8, 3}}) {
+        Fixture f = make_fixture(learned_metric);
+        RegressionObjective objective(*f.model, f.x, f.x, f.target, Vec::Constant(2, 1.3), chunk, parts);
+        objective.set_direction_weight(c);
+        std::vector<int> samples(23);
+        for (int k = 0; k < 23; ++k) samples[k] = k;
+        const Vec p = f.model->params();
+        Vec grad;
+        objective.evaluate(p, samples, &grad);
+        const auto loss = [&](const Vec& q) { return objective.evaluate(q, samples, nullptr); };
+        EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
+            << "direction weight " << c << " learned metric " << learned_metric << " parts " << parts;
+      }
 }
 
 TEST(RegressionObjective, DirectionTermIsZeroForAPerfectFitAndTwoForReversedVelocities) {
@@ -149,19 +151,6 @@ TEST(RegressionObjectiveParts, SplitBatchesGiveTheSerialLossAndGradient) {
       EXPECT_LT(test::relative_error(split_grad, grad), 1e-13) << chunk << " " << parts;
     }
   }
-}
-
-TEST(RegressionObjectiveParts, GradientMatchesFiniteDifferences) {
-  const Fixture f = make_fixture(false);
-  RegressionObjective objective(*f.model, f.x, f.x, f.target, Vec::Constant(2, 1.3), 8, 3);
-  objective.set_direction_weight(0.5);
-  std::vector<int> samples(23);
-  for (int k = 0; k < 23; ++k) samples[k] = k;
-  const Vec p = f.model->params();
-  Vec grad;
-  objective.evaluate(p, samples, &grad);
-  const auto loss = [&](const Vec& q) { return objective.evaluate(q, samples, nullptr); };
-  EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6);
 }
 
 // The bits depend on the number of parts, not on how many cores run them: an objective confined to one core
