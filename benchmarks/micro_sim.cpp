@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include "sim/panda_sim.hpp"
+#include "sim/pouring.hpp"
 
 namespace {
 
@@ -53,6 +54,44 @@ void BM_PhysicsOnly(benchmark::State& state) {
       benchmark::Counter(steps * scene.model()->opt.timestep, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PhysicsOnly)->UseRealTime();
+
+// The pouring scene (Panda with the cup, the bowl and `spheres` particles, 2 ms implicit steps, CG solver)
+// under the scripted expert in twist mode, particles placed in the cup and poured; restarted when the pour
+// ends. The experiment's physics + controller cost per simulated second (goal: real_time_factor >= 8 with 30
+// spheres). The policy evaluation (~1 us) is not included.
+void BM_PouringControlStep(benchmark::State& state) {
+  andp::sim::PouringSceneConfig sc;
+  sc.num_particles = static_cast<int>(state.range(0));
+  andp::sim::PouringScene ps(sc);
+  PandaSimConfig cfg;
+  cfg.controller.mode = andp::sim::TaskMode::kTwist;
+  PandaSim sim(ps.scene(), cfg);
+  const andp::sim::PouringExpertConfig ec;
+  const int pour_steps = static_cast<int>(std::lround(andp::sim::expert_duration(ec) / cfg.control_dt));
+  auto restart = [&] {
+    sim.reset(andp::sim::kStartPose);
+    ps.place_particles_in_cup(sim.mutable_data());
+  };
+  restart();
+  andp::sim::PosePolicy expert = andp::sim::make_expert_policy(ec, sim.tcp_position(), sim.tcp_rotation());
+  long control_steps = 0;
+  int k = 0;
+  for (auto _ : state) {
+    if (k == pour_steps) {
+      state.PauseTiming();
+      restart();
+      k = 0;
+      state.ResumeTiming();
+    }
+    sim.observe();
+    sim.control_step(expert(k, k * cfg.control_dt, sim.tcp_position(), sim.tcp_rotation()));
+    ++k;
+    ++control_steps;
+  }
+  state.counters["real_time_factor"] =
+      benchmark::Counter(control_steps * cfg.control_dt, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PouringControlStep)->Arg(20)->Arg(30)->Arg(50)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 BENCHMARK_MAIN();

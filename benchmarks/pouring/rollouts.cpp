@@ -81,6 +81,13 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
               {"time_to_converge_s", converged ? t_conv : -1.0},
               {"finite", ep.finite},
               {"min_singular_value", ep.min_singular_value},
+              {"tracking_linear_rms_mm_s", 1000 * ep.tracking_linear_rms},
+              {"tracking_linear_max_mm_s", 1000 * ep.tracking_linear_max},
+              {"tracking_angular_rms_deg_s", ep.tracking_angular_rms * 180 / kPi},
+              {"tracking_angular_max_deg_s", ep.tracking_angular_max * 180 / kPi},
+              {"min_joint_limit_margin_rad", ep.min_joint_limit_margin},
+              {"min_slowdown", ep.min_slowdown},
+              {"min_joint_limit_joint", ep.min_joint_limit_joint + 1},
               {"wall_seconds", ep.wall_seconds}};
   {
     // The same field integrated open loop (no robot) from the replicate's first pose: separates what the

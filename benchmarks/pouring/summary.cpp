@@ -73,6 +73,22 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
                  bc_re[j]});
   report.add_table(per);
 
+  // Does the arm do what the policy commands? Commanded twist of each control period against the achieved
+  // one.
+  Table tracking("Tracking (ANDP protocol replicates): commanded vs achieved TCP twist, closest joint limit",
+                 {"replicate", "linear_rms_mm_s", "linear_max_mm_s", "angular_rms_deg_s", "angular_max_deg_s",
+                  "min_joint_limit_margin_rad", "joint", "min_slowdown"});
+  for (const auto& r : recs)
+    if (r.at("method") == "ANDP" && r.at("set") == "protocol")
+      tracking.add_row(
+          {static_cast<long long>(r.at("replicate").get<int>() + 1),
+           r.at("tracking_linear_rms_mm_s").get<double>(), r.at("tracking_linear_max_mm_s").get<double>(),
+           r.at("tracking_angular_rms_deg_s").get<double>(), r.at("tracking_angular_max_deg_s").get<double>(),
+           r.at("min_joint_limit_margin_rad").get<double>(),
+           static_cast<long long>(r.at("min_joint_limit_joint").get<int>()),
+           r.at("min_slowdown").get<double>()});
+  report.add_table(tracking);
+
   Table pct("Percentiles (numpy-linear) of % in the bowl, final pose error, time to converge",
             {"method", "set", "n", "% in bowl (p25 / median / p75)", "mean", "min", "below_50", "converged",
              "median_pos_err_mm", "median_rot_err_deg", "median_t_converge_s"});
@@ -109,7 +125,8 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   Table sweep_runs("Sweep runs (ANDP): closed loop on the arm vs the field integrated open loop",
                    {"run", "percent_in_bowl", "pos_err_mm", "rot_err_deg", "t_converge_s", "converged",
                     "open_loop_pos_err_mm", "open_loop_rot_err_deg", "open_loop_converged",
-                    "not_converged_by", "min_singular_value"});
+                    "not_converged_by", "min_singular_value", "tracking_linear_rms_mm_s",
+                    "tracking_angular_rms_deg_s", "min_joint_limit_margin_rad", "joint", "min_slowdown"});
   long long field_misses = 0, arm_misses = 0;
   for (const auto& r : recs) {
     if (r.at("method") != "ANDP" || r.at("set") != "sweep") continue;
@@ -127,7 +144,11 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
         {static_cast<long long>(r.at("replicate").get<int>() + 1), r.at("percent_in_bowl").get<double>(),
          r.at("final_position_error_mm").get<double>(), r.at("final_orientation_error_deg").get<double>(),
          t_conv < 0 ? std::numeric_limits<double>::infinity() : t_conv, std::string(conv ? "yes" : "no"),
-         ol_pos, ol_rot, std::string(ol_conv ? "yes" : "no"), cause, number(r.at("min_singular_value"))});
+         ol_pos, ol_rot, std::string(ol_conv ? "yes" : "no"), cause, number(r.at("min_singular_value")),
+         r.at("tracking_linear_rms_mm_s").get<double>(), r.at("tracking_angular_rms_deg_s").get<double>(),
+         r.at("min_joint_limit_margin_rad").get<double>(),
+         static_cast<long long>(r.at("min_joint_limit_joint").get<int>()),
+         r.at("min_slowdown").get<double>()});
   }
   if (!sweep_runs.rows().empty()) {
     report.add_table(sweep_runs);

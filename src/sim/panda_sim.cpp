@@ -1,5 +1,6 @@
 #include "sim/panda_sim.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -29,6 +30,9 @@ PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
       throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
                                " is not a position servo (general, biastype affine, biasprm 0 -kp -kv)");
     feedforward_[i] = (kv + m_->dof_damping[idx_.dof[i]]) / kp;
+    const int j = idx_.joint[i];
+    lower_[i] = m_->jnt_range[2 * j] + config.controller.joint_limit_margin;
+    upper_[i] = m_->jnt_range[2 * j + 1] - config.controller.joint_limit_margin;
   }
   reset();
 }
@@ -54,8 +58,14 @@ void PandaSim::physics_substep(bool already_step1) {
   if (!already_step1) mj_step1(m_, d_);
   const double dt = m_->opt.timestep;
   for (int i = 0; i < kPandaDof; ++i) {
-    q_ref_[i] += qd_cmd_[i] * dt;
-    d_->ctrl[idx_.actuator[i]] = q_ref_[i] + feedforward_[i] * qd_cmd_[i];
+    // The controller keeps the commanded step inside the range as seen from q, but q trails q_ref (load,
+    // contacts), so the integrated target could run past the limit and the servo then pressed the joint
+    // through MuJoCo's soft limit (measured on the pouring sweep: up to 0.12 rad beyond). The target stops at
+    // the range minus the margin, or where it already is if it started outside.
+    const double next = q_ref_[i] + qd_cmd_[i] * dt;
+    q_ref_[i] = std::clamp(next, std::min(lower_[i], q_ref_[i]), std::max(upper_[i], q_ref_[i]));
+    const double feedforward = q_ref_[i] == next ? feedforward_[i] * qd_cmd_[i] : 0.0;
+    d_->ctrl[idx_.actuator[i]] = q_ref_[i] + feedforward;
   }
   // Only the arm's joints: other bodies of the scene (free objects, particles) must feel gravity.
   if (config_.gravity_compensation)

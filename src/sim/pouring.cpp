@@ -1,5 +1,6 @@
 #include "sim/pouring.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -7,6 +8,8 @@
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+
+#include <Eigen/Geometry>
 
 #include "sim/panda.hpp"
 
@@ -283,10 +286,34 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
     ep.trajectory.position.reserve(steps + 1);
     ep.trajectory.rotation.reserve(steps + 1);
   }
+  const mjModel* m = sim.model();
+  const PandaIndices& idx = sim.indices();
+  Vector6d last_twist = Vector6d::Zero();
+  Eigen::Vector3d last_p = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d last_R = Eigen::Matrix3d::Identity();
+  double sum_lin2 = 0, sum_ang2 = 0;
   for (int k = 0; k <= steps; ++k) {
     sim.observe();
     const Eigen::Vector3d p = sim.tcp_position();
     const Eigen::Matrix3d R = sim.tcp_rotation();
+    if (k > 0) {  // the period k-1 -> k: what was commanded against what the arm did
+      const Eigen::AngleAxisd turn(R * last_R.transpose());
+      const double lin = ((p - last_p) / dt - last_twist.head<3>()).norm();
+      const double ang = (turn.angle() * turn.axis() / dt - last_twist.tail<3>()).norm();
+      sum_lin2 += lin * lin;
+      sum_ang2 += ang * ang;
+      ep.tracking_linear_max = std::max(ep.tracking_linear_max, lin);
+      ep.tracking_angular_max = std::max(ep.tracking_angular_max, ang);
+    }
+    const Vector7d q = sim.joint_positions();
+    for (int i = 0; i < kPandaDof; ++i) {
+      const int j = idx.joint[i];
+      const double margin = std::min(q[i] - m->jnt_range[2 * j], m->jnt_range[2 * j + 1] - q[i]);
+      if (margin < ep.min_joint_limit_margin) {
+        ep.min_joint_limit_margin = margin;
+        ep.min_joint_limit_joint = i;
+      }
+    }
     if (config.record) {
       ep.trajectory.time.push_back(k * dt);
       ep.trajectory.position.push_back(p);
@@ -299,8 +326,16 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
       twist.setZero();
     }
     sim.control_step(twist);
+    last_twist = sim.controller().last_command();
+    ep.min_slowdown = std::min(ep.min_slowdown, sim.controller().last_slowdown());
+    last_p = p;
+    last_R = R;
     ep.min_singular_value = std::min(ep.min_singular_value, sim.controller().last_min_singular_value());
     if (observer) observer(k, sim.model(), sim.data());
+  }
+  if (steps > 0) {
+    ep.tracking_linear_rms = std::sqrt(sum_lin2 / steps);
+    ep.tracking_angular_rms = std::sqrt(sum_ang2 / steps);
   }
   ep.final_position = sim.tcp_position();
   ep.final_rotation = sim.tcp_rotation();

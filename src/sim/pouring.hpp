@@ -132,6 +132,16 @@ struct PouringEpisode {
   Eigen::Vector3d final_position = Eigen::Vector3d::Zero();
   Eigen::Matrix3d final_rotation = Eigen::Matrix3d::Identity();
   double min_singular_value = 1e9;  // smallest Jacobian singular value met (controller)
+  // How closely the arm follows the policy: the twist the controller was asked for in each control period
+  // (the policy's, slowed as a whole where it exceeds the Cartesian speed limits) against the twist achieved
+  // over it (pose difference / dt; angular: log(R_k+1 R_k^T) / dt, world frame).
+  double tracking_linear_rms = 0, tracking_linear_max = 0;    // m/s
+  double tracking_angular_rms = 0, tracking_angular_max = 0;  // rad/s
+  double min_slowdown = 1.0;  // the strongest slow-down of the policy's twist by the speed limits (1 = none)
+  // Closest approach of any joint to its limit during the policy phase (rad; the controller keeps its
+  // margin), and that joint (0-based).
+  double min_joint_limit_margin = 1e9;
+  int min_joint_limit_joint = -1;
   double wall_seconds = 0;
   bool finite = true;  // false: the policy returned NaN/Inf (the command was replaced by 0)
 };

@@ -33,9 +33,10 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
   if (!(config.damping >= 0) || !std::isfinite(config.damping))
     throw std::runtime_error("TaskSpaceControllerConfig.damping must be finite and >= 0, got " +
                              std::to_string(config.damping));
-  for (double g : {config.position_gain, config.orientation_gain, config.nullspace_gain,
-                   config.max_linear_speed, config.max_angular_speed, config.joint_limit_margin,
-                   config.singular_threshold, config.max_damping, config.lead_release_time})
+  for (double g :
+       {config.position_gain, config.orientation_gain, config.nullspace_gain, config.max_linear_speed,
+        config.max_angular_speed, config.joint_limit_margin, config.singular_threshold, config.max_damping,
+        config.lead_release_time, config.joint_braking})
     if (!(g >= 0) || !std::isfinite(g))
       throw std::runtime_error("TaskSpaceControllerConfig: gains, speeds and margin must be finite and >= 0");
   for (int i = 0; i < kPandaDof; ++i) {
@@ -55,6 +56,8 @@ void TaskSpaceController::reset(const mjData* d) {
   p_ref_ = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * s);
   R_ref_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
   xdot_.setZero();
+  command_.setZero();
+  slowdown_ = 1.0;
   lead_time_ = 0;
   qd_.setZero();
 }
@@ -71,7 +74,11 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->site_xmat + 9 * s);
 
-  // Clamp the command to the Cartesian limits, keeping its direction.
+  // Clamp the command to the Cartesian limits, keeping its direction: one factor for the whole twist, so a
+  // too-fast command is the same motion slowed down (a time rescaling of the policy's flow: same path, same
+  // decrease of its Lyapunov function). Clamping v and w apart turned a fast 6-D command into another
+  // direction -- measured on the pouring sweep: the field asked for 5 rad/s, the arm turned at 2.5 rad/s
+  // while translating at full speed, left the field's path and ended at a joint limit 0.1-0.9 m off.
   Eigen::Vector3d v = twist.head<3>();
   Eigen::Vector3d w =
       config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
@@ -80,8 +87,13 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
     w.setZero();
   }
   const double vn = v.norm(), wn = w.norm();
-  if (vn > config_.max_linear_speed) v *= config_.max_linear_speed / vn;
-  if (wn > config_.max_angular_speed) w *= config_.max_angular_speed / wn;
+  double slow = 1.0;
+  if (vn > config_.max_linear_speed) slow = std::min(slow, config_.max_linear_speed / vn);
+  if (wn > config_.max_angular_speed) slow = std::min(slow, config_.max_angular_speed / wn);
+  v *= slow;
+  w *= slow;
+  command_ << v, w;
+  slowdown_ = slow;
 
   const Eigen::Vector3d e_p = p_ref_ - p;
   const Eigen::Vector3d e_r = log_map(R_ref_ * R.transpose());
@@ -117,11 +129,18 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   // Velocity limits: uniform scaling keeps the task-space direction.
   const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
   if (scale > 1) qd_ /= scale;
-  // Position limits: never command a step past the range (minus margin).
+  // Position limits: never command a step past the range (minus margin), and approach a limit no faster than
+  // the joint can stop within the distance left (braking at joint_braking rad/s^2): a joint arriving at full
+  // speed overshot its limit by the servo's lag and inertia (measured: 0.03 rad on the bare arm, up to
+  // 0.12 rad with the pouring cup).
   if (dt > 0) {
-    for (int i = 0; i < kPandaDof; ++i)
-      qd_[i] =
-          std::clamp(qd_[i], std::min(0.0, (lower_[i] - q[i]) / dt), std::max(0.0, (upper_[i] - q[i]) / dt));
+    const double a = config_.joint_braking;
+    for (int i = 0; i < kPandaDof; ++i) {
+      const double up = upper_[i] - q[i], down = q[i] - lower_[i];
+      const double hi = up > 0 ? std::min(up / dt, std::sqrt(2 * a * up)) : 0.0;
+      const double lo = down > 0 ? std::min(down / dt, std::sqrt(2 * a * down)) : 0.0;
+      qd_[i] = std::clamp(qd_[i], -lo, hi);
+    }
   }
 
   // Conditional integration (anti-windup): the reference does not run further ahead of the arm than

@@ -57,14 +57,18 @@ struct TaskSpaceControllerConfig {
   double nullspace_gain = 1.0;    // Kn, 1/s, posture term toward nullspace_posture
   JointArray nullspace_posture = kStartPose;
   JointArray velocity_limits = kVelocityLimits;  // rad/s
-  double max_linear_speed = kMaxLinearSpeed;     // m/s, clamp of the commanded linear velocity
-  double max_angular_speed = kMaxAngularSpeed;   // rad/s, clamp of the commanded angular velocity
-  double joint_limit_margin = 0.02;              // rad kept from each joint limit
+  // Cartesian speed limits. A twist beyond either is scaled down as a whole (v and w by one factor).
+  double max_linear_speed = kMaxLinearSpeed;    // m/s
+  double max_angular_speed = kMaxAngularSpeed;  // rad/s
+  double joint_limit_margin = 0.02;             // rad kept from each joint limit
+  // Deceleration (rad/s^2) a joint must be able to stop with before its limit: the speed toward a limit is
+  // at most sqrt(2 joint_braking distance). The Panda's joint acceleration limits are 7.5-20 rad/s^2.
+  double joint_braking = 5.0;
 };
 ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, max_damping,
                  max_position_error, max_orientation_error, lead_release_time, position_gain,
                  orientation_gain, nullspace_gain, nullspace_posture, velocity_limits, max_linear_speed,
-                 max_angular_speed, joint_limit_margin)
+                 max_angular_speed, joint_limit_margin, joint_braking)
 
 class TaskSpaceController {
  public:
@@ -88,6 +92,10 @@ class TaskSpaceController {
   const Eigen::Vector3d& reference_position() const { return p_ref_; }
   const Eigen::Matrix3d& reference_orientation() const { return R_ref_; }
   const Vector6d& last_task_velocity() const { return xdot_; }  // v + feedback, w + feedback
+  // The twist of the last compute() after the Cartesian speed limits (v, w; w = 0 in kPosition mode), and by
+  // how much the limits slowed it (1 = not at all, 0.5 = to half its speed).
+  const Vector6d& last_command() const { return command_; }
+  double last_slowdown() const { return slowdown_; }
   const Vector7d& last_joint_velocity() const { return qd_; }
   double last_min_singular_value() const { return s_min_; }
 
@@ -104,6 +112,8 @@ class TaskSpaceController {
   Eigen::Vector3d p_ref_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_ref_ = Eigen::Matrix3d::Identity();
   Vector6d xdot_ = Vector6d::Zero();
+  Vector6d command_ = Vector6d::Zero();
+  double slowdown_ = 1.0;
   Vector7d qd_ = Vector7d::Zero();
   double s_min_ = 0;
   double lead_time_ = 0;  // how long the position lead has exceeded max_position_error (s)

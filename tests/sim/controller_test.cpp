@@ -143,17 +143,53 @@ TEST(TaskSpaceController, RespectsJointVelocityLimits) {
   }
 }
 
+// A twist beyond the Cartesian limits is slowed down as a whole: the reference moves along the commanded
+// direction, linear and angular parts in the commanded ratio (here the angular part is 4x too fast).
+TEST(TaskSpaceController, ScalesATooFastTwistAsAWhole) {
+  Scene scene(model_path("panda.xml"));
+  PandaSimConfig config;
+  config.controller.mode = TaskMode::kTwist;
+  PandaSim sim(scene, config);
+  const double w_max = config.controller.max_angular_speed, dt = config.control_dt;
+  Vector6d twist;
+  twist << 0.05, 0.0, 0.0, 0.0, 0.0, 4 * w_max;
+  const Eigen::Vector3d p0 = sim.controller().reference_position();
+  const Eigen::Matrix3d R0 = sim.controller().reference_orientation();
+  sim.control_step(twist);
+  const Eigen::Vector3d dp = sim.controller().reference_position() - p0;
+  const Eigen::AngleAxisd turn(sim.controller().reference_orientation() * R0.transpose());
+  EXPECT_NEAR(turn.angle(), w_max * dt, 1e-9);  // the angular part at its limit
+  EXPECT_NEAR(turn.axis().z(), 1.0, 1e-9);
+  EXPECT_NEAR(dp.x(), 0.05 / 4 * dt, 1e-12);  // the linear part slowed by the same factor
+  EXPECT_NEAR(dp.tail<2>().norm(), 0.0, 1e-12);
+}
+
+// Drive far out of the workspace for 3 s (position mode), and spin the hand far faster than it can turn
+// (twist mode): the joints brake before their limits and stop inside them, and so do the servo targets.
+// Measured before the braking bound: joints 0.028 rad (position drive: 0.004 rad) past the hard limit.
 TEST(TaskSpaceController, StaysInsideJointLimits) {
   Scene scene(model_path("panda.xml"));
-  PandaSim sim(scene);
-  // Drive far out of the workspace for 3 s: the joints stop at their limits (minus margin), never beyond.
-  for (int k = 0; k < 300; ++k) {
-    sim.control_step_linear(Eigen::Vector3d(0.5, 0, 0.5));
-    const Vector7d q = sim.joint_positions();
-    for (int i = 0; i < kPandaDof; ++i) {
-      const int j = sim.indices().joint[i];
-      EXPECT_GE(q[i], sim.model()->jnt_range[2 * j] - 0.01) << "joint " << i + 1;
-      EXPECT_LE(q[i], sim.model()->jnt_range[2 * j + 1] + 0.01) << "joint " << i + 1;
+  for (const TaskMode mode : {TaskMode::kPosition, TaskMode::kTwist}) {
+    PandaSimConfig config;
+    config.controller.mode = mode;
+    PandaSim sim(scene, config);
+    Vector6d twist;
+    if (mode == TaskMode::kPosition)
+      twist << 0.5, 0, 0.5, 0, 0, 0;
+    else
+      twist << 0, 0, 0, 0, 0, 6.0;  // about the vertical: joint 7 runs into its limit at full speed
+    const double margin = config.controller.joint_limit_margin;
+    for (int k = 0; k < 300; ++k) {
+      sim.control_step(twist);
+      const Vector7d q = sim.joint_positions();
+      for (int i = 0; i < kPandaDof; ++i) {
+        const int j = sim.indices().joint[i];
+        const double lo = sim.model()->jnt_range[2 * j], hi = sim.model()->jnt_range[2 * j + 1];
+        ASSERT_GE(q[i], lo - 1e-3) << "joint " << i + 1 << " step " << k << " mode " << enum_name(mode);
+        ASSERT_LE(q[i], hi + 1e-3) << "joint " << i + 1 << " step " << k << " mode " << enum_name(mode);
+        ASSERT_GE(sim.joint_reference()[i], lo + margin - 1e-12) << "joint " << i + 1;
+        ASSERT_LE(sim.joint_reference()[i], hi - margin + 1e-12) << "joint " << i + 1;
+      }
     }
   }
 }

@@ -79,6 +79,29 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
   const PouringEpisode still = run_pouring_episode(ps, sim, hold, epc);
   EXPECT_EQ(still.in_cup, 12);
   EXPECT_EQ(still.in_bowl, 0);
+
+  // Tracking: the expert's twists are followed closely and never slowed by the speed limits, standing still
+  // is followed exactly, and a command 3x beyond the linear speed limit is slowed to a third.
+  // Measured: expert 0.32 mm/s and 0.001 rad/s RMS; standing still 0.03 mm/s and 6e-5 rad/s at most.
+  EXPECT_LT(ep.tracking_linear_rms, 0.002);
+  EXPECT_LT(ep.tracking_angular_rms, 0.01);
+  EXPECT_EQ(ep.min_slowdown, 1.0);
+  EXPECT_LT(still.tracking_linear_max, 0.001);
+  EXPECT_LT(still.tracking_angular_max, 0.001);
+  for (const PouringEpisode* e : {&ep, &still}) {
+    EXPECT_GT(e->min_joint_limit_margin, 0.0);
+    EXPECT_GE(e->min_joint_limit_joint, 0);
+    EXPECT_LT(e->min_joint_limit_joint, kPandaDof);
+  }
+  const double too_fast = 3 * sim.config().controller.max_linear_speed;
+  const PosePolicy rush = [too_fast](int, double, const Eigen::Vector3d&, const Eigen::Matrix3d&) {
+    Vector6d t = Vector6d::Zero();
+    t[2] = -too_fast;
+    return t;
+  };
+  epc.duration = 0.2;
+  const PouringEpisode rushed = run_pouring_episode(ps, sim, rush, epc);
+  EXPECT_NEAR(rushed.min_slowdown, 1.0 / 3.0, 1e-12);
 }
 
 TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
