@@ -30,9 +30,6 @@ PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
       throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
                                " is not a position servo (general, biastype affine, biasprm 0 -kp -kv)");
     feedforward_[i] = (kv + m_->dof_damping[idx_.dof[i]]) / kp;
-    const int j = idx_.joint[i];
-    lower_[i] = m_->jnt_range[2 * j] + config.controller.joint_limit_margin;
-    upper_[i] = m_->jnt_range[2 * j + 1] - config.controller.joint_limit_margin;
   }
   reset();
 }
@@ -59,11 +56,14 @@ void PandaSim::physics_substep(bool already_step1) {
   const double dt = m_->opt.timestep;
   for (int i = 0; i < kPandaDof; ++i) {
     // The controller keeps the commanded step inside the range as seen from q, but q trails q_ref (load,
-    // contacts), so the integrated target could run past the limit and the servo then pressed the joint
-    // through MuJoCo's soft limit (measured on the pouring sweep: up to 0.12 rad beyond). The target stops at
-    // the range minus the margin, or where it already is if it started outside.
+    // contacts), so the integrated target could run past the limit and press the joint through MuJoCo's soft
+    // limit. A safeguard: in the tests measured so far the target stayed within 2e-4 rad of the range; the
+    // overshoot of the joints themselves (0.03 rad) was inertia, which the controller's braking bound
+    // removes. The target stops at the controller's range, or where it already is if it started outside.
+    const Vector7d& lower = controller_.joint_lower();
+    const Vector7d& upper = controller_.joint_upper();
     const double next = q_ref_[i] + qd_cmd_[i] * dt;
-    q_ref_[i] = std::clamp(next, std::min(lower_[i], q_ref_[i]), std::max(upper_[i], q_ref_[i]));
+    q_ref_[i] = std::clamp(next, std::min(lower[i], q_ref_[i]), std::max(upper[i], q_ref_[i]));
     const double feedforward = q_ref_[i] == next ? feedforward_[i] * qd_cmd_[i] : 0.0;
     d_->ctrl[idx_.actuator[i]] = q_ref_[i] + feedforward;
   }

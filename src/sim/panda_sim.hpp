@@ -84,8 +84,6 @@ class PandaSim {
   Vector7d q_ref_ = Vector7d::Zero();
   Vector7d qd_cmd_ = Vector7d::Zero();
   Vector7d feedforward_ = Vector7d::Zero();  // (kv + damping) / kp per joint, seconds
-  // The joint range minus the controller's margin: the servo targets never ramp beyond it.
-  Vector7d lower_ = Vector7d::Zero(), upper_ = Vector7d::Zero();
 };
 
 }  // namespace andp::sim

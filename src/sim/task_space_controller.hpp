@@ -98,6 +98,9 @@ class TaskSpaceController {
   double last_slowdown() const { return slowdown_; }
   const Vector7d& last_joint_velocity() const { return qd_; }
   double last_min_singular_value() const { return s_min_; }
+  // The joint range minus joint_limit_margin, per joint: where the controller stops each joint.
+  const Vector7d& joint_lower() const { return lower_; }
+  const Vector7d& joint_upper() const { return upper_; }
 
  private:
   const mjModel* model_;
