@@ -43,6 +43,16 @@ int main(int argc, char** argv) {
   app.add_option("--xc-scaling", xc_scaling, "Ablation: isotropic | per_dimension (default: isotropic)");
   app.add_option("--eps-fraction", eps_fraction, "Ablation: ANDP eps floor fraction (default: 0.1)");
   bool paper_cnn = false;
+  std::string learned_metric;
+  app.add_option("--learned-metric", learned_metric,
+                 "Ablation: learn the ANDP's Lyapunov metric (on) or keep V = |x - x*|^2 (off)")
+      ->check(CLI::IsMember({"on", "off"}));
+  int corrective_copies = -1;
+  double direction_weight = -1;
+  app.add_option("--corrective-copies", corrective_copies, "Ablation: corrective copies of the ANDP's data")
+      ->check(CLI::Range(0, 16));
+  app.add_option("--direction-weight", direction_weight, "Ablation: weight of the ANDP loss's direction term")
+      ->check(CLI::Range(0.0, 100.0));
   app.add_flag("--paper-cnn", paper_cnn,
                "The paper's network on the full 64x64 picture (conv 1-5-10 k5, fc 512-256-128-64) instead of "
                "the 16x16 one; ANDP only");
@@ -86,6 +96,8 @@ int main(int argc, char** argv) {
       cfg->trainer.learning_rate = 2e-4;
       cfg->trainer.epochs = 150;
       cfg->trainer.max_seconds = 0;
+      // No corrective copies: each would add the data once more, i.e. another 3 minutes of training.
+      cfg->corrective_copies = 0;
       // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not
       // 300.
       cfg->certificate_starts = 20;
@@ -94,6 +106,9 @@ int main(int argc, char** argv) {
     if (num_systems > 0) cfg->num_systems = num_systems;
     if (epochs > 0) cfg->trainer.epochs = epochs;
     if (xc_noise >= 0) cfg->network_xc_noise = xc_noise;
+    if (!learned_metric.empty()) cfg->learned_metric = learned_metric == "on";
+    if (corrective_copies >= 0) cfg->corrective_copies = corrective_copies;
+    if (direction_weight >= 0) cfg->direction_weight = direction_weight;
     if (aug_copies >= 0) cfg->augment.copies = aug_copies;
     if (aug_shift >= 0) {
       cfg->augment.max_rotation_deg *= cfg->augment.max_shift > 0 ? aug_shift / cfg->augment.max_shift : 0.0;

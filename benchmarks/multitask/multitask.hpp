@@ -74,6 +74,10 @@ struct Config {
   double eps_fraction = 0.1;
   std::string xc_scaling = "isotropic";  // of the network's x_c input: see andp::Cnn::XcScaling
   double network_xc_noise = 0.0;         // m, see andp::ImageLearnerConfig
+  // ANDP recipe, see andp::ImageLearnerConfig (its defaults).
+  bool learned_metric = andp::ImageLearnerConfig{}.learned_metric;
+  int corrective_copies = andp::ImageLearnerConfig{}.corrective_copies;
+  double direction_weight = andp::ImageLearnerConfig{}.direction_weight;
   // Shifted/turned copies of the training pictures (andp/data/image_augmentation.hpp), warped at the data
   // set's 64x64 before downsampling: the hand turns by up to ~6 deg (7 px) at a jittered start.
   andp::ImageAugmentationConfig augment;
@@ -106,6 +110,9 @@ struct Config {
             {"eps_fraction", eps_fraction},
             {"xc_scaling", xc_scaling},
             {"network_xc_noise_m", network_xc_noise},
+            {"learned_metric", learned_metric},
+            {"corrective_copies", corrective_copies},
+            {"direction_weight", direction_weight},
             {"augment",
              {{"copies", augment.copies},
               {"max_shift_px", augment.max_shift},

@@ -157,6 +157,9 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   lc.eps_fraction = cfg.eps_fraction;
   lc.xc_scaling = cfg.xc_scaling;
   lc.network_xc_noise = cfg.network_xc_noise;
+  lc.learned_metric = cfg.learned_metric;
+  lc.corrective_copies = cfg.corrective_copies;
+  lc.direction_weight = cfg.direction_weight;
   lc.seed = static_cast<uint64_t>(seed);
   andp::TrainerConfig tc = cfg.trainer;
   tc.seed = static_cast<uint64_t>(seed);

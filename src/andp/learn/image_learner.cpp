@@ -61,17 +61,21 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   CnnConfig cc = lc.cnn;
   cc.controlled_dim = dc;
   cc.outputs = lc.num_systems;
-  const Mat net_in = network_input(pixels, xc, lc);
+  const CorrectiveSamples data = add_corrective_samples(xc, xdot, attractor, lc.corrective_copies,
+                                                        lc.corrective_noise, lc.corrective_gain, lc.seed);
+  const Mat all_pixels = pixels.replicate(1, lc.corrective_copies + 1);  // copy c keeps sample s's picture
+  const Mat net_in = network_input(all_pixels, data.x, lc);
   auto cnn = std::make_unique<Cnn>(cc);
   cnn->fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
   AndpConfig ac;
   ac.state_dim = dc;  // the image is an input of the network, not part of the state
   ac.controlled_dim = dc;
   ac.num_systems = lc.num_systems;
+  ac.learned_metric = lc.learned_metric;
   auto model = std::make_shared<AndpModel>(ac, std::move(cnn), attractor);
   if (log) *log << "[image-andp] " << describe(lc) << "\n";
-  return fit_andp(model, xc, net_in, xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log,
-                  "image-andp");
+  return fit_andp(model, data.x, net_in, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log,
+                  "image-andp", lc.direction_weight);
 }
 
 Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,

@@ -33,10 +33,25 @@ struct ImageLearnerConfig {
   // network can ignore the sign; blurring x_c by a few centimetres makes the picture the cue for the task
   // and leaves x_c the cue for progress along it.
   double network_xc_noise = 0.0;
+  // Learn the Lyapunov metric P = R^T R with the systems (ANDP only), as LearnerConfig::learned_metric. With
+  // V = |x_c - x*|^2 (false) no ANDP can follow a demo whose distance to x* grows for a while: the multi-task
+  // sine's does by 47 mm during its second dip, and the fitted dip then stops at z = 0.41 m where the demo
+  // reaches 0.33 m (training loss 0.070 vs 0.018 with the metric, seed 2).
+  bool learned_metric = true;
+  // Corrective copies (ANDP only), as LearnerConfig's: each copy repeats every sample (same picture) with x_c
+  // displaced by N(0, (corrective_noise x std_d)^2) per dimension and the target velocity pulled back by
+  // corrective_gain x rate x the displacement. 0 copies = off; each copy adds the data once more to training.
+  int corrective_copies = 2;
+  double corrective_noise = 0.1;
+  double corrective_gain = 4.0;
+  // Weight of the (1 - cos) term of the loss (objective.hpp); 0 = off. Off for images, unlike states: at 1
+  // the multi-task curve's own demo start, replayed on the arm, ended 21 cm short after 15 s (seed 1).
+  double direction_weight = 0.0;
   uint64_t seed = 1;  // network initialisation
 };
 ANDP_CONFIG_JSON(ImageLearnerConfig, cnn, num_systems, loss_weighting, eps_fraction, xc_scaling,
-                 network_xc_noise, seed)
+                 network_xc_noise, learned_metric, corrective_copies, corrective_noise, corrective_gain,
+                 direction_weight, seed)
 
 // xc: d_c x M positions, pixels: (H*W) x M images of the same instants (cnn.height x cnn.width, training
 // units), xdot: d_c x M velocities, attractor: d_c. Throws std::invalid_argument on inconsistent sizes or
