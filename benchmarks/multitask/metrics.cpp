@@ -24,6 +24,75 @@ Vec distance_to_path(const Mat& p, const Mat& path) {
   return d;
 }
 
+// Samples of a demo until it first comes within `radius` of the attractor: its motion, without the rest.
+int motion_end(const Mat& demo, const Vec& attractor, double radius) {
+  int k = 0;
+  while (k < demo.cols() && (demo.col(k) - attractor).norm() > radius) ++k;
+  return std::max(2, std::min<int>(k + 1, static_cast<int>(demo.cols())));
+}
+
+// Progress of points toward the attractor along the demo's start-to-attractor line: 0 at the start, 1 there.
+Eigen::RowVectorXd progress(const Mat& p, const Vec& start, const Vec& attractor) {
+  const Vec dir = attractor - start;
+  return (dir.transpose() * (p.colwise() - start)) / dir.squaredNorm();
+}
+
+// The dips of a demo's motion: local minima of z at least kDipProminence below the highest z before them
+// and the highest z after them. Window i is the progress interval between the maxima
+// that separate dip i from its neighbours (open at both ends), where a run's dip i is looked for.
+constexpr double kDipProminence = 0.02;  // m
+struct Dip {
+  double depth;   // the demo's z at the dip
+  double lo, hi;  // progress window
+};
+std::vector<Dip> demo_dips(const Mat& motion, const Eigen::RowVectorXd& u) {
+  const Eigen::Index n = motion.cols();
+  std::vector<Eigen::Index> minima;
+  for (Eigen::Index k = 1; k + 1 < n; ++k)
+    if (motion(2, k) < motion(2, k - 1) && motion(2, k) <= motion(2, k + 1)) minima.push_back(k);
+  std::vector<Eigen::Index> dips;  // prominent minima
+  for (size_t i = 0; i < minima.size(); ++i) {
+    const Eigen::Index k = minima[i];
+    const double left = motion.row(2).head(k).maxCoeff(), right = motion.row(2).tail(n - k).maxCoeff();
+    if (left - motion(2, k) >= kDipProminence && right - motion(2, k) >= kDipProminence) dips.push_back(k);
+  }
+  std::vector<Dip> out;
+  for (size_t i = 0; i < dips.size(); ++i) {
+    Dip d{motion(2, dips[i]), -std::numeric_limits<double>::infinity(),
+          std::numeric_limits<double>::infinity()};
+    auto peak_between = [&](Eigen::Index a, Eigen::Index b) {
+      Eigen::Index best = a;
+      for (Eigen::Index k = a; k <= b; ++k)
+        if (motion(2, k) > motion(2, best)) best = k;
+      return u[best];
+    };
+    if (i > 0) d.lo = peak_between(dips[i - 1], dips[i]);
+    if (i + 1 < dips.size()) d.hi = peak_between(dips[i], dips[i + 1]);
+    out.push_back(d);
+  }
+  return out;
+}
+
+// Run's z at each of the shown demo's dips minus the demo's (positive: the run's dip is too shallow), over
+// the run's samples from `k0` on; with k0 > 0 only the dips whose stretch lies wholly ahead of the run at k0.
+json dip_errors(const Data& data, const RunResult& r, int shown, double radius, int k0) {
+  const Mat& demo = data.demo_paths[shown];
+  const Mat motion = demo.leftCols(motion_end(demo, data.attractor, radius));
+  const Vec start = motion.col(0);
+  const Eigen::RowVectorXd u_demo = progress(motion, start, data.attractor);
+  const Eigen::RowVectorXd u_run = progress(r.p, start, data.attractor);
+  json out = json::array();
+  if (k0 >= r.p.cols()) return out;
+  for (const Dip& d : demo_dips(motion, u_demo)) {
+    if (k0 > 0 && u_run[k0] >= d.lo) continue;
+    double z = std::numeric_limits<double>::infinity();
+    for (Eigen::Index k = k0; k < r.p.cols(); ++k)
+      if (u_run[k] >= d.lo && u_run[k] < d.hi) z = std::min(z, r.p(2, k));
+    out.push_back(std::isfinite(z) ? json(z - d.depth) : json(nullptr));  // null: never in the window
+  }
+  return out;
+}
+
 }  // namespace
 
 json run_metrics(const Config& cfg, const Data& data, const RunResult& r, int shown) {
@@ -38,6 +107,15 @@ json run_metrics(const Config& cfg, const Data& data, const RunResult& r, int sh
   m["dtw_per_point"] = dtw[shown];
   m["dtw_all"] = dtw;
   m["identified"] = std::min_element(dtw.begin(), dtw.end()) - dtw.begin() == shown;
+  // Shape over the demo's motion: the run until the time the demo arrives against the demo until then.
+  const Mat& demo = data.demo_paths[shown];
+  const int demo_end = motion_end(demo, data.attractor, cfg.goal_radius);
+  const double t_end = data.demo_times[shown][demo_end - 1];
+  int run_end = 0;
+  while (run_end < r.t.size() && r.t[run_end] <= t_end + 1e-9) ++run_end;
+  m["motion_dtw_per_point"] = andp::metrics::dtw_per_point(every(r.p.leftCols(std::max(run_end, 2)), 2),
+                                                           every(demo.leftCols(demo_end), 2));
+  m["dip_errors"] = dip_errors(data, r, shown, cfg.goal_radius, 0);
   if (!std::isfinite(m["time_to_converge"].get<double>())) m["time_to_converge"] = inf;
   return m;
 }
@@ -56,6 +134,7 @@ void add_after_switch_metrics(const Config& cfg, const Data& data, const RunResu
   m["after_switch_dtw_all"] = dtw;
   m["dtw_per_point"] = dtw[shown];
   m["identified"] = std::min_element(dtw.begin(), dtw.end()) - dtw.begin() == shown;
+  m["dip_errors"] = dip_errors(data, r, shown, cfg.goal_radius, std::max(k0, 1));  // the dips ahead
 }
 
 json push_metrics(const Config& cfg, const RunResult& pushed, const RunResult& nominal,

@@ -48,11 +48,22 @@ andp::plot::Series series_of(const json& tr, const std::string& label, const cv:
   return s;
 }
 
+// The run's dips against the demo's ("12.3, 45.6" in mm; "never" where the run did not reach a dip's
+// window; "-" for a sign without dips).
+std::string dips_text(const json& m) {
+  if (!m.contains("dip_errors") || m["dip_errors"].empty()) return "-";
+  std::string out;
+  for (const auto& e : m["dip_errors"])
+    out += (out.empty() ? "" : ", ") +
+           (e.is_number() ? andp::bench::format_number(1000 * e.get<double>(), 3) : std::string("never"));
+  return out;
+}
+
 // Every closed-loop run, one row each (the percentile tables above are computed from these).
 andp::bench::Table per_run_table(const std::vector<json>& records) {
-  andp::bench::Table t("Every run",
-                       {"experiment", "model", "seed", "sign", "start", "noise [%]", "pushes",
-                        "final distance [mm]", "time to converge [s]", "DTW/N [mm]", "identified"});
+  andp::bench::Table t("Every run", {"experiment", "model", "seed", "sign", "start", "noise [%]", "pushes",
+                                     "final distance [mm]", "time to converge [s]", "DTW/N [mm]",
+                                     "identified", "dips: run - demo [mm]"});
   auto row = [&](const json& r, const json& m, const std::string& pushes) {
     const auto& ttc = m["time_to_converge"];
     t.add_row({r["experiment"].get<std::string>(), r["model"].get<std::string>(),
@@ -60,7 +71,8 @@ andp::bench::Table per_run_table(const std::vector<json>& records) {
                static_cast<long long>(r["start"].get<int>()), r.value("noise_percent", 0.0), pushes,
                1000 * m["final_distance"].get<double>(),
                ttc.is_number() ? ttc.get<double>() : std::numeric_limits<double>::infinity(),
-               1000 * m["dtw_per_point"].get<double>(), m["identified"].get<bool>() ? "yes" : "no"});
+               1000 * m["dtw_per_point"].get<double>(), m["identified"].get<bool>() ? "yes" : "no",
+               dips_text(m)});
   };
   for (const auto& r : records) {
     if (!r.contains("metrics")) continue;  // the certificate records
@@ -68,6 +80,69 @@ andp::bench::Table per_run_table(const std::vector<json>& records) {
     if (r.contains("pushed_runs"))
       for (const auto& run : r["pushed_runs"]) row(r, run["metrics"], run["kind"].get<std::string>());
   }
+  return t;
+}
+
+constexpr double kMotionDtwGoal = 0.003;  // m, DTW/N over the demo's motion
+constexpr double kDipGoal = 0.015;        // m, |run's dip - demo's dip|
+
+struct ShapeCount {
+  int hit = 0, n = 0;
+  double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
+};
+
+// The motion's shape, per experiment (multitask, switch), model and sign: DTW/N over the demo's motion and
+// the dips of the sine (the sign with dips), for the switch the dips whose stretch lies ahead at the switch.
+andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& motion_goal,
+                               ShapeCount& dip_goal) {
+  struct Shape {
+    std::vector<double> motion_dtw, dips;
+    int dtw_hit = 0, dip_hit = 0, dip_n = 0, runs = 0;
+  };
+  std::map<std::string, std::map<std::string, std::map<std::string, Shape>>> by;
+  for (const auto& r : records) {
+    const std::string exp = r.value("experiment", "");
+    if (!r.contains("metrics") || (exp != "multitask" && exp != "switch")) continue;
+    const auto& m = r["metrics"];
+    const std::string model = r["model"];
+    Shape& sh = by[exp][model][r["sign"].get<std::string>()];
+    ++sh.runs;
+    const bool andp_model = model == "andp";
+    if (exp == "multitask" && m.contains("motion_dtw_per_point")) {
+      const double d = m["motion_dtw_per_point"].get<double>();
+      sh.motion_dtw.push_back(d);
+      sh.dtw_hit += d <= kMotionDtwGoal;
+      if (andp_model) motion_goal.hit += d <= kMotionDtwGoal, ++motion_goal.n;
+    }
+    for (const auto& e : m.value("dip_errors", json::array())) {
+      const bool ok = e.is_number() && std::abs(e.get<double>()) <= kDipGoal;
+      sh.dips.push_back(e.is_number() ? e.get<double>() : std::numeric_limits<double>::infinity());
+      sh.dip_hit += ok;
+      ++sh.dip_n;
+      if (andp_model) dip_goal.hit += ok, ++dip_goal.n;
+    }
+  }
+  andp::bench::Table t(
+      "Shape: DTW/N over the demo's motion (the run until the time the demo arrives within 5 mm, against "
+      "the demo until then; goal 3 mm) and the depth of each dip of the shown sign's demo (run's lowest z "
+      "in the dip's stretch minus the demo's, positive = too shallow; goal 15 mm; switch: the dips whose "
+      "stretch lies wholly ahead of the run at the switch)",
+      {"experiment", "model", "sign", "runs", "DTW/N over the motion [mm]", "<= 3 mm",
+       "dips: run - demo [mm]", "dips within 15 mm"});
+  for (const auto& [exp, models] : by)
+    for (const auto& [model, signs] : models)
+      for (const auto& [sign, sh] : signs) {
+        const bool has_dtw = !sh.motion_dtw.empty(), has_dips = sh.dip_n > 0;
+        t.add_row({exp, model, sign, static_cast<long long>(sh.runs),
+                   has_dtw ? andp::bench::Cell(percentiles_of(sh.motion_dtw, 1000))
+                           : andp::bench::Cell(std::string("-")),
+                   has_dtw ? andp::bench::Cell(CountOf{sh.dtw_hit, static_cast<int>(sh.motion_dtw.size())})
+                           : andp::bench::Cell(std::string("-")),
+                   has_dips ? andp::bench::Cell(percentiles_of(sh.dips, 1000))
+                            : andp::bench::Cell(std::string("-")),
+                   has_dips ? andp::bench::Cell(CountOf{sh.dip_hit, sh.dip_n})
+                            : andp::bench::Cell(std::string("-"))});
+      }
   return t;
 }
 
@@ -106,6 +181,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
     double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
   };
   Count within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident;
+  ShapeCount mt_motion_dtw, dips_within;  // ANDP: multitask runs' DTW/N over the motion; dips of both
   andp::bench::Table cert(
       "Stability certificate of each trained ANDP: lambda_min(A_i + A_i^T) > 0 for every "
       "i, and DS rollouts from random starts (3x the data box) with the network seeing "
@@ -183,6 +259,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
       push.add_row({name, model, static_cast<long long>(st.n), percentiles_of(st.peak, 1000),
                     percentiles_of(st.rec, 1), CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
   report.add_table(main);
+  report.add_table(shape_table(records, mt_motion_dtw, dips_within));
   report.add_table(push);
   report.add_table(cert);
   report.add_table(per_run_table(records));
@@ -223,6 +300,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   report.add_metric("andp.pushes_recovered_fraction", recovered.fraction());
   report.add_metric("andp.multitask_within_goal_fraction", mt_within.fraction());
   report.add_metric("andp.multitask_identified_fraction", mt_ident.fraction());
+  report.add_metric("andp.motion_dtw_within_3mm_fraction", mt_motion_dtw.fraction());
+  report.add_metric("andp.dips_within_15mm_fraction", dips_within.fraction());
 
   auto verdict = [](const Count& c) {
     return std::string(c.all() ? "met" : "NOT met") + " (" + std::to_string(c.hit) + "/" +

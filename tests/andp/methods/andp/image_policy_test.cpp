@@ -247,6 +247,80 @@ TEST(ImageAndp, BadInputThrows) {
   EXPECT_THROW(AndpImagePolicy{state_model}, std::invalid_argument);
 }
 
+// One sign, one demo whose distance to the attractor grows for a while: p(s) = (1 - s, 0.4 sin(3 pi s)),
+// s = 1 - exp(-2 t). Around s = 0.75 the path moves away from x* (e . de/ds > 0), which no ANDP with
+// V = |x - x*|^2 can follow; under a metric that weighs the second axis less, the demo is monotone.
+Problem make_bump_problem() {
+  Problem p;
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  const double pi = 3.14159265358979323846, dt = 0.02;
+  const int steps = 200;
+  Mat demo(2, steps);
+  p.xc.resize(2, steps);
+  p.xdot.resize(2, steps);
+  p.pixels.resize(kSize * kSize, steps);
+  for (int k = 0; k < steps; ++k) {
+    const double s = 1.0 - std::exp(-2.0 * k * dt), sdot = 2.0 * (1.0 - s);
+    demo.col(k) << 1.0 - s, 0.4 * std::sin(3 * pi * s);
+    p.xc.col(k) = demo.col(k);
+    p.xdot.col(k) << -sdot, 0.4 * 3 * pi * std::cos(3 * pi * s) * sdot;
+    Vec im = sign_image(0);
+    for (int i = 0; i < im.size(); ++i) im[i] += noise(rng);
+    p.pixels.col(k) = im;
+  }
+  p.demos.push_back(demo);
+  return p;
+}
+
+TEST(ImageAndp, LearnedMetricFollowsADemoWhoseDistanceToTheAttractorGrows) {
+  const Problem p = make_bump_problem();
+  const Vec e = p.xc.col(40) - p.attractor;  // s = 0.8: the demo moves away from x*
+  ASSERT_GT(e.dot(p.xdot.col(40)), 0.0);
+  double loss[2], dtw[2];
+  for (const bool metric : {false, true}) {
+    ImageLearnerConfig lc = small_learner();
+    lc.learned_metric = metric;
+    lc.corrective_copies = 0;  // the metric alone
+    const auto learned = train_image_andp(p.xc, p.pixels, p.xdot, p.attractor, lc, small_trainer(), nullptr);
+    EXPECT_EQ(learned.model->config().learned_metric, metric);
+    ASSERT_TRUE(certify_matrices(*learned.model).positive_definite);
+    AndpImagePolicy policy(learned.model);
+    FixedImageField field(policy, sign_image(0));
+    RolloutConfig rc;
+    rc.dt = 0.01;
+    rc.max_steps = 600;
+    const Rollout r = rollout(field, p.demos[0].col(0), rc);
+    loss[metric] = learned.result.train_loss;
+    dtw[metric] = metrics::dtw_per_point(r.x, p.demos[0]);
+  }
+  // Measured: training loss 0.087 (Euclidean) vs 0.0005, DTW/N 0.0135 vs 0.0030.
+  EXPECT_LT(loss[1], 0.2 * loss[0]) << loss[0] << " " << loss[1];
+  EXPECT_LT(dtw[1], 0.5 * dtw[0]) << dtw[0] << " " << dtw[1];
+}
+
+TEST(ImageAndp, CorrectiveCopiesAreTheDisplacedSamplesWithTheirOwnPictures) {
+  // corrective_copies = 2 trains exactly on add_corrective_samples' positions and velocities, each copy
+  // with the picture of the sample it displaces.
+  const Problem p = make_problem();
+  ImageLearnerConfig lc = small_learner();
+  lc.corrective_copies = 2;
+  TrainerConfig tc = small_trainer();
+  tc.epochs = 3;
+  const auto with_copies = train_image_andp(p.xc, p.pixels, p.xdot, p.attractor, lc, tc, nullptr);
+  const CorrectiveSamples data =
+      add_corrective_samples(p.xc, p.xdot, p.attractor, 2, lc.corrective_noise, lc.corrective_gain, lc.seed);
+  Mat pixels(p.pixels.rows(), 3 * p.pixels.cols());
+  pixels << p.pixels, p.pixels, p.pixels;
+  ImageLearnerConfig plain = lc;
+  plain.corrective_copies = 0;
+  const auto by_hand = train_image_andp(data.x, pixels, data.xdot, p.attractor, plain, tc, nullptr);
+  EXPECT_EQ(with_copies.result.params, by_hand.result.params);
+  lc.corrective_copies = 0;
+  const auto without = train_image_andp(p.xc, p.pixels, p.xdot, p.attractor, lc, tc, nullptr);
+  EXPECT_NE(with_copies.result.params, without.result.params);
+}
+
 TEST(ImageBc, TrainsAndFitsTheDemoVelocities) {
   const Problem p = make_problem();
   ImageLearnerConfig lc = small_learner();
