@@ -29,6 +29,8 @@ else
 fi
 
 [ "${ANDP_SKIP_QUICK_SUITE:-0}" = 1 ] && exit $sanitizers
+# shellcheck source-path=SCRIPTDIR source=lib/drivers.sh
+source "$root/scripts/lib/drivers.sh"
 # The quick suite writes into the build folder, never over the committed results/.
 quick="$build/quick_results"
 rm -rf "$quick"
@@ -39,7 +41,8 @@ for exe in "$build"/bin/driver_*; do
   name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
   if [ "$name" = lasa ]; then echo "quick suite: lasa skipped (needs the LASA data set)"; continue; fi
   t0=$(date +%s)
-  if "$exe" --quick --verbose 0 --out "$quick/$name" >"$quick/$name.log" 2>&1; then
+  # Sharded as scripts/bench.sh runs it (one shard per core, then --merge), where the driver allows it.
+  if andp_run_driver "$exe" "$quick/$name" --quick >"$quick/$name.log" 2>&1; then
     echo "quick suite: $name ok in $(( $(date +%s) - t0 )) s"
   else
     echo "quick suite: $name FAILED; log:"; tail -20 "$quick/$name.log"; failed+=("$name")

@@ -37,41 +37,7 @@ Eigen::RowVectorXd progress(const Mat& p, const Vec& start, const Vec& attractor
   return (dir.transpose() * (p.colwise() - start)) / dir.squaredNorm();
 }
 
-// The dips of a demo's motion: local minima of z at least kDipProminence below the highest z before them
-// and the highest z after them. Window i is the progress interval between the maxima
-// that separate dip i from its neighbours (open at both ends), where a run's dip i is looked for.
-constexpr double kDipProminence = 0.02;  // m
-struct Dip {
-  double depth;   // the demo's z at the dip
-  double lo, hi;  // progress window
-};
-std::vector<Dip> demo_dips(const Mat& motion, const Eigen::RowVectorXd& u) {
-  const Eigen::Index n = motion.cols();
-  std::vector<Eigen::Index> minima;
-  for (Eigen::Index k = 1; k + 1 < n; ++k)
-    if (motion(2, k) < motion(2, k - 1) && motion(2, k) <= motion(2, k + 1)) minima.push_back(k);
-  std::vector<Eigen::Index> dips;  // prominent minima
-  for (size_t i = 0; i < minima.size(); ++i) {
-    const Eigen::Index k = minima[i];
-    const double left = motion.row(2).head(k).maxCoeff(), right = motion.row(2).tail(n - k).maxCoeff();
-    if (left - motion(2, k) >= kDipProminence && right - motion(2, k) >= kDipProminence) dips.push_back(k);
-  }
-  std::vector<Dip> out;
-  for (size_t i = 0; i < dips.size(); ++i) {
-    Dip d{motion(2, dips[i]), -std::numeric_limits<double>::infinity(),
-          std::numeric_limits<double>::infinity()};
-    auto peak_between = [&](Eigen::Index a, Eigen::Index b) {
-      Eigen::Index best = a;
-      for (Eigen::Index k = a; k <= b; ++k)
-        if (motion(2, k) > motion(2, best)) best = k;
-      return u[best];
-    };
-    if (i > 0) d.lo = peak_between(dips[i - 1], dips[i]);
-    if (i + 1 < dips.size()) d.hi = peak_between(dips[i], dips[i + 1]);
-    out.push_back(d);
-  }
-  return out;
-}
+constexpr double kDipProminence = 0.02;  // m: a dip of the demo's z is at least this deep on both sides
 
 // Run's z at each of the shown demo's dips minus the demo's (positive: the run's dip is too shallow), over
 // the run's samples from `k0` on; with k0 > 0 only the dips whose stretch lies wholly ahead of the run at k0.
@@ -79,16 +45,14 @@ json dip_errors(const Data& data, const RunResult& r, int shown, double radius, 
   const Mat& demo = data.demo_paths[shown];
   const Mat motion = demo.leftCols(motion_end(demo, data.attractor, radius));
   const Vec start = motion.col(0);
-  const Eigen::RowVectorXd u_demo = progress(motion, start, data.attractor);
   const Eigen::RowVectorXd u_run = progress(r.p, start, data.attractor);
   json out = json::array();
   if (k0 >= r.p.cols()) return out;
-  for (const Dip& d : demo_dips(motion, u_demo)) {
+  for (const auto& d :
+       andp::metrics::find_dips(motion, 2, progress(motion, start, data.attractor), kDipProminence)) {
     if (k0 > 0 && u_run[k0] >= d.lo) continue;
-    double z = std::numeric_limits<double>::infinity();
-    for (Eigen::Index k = k0; k < r.p.cols(); ++k)
-      if (u_run[k] >= d.lo && u_run[k] < d.hi) z = std::min(z, r.p(2, k));
-    out.push_back(std::isfinite(z) ? json(z - d.depth) : json(nullptr));  // null: never in the window
+    const double e = andp::metrics::dip_error(r.p, 2, u_run, d, k0);
+    out.push_back(std::isfinite(e) ? json(e) : json(nullptr));  // null: never in the dip's stretch
   }
   return out;
 }

@@ -329,4 +329,57 @@ double max_distance_increase(const Mat& x, const Vec& attractor) {
   return best;
 }
 
+namespace {
+void check_row_and_progress(const char* fn, const Mat& x, int row, const Eigen::RowVectorXd& progress) {
+  check_matrix(fn, "x", x);
+  if (row < 0 || row >= x.rows())
+    fail(fn, "row " + std::to_string(row) + " is outside the path's " + std::to_string(x.rows()) + " rows");
+  if (progress.size() != x.cols())
+    fail(fn, "progress has " + std::to_string(progress.size()) + " entries, the path " +
+                 std::to_string(x.cols()) + " samples");
+  if (!progress.allFinite()) fail(fn, "progress contains NaN or Inf");
+}
+}  // namespace
+
+std::vector<Dip> find_dips(const Mat& x, int row, const Eigen::RowVectorXd& progress, double prominence) {
+  const char* fn = "find_dips";
+  check_row_and_progress(fn, x, row, progress);
+  if (!(prominence > 0) || !std::isfinite(prominence)) fail(fn, "prominence must be positive and finite");
+  const Eigen::Index n = x.cols();
+  const auto z = x.row(row);
+  std::vector<Eigen::Index> dips;
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    if (!(z[k] < z[k - 1] && z[k] <= z[k + 1])) continue;
+    if (z.head(k).maxCoeff() - z[k] >= prominence && z.tail(n - k).maxCoeff() - z[k] >= prominence)
+      dips.push_back(k);
+  }
+  auto peak_between = [&](Eigen::Index a, Eigen::Index b) {
+    Eigen::Index best = a;
+    for (Eigen::Index k = a; k <= b; ++k)
+      if (z[k] > z[best]) best = k;
+    return progress[best];
+  };
+  std::vector<Dip> out;
+  for (size_t i = 0; i < dips.size(); ++i) {
+    Dip d;
+    d.index = dips[i];
+    d.depth = z[dips[i]];
+    d.lo = i > 0 ? peak_between(dips[i - 1], dips[i]) : -kInf;
+    d.hi = i + 1 < dips.size() ? peak_between(dips[i], dips[i + 1]) : kInf;
+    out.push_back(d);
+  }
+  return out;
+}
+
+double dip_error(const Mat& path, int row, const Eigen::RowVectorXd& progress, const Dip& dip,
+                 Eigen::Index k0) {
+  const char* fn = "dip_error";
+  check_row_and_progress(fn, path, row, progress);
+  if (k0 < 0) fail(fn, "k0 must be >= 0");
+  double lowest = kInf;
+  for (Eigen::Index k = k0; k < path.cols(); ++k)
+    if (progress[k] >= dip.lo && progress[k] < dip.hi) lowest = std::min(lowest, path(row, k));
+  return std::isfinite(lowest) ? lowest - dip.depth : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace andp::metrics

@@ -12,6 +12,8 @@
 //   parameters throw std::invalid_argument whose message names the function and the problem, e.g.
 //   "dtw: a has 2 rows, b has 3". Nothing is silently clipped or defaulted.
 // - None of these is meant for the control loop: they may allocate (at most O(T) scratch).
+#include <vector>
+
 #include "andp/core/velocity_field.hpp"
 
 namespace andp::metrics {
@@ -101,5 +103,25 @@ double time_to_converge(const Vec& t, const Mat& x, const Vec& attractor, double
 // <= 0 means V never increased: the discrete-time evidence of the quadratic Lyapunov certificate. Needs
 // at least 2 samples.
 double max_distance_increase(const Mat& x, const Vec& attractor);
+
+// ---- Shape -------------------------------------------------------------------------------------------
+
+// A dip of a path along one coordinate: a local minimum of x(row, :) at least `prominence` below the highest
+// value before it and the highest value after it. [lo, hi): the progress interval between the maxima that
+// separate it from its neighbouring dips (-inf / +inf for the first's start and the last's end), where
+// another path's dip is looked for.
+struct Dip {
+  Eigen::Index index = 0;  // column of the minimum
+  double depth = 0;        // x(row, index)
+  double lo = 0, hi = 0;   // progress window
+};
+// `progress` (one entry per column, e.g. the projection on the start-to-attractor line) orders samples along
+// the motion; prominence > 0, in the units of x. Dips in path order.
+std::vector<Dip> find_dips(const Mat& x, int row, const Eigen::RowVectorXd& progress, double prominence);
+
+// The lowest path(row, k) over the samples k >= k0 whose progress lies in [dip.lo, dip.hi), minus dip.depth
+// (positive: the path's dip is shallower); NaN if no such sample exists.
+double dip_error(const Mat& path, int row, const Eigen::RowVectorXd& progress, const Dip& dip,
+                 Eigen::Index k0 = 0);
 
 }  // namespace andp::metrics

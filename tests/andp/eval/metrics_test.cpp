@@ -445,4 +445,49 @@ TEST(Validation, EmptyAndNonFiniteInputs) {
   expect_invalid([&] { m::final_distance(ok, bad_target); }, "final_distance: attractor(0) is not finite");
 }
 
+// A sine-like path: y runs 0 -> 1, z = 0.1 cos(4 pi y) - 0.02 + a 3 mm wiggle at y = 0.5 (not a dip): dips
+// at y = 0.25 and 0.75 (z = -0.12), separated by the maximum at y = 0.5.
+Mat dip_path(int n, double depth_scale = 1.0) {
+  const double pi = 3.14159265358979323846;
+  Mat x(2, n);
+  for (int k = 0; k < n; ++k) {
+    const double y = static_cast<double>(k) / (n - 1);
+    x(0, k) = y;
+    x(1, k) = depth_scale * 0.1 * std::cos(4 * pi * y) - 0.02 +
+              0.003 * std::sin(60 * pi * y) * std::exp(-2000 * (y - 0.5) * (y - 0.5));
+  }
+  return x;
+}
+
+TEST(Shape, FindsTheProminentDipsAndTheirStretches) {
+  const Mat demo = dip_path(401);
+  const Eigen::RowVectorXd u = demo.row(0);
+  const auto dips = m::find_dips(demo, 1, u, 0.02);
+  ASSERT_EQ(dips.size(), 2u);
+  EXPECT_NEAR(u[dips[0].index], 0.25, 1e-9);
+  EXPECT_NEAR(u[dips[1].index], 0.75, 1e-9);
+  EXPECT_NEAR(dips[0].depth, -0.12, 1e-9);
+  EXPECT_EQ(dips[0].lo, -kInf);
+  EXPECT_EQ(dips[1].hi, kInf);
+  EXPECT_NEAR(dips[0].hi, 0.5, 0.02);  // the highest point between them (the wiggle moves it a little)
+  EXPECT_EQ(dips[0].hi, dips[1].lo);
+  // A bar higher than every wiggle leaves no dip at all.
+  EXPECT_TRUE(m::find_dips(demo, 1, u, 0.25).empty());
+}
+
+TEST(Shape, DipErrorIsTheRunsLowestPointInTheStretchMinusTheDemos) {
+  const Mat demo = dip_path(401);
+  const auto dips = m::find_dips(demo, 1, demo.row(0), 0.02);
+  ASSERT_EQ(dips.size(), 2u);
+  const Mat shallow = dip_path(157, 0.8);  // depth -0.1: 2 cm too shallow, sampled elsewhere
+  const Eigen::RowVectorXd u = shallow.row(0);
+  for (const auto& d : dips) EXPECT_NEAR(m::dip_error(shallow, 1, u, d), 0.02, 1e-4);
+  // From the middle on, only the second stretch has samples left; a run that never gets there gives NaN.
+  EXPECT_TRUE(std::isnan(m::dip_error(shallow.leftCols(40), 1, u.head(40), dips[1])));
+  EXPECT_NEAR(m::dip_error(shallow, 1, u, dips[1], 100), 0.02, 1e-4);
+  expect_invalid([&] { m::dip_error(shallow, 2, u, dips[0]); }, "dip_error: row 2 is outside");
+  expect_invalid([&] { m::dip_error(shallow, 1, u.head(3), dips[0]); }, "dip_error: progress has 3 entries");
+  expect_invalid([&] { m::find_dips(demo, 1, demo.row(0), 0.0); }, "find_dips: prominence must be positive");
+}
+
 }  // namespace
