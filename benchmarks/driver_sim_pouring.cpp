@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   int particles = 0, replicates = -1, sweep = -1, epochs = 0;
   double require_fraction = -1;
   bool require_converged = false, no_video = false;
-  app.add_option("--particles", particles, "Spheres in the cup (default 20, quick 12)");
+  app.add_option("--particles", particles, "Spheres in the cup (default 30, quick 12)");
   app.add_option("--replicates", replicates, "Protocol replicates (default 10, quick 2)");
   app.add_option("--sweep", sweep, "Wide-start sweep replicates (default 50, quick 0)");
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 150)");

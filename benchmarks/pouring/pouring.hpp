@@ -37,7 +37,7 @@ extern const std::vector<sim::JointArray> kDemoStarts;
 struct Settings {
   bool quick = false;
   uint64_t seed = 1;
-  int particles = 20;  // the low end of the 20-50: 30 took ~20 s per rollout here
+  int particles = 30;  // of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim)
   int replicates = 10;
   int sweep = 50;
   double protocol_noise = 0.1;  // rad, uniform per joint around a demo start
