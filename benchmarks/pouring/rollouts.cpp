@@ -88,6 +88,9 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
               {"min_joint_limit_margin_rad", ep.min_joint_limit_margin},
               {"min_slowdown", ep.min_slowdown},
               {"min_joint_limit_joint", ep.min_joint_limit_joint + 1},
+              {"arm_world_contact_s", ep.arm_world_contact_time},
+              {"first_arm_world_contact",
+               ep.first_arm_world_contact.empty() ? std::string("-") : ep.first_arm_world_contact},
               {"wall_seconds", ep.wall_seconds}};
   {
     // The same field integrated open loop (no robot) from the replicate's first pose: separates what the

@@ -77,7 +77,8 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   // one.
   Table tracking("Tracking (ANDP protocol replicates): commanded vs achieved TCP twist, closest joint limit",
                  {"replicate", "linear_rms_mm_s", "linear_max_mm_s", "angular_rms_deg_s", "angular_max_deg_s",
-                  "min_joint_limit_margin_rad", "joint", "min_slowdown"});
+                  "min_joint_limit_margin_rad", "joint", "min_slowdown", "arm_world_contact_s",
+                  "first_arm_world_contact"});
   for (const auto& r : recs)
     if (r.at("method") == "ANDP" && r.at("set") == "protocol")
       tracking.add_row(
@@ -86,7 +87,8 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
            r.at("tracking_angular_rms_deg_s").get<double>(), r.at("tracking_angular_max_deg_s").get<double>(),
            r.at("min_joint_limit_margin_rad").get<double>(),
            static_cast<long long>(r.at("min_joint_limit_joint").get<int>()),
-           r.at("min_slowdown").get<double>()});
+           r.at("min_slowdown").get<double>(), r.at("arm_world_contact_s").get<double>(),
+           r.at("first_arm_world_contact").get<std::string>()});
   report.add_table(tracking);
 
   Table pct("Percentiles (numpy-linear) of % in the bowl, final pose error, time to converge",
@@ -126,7 +128,8 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
                    {"run", "percent_in_bowl", "pos_err_mm", "rot_err_deg", "t_converge_s", "converged",
                     "open_loop_pos_err_mm", "open_loop_rot_err_deg", "open_loop_converged",
                     "not_converged_by", "min_singular_value", "tracking_linear_rms_mm_s",
-                    "tracking_angular_rms_deg_s", "min_joint_limit_margin_rad", "joint", "min_slowdown"});
+                    "tracking_angular_rms_deg_s", "min_joint_limit_margin_rad", "joint", "min_slowdown",
+                    "arm_world_contact_s", "first_arm_world_contact"});
   long long field_misses = 0, arm_misses = 0;
   for (const auto& r : recs) {
     if (r.at("method") != "ANDP" || r.at("set") != "sweep") continue;
@@ -147,8 +150,8 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
          ol_pos, ol_rot, std::string(ol_conv ? "yes" : "no"), cause, number(r.at("min_singular_value")),
          r.at("tracking_linear_rms_mm_s").get<double>(), r.at("tracking_angular_rms_deg_s").get<double>(),
          r.at("min_joint_limit_margin_rad").get<double>(),
-         static_cast<long long>(r.at("min_joint_limit_joint").get<int>()),
-         r.at("min_slowdown").get<double>()});
+         static_cast<long long>(r.at("min_joint_limit_joint").get<int>()), r.at("min_slowdown").get<double>(),
+         r.at("arm_world_contact_s").get<double>(), r.at("first_arm_world_contact").get<std::string>()});
   }
   if (!sweep_runs.rows().empty()) {
     report.add_table(sweep_runs);

@@ -262,6 +262,22 @@ PouringExpertConfig vary_expert(const PouringExpertConfig& base, std::mt19937_64
   return c;
 }
 
+namespace {
+// The first contact between an arm geom (contype 2) and a world geom (contype 1) as "arm body/world geom",
+// or "" when there is none. The contact classes are models/pouring_scene.xml's.
+std::string arm_world_contact(const mjModel* m, const mjData* d) {
+  for (int c = 0; c < d->ncon; ++c) {
+    int arm = d->contact[c].geom1, world = d->contact[c].geom2;
+    if (m->geom_contype[arm] != 2) std::swap(arm, world);
+    if (m->geom_contype[arm] != 2 || m->geom_contype[world] != 1) continue;
+    const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[arm]);
+    const char* geom = mj_id2name(m, mjOBJ_GEOM, world);
+    return std::string(body ? body : "?") + "/" + (geom ? geom : "?");
+  }
+  return {};
+}
+}  // namespace
+
 PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const PosePolicy& policy,
                                    const PouringEpisodeConfig& config, const EpisodeObserver& observer) {
   if (sim.config().controller.mode != TaskMode::kTwist)
@@ -331,6 +347,10 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
     last_p = p;
     last_R = R;
     ep.min_singular_value = std::min(ep.min_singular_value, sim.controller().last_min_singular_value());
+    if (const std::string pair = arm_world_contact(m, sim.data()); !pair.empty()) {
+      ep.arm_world_contact_time += dt;
+      if (ep.first_arm_world_contact.empty()) ep.first_arm_world_contact = pair;
+    }
     if (observer) observer(k, sim.model(), sim.data());
   }
   if (steps > 0) {

@@ -142,6 +142,10 @@ struct PouringEpisode {
   // margin), and that joint (0-based).
   double min_joint_limit_margin = 1e9;
   int min_joint_limit_joint = -1;
+  // The arm (its contact class, contype 2: links, hand, fingers) touching the world (contype 1: floor, table,
+  // bowl) during the policy phase: for how long, and the first pair met ("link7/bowl_wall_px", body/geom).
+  double arm_world_contact_time = 0;  // s
+  std::string first_arm_world_contact;
   double wall_seconds = 0;
   bool finite = true;  // false: the policy returned NaN/Inf (the command was replaced by 0)
 };

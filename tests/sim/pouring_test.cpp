@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -102,6 +103,23 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
   epc.duration = 0.2;
   const PouringEpisode rushed = run_pouring_episode(ps, sim, rush, epc);
   EXPECT_NEAR(rushed.min_slowdown, 1.0 / 3.0, 1e-12);
+
+  // Contacts of the arm with the world: none while pouring or holding still; driving the hand down into the
+  // table for 4 s meets it (or the bowl on it) and names the pair.
+  for (const PouringEpisode* e : {&ep, &still}) {
+    EXPECT_EQ(e->arm_world_contact_time, 0.0);
+    EXPECT_EQ(e->first_arm_world_contact, "");
+  }
+  const PosePolicy down = [](int, double, const Eigen::Vector3d&, const Eigen::Matrix3d&) {
+    Vector6d t = Vector6d::Zero();
+    t[2] = -0.2;
+    return t;
+  };
+  epc.duration = 4.0;
+  const PouringEpisode pressed = run_pouring_episode(ps, sim, down, epc);
+  EXPECT_GT(pressed.arm_world_contact_time, 0.5);
+  EXPECT_TRUE(std::regex_match(pressed.first_arm_world_contact, std::regex(".+/(table|bowl_.+|floor)")))
+      << pressed.first_arm_world_contact;
 }
 
 TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
