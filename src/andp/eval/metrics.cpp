@@ -347,25 +347,31 @@ std::vector<Dip> find_dips(const Mat& x, int row, const Eigen::RowVectorXd& prog
   if (!(prominence > 0) || !std::isfinite(prominence)) fail(fn, "prominence must be positive and finite");
   const Eigen::Index n = x.cols();
   const auto z = x.row(row);
-  std::vector<Eigen::Index> dips;
-  for (Eigen::Index k = 1; k + 1 < n; ++k) {
-    if (!(z[k] < z[k - 1] && z[k] <= z[k + 1])) continue;
-    if (z.head(k).maxCoeff() - z[k] >= prominence && z.tail(n - k).maxCoeff() - z[k] >= prominence)
-      dips.push_back(k);
-  }
   auto peak_between = [&](Eigen::Index a, Eigen::Index b) {
     Eigen::Index best = a;
     for (Eigen::Index k = a; k <= b; ++k)
       if (z[k] > z[best]) best = k;
-    return progress[best];
+    return best;
   };
+  std::vector<Eigen::Index> dips;
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    if (!(z[k] < z[k - 1] && z[k] <= z[k + 1])) continue;
+    if (z.head(k).maxCoeff() - z[k] < prominence || z.tail(n - k).maxCoeff() - z[k] < prominence) continue;
+    // Two minima with less than `prominence` of rise between them are one dip (a bump at its bottom): keep
+    // the lower.
+    if (!dips.empty() && z[peak_between(dips.back(), k)] - std::max(z[dips.back()], z[k]) < prominence) {
+      if (z[k] < z[dips.back()]) dips.back() = k;
+      continue;
+    }
+    dips.push_back(k);
+  }
   std::vector<Dip> out;
   for (size_t i = 0; i < dips.size(); ++i) {
     Dip d;
     d.index = dips[i];
     d.depth = z[dips[i]];
-    d.lo = i > 0 ? peak_between(dips[i - 1], dips[i]) : -kInf;
-    d.hi = i + 1 < dips.size() ? peak_between(dips[i], dips[i + 1]) : kInf;
+    d.lo = i > 0 ? progress[peak_between(dips[i - 1], dips[i])] : -kInf;
+    d.hi = i + 1 < dips.size() ? progress[peak_between(dips[i], dips[i + 1])] : kInf;
     out.push_back(d);
   }
   return out;

@@ -107,7 +107,8 @@ double max_distance_increase(const Mat& x, const Vec& attractor);
 // ---- Shape -------------------------------------------------------------------------------------------
 
 // A dip of a path along one coordinate: a local minimum of x(row, :) at least `prominence` below the highest
-// value before it and the highest value after it. [lo, hi): the progress interval between the maxima that
+// value before it and the highest value after it; minima with less than `prominence` of rise between them
+// are one dip (the lowest). [lo, hi): the progress interval between the maxima that
 // separate it from its neighbouring dips (-inf / +inf for the first's start and the last's end), where
 // another path's dip is looked for.
 struct Dip {

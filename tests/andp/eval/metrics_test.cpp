@@ -473,6 +473,13 @@ TEST(Shape, FindsTheProminentDipsAndTheirStretches) {
   EXPECT_EQ(dips[0].hi, dips[1].lo);
   // A bar higher than every wiggle leaves no dip at all.
   EXPECT_TRUE(m::find_dips(demo, 1, u, 0.25).empty());
+  // A 5 mm bump at the bottom of the first dip splits its minimum in two: still one dip, the lower side.
+  Mat bumpy = demo;
+  for (int k = 0; k < bumpy.cols(); ++k) bumpy(1, k) += 0.005 * std::exp(-20000 * std::pow(u[k] - 0.25, 2));
+  const auto split = m::find_dips(bumpy, 1, u, 0.02);
+  ASSERT_EQ(split.size(), 2u);
+  EXPECT_NEAR(u[split[0].index], 0.25, 0.03);
+  EXPECT_NEAR(split[0].hi, dips[0].hi, 0.02);
 }
 
 TEST(Shape, DipErrorIsTheRunsLowestPointInTheStretchMinusTheDemos) {
