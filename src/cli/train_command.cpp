@@ -38,7 +38,8 @@ struct TrainOptions {
   std::string orientation;
   double rotation_scale = 1.0;
   // Options that only one kind of model reads: given for the other, they are refused.
-  std::vector<CLI::Option*> image_only, state_only, pose_only;
+  std::vector<CLI::Option*> image_only, state_only, pose_only, andp_only;
+  std::string metric = "learned";  // --metric: "learned" or "euclidean"
 
   static ImageLoadConfig default_image_load() {
     ImageLoadConfig c;
@@ -161,6 +162,11 @@ int run_train(TrainOptions& o) {
                                    (set.has_image_column ? std::string("--ignore-images fits a state model")
                                                          : o.demos + " has no column named 'image'"));
 
+  if (method->name != "andp") refuse_given(o.andp_only, "applies to --kind andp only");
+  // The Lyapunov metric and the corrective copies: one recipe for state and image ANDPs.
+  o.learner.learned_metric = o.metric == "learned";
+  o.image.learned_metric = o.learner.learned_metric;
+  o.image.corrective_copies = o.learner.corrective_copies;
   if (!o.hidden.empty()) o.learner.hidden = o.hidden;
   o.learner.activation = activation_from_string(o.activation);
   o.image.num_systems = o.learner.num_systems;
@@ -305,6 +311,19 @@ void register_train(CLI::App& app, Commands& commands) {
                   "Floor of the symmetric parts, fraction of the data's rate")
       ->capture_default_str()
       ->check(positive_finite());
+  o->andp_only.push_back(
+      cmd->add_option(
+             "--metric", o->metric,
+             "Lyapunov function of the ANDP: learned (V = e^T P e, P learned with the systems) or "
+             "euclidean (V = |e|^2, the paper's; it cannot follow a demo whose distance to x* grows)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"learned", "euclidean"})));
+  o->andp_only.push_back(
+      cmd->add_option(
+             "--corrective-copies", o->learner.corrective_copies,
+             "Copies of the data displaced off the demos, their velocity pulled back onto them (0 = off)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 16)));
   o->state_only.push_back(cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")
                               ->capture_default_str()
                               ->check(CLI::IsMember({"relu", "tanh", "elu", "softplus"})));

@@ -58,6 +58,15 @@ expect_ok "plot" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" -o "
 expect_ok "plot time series" "$andp" plot -m "$dir/model.json" --demos "$dir/demos.csv" --time-series -o "$dir/ts.png"
 expect_ok "train bc" "$andp" train --kind bc --demos "$dir/demos.csv" -o "$dir/bc.json" --epochs 20 --lbfgs-evals 20 -q
 "$andp" check -m "$dir/bc.json" --starts 50 >/dev/null 2>&1; [ $? -ne 0 ] && ok || bad "bc check should not pass"
+# The paper's Euclidean Lyapunov function and no corrective copies, on request; ANDP options refused elsewhere.
+expect_ok "train euclidean" "$andp" train --demos "$dir/demos.csv" -o "$dir/euclid.json" --metric euclidean \
+  --corrective-copies 0 --epochs 20 --lbfgs-evals 20 -q
+grep -q '"learned_metric": false' "$dir/euclid.json" && grep -q '"corrective_copies": 0' "$dir/euclid.json" &&
+  grep -q '"learned_metric": true' "$dir/model.json" && ok ||
+  bad "--metric euclidean / --corrective-copies 0 not in the model file (or the default metric not learned)"
+expect_error "metric on bc" "applies to --kind andp only" "$andp" train --kind bc --demos "$dir/demos.csv" \
+  -o "$dir/x.json" --metric euclidean
+expect_error "bad metric" "--metric" "$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --metric quadratic
 
 # Bad input: each exits non-zero, names the input, and never crashes.
 expect_error "missing demo file" "nope.csv" "$andp" train --demos "$dir/nope.csv" -o "$dir/x.json"
