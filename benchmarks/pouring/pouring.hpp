@@ -37,8 +37,8 @@ extern const std::vector<sim::JointArray> kDemoStarts;
 struct Settings {
   bool quick = false;
   uint64_t seed = 1;
-  int particles =
-      30;  // of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim)
+  // Of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim).
+  int particles = 30;
   int replicates = 10;
   int sweep = 50;
   double protocol_noise = 0.1;  // rad, uniform per joint around a demo start

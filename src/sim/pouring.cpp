@@ -8,6 +8,7 @@
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -263,18 +264,22 @@ PouringExpertConfig vary_expert(const PouringExpertConfig& base, std::mt19937_64
 }
 
 namespace {
-// The first contact between an arm geom (contype 2) and a world geom (contype 1) as "arm body/world geom",
-// or "" when there is none. The contact classes are models/pouring_scene.xml's.
-std::string arm_world_contact(const mjModel* m, const mjData* d) {
+// The first contact between an arm geom (contype 2) and a world geom (contype 1): its (arm, world) geoms, or
+// {-1, -1} when there is none. The contact classes are models/pouring_scene.xml's.
+std::pair<int, int> arm_world_contact(const mjModel* m, const mjData* d) {
   for (int c = 0; c < d->ncon; ++c) {
     int arm = d->contact[c].geom1, world = d->contact[c].geom2;
     if (m->geom_contype[arm] != 2) std::swap(arm, world);
-    if (m->geom_contype[arm] != 2 || m->geom_contype[world] != 1) continue;
-    const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[arm]);
-    const char* geom = mj_id2name(m, mjOBJ_GEOM, world);
-    return std::string(body ? body : "?") + "/" + (geom ? geom : "?");
+    if (m->geom_contype[arm] == 2 && m->geom_contype[world] == 1) return {arm, world};
   }
-  return {};
+  return {-1, -1};
+}
+
+// "arm body/world geom", e.g. "link7/bowl_wall_px".
+std::string contact_name(const mjModel* m, std::pair<int, int> geoms) {
+  const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[geoms.first]);
+  const char* geom = mj_id2name(m, mjOBJ_GEOM, geoms.second);
+  return std::string(body ? body : "?") + "/" + (geom ? geom : "?");
 }
 }  // namespace
 
@@ -347,9 +352,9 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
     last_p = p;
     last_R = R;
     ep.min_singular_value = std::min(ep.min_singular_value, sim.controller().last_min_singular_value());
-    if (const std::string pair = arm_world_contact(m, sim.data()); !pair.empty()) {
+    if (const auto geoms = arm_world_contact(m, sim.data()); geoms.first >= 0) {
       ep.arm_world_contact_time += dt;
-      if (ep.first_arm_world_contact.empty()) ep.first_arm_world_contact = pair;
+      if (ep.first_arm_world_contact.empty()) ep.first_arm_world_contact = contact_name(m, geoms);
     }
     if (observer) observer(k, sim.model(), sim.data());
   }
