@@ -5,12 +5,16 @@
 // wider sweep of 50, each scored by the % of spheres that end in the bowl; the behaviour-cloning baseline
 // (same network, no DS structure) runs from the same starts. Percentiles are numpy-linear.
 //
-// Jobs: [0, R) ANDP protocol, [R, 2R) BC protocol, [2R, 2R+S) ANDP sweep, [2R+S, 2R+2S) BC sweep, then the
-// video of ANDP protocol replicate 1 (unless --no-video). The harness's setup regenerates the
-// (deterministic) demonstrations and models once per process, so shards agree.
+// Training seeds: ANDP and BC are trained once per training seed (--train-seeds, default 5: seeds --seed ..
+// --seed + 4) on the same demonstrations, and each runs from the same starts; goals hold only on every seed.
+// Jobs, per training seed: [0, R) ANDP protocol, [R, 2R) BC protocol, [2R, 2R+S) ANDP sweep, [2R+S, 2R+2S)
+// BC sweep; then the video of the first seed's ANDP protocol replicate 1 (unless --no-video). The harness's
+// setup regenerates the (deterministic) demonstrations once per process and trains the seeds of its jobs,
+// so shards agree.
 //
 // The pieces live in benchmarks/pouring/ (see pouring.hpp); this file holds the command line and the jobs.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -24,13 +28,15 @@ int main(int argc, char** argv) {
   CLI::App app{"Pouring with particles: 6-D pose ANDP vs BC, % of spheres in the bowl"};
   andp::bench::DriverOptions options;
   Settings cli;
-  int particles = 0, replicates = -1, sweep = -1, epochs = 0;
+  int particles = 0, replicates = -1, sweep = -1, epochs = 0, train_seeds = 0;
   double require_fraction = -1;
   bool require_converged = false, no_video = false;
   app.add_option("--particles", particles, "Spheres in the cup (default 30, quick 12)");
   app.add_option("--replicates", replicates, "Protocol replicates (default 10, quick 2)");
   app.add_option("--sweep", sweep, "Wide-start sweep replicates (default 50, quick 0)");
-  app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 150)");
+  app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 400)");
+  app.add_option("--train-seeds", train_seeds, "Training seeds, from --seed on (default 5, quick 1)")
+      ->check(CLI::Range(1, 50));
   app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")
       ->capture_default_str();
   double converge_mm = 0;
@@ -53,7 +59,9 @@ int main(int argc, char** argv) {
       s.replicates = 2;
       s.sweep = 0;
       s.epochs = 400;
+      s.train_seeds = 1;
     }
+    if (train_seeds > 0) s.train_seeds = train_seeds;
     if (particles > 0) s.particles = particles;
     if (replicates >= 0) s.replicates = replicates;
     if (sweep >= 0) s.sweep = sweep;
@@ -65,40 +73,56 @@ int main(int argc, char** argv) {
     spec.name = "pouring";
     spec.title = "Pouring with particles: 6-D pose ANDP (simulated Panda, MuJoCo 2.2.2)";
     spec.config = to_json(s);
-    const int R = s.replicates, S = s.sweep;
-    const int replicate_jobs = 2 * R + 2 * S;
+    const JobLayout layout{s.replicates, s.sweep, s.train_seeds};
+    const int replicate_jobs = layout.replicate_jobs();
     spec.num_jobs = replicate_jobs + (s.video ? 1 : 0);
     spec.may_shard = true;
     // options.out_dir is set (default results/pouring) before setup runs.
-    spec.setup = [&, s](const std::vector<int>&) {
-      shared = build_shared(s, options.out_dir);
+    spec.setup = [&, s, layout, replicate_jobs](const std::vector<int>& mine) {
+      std::vector<int> seed_indices;
+      for (const int k : mine) {
+        const int t = k < replicate_jobs ? layout.seed_index(k) : 0;  // the video is seed index 0's
+        if (std::find(seed_indices.begin(), seed_indices.end(), t) == seed_indices.end())
+          seed_indices.push_back(t);
+      }
+      shared = build_shared(s, options.out_dir, seed_indices);
       if (andp::bench::saving_models(options)) {
         // pouring_<method>_seed<k>.json beside pouring_demos.csv, the demos both were trained on.
-        const std::string seed = "_seed" + std::to_string(s.seed);
-        for (const bool is_andp : {true, false}) {
-          std::shared_ptr<andp::Model> model = shared->andp_model;
-          if (!is_andp) model = shared->bc_model;
-          json training = {{"learner", json(shared->learner)},
-                           {"trainer", json(shared->trainer)},
-                           {"velocity", json(shared->velocity)},
-                           {"data", {{"source", "pouring_demos.csv"}, {"demos", shared->demos.demos.size()}}},
-                           {"result", andp::summary_json(is_andp ? shared->andp_result : shared->bc_result)}};
-          andp::bench::save_driver_model(
-              options, std::string("pouring_") + (is_andp ? "andp" : "bc") + seed,
-              andp::bench::driver_model_file(model, shared->train_x, shared->demos.state_names,
-                                             std::move(training)));
+        for (const int t : seed_indices) {
+          const SeedModels& m = shared->models.at(t);
+          andp::LearnerConfig learner = shared->learner;
+          andp::TrainerConfig trainer = shared->trainer;
+          learner.seed = trainer.seed = m.seed;
+          for (const bool is_andp : {true, false}) {
+            std::shared_ptr<andp::Model> model = m.andp_model;
+            if (!is_andp) model = m.bc_model;
+            json training = {
+                {"learner", json(learner)},
+                {"trainer", json(trainer)},
+                {"velocity", json(shared->velocity)},
+                {"data", {{"source", "pouring_demos.csv"}, {"demos", shared->demos.demos.size()}}},
+                {"result", andp::summary_json(is_andp ? m.andp_result : m.bc_result)}};
+            andp::bench::save_driver_model(
+                options,
+                std::string("pouring_") + (is_andp ? "andp" : "bc") + "_seed" + std::to_string(m.seed),
+                andp::bench::driver_model_file(model, shared->train_x, shared->demos.state_names,
+                                               std::move(training)));
+          }
         }
         andp::bench::save_driver_demos(options, "pouring_demos", shared->demos);
       }
       return setup_record(*shared);
     };
-    spec.run_job = [&, R, S](int k) {
+    spec.run_job = [&, layout, replicate_jobs](int k) {
       Shared& sh = *shared;
-      if (k < R) return run_replicate(sh, true, false, k, true);
-      if (k < 2 * R) return run_replicate(sh, false, false, k - R, true);
-      if (k < 2 * R + S) return run_replicate(sh, true, true, k - 2 * R, false);
-      if (k < 2 * R + 2 * S) return run_replicate(sh, false, true, k - 2 * R - S, false);
-      return record_video(sh, options.out_dir);
+      if (k >= replicate_jobs) return record_video(sh, options.out_dir);
+      const int t = layout.seed_index(k), R = layout.replicates, S = layout.sweep;
+      k %= layout.per_seed();
+      // Trajectories (for the figure) of the first seed's protocol replicates only.
+      if (k < R) return run_replicate(sh, t, true, false, k, t == 0);
+      if (k < 2 * R) return run_replicate(sh, t, false, false, k - R, t == 0);
+      if (k < 2 * R + S) return run_replicate(sh, t, true, true, k - 2 * R, false);
+      return run_replicate(sh, t, false, true, k - 2 * R - S, false);
     };
     spec.summarize = [&, s, replicate_jobs](const std::vector<json>& records, const json& setup,
                                             andp::bench::Report& report) {

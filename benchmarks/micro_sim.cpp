@@ -55,7 +55,7 @@ void BM_PhysicsOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_PhysicsOnly)->UseRealTime();
 
-// The pouring scene (Panda with the cup, the bowl and `spheres` particles, 2 ms implicit steps, CG solver)
+// The pouring scene (Panda with the cup, the bowl and `spheres` particles, 2 ms Euler steps, CG solver)
 // under the scripted expert in twist mode, particles placed in the cup and poured; restarted when the pour
 // ends. The experiment's physics + controller cost per simulated second (goal: real_time_factor >= 8 with 30
 // spheres). The policy evaluation (~1 us) is not included.
@@ -63,8 +63,7 @@ void BM_PouringControlStep(benchmark::State& state) {
   andp::sim::PouringSceneConfig sc;
   sc.num_particles = static_cast<int>(state.range(0));
   andp::sim::PouringScene ps(sc);
-  PandaSimConfig cfg;
-  cfg.controller.mode = andp::sim::TaskMode::kTwist;
+  const PandaSimConfig cfg = andp::sim::pouring_sim_config();
   PandaSim sim(ps.scene(), cfg);
   const andp::sim::PouringExpertConfig ec;
   const int pour_steps = static_cast<int>(std::lround(andp::sim::expert_duration(ec) / cfg.control_dt));
@@ -92,6 +91,32 @@ void BM_PouringControlStep(benchmark::State& state) {
       benchmark::Counter(control_steps * cfg.control_dt, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PouringControlStep)->Arg(20)->Arg(30)->Arg(50)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// One whole replicate as the pouring experiment runs it (andp::sim::run_pouring_episode: spheres placed,
+// 0.3 s settle, 15 s of control, 1 s drain), the scripted expert as the policy: it pours in the first ~5 s
+// and then holds, as a converged ANDP rollout does. Counter `real_time_factor` = the episode's simulated
+// seconds per wall second (the pour phase alone, above, is its most expensive part).
+void BM_PouringEpisode(benchmark::State& state) {
+  andp::sim::PouringSceneConfig sc;
+  sc.num_particles = static_cast<int>(state.range(0));
+  andp::sim::PouringScene ps(sc);
+  PandaSim sim(ps.scene(), andp::sim::pouring_sim_config());
+  const andp::sim::PouringExpertConfig ec;
+  andp::sim::PouringEpisodeConfig epc;
+  epc.duration = 15.0;
+  epc.record = false;
+  double simulated = 0;
+  for (auto _ : state) {
+    sim.reset(andp::sim::kStartPose);
+    const andp::sim::PosePolicy expert =
+        andp::sim::make_expert_policy(ec, sim.tcp_position(), sim.tcp_rotation());
+    const andp::sim::PouringEpisode ep = andp::sim::run_pouring_episode(ps, sim, expert, epc);
+    benchmark::DoNotOptimize(ep.in_bowl);
+    simulated += epc.settle_time + epc.duration + epc.drain_time;
+  }
+  state.counters["real_time_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PouringEpisode)->Arg(20)->Arg(30)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 BENCHMARK_MAIN();

@@ -21,17 +21,20 @@
   Bowl: square, inner half-width given by the custom numeric `bowl_inner` (half x, half y, rim height above
   the bowl body origin, m), a 20 mm thick base (thin bases let falling spheres tunnel).
 
-  Physics (measured fast and stable for 20-50 spheres in 2.2.2): dt 2 ms, Euler, CG solver with 30
-  iterations, nconmax 400 / njmax 1600. Euler integrates joint damping implicitly but actuator bias damping
-  explicitly (11-25 mm tracking error), so the code moves the servos' kv into the joint damping
-  (PouringSceneConfig::joint_damping_servos) and the controller's feed-forward (kv + damping) / kp is unchanged.
+  Physics: dt 2 ms, Euler, CG solver with 30 iterations, nconmax 400 / njmax 1600. Euler, not implicit: MuJoCo
+  2.2.2's implicit integrator differentiates every force by every velocity, Coriolis included, a cost that grows
+  with the spheres' free joints times the bodies (30 spheres: 2.2x real time for the physics alone, Euler 16x).
+  Euler integrates the joint damping implicitly but the actuators' bias damping explicitly (unstable for the
+  servos' kv at 2 ms), so the sim moves each servo's kv into its joint's damping and applies the torque limit
+  in code (andp::sim::pouring_sim_config, PandaSimConfig::servo_damping_in_joints): the arm tracks the expert as
+  closely as with the implicit integrator (0.3 mm/s RMS twist error, measured).
 
   Contact classes: arm contype 2 / conaffinity 1; world (floor, table, bowl) 1 / 3; cup 4 / 4 (touches only
   spheres); spheres 4 / 7 (touch everything).
 -->
 <mujoco model="pouring_scene">
   <include file="panda.xml"/>
-  <option timestep="0.002" integrator="implicit" solver="CG" iterations="30" tolerance="1e-6"/>
+  <option timestep="0.002" integrator="Euler" solver="CG" iterations="30" tolerance="1e-6"/>
   <size nconmax="400" njmax="1600"/>
 
   <visual>

@@ -36,7 +36,10 @@ extern const std::vector<sim::JointArray> kDemoStarts;
 
 struct Settings {
   bool quick = false;
+  // Records the demonstrations and draws the replicate starts; training seed t (0-based) is seed + t, so
+  // every training seed meets the same demos and the same starts and only the models differ.
   uint64_t seed = 1;
+  int train_seeds = 5;  // ANDP and BC trained once per training seed, each run from every start
   // Of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim).
   int particles = 30;
   int replicates = 10;
@@ -64,6 +67,26 @@ struct Settings {
 
 json to_json(const Settings& s);
 
+// The training seed of seed index t (0-based): the learners' and trainers' seed.
+inline uint64_t train_seed(const Settings& s, int t) { return s.seed + static_cast<uint64_t>(t); }
+
+// Job layout: one block per training seed, [ANDP protocol R, BC protocol R, ANDP sweep S, BC sweep S], then
+// the video (of training seed index 0) unless it is off.
+struct JobLayout {
+  int replicates = 0, sweep = 0, train_seeds = 0;
+  int per_seed() const { return 2 * replicates + 2 * sweep; }
+  int replicate_jobs() const { return per_seed() * train_seeds; }
+  int seed_index(int k) const { return k / per_seed(); }
+};
+
+// The models of one training seed (null until trained: a shard trains only the seeds of its jobs).
+struct SeedModels {
+  uint64_t seed = 0;
+  std::shared_ptr<andp::AndpModel> andp_model;
+  std::shared_ptr<andp::BcModel> bc_model;
+  andp::TrainResult andp_result, bc_result;
+};
+
 // Everything the replicates share: built once per process (the harness's setup), deterministic, so the
 // shards of a job array agree.
 struct Shared {
@@ -77,10 +100,9 @@ struct Shared {
   Mat3 R_star;
   Vec3 p_star;
   Vec attractor;
-  std::shared_ptr<andp::AndpModel> andp_model;
-  std::shared_ptr<andp::BcModel> bc_model;
-  andp::TrainResult andp_result, bc_result;
-  // How both were trained (their model files' training section): configs, states, velocity estimation.
+  std::vector<SeedModels> models;  // by training seed index
+  // How both were trained (their model files' training section): configs, states, velocity estimation; the
+  // seeds in them are training seed index 0's (SeedModels::seed names the others').
   andp::LearnerConfig learner;
   andp::TrainerConfig trainer;
   andp::VelocityConfig velocity;
@@ -92,24 +114,30 @@ Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::Orienta
                 double scale);
 
 // Records the demonstrations (saved to the demo CSV in out_dir unless s.demo_csv names one) and trains
-// ANDP and BC from that file.
-std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir);
+// ANDP and BC from that file for each training seed index in `seed_indices`.
+std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir,
+                                     const std::vector<int>& seed_indices);
 
-// What the summary needs of the shared state (demos, their outcome, the training results): the harness
-// keeps it in shard files, so a merge needs no retraining.
+// What the summary needs of the shared state (the demos and their outcome): the harness keeps it in shard
+// files, so a merge needs no retraining. The training results travel in the replicate records.
 json setup_record(const Shared& sh);
 
-// One replicate of a set (sweep or protocol) with the ANDP or the BC policy; the record of its outcome.
-json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_trajectory,
+// One model's training summary (params, epochs, losses, seconds).
+json training_record(long long params, const andp::TrainResult& r);
+
+// One replicate of a set (sweep or protocol) with training seed index t's ANDP or BC policy; the record of
+// its outcome (with "train_seed"; replicate 0 of each set also carries its model's "training").
+json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool keep_trajectory,
                    const sim::EpisodeObserver& observer = {});
 
-// Renders ANDP protocol replicate 1 into out_dir/pouring_replicate1.mp4; the record names the file, or
-// says why there is none.
+// Renders training seed index 0's ANDP protocol replicate 1 into out_dir/pouring_replicate1.mp4; the record
+// names the file, or says why there is none.
 json record_video(Shared& sh, const std::string& out_dir);
 
-// Tables, goals, figure. `records`: the replicates in job order (protocol ANDP, BC, sweep ANDP, BC);
-// `video`: record_video's record (null: none made). Returns whether the ANDP protocol replicates all put
-// at least require_fraction in the bowl (if >= 0) and, if require_converged, every ANDP rollout converged.
+// Tables, goals, figures. `records`: the replicates in job order (JobLayout); `video`: record_video's
+// record (null: none made). Goals hold only when they hold for every training seed. Returns whether the
+// ANDP protocol replicates all put at least require_fraction in the bowl (if >= 0) and, if
+// require_converged, every ANDP rollout converged.
 bool summarize_pouring(const Settings& s, const json& setup, const std::vector<json>& records,
                        const json& video, double require_fraction, bool require_converged,
                        andp::bench::Report& report);

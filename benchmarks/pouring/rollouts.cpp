@@ -43,13 +43,16 @@ double angle_deg(const Mat3& a, const Mat3& b) { return andp::so3_log(a.transpos
 
 }  // namespace
 
-json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_trajectory,
+json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool keep_trajectory,
                    const sim::EpisodeObserver& observer) {
+  const SeedModels& models = sh.models.at(t);
+  if (!models.andp_model || !models.bc_model)
+    throw std::logic_error("pouring: training seed index " + std::to_string(t) + " was not trained");
   std::unique_ptr<andp::VelocityField> field;
   if (andp_policy)
-    field = std::make_unique<andp::AndpStatePolicy>(sh.andp_model);
+    field = std::make_unique<andp::AndpStatePolicy>(models.andp_model);
   else
-    field = std::make_unique<andp::BcPolicy>(sh.bc_model);
+    field = std::make_unique<andp::BcPolicy>(models.bc_model);
   sim::PouringEpisodeConfig epc;
   epc.start = replicate_start(sh.s, sweep, j);
   epc.duration = sh.s.duration;
@@ -69,6 +72,7 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
   }
   json rec = {{"method", andp_policy ? "ANDP" : "BC"},
               {"set", sweep ? "sweep" : "protocol"},
+              {"train_seed", models.seed},
               {"replicate", j},
               {"start_q", std::vector<double>(epc.start.begin(), epc.start.end())},
               {"in_bowl", ep.in_bowl},
@@ -104,6 +108,11 @@ json run_replicate(Shared& sh, bool andp_policy, bool sweep, int j, bool keep_tr
     rec["open_loop_final_position_error_mm"] = 1000 * e.head<3>().norm();
     rec["open_loop_final_orientation_error_deg"] = e.tail<3>().norm() / sh.s.rotation_scale * 180 / kPi;
   }
+  if (j == 0)
+    rec["training"] =
+        andp_policy
+            ? training_record(static_cast<long long>(models.andp_model->num_params()), models.andp_result)
+            : training_record(static_cast<long long>(models.bc_model->num_params()), models.bc_result);
   if (keep_trajectory) {
     const Mat x = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
     json t = json::array(), xs = json::array();
@@ -131,7 +140,7 @@ json record_video(Shared& sh, const std::string& out_dir) {
     vwc.fps = 25;
     sim::VideoWriter video(out_dir + "/pouring_replicate1.mp4", w, h, vwc);
     cv::Mat frame;
-    run_replicate(sh, true, false, 0, false, [&](int step, const mjModel*, const mjData* d) {
+    run_replicate(sh, 0, true, false, 0, false, [&](int step, const mjModel*, const mjData* d) {
       if (step % 4 == 0) {
         renderer.render_rgb(d, -1, frame);
         video.write(frame);

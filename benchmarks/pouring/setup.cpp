@@ -13,18 +13,9 @@ const std::vector<sim::JointArray> kDemoStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0,
                                                   {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
                                                   {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
 
-namespace {
-
-sim::PandaSimConfig sim_config() {
-  sim::PandaSimConfig c;
-  c.controller.mode = sim::TaskMode::kTwist;
-  return c;
-}
-
-}  // namespace
-
 json to_json(const Settings& s) {
   return {{"quick", s.quick},
+          {"train_seeds", s.train_seeds},
           {"particles", s.particles},
           {"replicates", s.replicates},
           {"sweep", s.sweep},
@@ -51,14 +42,15 @@ Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::Orienta
   return andp::pose_states(tr.position, tr.rotation, andp::PoseChart{chart, R_star, scale});
 }
 
-std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir) {
+std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir,
+                                     const std::vector<int>& seed_indices) {
   auto sh = std::make_unique<Shared>();
   sh->s = s;
   sh->chart = andp::orientation_chart_from_string(s.chart);
   sim::PouringSceneConfig sc;
   sc.num_particles = s.particles;
   sh->scene = std::make_unique<sim::PouringScene>(sc);
-  sh->sim = std::make_unique<sim::PandaSim>(sh->scene->scene(), sim_config());
+  sh->sim = std::make_unique<sim::PandaSim>(sh->scene->scene(), sim::pouring_sim_config());
 
   // Demonstrations: the expert with per-demo variation, recorded at the control rate.
   std::mt19937_64 rng(s.seed * 7919 + 17);
@@ -112,7 +104,7 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   andp::LearnerConfig lc;
   lc.hidden = s.hidden;
   lc.num_systems = s.num_systems;
-  lc.seed = s.seed;
+  lc.seed = train_seed(s, 0);
   lc.eps_fraction = s.eps_fraction;
   andp::TrainerConfig tc;
   tc.optimizer = "adam";
@@ -122,19 +114,34 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   tc.weight_decay = s.weight_decay;
   tc.patience = 0;
   tc.validation_fraction = 0.1;
-  tc.seed = s.seed;
+  tc.seed = lc.seed;
   tc.log_every = 0;
   sh->learner = lc;
   sh->trainer = tc;
   sh->velocity = vc;
   sh->train_x = data.x;
-  auto a = andp::train_andp(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
-  sh->andp_model = a.model;
-  sh->andp_result = a.result;
-  auto b = andp::train_bc(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
-  sh->bc_model = b.model;
-  sh->bc_result = b.result;
+  sh->models.resize(s.train_seeds);
+  for (const int t : seed_indices) {
+    SeedModels& m = sh->models.at(t);
+    if (m.andp_model) continue;
+    m.seed = train_seed(s, t);
+    lc.seed = tc.seed = m.seed;
+    auto a = andp::train_andp(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+    m.andp_model = a.model;
+    m.andp_result = a.result;
+    auto b = andp::train_bc(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+    m.bc_model = b.model;
+    m.bc_result = b.result;
+  }
   return sh;
+}
+
+json training_record(long long params, const andp::TrainResult& r) {
+  return json{{"params", params},
+              {"epochs", r.epochs},
+              {"train_loss", r.train_loss},
+              {"validation_loss", r.validation_loss},
+              {"seconds", r.seconds}};
 }
 
 json setup_record(const Shared& sh) {
@@ -148,17 +155,7 @@ json setup_record(const Shared& sh) {
                      {"x", x},
                      {"fraction_in_bowl", sh.demo_fraction[d]}});
   }
-  auto training = [](long long params, const andp::TrainResult& r) {
-    return json{{"params", params},
-                {"epochs", r.epochs},
-                {"train_loss", r.train_loss},
-                {"validation_loss", r.validation_loss},
-                {"seconds", r.seconds}};
-  };
-  return {{"demos", demos},
-          {"training",
-           {{"ANDP", training(static_cast<long long>(sh.andp_model->num_params()), sh.andp_result)},
-            {"BC", training(static_cast<long long>(sh.bc_model->num_params()), sh.bc_result)}}}};
+  return {{"demos", demos}};
 }
 
 }  // namespace andp::bench::pouring

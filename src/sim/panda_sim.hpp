@@ -7,6 +7,14 @@
 // feed-forward through the position servo, so no lag). Gravity and Coriolis forces are cancelled each
 // physics step (qfrc_applied = qfrc_bias of the current state: mj_step1, set, mj_step2).
 //
+// Servo damping: the servo's -kv qdot term lives in the actuator (biasprm), which only the implicit
+// integrator integrates implicitly; explicit Euler is unstable there (kv dt / armature = 4 at 2 ms). With
+// servo_damping_in_joints the sim moves kv into the joint damping, which Euler integrates implicitly, for
+// its lifetime (the destructor puts it back). The actuator's force range would then clamp the feed-forward
+// that compensates the moved damping (the arm crawled at half the commanded speed), so the range is lifted
+// and the Panda's torque limit is applied in code to the servo torque kp (ctrl - q) - kv qdot, as the
+// actuator did before.
+//
 // State access: observe() makes the kinematics (site/body poses, velocities) match qpos/qvel at time(); all
 // getters read that. control_step() observes first, so the state a caller read before control_step() is
 // exactly the state the command was computed from (same instant).
@@ -29,14 +37,20 @@ struct PandaSimConfig {
   double control_dt = 0.01;          // s; must be a whole multiple of the model's timestep
   bool gravity_compensation = true;  // qfrc_applied = qfrc_bias (gravity + Coriolis) on the 7 arm dofs only
   TaskSpaceControllerConfig controller;
+  // Each servo's kv in the joint damping instead of the actuator, for the Euler integrator (see above).
+  bool servo_damping_in_joints = false;
 };
-ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller)
+ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller, servo_damping_in_joints)
 
 class PandaSim {
  public:
   // Uses the scene's model and data (the scene must outlive the sim). Throws if the scene has no Panda or
-  // control_dt is not a positive multiple of the physics timestep.
+  // control_dt is not a positive multiple of the physics timestep, or, with servo_damping_in_joints, if
+  // the servos have no kv left to move (another sim holds the scene) or no torque limit.
   PandaSim(Scene& scene, const PandaSimConfig& config = {});
+  ~PandaSim();
+  PandaSim(const PandaSim&) = delete;
+  PandaSim& operator=(const PandaSim&) = delete;
 
   const PandaSimConfig& config() const { return config_; }
   const PandaIndices& indices() const { return idx_; }
@@ -84,6 +98,8 @@ class PandaSim {
   Vector7d q_ref_ = Vector7d::Zero();
   Vector7d qd_cmd_ = Vector7d::Zero();
   Vector7d feedforward_ = Vector7d::Zero();  // (kv + damping) / kp per joint, seconds
+  // servo_damping_in_joints: the moved kv, kp and the torque limit per joint (applied in code).
+  Vector7d moved_kv_ = Vector7d::Zero(), kp_ = Vector7d::Zero(), torque_limit_ = Vector7d::Zero();
 };
 
 }  // namespace andp::sim

@@ -117,18 +117,16 @@ std::string build_pouring_xml(const PouringSceneConfig& c) {
   return text;
 }
 
+PandaSimConfig pouring_sim_config() {
+  PandaSimConfig c;
+  c.controller.mode = TaskMode::kTwist;
+  c.servo_damping_in_joints = true;
+  return c;
+}
+
 PouringScene::PouringScene(const PouringSceneConfig& config)
     : config_(config), scene_(XmlText{build_pouring_xml(config), config.template_path}) {
   mjModel* m = scene_.model();
-  const PandaIndices idx = PandaIndices::find(scene_);
-  if (config.joint_damping_servos) {
-    for (int i = 0; i < kPandaDof; ++i) {
-      const int a = idx.actuator[i];
-      const double kv = -m->actuator_biasprm[a * mjNBIAS + 2];
-      m->actuator_biasprm[a * mjNBIAS + 2] = 0;
-      m->dof_damping[idx.dof[i]] += kv;
-    }
-  }
   for (int k = 0; k < config.num_particles; ++k) {
     const int j = scene_.joint_id("particle" + std::to_string(k));
     particle_qpos_.push_back(m->jnt_qposadr[j]);

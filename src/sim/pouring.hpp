@@ -29,12 +29,13 @@ struct PouringSceneConfig {
   double particle_mass = 0.001;    // kg
   double particle_friction = 0.6;
   double particle_solref_timeconst = 0.004;  // s (>= 2 dt)
-  // Move each servo's kv (actuator bias damping, integrated explicitly by Euler) into the joint damping
-  // (integrated implicitly by Euler). Off: the template's integrator must then be `implicit`.
-  bool joint_damping_servos = false;
 };
 ANDP_CONFIG_JSON(PouringSceneConfig, template_path, num_particles, particle_radius, particle_mass,
-                 particle_friction, particle_solref_timeconst, joint_damping_servos)
+                 particle_friction, particle_solref_timeconst)
+
+// The Panda sim settings for the pouring scene: twist control, and the servos' kv in the joint damping,
+// which the scene's Euler integrator needs (PandaSimConfig::servo_damping_in_joints).
+PandaSimConfig pouring_sim_config();
 
 // The generated MJCF text (self-contained: panda.xml inlined, the cup inside the hand, N particle bodies).
 // Throws std::runtime_error naming the template (or panda.xml) file when it is missing, unreadable, or lacks

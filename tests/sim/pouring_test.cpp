@@ -5,6 +5,7 @@
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -20,30 +21,35 @@ std::string read(const std::string& path) {
   return ss.str();
 }
 
-PandaSimConfig twist_config() {
-  PandaSimConfig c;
-  c.controller.mode = TaskMode::kTwist;
-  return c;
-}
-
-TEST(PouringScene, GeneratesTheRequestedParticlesAndMovesServoDampingIntoJoints) {
+TEST(PouringScene, GeneratesTheRequestedParticlesAndItsSimMovesServoDampingIntoJoints) {
   PouringSceneConfig c;
   c.num_particles = 7;
   PouringScene ps(c);
   const mjModel* m = ps.scene().model();
   EXPECT_EQ(ps.num_particles(), 7);
   EXPECT_EQ(m->nq, 7 + 7 * 7);  // arm hinges + one free joint per sphere
-  EXPECT_EQ(m->opt.integrator, mjINT_IMPLICIT);
+  EXPECT_EQ(m->opt.integrator, mjINT_EULER);
   EXPECT_EQ(m->opt.solver, mjSOL_CG);
   EXPECT_NEAR(m->opt.timestep, 0.002, 1e-12);
   // The cup is a child of the hand (rigid), not a free body.
   EXPECT_EQ(m->body_parentid[ps.cup_body()], ps.scene().body_id("hand"));
   const PandaIndices idx = PandaIndices::find(ps.scene());
-  EXPECT_EQ(m->actuator_biasprm[idx.actuator[0] * mjNBIAS + 2], -450.0);  // implicit: servo kv kept
-  c.joint_damping_servos = true;  // the Euler variant: kv moved into the joint damping
-  PouringScene moved(c);
-  EXPECT_EQ(moved.scene().model()->actuator_biasprm[idx.actuator[0] * mjNBIAS + 2], 0.0);
-  EXPECT_NEAR(moved.scene().model()->dof_damping[idx.dof[0]], 1 + 450, 1e-9);
+  const int a = idx.actuator[0];
+  EXPECT_EQ(m->actuator_biasprm[a * mjNBIAS + 2], -450.0);  // the servo's kv, in the actuator
+  // Euler needs the servo damping in the joints: a sim without it is refused, one with it moves kv for its
+  // lifetime and lifts the force range (the limit is applied in code).
+  EXPECT_THROW(PandaSim(ps.scene(), PandaSimConfig{}), std::runtime_error);
+  {
+    PandaSim sim(ps.scene(), pouring_sim_config());
+    EXPECT_EQ(m->actuator_biasprm[a * mjNBIAS + 2], 0.0);
+    EXPECT_NEAR(m->dof_damping[idx.dof[0]], 1 + 450, 1e-9);
+    EXPECT_EQ(m->actuator_forcelimited[a], 0);
+    // A second sim on the same scene would move nothing: refused.
+    EXPECT_THROW(PandaSim(ps.scene(), pouring_sim_config()), std::runtime_error);
+  }
+  EXPECT_EQ(m->actuator_biasprm[a * mjNBIAS + 2], -450.0);
+  EXPECT_NEAR(m->dof_damping[idx.dof[0]], 1, 1e-9);
+  EXPECT_EQ(m->actuator_forcelimited[a], 1);
   EXPECT_NEAR(ps.bowl().half_x, 0.075, 1e-12);
 }
 
@@ -51,7 +57,7 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
   PouringSceneConfig c;
   c.num_particles = 12;
   PouringScene ps(c);
-  PandaSim sim(ps.scene(), twist_config());
+  PandaSim sim(ps.scene(), pouring_sim_config());
   sim.reset(kStartPose);
   ps.place_particles_in_cup(sim.mutable_data());
   EXPECT_EQ(ps.count_in_cup(sim.data()), 12);
@@ -120,6 +126,65 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
   EXPECT_GT(pressed.arm_world_contact_time, 0.5);
   EXPECT_TRUE(std::regex_match(pressed.first_arm_world_contact, std::regex(".+/(table|bowl_.+|floor)")))
       << pressed.first_arm_world_contact;
+}
+
+// Euler with the servos' kv in the joint damping and the torque limit applied in code is the same servo as
+// the implicit integrator's actuator (kv and the force range in the actuator): the same joint path for a
+// pour, and for a twist step that drives the wrist into its 12 Nm limit (kv qdot alone would be 400 Nm).
+TEST(PouringScene, EulerWithServoDampingInTheJointsMovesTheArmAsTheImplicitIntegratorDoes) {
+  test::TempDir dir;
+  std::filesystem::copy_file(test::model_path("panda.xml"), dir.path / "panda.xml");
+  std::string text = read(test::model_path("pouring_scene.xml"));
+  const std::string euler = "integrator=\"Euler\"";
+  ASSERT_NE(text.find(euler), std::string::npos);
+  text.replace(text.find(euler), euler.size(), "integrator=\"implicit\"");
+  PouringSceneConfig c;
+  c.num_particles = 1;
+  PouringScene ps_euler(c);
+  c.template_path = dir.write("implicit.xml", text);
+  PouringScene ps_implicit(c);
+  PandaSim euler_sim(ps_euler.scene(), pouring_sim_config());
+  PandaSimConfig implicit_config = pouring_sim_config();
+  implicit_config.servo_damping_in_joints = false;
+  PandaSim implicit_sim(ps_implicit.scene(), implicit_config);
+
+  const PouringExpertConfig ec;
+  PouringEpisodeConfig epc;
+  epc.duration = expert_duration(ec);
+  std::vector<PouringEpisode> eps;
+  for (PouringScene* ps : {&ps_euler, &ps_implicit}) {
+    PandaSim& sim = ps == &ps_euler ? euler_sim : implicit_sim;
+    sim.reset(kStartPose);
+    eps.push_back(
+        run_pouring_episode(*ps, sim, make_expert_policy(ec, sim.tcp_position(), sim.tcp_rotation()), epc));
+  }
+  ASSERT_EQ(eps[0].trajectory.size(), eps[1].trajectory.size());
+  double max_gap = 0;
+  for (int k = 0; k < eps[0].trajectory.size(); ++k)
+    max_gap = std::max(max_gap, (eps[0].trajectory.position[k] - eps[1].trajectory.position[k]).norm());
+  EXPECT_LT(max_gap, 1e-5) << max_gap;          // m (measured 2e-7)
+  EXPECT_LT(eps[0].tracking_linear_rms, 2e-3);  // m/s
+
+  // A twist step about z: the wrist servo saturates at once (forcerange 12 Nm).
+  const PandaIndices& idx = euler_sim.indices();
+  Vector6d spin = Vector6d::Zero();
+  spin[5] = 2.0;
+  std::vector<Vector7d> q[2];
+  bool saturated = false;
+  for (int s = 0; s < 2; ++s) {
+    PandaSim& sim = s == 0 ? euler_sim : implicit_sim;
+    sim.reset(kStartPose);
+    for (int k = 0; k < 40; ++k) {
+      sim.control_step(spin);
+      q[s].push_back(sim.joint_positions());
+      if (s == 1) saturated |= std::abs(sim.data()->actuator_force[idx.actuator[6]]) >= 12 - 1e-9;
+    }
+  }
+  EXPECT_TRUE(saturated) << "the step should drive the wrist servo into its torque limit";
+  double max_q_gap = 0;
+  for (size_t k = 0; k < q[0].size(); ++k)
+    max_q_gap = std::max(max_q_gap, (q[0][k] - q[1][k]).cwiseAbs().maxCoeff());
+  EXPECT_LT(max_q_gap, 1e-5) << max_q_gap;  // rad (measured 9e-8; 0.09 without the limit in code)
 }
 
 TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
