@@ -28,7 +28,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Pouring with particles: 6-D pose ANDP vs BC, % of spheres in the bowl"};
   andp::bench::DriverOptions options;
   Settings cli;
-  int particles = 0, replicates = -1, sweep = -1, epochs = 0, train_seeds = 0;
+  int particles = 0, replicates = -1, sweep = -1, epochs = 0, train_seeds = 0, corrective_copies = -1;
+  double corrective_noise = -1;
+  uint64_t start_seed = 0;
   double require_fraction = -1;
   bool require_converged = false, no_video = false;
   app.add_option("--particles", particles, "Spheres in the cup (default 30, quick 12)");
@@ -37,6 +39,15 @@ int main(int argc, char** argv) {
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 400)");
   app.add_option("--train-seeds", train_seeds, "Training seeds, from --seed on (default 5, quick 1)")
       ->check(CLI::Range(1, 50));
+  app.add_option("--start-seed", start_seed,
+                 "Seed of the replicate starts (default: --seed): a validation set apart from the protocol's")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{1} << 40));
+  app.add_option("--corrective-copies", corrective_copies,
+                 "Ablation: the learner's corrective copies (default 2)")
+      ->check(CLI::Range(0, 16));
+  app.add_option("--corrective-noise", corrective_noise,
+                 "Ablation: their displacement, in the data's std per dimension (default 0.1)")
+      ->check(CLI::Range(0.0, 10.0));
   app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")
       ->capture_default_str();
   double converge_mm = 0;
@@ -62,6 +73,9 @@ int main(int argc, char** argv) {
       s.train_seeds = 1;
     }
     if (train_seeds > 0) s.train_seeds = train_seeds;
+    if (start_seed > 0) s.start_seed = start_seed;
+    if (corrective_copies >= 0) s.corrective_copies = corrective_copies;
+    if (corrective_noise >= 0) s.corrective_noise = corrective_noise;
     if (particles > 0) s.particles = particles;
     if (replicates >= 0) s.replicates = replicates;
     if (sweep >= 0) s.sweep = sweep;
@@ -70,7 +84,12 @@ int main(int argc, char** argv) {
     s.video = !no_video && s.replicates > 0;
     andp::orientation_chart_from_string(s.chart);  // validate early
     andp::bench::DriverSpec spec;
+    // Ablations of the scene and the chart write results/<name>/ of their own: pouring_50_spheres,
+    // pouring_euler_xyz (beside the default experiment's results/pouring).
     spec.name = "pouring";
+    if (particles > 0 && s.particles != Settings{}.particles)
+      spec.name += "_" + std::to_string(s.particles) + "_spheres";
+    if (s.chart != Settings{}.chart) spec.name += "_" + s.chart;
     spec.title = "Pouring with particles: 6-D pose ANDP (simulated Panda, MuJoCo 2.2.2)";
     spec.config = to_json(s);
     const JobLayout layout{s.replicates, s.sweep, s.train_seeds};

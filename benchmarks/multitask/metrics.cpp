@@ -37,7 +37,8 @@ Eigen::RowVectorXd progress(const Mat& p, const Vec& start, const Vec& attractor
   return (dir.transpose() * (p.colwise() - start)) / dir.squaredNorm();
 }
 
-constexpr double kDipProminence = 0.02;  // m: a dip of the demo's z is at least this deep on both sides
+constexpr double kDipProminence = 0.02;       // m: a dip of the demo's z is at least this deep on both sides
+constexpr double kExcursionLookahead = 0.02;  // m of the demo's arc that give its heading at the switch
 
 // Run's z at each of the shown demo's dips minus the demo's (positive: the run's dip is too shallow), over
 // the run's samples from `k0` on; with k0 > 0 only the dips whose stretch lies wholly ahead of the run at k0.
@@ -99,6 +100,10 @@ void add_after_switch_metrics(const Config& cfg, const Data& data, const RunResu
   m["dtw_per_point"] = dtw[shown];
   m["identified"] = std::min_element(dtw.begin(), dtw.end()) - dtw.begin() == shown;
   m["dip_errors"] = dip_errors(data, r, shown, cfg.goal_radius, std::max(k0, 1));  // the dips ahead
+  // Moving back against the new demo's heading after the switch (e.g. rising while its dip descends).
+  if (k0 < r.p.cols())
+    m["after_switch_excursion"] = andp::metrics::excursion_against_heading(
+        r.t, r.p, k0, data.demo_times[shown], data.demo_paths[shown], kExcursionLookahead);
 }
 
 json push_metrics(const Config& cfg, const RunResult& pushed, const RunResult& nominal,

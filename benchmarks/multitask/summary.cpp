@@ -85,6 +85,7 @@ andp::bench::Table per_run_table(const std::vector<json>& records) {
 
 constexpr double kMotionDtwGoal = 0.003;  // m, DTW/N over the demo's motion
 constexpr double kDipGoal = 0.015;        // m, |run's dip - demo's dip|
+constexpr double kExcursionGoal = 0.02;   // m, after the switch, back against the new demo's heading
 
 struct ShapeCount {
   int hit = 0, n = 0;
@@ -94,10 +95,10 @@ struct ShapeCount {
 // The motion's shape, per experiment (multitask, switch), model and sign: DTW/N over the demo's motion and
 // the dips of the sine (the sign with dips), for the switch the dips whose stretch lies ahead at the switch.
 andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& motion_goal,
-                               ShapeCount& dip_goal) {
+                               ShapeCount& dip_goal, ShapeCount& excursion_goal) {
   struct Shape {
-    std::vector<double> motion_dtw, dips;
-    int dtw_hit = 0, dip_hit = 0, dip_n = 0, runs = 0;
+    std::vector<double> motion_dtw, dips, excursions;
+    int dtw_hit = 0, dip_hit = 0, dip_n = 0, excursion_hit = 0, runs = 0;
   };
   std::map<std::string, std::map<std::string, std::map<std::string, Shape>>> by;
   for (const auto& r : records) {
@@ -121,18 +122,26 @@ andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& mot
       ++sh.dip_n;
       if (andp_model) dip_goal.hit += ok, ++dip_goal.n;
     }
+    if (m.contains("after_switch_excursion")) {
+      const double e = m["after_switch_excursion"].get<double>();
+      sh.excursions.push_back(e);
+      sh.excursion_hit += e <= kExcursionGoal;
+      if (andp_model) excursion_goal.hit += e <= kExcursionGoal, ++excursion_goal.n;
+    }
   }
   andp::bench::Table t(
       "Shape: DTW/N over the demo's motion (the run until the time the demo arrives within 5 mm, against "
       "the demo until then; goal 3 mm) and the depth of each dip of the shown sign's demo (run's lowest z "
       "in the dip's stretch minus the demo's, positive = too shallow; goal 15 mm; switch: the dips whose "
-      "stretch lies wholly ahead of the run at the switch)",
+      "stretch lies wholly ahead of the run at the switch; excursion: how far the run moves back against the "
+      "new demo's heading after the switch, goal 2 cm)",
       {"experiment", "model", "sign", "runs", "DTW/N over the motion [mm]", "<= 3 mm",
-       "dips: run - demo [mm]", "dips within 15 mm"});
+       "dips: run - demo [mm]", "dips within 15 mm", "excursion after the switch [mm]", "<= 20 mm"});
   for (const auto& [exp, models] : by)
     for (const auto& [model, signs] : models)
       for (const auto& [sign, sh] : signs) {
-        const bool has_dtw = !sh.motion_dtw.empty(), has_dips = sh.dip_n > 0;
+        const bool has_dtw = !sh.motion_dtw.empty(), has_dips = sh.dip_n > 0,
+                   has_excursion = !sh.excursions.empty();
         t.add_row({exp, model, sign, static_cast<long long>(sh.runs),
                    has_dtw ? andp::bench::Cell(percentiles_of(sh.motion_dtw, 1000))
                            : andp::bench::Cell(std::string("-")),
@@ -141,7 +150,12 @@ andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& mot
                    has_dips ? andp::bench::Cell(percentiles_of(sh.dips, 1000))
                             : andp::bench::Cell(std::string("-")),
                    has_dips ? andp::bench::Cell(CountOf{sh.dip_hit, sh.dip_n})
-                            : andp::bench::Cell(std::string("-"))});
+                            : andp::bench::Cell(std::string("-")),
+                   has_excursion ? andp::bench::Cell(percentiles_of(sh.excursions, 1000))
+                                 : andp::bench::Cell(std::string("-")),
+                   has_excursion
+                       ? andp::bench::Cell(CountOf{sh.excursion_hit, static_cast<int>(sh.excursions.size())})
+                       : andp::bench::Cell(std::string("-"))});
       }
   return t;
 }
@@ -181,7 +195,8 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
     double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
   };
   Count within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident;
-  ShapeCount mt_motion_dtw, dips_within;  // ANDP: multitask runs' DTW/N over the motion; dips of both
+  // ANDP: multitask runs' DTW/N over the motion; dips of both experiments; the switch's excursions.
+  ShapeCount mt_motion_dtw, dips_within, excursion_within;
   andp::bench::Table cert(
       "Stability certificate of each trained ANDP: lambda_min(A_i + A_i^T) > 0 for every "
       "i, and DS rollouts from random starts (3x the data box) with the network seeing "
@@ -259,7 +274,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
       push.add_row({name, model, static_cast<long long>(st.n), percentiles_of(st.peak, 1000),
                     percentiles_of(st.rec, 1), CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
   report.add_table(main);
-  report.add_table(shape_table(records, mt_motion_dtw, dips_within));
+  report.add_table(shape_table(records, mt_motion_dtw, dips_within, excursion_within));
   report.add_table(push);
   report.add_table(cert);
   report.add_table(per_run_table(records));
@@ -302,6 +317,7 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   report.add_metric("andp.multitask_identified_fraction", mt_ident.fraction());
   report.add_metric("andp.motion_dtw_within_3mm_fraction", mt_motion_dtw.fraction());
   report.add_metric("andp.dips_within_15mm_fraction", dips_within.fraction());
+  report.add_metric("andp.switch_excursion_within_2cm_fraction", excursion_within.fraction());
 
   auto verdict = [](const Count& c) {
     return std::string(c.all() ? "met" : "NOT met") + " (" + std::to_string(c.hit) + "/" +

@@ -40,6 +40,9 @@ struct Settings {
   // every training seed meets the same demos and the same starts and only the models differ.
   uint64_t seed = 1;
   int train_seeds = 5;  // ANDP and BC trained once per training seed, each run from every start
+  // Draws the replicate starts instead of `seed` (0: seed): a validation set of starts apart from the
+  // protocol's, with the same demos and models, on which a recipe may be chosen.
+  uint64_t start_seed = 0;
   // Of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim).
   int particles = 30;
   int replicates = 10;
@@ -59,6 +62,9 @@ struct Settings {
   double weight_decay = 1e-4;
   std::vector<int> hidden = {128, 64, 32};
   int num_systems = 4;
+  // The learner's corrective copies (andp::LearnerConfig): displaced copies of the samples pulled back.
+  int corrective_copies = andp::LearnerConfig{}.corrective_copies;
+  double corrective_noise = andp::LearnerConfig{}.corrective_noise;
   double converge_position = 0.005;  // m
   double converge_angle = 2.0;       // deg
   bool video = true;                 // a video of ANDP protocol replicate 1 (a job of its own)

@@ -16,6 +16,7 @@ const std::vector<sim::JointArray> kDemoStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0,
 json to_json(const Settings& s) {
   return {{"quick", s.quick},
           {"train_seeds", s.train_seeds},
+          {"start_seed", s.start_seed == 0 ? s.seed : s.start_seed},
           {"particles", s.particles},
           {"replicates", s.replicates},
           {"sweep", s.sweep},
@@ -31,6 +32,8 @@ json to_json(const Settings& s) {
           {"weight_decay", s.weight_decay},
           {"hidden", s.hidden},
           {"num_systems", s.num_systems},
+          {"corrective_copies", s.corrective_copies},
+          {"corrective_noise", s.corrective_noise},
           {"converge_position_m", s.converge_position},
           {"converge_angle_deg", s.converge_angle},
           {"control_hz", 100},
@@ -106,6 +109,8 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   lc.num_systems = s.num_systems;
   lc.seed = train_seed(s, 0);
   lc.eps_fraction = s.eps_fraction;
+  lc.corrective_copies = s.corrective_copies;
+  lc.corrective_noise = s.corrective_noise;
   andp::TrainerConfig tc;
   tc.optimizer = "adam";
   tc.epochs = s.epochs;

@@ -46,7 +46,7 @@ void save_replicate_figure(const std::string& path, const std::vector<json>& rec
   const std::vector<cv::Scalar> palette = {{40, 39, 214},  {180, 119, 31}, {44, 160, 44},   {189, 103, 148},
                                            {14, 127, 255}, {75, 86, 140},  {194, 119, 227}, {34, 189, 188}};
   std::vector<andp::plot::LegendEntry> legend = {
-      {"paper (real robot)", andp::plot::kAttractorColour, andp::plot::Marker::kStar}};
+      {"paper (real robot)", andp::plot::kAttractorColour, andp::plot::Marker::kStar}};  // ~150 px each
   for (size_t t = 0; t < seeds.size(); ++t) {
     const cv::Scalar colour = palette[t % palette.size()];
     const auto v = column(recs, "ANDP", "protocol", "percent_in_bowl", seeds[t]);

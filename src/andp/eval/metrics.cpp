@@ -388,4 +388,36 @@ double dip_error(const Mat& path, int row, const Eigen::RowVectorXd& progress, c
   return std::isfinite(lowest) ? lowest - dip.depth : std::numeric_limits<double>::quiet_NaN();
 }
 
+double excursion_against_heading(const Vec& t, const Mat& x, Eigen::Index k0, const Vec& t_ref,
+                                 const Mat& ref, double lookahead) {
+  if (t.size() != x.cols() || t_ref.size() != ref.cols() || x.rows() != ref.rows() || ref.cols() < 1)
+    throw std::invalid_argument("excursion_against_heading: x is " + std::to_string(x.rows()) + "x" +
+                                std::to_string(x.cols()) + " with " + std::to_string(t.size()) +
+                                " times, ref is " + std::to_string(ref.rows()) + "x" +
+                                std::to_string(ref.cols()) + " with " + std::to_string(t_ref.size()) +
+                                " times (need matching rows, one time per column, ref non-empty)");
+  if (k0 < 0 || k0 >= x.cols())
+    throw std::invalid_argument("excursion_against_heading: k0 = " + std::to_string(k0) + " outside [0, " +
+                                std::to_string(x.cols()) + ")");
+  if (!(lookahead > 0)) throw std::invalid_argument("excursion_against_heading: lookahead must be > 0");
+  const Vec p0 = x.col(k0);
+  Eigen::Index j0 = 0;
+  (ref.colwise() - p0).colwise().squaredNorm().minCoeff(&j0);
+  Eigen::Index j1 = j0;
+  double arc = 0;
+  while (j1 + 1 < ref.cols() && arc < lookahead) {
+    arc += (ref.col(j1 + 1) - ref.col(j1)).norm();
+    ++j1;
+  }
+  if (arc < lookahead) return 0;  // the reference ends here: no heading left to go against
+  const Vec u = (ref.col(j1) - ref.col(j0)).normalized();
+  Eigen::Index j_end = j1;
+  while (j_end + 1 < ref.cols() && (ref.col(j_end + 1) - ref.col(j0)).dot(u) >= 0) ++j_end;
+  const double window = t_ref[j_end] - t_ref[j0];
+  double worst = 0;
+  for (Eigen::Index k = k0; k < x.cols() && t[k] - t[k0] <= window + 1e-12; ++k)
+    worst = std::max(worst, -(x.col(k) - p0).dot(u));
+  return worst;
+}
+
 }  // namespace andp::metrics

@@ -125,4 +125,14 @@ std::vector<Dip> find_dips(const Mat& x, int row, const Eigen::RowVectorXd& prog
 double dip_error(const Mat& path, int row, const Eigen::RowVectorXd& progress, const Dip& dip,
                  Eigen::Index k0 = 0);
 
+// How far a path moves back against a reference path's heading after it joined it at sample k0 (e.g. the
+// motion after a task switch against the new task's demo). The reference's heading u: from its point
+// nearest x.col(k0), j0, to its first point `lookahead` further along its arc length. Window: the
+// reference's own time from j0 until it first falls behind its j0 point along u ((ref_j - ref_j0) . u < 0),
+// or its end; the path's samples from k0 within that time. Returns the largest -(x_k - x_k0) . u over the
+// window, 0 if the path never moves behind where it was; 0 if the reference ends within `lookahead`.
+// x: d x T with times t (T); ref: d x R with times t_ref (R), increasing; lookahead > 0.
+double excursion_against_heading(const Vec& t, const Mat& x, Eigen::Index k0, const Vec& t_ref,
+                                 const Mat& ref, double lookahead);
+
 }  // namespace andp::metrics

@@ -497,4 +497,56 @@ TEST(Shape, DipErrorIsTheRunsLowestPointInTheStretchMinusTheDemos) {
   expect_invalid([&] { m::find_dips(demo, 1, demo.row(0), 0.0); }, "find_dips: prominence must be positive");
 }
 
+// A reference along +x at 0.1 m/s for 1 s, then back along -x (it falls behind its start after 1.98 s).
+struct ExcursionCase {
+  Vec t_ref;
+  Mat ref;
+  ExcursionCase() {
+    const int n = 201;
+    t_ref = Vec::LinSpaced(n, 0, 2);
+    ref = Mat::Zero(3, n);
+    for (int k = 0; k < n; ++k) ref(0, k) = t_ref[k] <= 1 ? 0.1 * t_ref[k] : 0.1 * (2 - t_ref[k]) - 0.0015;
+  }
+};
+
+TEST(Excursion, APathThatFollowsTheReferenceHasNoneAndOneThatBacksOffHasItsDepth) {
+  const ExcursionCase c;
+  // Following the reference exactly: never behind its start along the heading (+x) within the window.
+  EXPECT_NEAR(m::excursion_against_heading(c.t_ref, c.ref, 0, c.t_ref, c.ref, 0.02), 0.0, 1e-12);
+  // Backed off to 3 cm behind the start from 0.1 s to 0.3 s, then following: 0.03.
+  Mat x = c.ref;
+  for (int k = 0; k < x.cols(); ++k)
+    if (c.t_ref[k] >= 0.1 && c.t_ref[k] <= 0.3) x(0, k) = -0.03;
+  EXPECT_NEAR(m::excursion_against_heading(c.t_ref, x, 0, c.t_ref, c.ref, 0.02), 0.03, 1e-12);
+  // Sideways motion (y) is not against the heading.
+  Mat side = c.ref;
+  side.row(1).setConstant(0.05);
+  side(1, 0) = 0;
+  EXPECT_NEAR(m::excursion_against_heading(c.t_ref, side, 0, c.t_ref, c.ref, 0.02), 0.0, 1e-12);
+}
+
+TEST(Excursion, TheWindowEndsWhereTheReferenceFallsBehindItsStartAndStartsAtTheSwitch) {
+  const ExcursionCase c;
+  // A path that stops at the start for 1.5 s and then runs back 5 cm: the reference itself is behind its
+  // start only after 1.98 s, so a run-back from 1.6 s counts; the same run-back from 2.5 s does not.
+  const int n = 301;
+  const Vec t = Vec::LinSpaced(n, 0, 3);
+  Mat early = Mat::Zero(3, n), late = Mat::Zero(3, n);
+  for (int k = 0; k < n; ++k) {
+    early(0, k) = t[k] > 1.6 ? -0.05 : 0.0;
+    late(0, k) = t[k] > 2.5 ? -0.05 : 0.0;
+  }
+  EXPECT_NEAR(m::excursion_against_heading(t, early, 0, c.t_ref, c.ref, 0.02), 0.05, 1e-12);
+  EXPECT_NEAR(m::excursion_against_heading(t, late, 0, c.t_ref, c.ref, 0.02), 0.0, 1e-12);
+  // Joined at k0 = 100 (t = 1 s, at the reference's far end x = 0.1): the heading there is back (-x), so
+  // running on to +x is against it.
+  Mat on = Mat::Zero(3, n);
+  for (int k = 0; k < n; ++k) on(0, k) = t[k] <= 1 ? 0.1 * t[k] : 0.1 + 0.02 * (t[k] - 1);
+  EXPECT_NEAR(m::excursion_against_heading(t, on, 100, c.t_ref, c.ref, 0.02), 0.02, 1e-9);
+  // Bad input is named.
+  EXPECT_THROW(m::excursion_against_heading(t, on, n, c.t_ref, c.ref, 0.02), std::invalid_argument);
+  EXPECT_THROW(m::excursion_against_heading(t, on, 0, c.t_ref, c.ref, 0), std::invalid_argument);
+  EXPECT_THROW(m::excursion_against_heading(c.t_ref, on, 0, c.t_ref, c.ref, 0.02), std::invalid_argument);
+}
+
 }  // namespace
