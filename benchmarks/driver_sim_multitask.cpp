@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
   double xc_noise = -1, aug_shift = -1;
   int aug_copies = -1;
   app.add_option("--network-xc-noise", xc_noise, "Ablation: std [m] of the noise on the network's x_c copy");
+  int start_seed_offset = 0;
+  app.add_option("--start-seed-offset", start_seed_offset,
+                 "Draw the jittered starts from seed + this (default 0, the protocol's): a validation set")
+      ->check(CLI::Range(0, 1000000));
   app.add_option("--augment-copies", aug_copies, "Ablation: augmented picture copies per sample");
   app.add_option("--augment-shift", aug_shift, "Ablation: max picture shift [px] (rotation scales with it)");
   // State shared by the jobs of one process (built by the harness's setup): data, models per seed, the
@@ -106,6 +110,7 @@ int main(int argc, char** argv) {
     if (num_systems > 0) cfg->num_systems = num_systems;
     if (epochs > 0) cfg->trainer.epochs = epochs;
     if (xc_noise >= 0) cfg->network_xc_noise = xc_noise;
+    cfg->start_seed_offset = start_seed_offset;
     if (!learned_metric.empty()) cfg->learned_metric = learned_metric == "on";
     if (corrective_copies >= 0) cfg->corrective_copies = corrective_copies;
     if (direction_weight >= 0) cfg->direction_weight = direction_weight;

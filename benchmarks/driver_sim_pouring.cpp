@@ -43,10 +43,10 @@ int main(int argc, char** argv) {
                  "Seed of the replicate starts (default: --seed): a validation set apart from the protocol's")
       ->check(CLI::Range(uint64_t{1}, uint64_t{1} << 40));
   app.add_option("--corrective-copies", corrective_copies,
-                 "Ablation: the learner's corrective copies (default 2)")
+                 "Ablation: the learner's corrective copies (default 4)")
       ->check(CLI::Range(0, 16));
   app.add_option("--corrective-noise", corrective_noise,
-                 "Ablation: their displacement, in the data's std per dimension (default 0.1)")
+                 "Ablation: their displacement, in the data's std per dimension (default 0.3)")
       ->check(CLI::Range(0.0, 10.0));
   app.add_option("--chart", cli.chart, "Orientation coordinates: rotation_vector or euler_xyz")
       ->capture_default_str();

@@ -41,7 +41,7 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   w.board.set_sign(sign_index(tasks[spec.sign]));
   // The demos hold the start pose's hand orientation (kPosition mode); a jittered start turns back to it,
   // so that the task (and the camera's view direction) stays the demonstrated one.
-  w.sim.reset(start_pose(seed, spec.start, spec.jitter));
+  w.sim.reset(start_pose(seed + cfg.start_seed_offset, spec.start, spec.jitter));
   w.sim.set_orientation_reference(w.demo_orientation);
   w.sim.set_perturbation(&pert);
   const double dt = w.sim.config().control_dt;

@@ -50,8 +50,11 @@ struct Config {
   // Start perturbations: N(0, start_jitter^2) added to each joint (start k > 0). 0.02 rad moves the TCP by
   // ~2-4 cm, the displacement of the paper's t = 0 push; the stress runs (not part of the goals, reported
   // beside them) use the same directions at 0.05 rad, 6-9 cm, half the sine's amplitude.
-  double start_jitter = 0.02;            // rad, std per joint
-  double stress_jitter = 0.05;           // rad
+  double start_jitter = 0.02;   // rad, std per joint
+  double stress_jitter = 0.05;  // rad
+  // Added to the training seed where the jittered starts are drawn: another set of starts (same models), a
+  // validation set apart from the protocol's (0) on which a recipe may be chosen.
+  int start_seed_offset = 0;
   int stress_starts = 2;                 // per sign and seed (0 = none)
   int random_pushes = 2;                 // per sign, besides the paper's pair
   double push_min = 50, push_max = 150;  // N
@@ -90,6 +93,7 @@ struct Config {
             {"starts", starts},
             {"start_jitter_rad", start_jitter},
             {"stress_jitter_rad", stress_jitter},
+            {"start_seed_offset", start_seed_offset},
             {"stress_starts", stress_starts},
             {"random_pushes", random_pushes},
             {"push_range_N", {push_min, push_max}},

@@ -62,9 +62,13 @@ struct Settings {
   double weight_decay = 1e-4;
   std::vector<int> hidden = {128, 64, 32};
   int num_systems = 4;
-  // The learner's corrective copies (andp::LearnerConfig): displaced copies of the samples pulled back.
-  int corrective_copies = andp::LearnerConfig{}.corrective_copies;
-  double corrective_noise = andp::LearnerConfig{}.corrective_noise;
+  // The learner's corrective copies (andp::LearnerConfig): displaced copies of the samples, each pulled back
+  // onto its sample. Chosen on a validation sweep (starts of --start-seed 1001, never the protocol's or the
+  // sweep's; training seeds 1-2; 100 runs each, results/pouring/recipe_selection.md): converged 92/100 with
+  // the learner's default (2 copies at 0.1 std), 97 (2, 0.3), 99 (4, 0.3), 96 (4, 0.6). Farther copies
+  // teach the field to rejoin the demos (which pass above the bowl) from starts the demos never visited.
+  int corrective_copies = 4;
+  double corrective_noise = 0.3;
   double converge_position = 0.005;  // m
   double converge_angle = 2.0;       // deg
   bool video = true;                 // a video of ANDP protocol replicate 1 (a job of its own)
