@@ -7,7 +7,7 @@
 //   noise      Gaussian noise on the observed TCP position, std = 1 % and 3 % of the motion's extent (the
 //              largest side of the demos' bounding box, ~0.40 m: 4 mm and 12 mm per axis)
 // Models are trained once per seed on the multi-task data set (data/multitask, recorded by
-// make_multitask_dataset when missing) and cached in build/multitask_cache.
+// make_multitask_dataset when missing or recorded by other code) and cached in build/multitask_cache.
 //
 // Closed loop: control 100 Hz; the hand camera (64x64 grey, rendered as in the data set) is rendered at
 // camera_hz and fed to set_image(); the policy's DS part runs every control step on the (noisy) observed
@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
       "Image-conditioned ANDP vs plain CNN on the simulated Panda: multi-task, switch, pushes, noise"};
   andp::bench::DriverOptions options;
   std::string data_dir = std::string(ANDP_SOURCE_DIR) + "/data/multitask";
-  app.add_option("--data", data_dir, "Multi-task data set folder (recorded there when missing)");
+  app.add_option("--data", data_dir,
+                 "Multi-task data set folder (recorded there when missing or recorded by another revision)");
   std::string xc_scaling;
   double eps_fraction = -1;
   app.add_option("--xc-scaling", xc_scaling, "Ablation: isotropic | per_dimension (default: isotropic)");

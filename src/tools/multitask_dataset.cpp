@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -107,9 +108,32 @@ std::string image_relative_path(int demo_id, int step) {
   return "images/" + std::to_string(demo_id) + "/" + name;
 }
 
+namespace {
+
+// A data set in `out` that this code would record with `config`: the same recorder settings and the same git
+// revision (a data set recorded by older code must never stand in for the current one's; recording takes
+// seconds). Without a revision (no git) none is current.
+bool dataset_is_current(const fs::path& out, const MultitaskRecorderConfig& config) {
+  nlohmann::json info;
+  try {
+    std::ifstream in(out / "dataset.json");
+    if (!in) return false;
+    info = nlohmann::json::parse(in);
+  } catch (const std::exception&) {
+    return false;  // unreadable: recorded anew (record_multitask_dataset replaces it)
+  }
+  const std::string revision = collect_run_info().git_revision;
+  return revision != "unknown" && info.contains("config") && info["config"].is_object() &&
+         info["config"].value("recorder", nlohmann::json()) == nlohmann::json(config) &&
+         info.contains("run_info") && info["run_info"].is_object() &&
+         info["run_info"].value("git_revision", std::string()) == revision;
+}
+
+}  // namespace
+
 bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRecorderConfig& config) {
   const fs::path out = dataset_folder(out_dir);
-  if (fs::exists(out / "dataset.json")) return false;
+  if (dataset_is_current(out, config)) return false;
   if (out.has_parent_path()) fs::create_directories(out.parent_path());
   const std::string lock_path = out.string() + ".lock";
   const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
@@ -120,7 +144,7 @@ bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRe
   } unlock{fd};
   if (::flock(fd, LOCK_EX) != 0)
     throw std::runtime_error(lock_path + ": cannot lock: " + std::string(std::strerror(errno)));
-  if (fs::exists(out / "dataset.json")) return false;  // recorded while this one waited
+  if (dataset_is_current(out, config)) return false;  // recorded while this one waited
   record_multitask_dataset(out.string(), config);
   return true;
 }

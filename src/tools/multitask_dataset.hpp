@@ -58,7 +58,8 @@ struct MultitaskRecordSummary {
 MultitaskRecordSummary record_multitask_dataset(const std::string& out_dir,
                                                 const MultitaskRecorderConfig& config);
 
-// Records the data set into `out_dir` unless one is there (holds dataset.json); returns whether it recorded.
+// Records the data set into `out_dir` unless one recorded with the same config by the same code (git
+// revision) is there; returns whether it recorded. A data set of other settings or older code is replaced.
 // Under an exclusive lock on `<out_dir>.lock`, so that processes started side by side (the shards of a first
 // run on a fresh clone) record it once: the others wait, then find it. Two recorders writing one folder
 // broke both (measured).

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "andp/data/image_dataset.hpp"
@@ -264,6 +265,30 @@ TEST_F(MultitaskDatasetTest, RecordOnceRecordsOnceForRecordersSideBySide) {
   EXPECT_EQ(recorded[0] + recorded[1], 1);
   EXPECT_EQ(load_multitask_dataset(out.string()).demos.demos[0].samples(), 20);
   EXPECT_FALSE(tools::record_multitask_dataset_once(out.string(), cfg));  // there: nothing to do
+}
+
+// A data set recorded with other settings or by other code (another git revision) never stands in: it is
+// recorded anew.
+TEST_F(MultitaskDatasetTest, RecordOnceReplacesADataSetOfOtherSettingsOrOlderCode) {
+  const fs::path out = tmp_->path / "stale" / "multitask";
+  auto cfg = reduced_config(3);
+  cfg.steps = 20;
+  ASSERT_TRUE(tools::record_multitask_dataset_once(out.string(), cfg));
+  auto longer = cfg;
+  longer.steps = 25;
+  EXPECT_TRUE(tools::record_multitask_dataset_once(out.string(), longer));
+  EXPECT_EQ(load_multitask_dataset(out.string()).demos.demos[0].samples(), 25);
+  EXPECT_FALSE(tools::record_multitask_dataset_once(out.string(), longer));
+  // The same settings, recorded by another revision.
+  nlohmann::json info;
+  {
+    std::ifstream in(out / "dataset.json");
+    info = nlohmann::json::parse(in);
+  }
+  info["run_info"]["git_revision"] = "0000000";
+  std::ofstream(out / "dataset.json") << info.dump(2);
+  EXPECT_TRUE(tools::record_multitask_dataset_once(out.string(), longer));
+  EXPECT_FALSE(tools::record_multitask_dataset_once(out.string(), longer));
 }
 
 }  // namespace
