@@ -91,6 +91,8 @@ int main(int argc, char** argv) {
       spec.name += "_" + std::to_string(s.particles) + "_spheres";
     if (s.chart != Settings{}.chart) spec.name += "_" + s.chart;
     spec.title = "Pouring with particles: 6-D pose ANDP (simulated Panda, MuJoCo 2.2.2)";
+    if (spec.name != "pouring")
+      spec.title += ", ablation: " + std::to_string(s.particles) + " spheres, chart " + s.chart;
     spec.config = to_json(s);
     const JobLayout layout{s.replicates, s.sweep, s.train_seeds};
     const int replicate_jobs = layout.replicate_jobs();
