@@ -80,6 +80,15 @@ ModelFile model_from_json(const nlohmann::json& j, const std::string& source) {
                                ")");
     }
     m.model = method->from_fields(j, d, dc);
+    // A state model must be usable as a state policy (e.g. an ANDP whose network reads less than the
+    // state): refused here, naming the file, instead of failing later in the control loop.
+    if (!m.model->needs_image()) {
+      try {
+        m.model->make_policy();
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(std::string("the model cannot be evaluated as a state policy: ") + e.what());
+      }
+    }
     if (j.contains("training")) m.training = j.at("training");
     if (j.contains("provenance")) m.provenance = j.at("provenance");
     return m;
