@@ -177,6 +177,28 @@ TEST_F(ModelIo, HostileSizesAreRefusedBeforeAllocatingAndNamed) {
   expect(error_of(path("deep.json")), "nested deeper than 64 levels");
 }
 
+// A file that reads and writes back but cannot run as a state policy (its network reads 2 of the 3 state
+// entries) is refused when read, naming the file, not later in a control loop. Found by the model fuzzer.
+TEST_F(ModelIo, AStateModelWhoseNetworkReadsLessThanTheStateIsRefusedWhenRead) {
+  MlpConfig mc;
+  mc.layers = {2, 8, 5};
+  AndpConfig ac;
+  ac.state_dim = 3;
+  ac.controlled_dim = 2;
+  ac.num_systems = 5;
+  ModelFile narrow;
+  auto model = std::make_shared<AndpModel>(ac, std::make_unique<Mlp>(mc), Vec::LinSpaced(2, 0.1, 0.7));
+  std::mt19937_64 rng(3);
+  model->initialize(1.7, 0.1, rng);
+  narrow.model = model;
+  narrow.state_names = {"x", "y", "box"};
+  save_model(path("narrow.json"), narrow);
+  const std::string error = error_of(path("narrow.json"));
+  EXPECT_NE(error.find("narrow.json: the model cannot be evaluated as a state policy"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("input is the full state"), std::string::npos) << error;
+}
+
 TEST_F(ModelIo, AFailedSaveLeavesTheOldFile) {
   save_model(path("keep.json"), model_);
   ModelFile broken;  // holds no model
