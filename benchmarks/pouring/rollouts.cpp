@@ -24,11 +24,18 @@ sim::JointArray replicate_start(const Settings& s, bool sweep, int j) {
   return q;
 }
 
-// The learned field as a pose policy: x = [p; r], xdot = f(x), twist = [v; M(r) rdot].
+// The learned field as a pose policy: x = [p; r], xdot = f(x), twist = [v; M(r) rdot]. After the first step
+// r is the chart representative nearest the last step's, so the state stays continuous across the chart's
+// cut as in the open-loop rollout. With the principal one a start 1.9 rad from R* that the field turned
+// through |r| = pi jumped to the far side; the arm then turned the long way into its joint limits and the
+// table (measured on validation starts: 7 of 50 runs of training seed 3 lost that way).
 sim::PosePolicy make_policy(Shared& sh, andp::VelocityField& field) {
   auto x = std::make_shared<Vec>(6), xdot = std::make_shared<Vec>(6);
-  return [&sh, &field, x, xdot](int, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
-    const Vec3 r = andp::orientation_coordinates(R, sh.R_star, sh.chart);
+  auto last_r = std::make_shared<Vec3>(Vec3::Zero());
+  return [&sh, &field, x, xdot, last_r](int k, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+    const Vec3 r = k == 0 ? andp::orientation_coordinates(R, sh.R_star, sh.chart)
+                          : andp::orientation_coordinates_near(R, sh.R_star, sh.chart, *last_r);
+    *last_r = r;
     x->head<3>() = p;
     x->tail<3>() = sh.s.rotation_scale * r;
     field.evaluate(*x, *xdot);

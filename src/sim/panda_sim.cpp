@@ -37,20 +37,28 @@ PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
         "scene '" + scene.path() +
         "' integrates with Euler, which integrates the servos' kv explicitly (unstable at "
         "the Panda's gains): set PandaSimConfig::servo_damping_in_joints");
+  if (config.servo_damping_in_joints || config.joint_reference_anti_windup) {
+    for (int i = 0; i < kPandaDof; ++i) {
+      const int a = idx_.actuator[i];
+      const double limit = std::min(-m_->actuator_forcerange[2 * a], m_->actuator_forcerange[2 * a + 1]);
+      if (!m_->actuator_forcelimited[a] || !(limit > 0))
+        throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
+                                 " has no symmetric torque limit (forcerange) for servo_damping_in_joints or "
+                                 "joint_reference_anti_windup (is another PandaSim with "
+                                 "servo_damping_in_joints using this scene?)");
+      torque_limit_[i] = limit;
+      max_lead_[i] = limit / kp_[i];
+    }
+  }
   if (config.servo_damping_in_joints) {
     for (int i = 0; i < kPandaDof; ++i) {
       const int a = idx_.actuator[i];
       const double kv = -m_->actuator_biasprm[a * mjNBIAS + 2];
-      const double limit = std::min(-m_->actuator_forcerange[2 * a], m_->actuator_forcerange[2 * a + 1]);
       if (!(kv > 0))
         throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
                                  " has no kv to move into the joint damping (is another PandaSim with "
                                  "servo_damping_in_joints using this scene?)");
-      if (!m_->actuator_forcelimited[a] || !(limit > 0))
-        throw std::runtime_error("scene '" + scene.path() + "': actuator" + std::to_string(i + 1) +
-                                 " has no symmetric torque limit (forcerange) for servo_damping_in_joints");
       moved_kv_[i] = kv;
-      torque_limit_[i] = limit;
       m_->actuator_biasprm[a * mjNBIAS + 2] = 0;
       m_->dof_damping[idx_.dof[i]] += kv;
       m_->actuator_forcelimited[a] = 0;  // the limit is applied in physics_substep
@@ -100,11 +108,15 @@ void PandaSim::physics_substep(bool already_step1) {
     const double next = q_ref_[i] + qd_cmd_[i] * dt;
     q_ref_[i] = std::clamp(next, std::min(lower[i], q_ref_[i]), std::max(upper[i], q_ref_[i]));
     const double feedforward = q_ref_[i] == next ? feedforward_[i] * qd_cmd_[i] : 0.0;
+    // The velocity feed-forward stays: it cancels the damping, it is not the stored lead.
+    const double q = d_->qpos[idx_.qpos[i]];
+    if (config_.joint_reference_anti_windup)
+      q_ref_[i] = std::clamp(q_ref_[i], q - max_lead_[i], q + max_lead_[i]);
     double ctrl = q_ref_[i] + feedforward;
     if (config_.servo_damping_in_joints) {
       // The servo torque the actuator would have produced, kp (ctrl - q) - kv qdot, within the Panda's limit;
       // the joint damping then adds -kv qdot (implicitly), so the actuator supplies the rest.
-      const double q = d_->qpos[idx_.qpos[i]], qd = d_->qvel[idx_.dof[i]];
+      const double qd = d_->qvel[idx_.dof[i]];
       const double torque = kp_[i] * (ctrl - q) - moved_kv_[i] * qd;
       const double limited = std::clamp(torque, -torque_limit_[i], torque_limit_[i]);
       if (limited != torque) ctrl = q + (limited + moved_kv_[i] * qd) / kp_[i];

@@ -39,8 +39,14 @@ struct PandaSimConfig {
   TaskSpaceControllerConfig controller;
   // Each servo's kv in the joint damping instead of the actuator, for the Euler integrator (see above).
   bool servo_damping_in_joints = false;
+  // Anti-windup of the joint targets: q_ref stays within torque_limit / kp of q, the lead at which the servo
+  // already gives its full torque. Without it a joint blocked by a contact kept integrating its target; on
+  // release the stored lead threw the arm at 4-7 rad/s (measured in a pouring run whose hand pressed on the
+  // table). Needs each actuator's torque limit (forcerange).
+  bool joint_reference_anti_windup = false;
 };
-ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller, servo_damping_in_joints)
+ANDP_CONFIG_JSON(PandaSimConfig, control_dt, gravity_compensation, controller, servo_damping_in_joints,
+                 joint_reference_anti_windup)
 
 class PandaSim {
  public:
@@ -98,8 +104,10 @@ class PandaSim {
   Vector7d q_ref_ = Vector7d::Zero();
   Vector7d qd_cmd_ = Vector7d::Zero();
   Vector7d feedforward_ = Vector7d::Zero();  // (kv + damping) / kp per joint, seconds
-  // servo_damping_in_joints: the moved kv, kp and the torque limit per joint (applied in code).
+  // servo_damping_in_joints: the moved kv, and the torque limit per joint (applied in code). torque_limit_
+  // is also read for joint_reference_anti_windup, whose lead bound per joint is max_lead_.
   Vector7d moved_kv_ = Vector7d::Zero(), kp_ = Vector7d::Zero(), torque_limit_ = Vector7d::Zero();
+  Vector7d max_lead_ = Vector7d::Zero();
 };
 
 }  // namespace andp::sim

@@ -121,6 +121,7 @@ PandaSimConfig pouring_sim_config() {
   PandaSimConfig c;
   c.controller.mode = TaskMode::kTwist;
   c.servo_damping_in_joints = true;
+  c.joint_reference_anti_windup = true;
   return c;
 }
 

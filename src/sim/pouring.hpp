@@ -33,8 +33,9 @@ struct PouringSceneConfig {
 ANDP_CONFIG_JSON(PouringSceneConfig, template_path, num_particles, particle_radius, particle_mass,
                  particle_friction, particle_solref_timeconst)
 
-// The Panda sim settings for the pouring scene: twist control, and the servos' kv in the joint damping,
-// which the scene's Euler integrator needs (PandaSimConfig::servo_damping_in_joints).
+// The Panda sim settings for the pouring scene: twist control, the servos' kv in the joint damping, which the
+// scene's Euler integrator needs (PandaSimConfig::servo_damping_in_joints), and the joint targets'
+// anti-windup (the hand or a link can rest on the bowl or the table).
 PandaSimConfig pouring_sim_config();
 
 // The generated MJCF text (self-contained: panda.xml inlined, the cup inside the hand, N particle bodies).

@@ -187,6 +187,54 @@ TEST(PouringScene, EulerWithServoDampingInTheJointsMovesTheArmAsTheImplicitInteg
   EXPECT_LT(max_q_gap, 1e-5) << max_q_gap;  // rad (measured 9e-8; 0.09 without the limit in code)
 }
 
+// The hand pressed down onto the table: without the joint targets' anti-windup the blocked joints keep
+// integrating their targets, and on release the stored lead throws the arm; with it each target stays within
+// torque_limit / kp of its joint (the lead of the full torque) and the release is calm.
+TEST(PouringScene, JointReferenceAntiWindupBoundsTheTargetsLeadWhileAContactBlocksTheArm) {
+  PouringSceneConfig c;
+  c.num_particles = 1;
+  PouringScene ps(c);
+  double lead[2] = {0, 0}, release_speed[2] = {0, 0};
+  bool contact[2] = {false, false};
+  for (const bool anti_windup : {false, true}) {
+    PandaSimConfig config = pouring_sim_config();
+    config.joint_reference_anti_windup = anti_windup;
+    PandaSim sim(ps.scene(), config);
+    const PandaIndices& idx = sim.indices();
+    sim.reset(kStartPose);
+    Vector6d down = Vector6d::Zero();
+    down[2] = -0.25;
+    for (int k = 0; k < 300; ++k) {  // 3 s: 0.75 m down from 0.52 m, so the hand meets the table
+      sim.control_step(down);
+      contact[anti_windup] |= sim.data()->ncon > 0 && sim.tcp_position().z() < 0.3;
+    }
+    lead[anti_windup] = (sim.joint_reference() - sim.joint_positions()).cwiseAbs().maxCoeff();
+    if (anti_windup) {
+      for (int i = 0; i < kPandaDof; ++i) {
+        const int a = idx.actuator[i];
+        const double bound =
+            sim.model()->actuator_forcerange[2 * a + 1] / sim.model()->actuator_gainprm[a * mjNGAIN];
+        EXPECT_LE(std::abs(sim.joint_reference()[i] - sim.joint_positions()[i]),
+                  bound + 1e-4)  // the joint moves on after the last clamp
+            << "joint " << i + 1;
+      }
+    }
+    // The contact lets go (contacts off), holding still: what the servos do with the lead they stored.
+    mjModel* m = ps.scene().model();
+    m->opt.disableflags |= mjDSBL_CONTACT;
+    for (int k = 0; k < 50; ++k) {
+      sim.control_step(Vector6d::Zero());
+      release_speed[anti_windup] =
+          std::max(release_speed[anti_windup], sim.joint_velocities().cwiseAbs().maxCoeff());
+    }
+    m->opt.disableflags &= ~mjDSBL_CONTACT;
+  }
+  EXPECT_TRUE(contact[0] && contact[1]);
+  EXPECT_GT(lead[0], 5 * lead[1]) << lead[0] << " vs " << lead[1];  // measured 1.1 vs 0.024 rad
+  // measured 4.3 vs 0.49 rad/s
+  EXPECT_GT(release_speed[0], 3 * release_speed[1]) << release_speed[0] << " vs " << release_speed[1];
+}
+
 TEST(PouringScene, BadTemplatesAreReportedWithTheFileName) {
   PouringSceneConfig c;
   c.template_path = "/nonexistent/pouring_scene.xml";

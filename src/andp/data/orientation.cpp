@@ -134,6 +134,26 @@ Vec3 orientation_coordinates(const Mat3& R, const Mat3& R_star, OrientationChart
   return chart == OrientationChart::kRotationVector ? so3_log(rel) : matrix_to_euler_xyz(rel);
 }
 
+Vec3 orientation_coordinates_near(const Mat3& R, const Mat3& R_star, OrientationChart chart,
+                                  const Vec3& previous) {
+  const Vec3 r = orientation_coordinates(R, R_star, chart);
+  Vec3 best = r;
+  const auto consider = [&](const Vec3& c) {
+    if ((c - previous).squaredNorm() < (best - previous).squaredNorm()) best = c;
+  };
+  if (chart == OrientationChart::kRotationVector) {
+    const double t = r.norm();
+    if (t > 1e-9) consider(r * ((t - 2 * kPi) / t));  // the same rotation, the other way round the axis
+    return best;
+  }
+  const auto turns_near = [](double angle, double target) {
+    return angle + 2 * kPi * std::round((target - angle) / (2 * kPi));
+  };
+  for (const Vec3& branch : {r, Vec3(r[0] + kPi, kPi - r[1], r[2] + kPi)})
+    consider(Vec3(turns_near(branch[0], previous[0]), branch[1], turns_near(branch[2], previous[2])));
+  return best;
+}
+
 Mat3 orientation_from_coordinates(const Vec3& r, const Mat3& R_star, OrientationChart chart) {
   return R_star * (chart == OrientationChart::kRotationVector ? so3_exp(r) : euler_xyz_to_matrix(r));
 }

@@ -49,6 +49,14 @@ Mat3 euler_xyz_rate_matrix(const Vec3& e);
 // Chart coordinates of R relative to R_star, and back.
 Vec3 orientation_coordinates(const Mat3& R, const Mat3& R_star, OrientationChart chart);
 Mat3 orientation_from_coordinates(const Vec3& r, const Mat3& R_star, OrientationChart chart);
+// The chart coordinates of R nearest `previous` (the last sample's coordinates): along a trajectory they stay
+// continuous where orientation_coordinates jumps to the far side of the chart's cut (|r| = pi for the
+// rotation vector; a or c = +-pi, or b past +-pi/2, for Euler XYZ). A policy fed the jump sees another state
+// and its guarantee, which holds along continuous coordinates, is void there. Candidates: the rotation vector
+// theta u or (theta - 2 pi) u (so |r| <= 2 pi, where J_l(r) stays invertible except at 2 pi); Euler (a, b, c)
+// or (a + pi, pi - b, c + pi), with a and c shifted by whole turns. Every candidate maps back to R.
+Vec3 orientation_coordinates_near(const Mat3& R, const Mat3& R_star, OrientationChart chart,
+                                  const Vec3& previous);
 // The matrix M(r) with w_world = M(r) rdot (R* J_l(r) or R* E(r)).
 Mat3 coordinate_rate_to_angular_velocity(const Vec3& r, const Mat3& R_star, OrientationChart chart);
 Vec3 angular_velocity_from_coordinate_rate(const Vec3& r, const Vec3& rdot, const Mat3& R_star,

@@ -148,5 +148,48 @@ TEST(Orientation, NearestRotationAndChartNames) {
   EXPECT_THROW(orientation_chart_from_string("quaternion"), std::invalid_argument);
 }
 
+// A rotation that keeps turning through the chart's cut: orientation_coordinates jumps to the far side,
+// orientation_coordinates_near follows the path (as an integrated coordinate does) and still maps back to R.
+TEST(Orientation, CoordinatesNearThePreviousOnesStayContinuousAcrossTheChartsCut) {
+  const Mat3 R_star = so3_exp(Vec3(0.3, -0.2, 0.5));
+  const Vec3 axis = Vec3(1, 0.2, -0.1).normalized();
+  // Rotation vector: r = t axis for t from 2.5 to 4.5 rad (the cut at pi), then back to 2.5.
+  Vec3 previous =
+      orientation_coordinates(R_star * so3_exp(2.5 * axis), R_star, OrientationChart::kRotationVector);
+  double largest_principal_step = 0;
+  for (int k = 1; k <= 400; ++k) {
+    const double t = k <= 200 ? 2.5 + 0.01 * k : 4.5 - 0.01 * (k - 200);
+    const Mat3 R = R_star * so3_exp(t * axis);
+    const Vec3 r = orientation_coordinates_near(R, R_star, OrientationChart::kRotationVector, previous);
+    EXPECT_LT((r - t * axis).norm(), 1e-9) << "t = " << t;
+    // (log near pi recovers the axis from the symmetric part: 3e-10 measured)
+    EXPECT_LT((orientation_from_coordinates(r, R_star, OrientationChart::kRotationVector) - R).norm(), 1e-9);
+    const Vec3 principal = orientation_coordinates(R, R_star, OrientationChart::kRotationVector);
+    const Mat3 R_before = R_star * so3_exp((k <= 200 ? t - 0.01 : t + 0.01) * axis);
+    largest_principal_step = std::max(
+        largest_principal_step,
+        (principal - orientation_coordinates(R_before, R_star, OrientationChart::kRotationVector)).norm());
+    previous = r;
+  }
+  EXPECT_GT(largest_principal_step, 6);  // the principal coordinates jump by ~2 pi at the cut
+  // With the principal coordinates as the previous ones, nothing changes.
+  const Vec3 r0(0.4, -1.2, 0.7);
+  EXPECT_LT(
+      (orientation_coordinates_near(R_star * so3_exp(r0), R_star, OrientationChart::kRotationVector, r0) - r0)
+          .norm(),
+      1e-12);
+
+  // Euler XYZ: a through pi, then b through pi / 2 (past the gimbal-lock point, off it by 0.02 rad in c).
+  previous = Vec3(2.9, 0.3, -0.4);
+  for (int k = 1; k <= 100; ++k) {
+    const Vec3 e(2.9 + 0.01 * k, 0.3 + 0.015 * k, -0.4 + 0.004 * k);  // a to 3.9, b to 1.8 > pi / 2
+    const Mat3 R = R_star * euler_xyz_to_matrix(e);
+    const Vec3 r = orientation_coordinates_near(R, R_star, OrientationChart::kEulerXyz, previous);
+    if (std::abs(e[1] - kPi / 2) > 0.05) EXPECT_LT((r - e).norm(), 1e-7) << "step " << k;
+    EXPECT_LT((orientation_from_coordinates(r, R_star, OrientationChart::kEulerXyz) - R).norm(), 1e-12);
+    previous = r;
+  }
+}
+
 }  // namespace
 }  // namespace andp
