@@ -96,13 +96,13 @@ int main(int argc, char** argv) {
     spec.config = to_json(s);
     const JobLayout layout{s.replicates, s.sweep, s.train_seeds};
     const int replicate_jobs = layout.replicate_jobs();
-    spec.num_jobs = replicate_jobs + (s.video ? 1 : 0);
+    spec.num_jobs = replicate_jobs;
     spec.may_shard = true;
     // options.out_dir is set (default results/pouring) before setup runs.
     spec.setup = [&, s, layout, replicate_jobs](const std::vector<int>& mine) {
       std::vector<int> seed_indices;
       for (const int k : mine) {
-        const int t = k < replicate_jobs ? layout.seed_index(k) : 0;  // the video is seed index 0's
+        const int t = layout.seed_index(k);
         if (std::find(seed_indices.begin(), seed_indices.end(), t) == seed_indices.end())
           seed_indices.push_back(t);
       }
@@ -136,7 +136,6 @@ int main(int argc, char** argv) {
     };
     spec.run_job = [&, layout, replicate_jobs](int k) {
       Shared& sh = *shared;
-      if (k >= replicate_jobs) return record_video(sh, options.out_dir);
       const int t = layout.seed_index(k), R = layout.replicates, S = layout.sweep;
       k %= layout.per_seed();
       // Trajectories (for the figure) of the first seed's protocol replicates only.
@@ -145,11 +144,23 @@ int main(int argc, char** argv) {
       if (k < 2 * R + S) return run_replicate(sh, t, true, true, k - 2 * R, false);
       return run_replicate(sh, t, false, true, k - 2 * R - S, false);
     };
-    spec.summarize = [&, s, replicate_jobs](const std::vector<json>& records, const json& setup,
-                                            andp::bench::Report& report) {
-      const std::vector<json> replicates(records.begin(), records.begin() + replicate_jobs);
-      const json video = s.video ? records.back() : json();
-      checks_ok = summarize_pouring(s, setup, replicates, video, require_fraction, require_converged, report);
+    spec.summarize = [&, s](const std::vector<json>& records, const json& setup,
+                            andp::bench::Report& report) {
+      json video;
+      if (s.video) {
+        // The worst replicate is known only now. A merge (or a shard that did not train that seed) trains its
+        // models again: training is deterministic, so the film is the run the tables report.
+        const json worst = worst_protocol_replicate(s, records);
+        const int t = worst.at("train_seed_index");
+        if (!shared || !shared->models.at(t).andp_model) shared = build_shared(s, options.out_dir, {t});
+        video = record_video(*shared, options.out_dir, t, worst.at("replicate"));
+        if (video.contains("percent_in_bowl") &&
+            video.at("percent_in_bowl") != worst.at("record").at("percent_in_bowl"))
+          video["note"] = "The filmed rerun put " + video.at("percent_in_bowl").dump() +
+                          " % in the bowl, the table's run " +
+                          worst.at("record").at("percent_in_bowl").dump() + " %: not the same run.";
+      }
+      checks_ok = summarize_pouring(s, setup, records, video, require_fraction, require_converged, report);
     };
     return spec;
   });

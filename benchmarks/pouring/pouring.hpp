@@ -71,7 +71,7 @@ struct Settings {
   double corrective_noise = 0.3;
   double converge_position = 0.005;  // m
   double converge_angle = 2.0;       // deg
-  bool video = true;                 // a video of ANDP protocol replicate 1 (a job of its own)
+  bool video = true;                 // a video of the worst ANDP protocol replicate (made by the summary)
   std::string demo_csv;              // written by the driver (in the results folder); empty: out/demos.csv
 };
 
@@ -80,8 +80,7 @@ json to_json(const Settings& s);
 // The training seed of seed index t (0-based): the learners' and trainers' seed.
 inline uint64_t train_seed(const Settings& s, int t) { return s.seed + static_cast<uint64_t>(t); }
 
-// Job layout: one block per training seed, [ANDP protocol R, BC protocol R, ANDP sweep S, BC sweep S], then
-// the video (of training seed index 0) unless it is off.
+// Job layout: one block per training seed, [ANDP protocol R, BC protocol R, ANDP sweep S, BC sweep S].
 struct JobLayout {
   int replicates = 0, sweep = 0, train_seeds = 0;
   int per_seed() const { return 2 * replicates + 2 * sweep; }
@@ -140,9 +139,15 @@ json training_record(long long params, const andp::TrainResult& r);
 json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool keep_trajectory,
                    const sim::EpisodeObserver& observer = {});
 
-// Renders training seed index 0's ANDP protocol replicate 1 into out_dir/pouring_replicate1.mp4; the record
-// names the file, or says why there is none.
-json record_video(Shared& sh, const std::string& out_dir);
+// The worst ANDP protocol replicate of `records` (fewest spheres in the bowl, then the largest final
+// position error, then the first in job order): {"train_seed_index", "replicate", "record"}. Throws if there
+// is none.
+json worst_protocol_replicate(const Settings& s, const std::vector<json>& records);
+
+// Renders training seed index t's ANDP protocol replicate j into out_dir/pouring_worst_replicate.mp4 (the
+// rollout is deterministic, so it is the run the tables report; the record says how many spheres it put in
+// the bowl this time); the record names the file, or says why there is none.
+json record_video(Shared& sh, const std::string& out_dir, int t, int j);
 
 // Tables, goals, figures. `records`: the replicates in job order (JobLayout); `video`: record_video's
 // record (null: none made). Goals hold only when they hold for every training seed. Returns whether the

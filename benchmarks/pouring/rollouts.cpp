@@ -133,7 +133,24 @@ json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool 
   return rec;
 }
 
-json record_video(Shared& sh, const std::string& out_dir) {
+json worst_protocol_replicate(const Settings& s, const std::vector<json>& records) {
+  const json* worst = nullptr;
+  for (const json& r : records) {
+    if (r.at("method") != "ANDP" || r.at("set") != "protocol") continue;
+    const double pct = r.at("percent_in_bowl").get<double>(),
+                 err = r.at("final_position_error_mm").get<double>();
+    if (!worst || pct < worst->at("percent_in_bowl").get<double>() ||
+        (pct == worst->at("percent_in_bowl").get<double>() &&
+         err > worst->at("final_position_error_mm").get<double>()))
+      worst = &r;
+  }
+  if (!worst) throw std::runtime_error("pouring: no ANDP protocol replicate to film");
+  return {{"train_seed_index", worst->at("train_seed").get<uint64_t>() - s.seed},
+          {"replicate", worst->at("replicate")},
+          {"record", *worst}};
+}
+
+json record_video(Shared& sh, const std::string& out_dir, int t, int j) {
   try {
     const int w = 320, h = 240;
     sim::OffscreenRendererConfig rc;
@@ -146,16 +163,21 @@ json record_video(Shared& sh, const std::string& out_dir) {
     sim::OffscreenRenderer renderer(sh.scene->scene().model(), w, h, rc);
     sim::VideoWriterConfig vwc;
     vwc.fps = 25;
-    sim::VideoWriter video(out_dir + "/pouring_replicate1.mp4", w, h, vwc);
+    sim::VideoWriter video(out_dir + "/pouring_worst_replicate.mp4", w, h, vwc);
     cv::Mat frame;
-    run_replicate(sh, 0, true, false, 0, false, [&](int step, const mjModel*, const mjData* d) {
-      if (step % 4 == 0) {
-        renderer.render_rgb(d, -1, frame);
-        video.write(frame);
-      }
-    });
+    const json rec =
+        run_replicate(sh, t, true, false, j, false, [&](int step, const mjModel*, const mjData* d) {
+          if (step % 4 == 0) {
+            renderer.render_rgb(d, -1, frame);
+            video.write(frame);
+          }
+        });
     video.close();
-    return {{"video", std::filesystem::path(video.path()).filename().string()}};
+    return {{"video", std::filesystem::path(video.path()).filename().string()},
+            {"train_seed", rec.at("train_seed")},
+            {"replicate", j},
+            {"percent_in_bowl", rec.at("percent_in_bowl")},
+            {"final_position_error_mm", rec.at("final_position_error_mm")}};
   } catch (const std::exception& e) {
     return {{"video_skipped", e.what()}};
   }

@@ -408,9 +408,15 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
 
   if (video.contains("video"))
     report.add_figure(video.at("video").get<std::string>(),
-                      "ANDP protocol replicate 1 (video, 25 fps, real time)");
+                      "The worst ANDP protocol replicate: training seed " + video.at("train_seed").dump() +
+                          ", replicate " + std::to_string(video.at("replicate").get<int>() + 1) + ", " +
+                          andp::bench::format_number(video.at("percent_in_bowl").get<double>()) +
+                          " % in the bowl, ends " +
+                          andp::bench::format_number(video.at("final_position_error_mm").get<double>()) +
+                          " mm off (video, 25 fps, real time)");
   else if (video.contains("video_skipped"))
     report.add_note("Video skipped: " + video.at("video_skipped").get<std::string>());
+  if (video.contains("note")) report.add_note(video.at("note").get<std::string>());
   report.add_figure("demos.csv",
                     "The demonstrations (andp demo CSV: x y z [m], r_x r_y r_z [rad] rel. to the attractor)");
 
