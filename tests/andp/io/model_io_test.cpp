@@ -19,21 +19,26 @@ class ModelIo : public ::testing::Test {
   void SetUp() override {
     dir_ = fs::temp_directory_path() / ("andp_model_io_" + std::to_string(::getpid()));
     fs::create_directories(dir_);
+    andp_ = small_andp(3);
+    model_.model = andp_;
+    model_.state_names = {"x", "y", "box"};
+    model_.training = {{"note", "test"}};
+  }
+  // A 3-state ANDP (x_c of 2) whose network reads the first `network_input` state entries.
+  static std::shared_ptr<AndpModel> small_andp(int network_input) {
     MlpConfig mc;
-    mc.layers = {3, 8, 5};
+    mc.layers = {network_input, 8, 5};
     mc.activation = Activation::kTanh;
     auto mlp = std::make_unique<Mlp>(mc);
-    mlp->set_input_normalization(Vec::Constant(3, 0.25), Vec::Constant(3, 1.0 / 3.0));
+    mlp->set_input_normalization(Vec::Constant(network_input, 0.25), Vec::Constant(network_input, 1.0 / 3.0));
     AndpConfig ac;
     ac.state_dim = 3;
     ac.controlled_dim = 2;
     ac.num_systems = 5;
-    andp_ = std::make_shared<AndpModel>(ac, std::move(mlp), Vec::LinSpaced(2, 0.1, 0.7));
-    model_.model = andp_;
+    auto model = std::make_shared<AndpModel>(ac, std::move(mlp), Vec::LinSpaced(2, 0.1, 0.7));
     std::mt19937_64 rng(3);
-    andp_->initialize(1.7, 0.1, rng);
-    model_.state_names = {"x", "y", "box"};
-    model_.training = {{"note", "test"}};
+    model->initialize(1.7, 0.1, rng);
+    return model;
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
@@ -180,17 +185,8 @@ TEST_F(ModelIo, HostileSizesAreRefusedBeforeAllocatingAndNamed) {
 // A file that reads and writes back but cannot run as a state policy (its network reads 2 of the 3 state
 // entries) is refused when read, naming the file, not later in a control loop. Found by the model fuzzer.
 TEST_F(ModelIo, AStateModelWhoseNetworkReadsLessThanTheStateIsRefusedWhenRead) {
-  MlpConfig mc;
-  mc.layers = {2, 8, 5};
-  AndpConfig ac;
-  ac.state_dim = 3;
-  ac.controlled_dim = 2;
-  ac.num_systems = 5;
   ModelFile narrow;
-  auto model = std::make_shared<AndpModel>(ac, std::make_unique<Mlp>(mc), Vec::LinSpaced(2, 0.1, 0.7));
-  std::mt19937_64 rng(3);
-  model->initialize(1.7, 0.1, rng);
-  narrow.model = model;
+  narrow.model = small_andp(2);
   narrow.state_names = {"x", "y", "box"};
   save_model(path("narrow.json"), narrow);
   const std::string error = error_of(path("narrow.json"));
