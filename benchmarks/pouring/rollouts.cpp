@@ -30,18 +30,21 @@ sim::JointArray replicate_start(const Settings& s, bool sweep, int j) {
 // through |r| = pi jumped to the far side; the arm then turned the long way into its joint limits and the
 // table (measured on validation starts: 7 of 50 runs of training seed 3 lost that way).
 sim::PosePolicy make_policy(Shared& sh, andp::VelocityField& field) {
-  auto x = std::make_shared<Vec>(6), xdot = std::make_shared<Vec>(6);
-  auto last_r = std::make_shared<Vec3>(Vec3::Zero());
-  return [&sh, &field, x, xdot, last_r](int k, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  struct State {  // allocated here, not per step
+    Vec x = Vec::Zero(6), xdot = Vec::Zero(6);
+    Vec3 last_r = Vec3::Zero();
+  };
+  auto st = std::make_shared<State>();
+  return [&sh, &field, st](int k, double, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
     const Vec3 r = k == 0 ? andp::orientation_coordinates(R, sh.R_star, sh.chart)
-                          : andp::orientation_coordinates_near(R, sh.R_star, sh.chart, *last_r);
-    *last_r = r;
-    x->head<3>() = p;
-    x->tail<3>() = sh.s.rotation_scale * r;
-    field.evaluate(*x, *xdot);
+                          : andp::orientation_coordinates_near(R, sh.R_star, sh.chart, st->last_r);
+    st->last_r = r;
+    st->x.head<3>() = p;
+    st->x.tail<3>() = sh.s.rotation_scale * r;
+    field.evaluate(st->x, st->xdot);
     sim::Vector6d twist;
-    twist.head<3>() = xdot->head<3>();
-    twist.tail<3>() = andp::coordinate_rate_to_angular_velocity(r, sh.R_star, sh.chart) * xdot->tail<3>() /
+    twist.head<3>() = st->xdot.head<3>();
+    twist.tail<3>() = andp::coordinate_rate_to_angular_velocity(r, sh.R_star, sh.chart) * st->xdot.tail<3>() /
                       sh.s.rotation_scale;
     return twist;
   };

@@ -47,7 +47,6 @@ PandaSim::PandaSim(Scene& scene, const PandaSimConfig& config)
                                  "joint_reference_anti_windup (is another PandaSim with "
                                  "servo_damping_in_joints using this scene?)");
       torque_limit_[i] = limit;
-      max_lead_[i] = limit / kp_[i];
     }
   }
   if (config.servo_damping_in_joints) {
@@ -110,8 +109,10 @@ void PandaSim::physics_substep(bool already_step1) {
     const double feedforward = q_ref_[i] == next ? feedforward_[i] * qd_cmd_[i] : 0.0;
     // The velocity feed-forward stays: it cancels the damping, it is not the stored lead.
     const double q = d_->qpos[idx_.qpos[i]];
-    if (config_.joint_reference_anti_windup)
-      q_ref_[i] = std::clamp(q_ref_[i], q - max_lead_[i], q + max_lead_[i]);
+    if (config_.joint_reference_anti_windup) {
+      const double max_lead = torque_limit_[i] / kp_[i];  // the lead of the full torque
+      q_ref_[i] = std::clamp(q_ref_[i], q - max_lead, q + max_lead);
+    }
     double ctrl = q_ref_[i] + feedforward;
     if (config_.servo_damping_in_joints) {
       // The servo torque the actuator would have produced, kp (ctrl - q) - kv qdot, within the Panda's limit;

@@ -104,10 +104,9 @@ class PandaSim {
   Vector7d q_ref_ = Vector7d::Zero();
   Vector7d qd_cmd_ = Vector7d::Zero();
   Vector7d feedforward_ = Vector7d::Zero();  // (kv + damping) / kp per joint, seconds
-  // servo_damping_in_joints: the moved kv, and the torque limit per joint (applied in code). torque_limit_
-  // is also read for joint_reference_anti_windup, whose lead bound per joint is max_lead_.
+  // servo_damping_in_joints: the moved kv, and the torque limit per joint (applied in code; also the lead
+  // bound torque_limit / kp of joint_reference_anti_windup).
   Vector7d moved_kv_ = Vector7d::Zero(), kp_ = Vector7d::Zero(), torque_limit_ = Vector7d::Zero();
-  Vector7d max_lead_ = Vector7d::Zero();
 };
 
 }  // namespace andp::sim

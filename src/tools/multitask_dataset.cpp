@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -23,6 +22,7 @@
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
+#include "common/json_file.hpp"
 #include "common/run_info.hpp"
 #include "sim/demonstrators.hpp"
 #include "sim/offscreen_renderer.hpp"
@@ -110,20 +110,19 @@ std::string image_relative_path(int demo_id, int step) {
 
 namespace {
 
-// A data set in `out` that this code would record with `config`: the same recorder settings and the same git
-// revision (a data set recorded by older code must never stand in for the current one's; recording takes
-// seconds). Without a revision (no git) none is current.
-bool dataset_is_current(const fs::path& out, const MultitaskRecorderConfig& config) {
+// A data set in `out` that this code (git `revision`) would record with `config`: the same recorder settings
+// and the same revision (a data set recorded by older code must never stand in for the current one's;
+// recording takes seconds). Without a revision (no git) none is current.
+bool dataset_is_current(const fs::path& out, const MultitaskRecorderConfig& config,
+                        const std::string& revision) {
+  if (revision == "unknown" || !fs::exists(out / "dataset.json")) return false;
   nlohmann::json info;
   try {
-    std::ifstream in(out / "dataset.json");
-    if (!in) return false;
-    info = nlohmann::json::parse(in);
+    info = read_json_file((out / "dataset.json").string());
   } catch (const std::exception&) {
     return false;  // unreadable: recorded anew (record_multitask_dataset replaces it)
   }
-  const std::string revision = collect_run_info().git_revision;
-  return revision != "unknown" && info.contains("config") && info["config"].is_object() &&
+  return info.contains("config") && info["config"].is_object() &&
          info["config"].value("recorder", nlohmann::json()) == nlohmann::json(config) &&
          info.contains("run_info") && info["run_info"].is_object() &&
          info["run_info"].value("git_revision", std::string()) == revision;
@@ -133,7 +132,8 @@ bool dataset_is_current(const fs::path& out, const MultitaskRecorderConfig& conf
 
 bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRecorderConfig& config) {
   const fs::path out = dataset_folder(out_dir);
-  if (dataset_is_current(out, config)) return false;
+  const std::string revision = collect_run_info().git_revision;
+  if (dataset_is_current(out, config, revision)) return false;
   if (out.has_parent_path()) fs::create_directories(out.parent_path());
   const std::string lock_path = out.string() + ".lock";
   const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
@@ -144,7 +144,7 @@ bool record_multitask_dataset_once(const std::string& out_dir, const MultitaskRe
   } unlock{fd};
   if (::flock(fd, LOCK_EX) != 0)
     throw std::runtime_error(lock_path + ": cannot lock: " + std::string(std::strerror(errno)));
-  if (dataset_is_current(out, config)) return false;  // recorded while this one waited
+  if (dataset_is_current(out, config, revision)) return false;  // recorded while this one waited
   record_multitask_dataset(out.string(), config);
   return true;
 }
