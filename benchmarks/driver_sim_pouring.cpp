@@ -1,9 +1,10 @@
 // Pouring with particles (ANDP paper, "Physical Robot Experiment", simulated in MuJoCo): a 6-D pose ANDP
-// (position + orientation relative to the attractor, andp/data/orientation.hpp) learned from three scripted
-// "human-like" pouring demonstrations drives the Panda's task-space twist controller at 100 Hz. Protocol:
-// 10 replicates from seeded random joint configurations around the demo starts (the paper's protocol) and a
-// wider sweep of 50, each scored by the % of spheres that end in the bowl; the behaviour-cloning baseline
-// (same network, no DS structure) runs from the same starts. Percentiles are numpy-linear.
+// (position + orientation relative to the attractor, andp/data/orientation.hpp) learned from four scripted
+// "human-like" pouring demonstrations (the paper's text says three; its authors' data file holds four) drives
+// the Panda's task-space twist controller at 100 Hz. Protocol: 10 replicates from seeded random joint
+// configurations around the demo starts (the paper's protocol) and a wider sweep of 50, each scored by the %
+// of spheres that end in the bowl; the behaviour-cloning baseline (same network, no DS structure) runs from
+// the same starts. Percentiles are numpy-linear.
 //
 // Training seeds: ANDP and BC are trained once per training seed (--train-seeds, default 5: seeds --seed ..
 // --seed + 4) on the same demonstrations, and each runs from the same starts; goals hold only on every seed.
@@ -28,12 +29,16 @@ int main(int argc, char** argv) {
   CLI::App app{"Pouring with particles: 6-D pose ANDP vs BC, % of spheres in the bowl"};
   andp::bench::DriverOptions options;
   Settings cli;
-  int particles = 0, replicates = -1, sweep = -1, epochs = 0, train_seeds = 0, corrective_copies = -1;
+  int particles = 0, demos = 0, replicates = -1, sweep = -1, epochs = 0, train_seeds = 0,
+      corrective_copies = -1;
   double corrective_noise = -1;
   uint64_t start_seed = 0;
   double require_fraction = -1;
   bool require_converged = false, no_video = false;
   app.add_option("--particles", particles, "Spheres in the cup (default 30, quick 12)");
+  app.add_option("--demos", demos,
+                 "Ablation: demonstrations recorded, the first N of the four starts (default 4)")
+      ->check(CLI::Range(1, static_cast<int>(kDemoStarts.size())));
   app.add_option("--replicates", replicates, "Protocol replicates (default 10, quick 2)");
   app.add_option("--sweep", sweep, "Wide-start sweep replicates (default 50, quick 0)");
   app.add_option("--epochs", epochs, "Adam epochs (default 2000, quick 400)");
@@ -77,6 +82,7 @@ int main(int argc, char** argv) {
     if (corrective_copies >= 0) s.corrective_copies = corrective_copies;
     if (corrective_noise >= 0) s.corrective_noise = corrective_noise;
     if (particles > 0) s.particles = particles;
+    if (demos > 0) s.demos = demos;
     if (replicates >= 0) s.replicates = replicates;
     if (sweep >= 0) s.sweep = sweep;
     if (epochs > 0) s.epochs = epochs;
@@ -84,15 +90,17 @@ int main(int argc, char** argv) {
     s.video = !no_video && s.replicates > 0;
     andp::orientation_chart_from_string(s.chart);  // validate early
     andp::bench::DriverSpec spec;
-    // Ablations of the scene and the chart write results/<name>/ of their own: pouring_50_spheres,
-    // pouring_euler_xyz (beside the default experiment's results/pouring).
+    // Ablations of the scene, the chart and the demos write results/<name>/ of their own: pouring_50_spheres,
+    // pouring_euler_xyz, pouring_3_demos (beside the default experiment's results/pouring).
     spec.name = "pouring";
     if (particles > 0 && s.particles != Settings{}.particles)
       spec.name += "_" + std::to_string(s.particles) + "_spheres";
     if (s.chart != Settings{}.chart) spec.name += "_" + s.chart;
+    if (s.demos != Settings{}.demos) spec.name += "_" + std::to_string(s.demos) + "_demos";
     spec.title = "Pouring with particles: 6-D pose ANDP (simulated Panda, MuJoCo 2.2.2)";
     if (spec.name != "pouring")
-      spec.title += ", ablation: " + std::to_string(s.particles) + " spheres, chart " + s.chart;
+      spec.title += ", ablation: " + std::to_string(s.particles) + " spheres, chart " + s.chart + ", " +
+                    std::to_string(s.demos) + " demos";
     spec.config = to_json(s);
     const JobLayout layout{s.replicates, s.sweep, s.train_seeds};
     const int replicate_jobs = layout.replicate_jobs();

@@ -30,8 +30,11 @@ namespace sim = andp::sim;
 constexpr double kPi = 3.14159265358979323846;
 // The paper's 10 replicates (% of objects in the bowl).
 extern const std::vector<double> kPaperReplicates;
-// The three demonstration start configurations (hand down, cup upright): the experiment's start pose and
-// two others to its left/right, nearer/farther.
+// The replicate starts' centres (hand down, cup upright): the experiment's start pose and two others to its
+// left/right, nearer/farther. The protocol's and the sweep's starts are drawn around these, round robin.
+extern const std::vector<sim::JointArray> kReplicateStarts;
+// The demonstration start configurations: the three replicate centres, then a low start (the TCP 10 cm lower,
+// turned 0.25 rad at joints 1 and 5). Settings::demos takes the first N.
 extern const std::vector<sim::JointArray> kDemoStarts;
 
 struct Settings {
@@ -43,6 +46,12 @@ struct Settings {
   // Draws the replicate starts instead of `seed` (0: seed): a validation set of starts apart from the
   // protocol's, with the same demos and models, on which a recipe may be chosen.
   uint64_t start_seed = 0;
+  // Demonstrations recorded (the first `demos` of kDemoStarts). The paper's text says three demonstrations,
+  // its authors' data file holds four. Chosen on the validation sweep (--start-seed 1001, training seeds 3
+  // and 4, results/pouring/recipe_selection.md): with three, 49/50 runs of each seed converged, the two
+  // misses rested the hand on a bowl wall after coming in from a low start the demos never visited; with the
+  // fourth, from such a start, 50/50 each. The three-demo form is the ablation pouring_3_demos.
+  int demos = 4;
   // Of the paper-like 20-50; physics + controller run at 2.5x real time with 30 (micro_sim).
   int particles = 30;
   int replicates = 10;

@@ -11,12 +11,13 @@
 namespace andp::bench::pouring {
 namespace {
 
-// Joint start of replicate j of a set: a demo start (round robin) plus uniform noise, clipped to the limits.
+// Joint start of replicate j of a set: a replicate centre (round robin) plus uniform noise, clipped to the
+// limits.
 sim::JointArray replicate_start(const Settings& s, bool sweep, int j) {
   const uint64_t seed = s.start_seed == 0 ? s.seed : s.start_seed;
   std::mt19937_64 rng(seed * 1000003 + (sweep ? 500009 : 0) + 7919 * static_cast<uint64_t>(j));
   std::uniform_real_distribution<double> u(-1, 1);
-  sim::JointArray q = kDemoStarts[j % kDemoStarts.size()];
+  sim::JointArray q = kReplicateStarts[j % kReplicateStarts.size()];
   const double noise = sweep ? s.sweep_noise : s.protocol_noise;
   const sim::JointArray lo = {-2.8, -1.7, -2.8, -3.0, -2.8, 0.0, -2.8},
                         hi = {2.8, 1.7, 2.8, -0.1, 2.8, 3.7, 2.8};

@@ -1,5 +1,7 @@
 #include <filesystem>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
@@ -9,14 +11,21 @@ namespace andp::bench::pouring {
 
 const std::vector<double> kPaperReplicates = {90, 100, 50, 60, 100, 100, 100, 30, 100, 100};
 
-const std::vector<sim::JointArray> kDemoStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0, kPi / 2, kPi / 4},
-                                                  {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
-                                                  {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
+const std::vector<sim::JointArray> kReplicateStarts = {{0.0, 0.0, 0.0, -kPi / 2, 0.0, kPi / 2, kPi / 4},
+                                                       {-0.35, 0.15, 0.0, -2.0, 0.0, 2.15, kPi / 4},
+                                                       {0.3, -0.2, 0.0, -1.75, 0.0, 1.55, kPi / 4}};
+
+const std::vector<sim::JointArray> kDemoStarts = [] {
+  std::vector<sim::JointArray> starts = kReplicateStarts;
+  starts.push_back({-0.25, 0.3, 0.0, -2.05, 0.25, 2.25, kPi / 4});
+  return starts;
+}();
 
 json to_json(const Settings& s) {
   return {{"quick", s.quick},
           {"train_seeds", s.train_seeds},
           {"start_seed", s.start_seed == 0 ? s.seed : s.start_seed},
+          {"demos", s.demos},
           {"particles", s.particles},
           {"replicates", s.replicates},
           {"sweep", s.sweep},
@@ -58,7 +67,10 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   // Demonstrations: the expert with per-demo variation, recorded at the control rate.
   std::mt19937_64 rng(s.seed * 7919 + 17);
   sim::PouringExpertConfig base;
-  for (size_t d = 0; d < kDemoStarts.size(); ++d) {
+  if (s.demos < 1 || s.demos > static_cast<int>(kDemoStarts.size()))
+    throw std::invalid_argument("pouring: demos = " + std::to_string(s.demos) + " (expected 1 to " +
+                                std::to_string(kDemoStarts.size()) + ")");
+  for (int d = 0; d < s.demos; ++d) {
     const sim::PouringExpertConfig ec = sim::vary_expert(base, rng);
     sim::PouringEpisodeConfig epc;
     epc.start = kDemoStarts[d];

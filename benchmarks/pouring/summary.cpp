@@ -346,7 +346,7 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
        << " deg of the attractor pose after " << s.duration
        << " s; time to converge = from the last sample outside that tolerance (inf: never). "
        << "Attractor = mean final demo position, chordal mean final orientation; orientation chart "
-       << s.chart << ". Starts: demo start (round robin) + U(+-" << s.protocol_noise
+       << s.chart << ". Starts: one of the first three demo starts (round robin) + U(+-" << s.protocol_noise
        << ") rad per joint (protocol), U(+-" << s.sweep_noise
        << ") (sweep), the same for every training seed. " << s.particles
        << " spheres (r 6 mm, 1 g) per run, counted after a 1 s drain. ";
