@@ -62,7 +62,7 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
   r.q.resize(7, steps);
   r.s_min.resize(steps);
   cv::Mat grey;
-  Vec v(3);
+  Vec x(3), v(3);  // allocated here, not per step
   for (int k = 0; k < steps; ++k) {
     w.sim.observe();
     const double t = w.sim.time();
@@ -79,7 +79,8 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
     r.p.col(k) = p;
     r.q.col(k) = w.sim.joint_positions();
     r.s_min[k] = w.sim.controller().last_min_singular_value();
-    policy.evaluate(Vec(obs), v);
+    x = obs;
+    policy.evaluate(x, v);
     if (!v.allFinite()) {
       r.finite = false;
       v.setZero();

@@ -58,7 +58,7 @@ void TaskSpaceController::reset(const mjData* d) {
   xdot_.setZero();
   command_.setZero();
   slowdown_ = 1.0;
-  lead_time_ = 0;
+  position_hold_time_ = rotation_hold_time_ = 0;
   qd_.setZero();
 }
 
@@ -146,20 +146,30 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
   // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
   // behind; a push (the arm moving away from the reference) is still fully corrected.
+  // A reference held back for longer than lead_release_time goes on a leash: each step is taken and the lead
+  // shortened back to max_*_error, so that it turns toward the commanded motion instead of pointing, frozen,
+  // where the arm cannot go. The clock runs while steps are refused, whatever the lead's length: a lead held
+  // just inside max_position_error froze for good when the clock ran only beyond it (measured: a multi-task
+  // run stood 0.25 m from its goal for 12 s at the fixed-orientation workspace boundary, the frozen lead
+  // cancelling the feasible part of the field's command).
   const Eigen::Vector3d p_next = p_ref_ + v * dt;
   const double e_next = (p_next - p).norm();
-  // A lead older than lead_release_time goes on a leash: the step is taken and the lead shortened back to
-  // max_position_error, so that it turns toward the commanded motion instead of pointing, frozen, where
-  // the arm cannot go.
-  lead_time_ = e_p.norm() > config_.max_position_error ? lead_time_ + dt : 0.0;
-  if (e_next <= config_.max_position_error || e_next <= e_p.norm())
+  const bool hold_position = e_next > config_.max_position_error && e_next > e_p.norm();
+  position_hold_time_ = hold_position ? position_hold_time_ + dt : 0.0;
+  if (!hold_position)
     p_ref_ = p_next;
-  else if (lead_time_ > config_.lead_release_time)
+  else if (position_hold_time_ > config_.lead_release_time)
     p_ref_ = p + (p_next - p) * (config_.max_position_error / e_next);
   if (config_.mode == TaskMode::kTwist) {
     const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
-    const double r_next = log_map(R_next * R.transpose()).norm();
-    if (r_next <= config_.max_orientation_error || r_next <= e_r.norm()) R_ref_ = R_next;
+    const Eigen::Vector3d r_lead = log_map(R_next * R.transpose());
+    const double r_next = r_lead.norm();
+    const bool hold_rotation = r_next > config_.max_orientation_error && r_next > e_r.norm();
+    rotation_hold_time_ = hold_rotation ? rotation_hold_time_ + dt : 0.0;
+    if (!hold_rotation)
+      R_ref_ = R_next;
+    else if (rotation_hold_time_ > config_.lead_release_time)
+      R_ref_ = exp_map(r_lead * (config_.max_orientation_error / r_next)) * R;
   }
   return qd_;
 }

@@ -8,8 +8,8 @@
 // then uniformly scaled into the joint velocity limits and clipped so that q stays inside the joint range
 // (minus a margin) over one control period. The reference integrates the commanded twist (p_ref += v dt),
 // so the feedback removes drift and lag without changing the commanded velocity field; it stops advancing
-// while the arm trails it by more than max_position_error (anti-windup), and a lead that lasts longer than
-// lead_release_time is kept on a leash of that length.
+// while the arm trails it by more than max_position_error (anti-windup), and a reference held back for longer
+// than lead_release_time is kept on a leash of that length (likewise the orientation in kTwist mode).
 // kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
 // reset()). kTwist mode: the full 6-D twist [v; w] is commanded and R_ref integrates w.
 // compute() does not allocate (fixed-size Eigen, buffers sized in the constructor).
@@ -46,11 +46,11 @@ struct TaskSpaceControllerConfig {
   // a command the arm cannot follow leaves no offset behind (pushes are still corrected in full).
   double max_position_error = 0.02;
   double max_orientation_error = 0.2;
-  // A position lead beyond max_position_error that persists for this long (s) goes on a leash: each step is
-  // taken and the lead shortened back to max_position_error, so it turns toward the commanded motion. A
-  // lead left frozen where the arm cannot go (the top of the workspace) cancelled the feasible part of every
-  // later command -- measured: a multi-task run stood still 0.25 m from the goal for 13 s. Pushes are
-  // corrected in ~1 s, well inside it, so they are still corrected in full.
+  // A reference held back (its steps refused by the anti-windup) for this long (s) goes on a leash: each step
+  // is taken and the lead shortened back to max_position_error (max_orientation_error), so it turns toward
+  // the commanded motion. A lead left frozen where the arm cannot go (the top of the workspace) cancelled the
+  // feasible part of every later command -- measured: a multi-task run stood still 0.25 m from the goal for
+  // 13 s. Pushes are corrected in ~1 s, well inside it, so they are still corrected in full.
   double lead_release_time = 2.0;
   double position_gain = 5.0;     // Kp, 1/s, on p_ref - p
   double orientation_gain = 5.0;  // Kr, 1/s, on the log-map orientation error
@@ -119,7 +119,8 @@ class TaskSpaceController {
   double slowdown_ = 1.0;
   Vector7d qd_ = Vector7d::Zero();
   double s_min_ = 0;
-  double lead_time_ = 0;  // how long the position lead has exceeded max_position_error (s)
+  // How long the reference's steps have been refused (s), position and orientation: the leash's clocks.
+  double position_hold_time_ = 0, rotation_hold_time_ = 0;
 };
 
 }  // namespace andp::sim

@@ -257,6 +257,38 @@ TEST(TaskSpaceController, AStaleLeadIsReleased) {
   EXPECT_LE(lead_at_end, cfg.max_position_error + 1e-6);  // released after lead_release_time
 }
 
+TEST(TaskSpaceController, AReferenceHeldAtTheWorkspaceBoundaryTurnsTowardTheFeasiblePartOfTheCommand) {
+  // Reach out past the workspace until the arm stands at its boundary with the reference held ahead, then
+  // command the same outward motion plus a sideways part the arm can follow. A held reference whose lead sits
+  // just inside max_position_error used to stay frozen: its sideways offset cancelled the sideways command
+  // and the arm stood still. On the leash it turns toward the command and the arm moves sideways.
+  Scene scene(model_path("panda.xml"));
+  PandaSim sim(scene);
+  const double dt = sim.config().control_dt;
+  const Eigen::Vector3d outward(0.25, 0.0, 0.1), sideways(0.0, 0.05, 0.0);
+  for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
+    sim.observe();
+    sim.control_step_linear(outward);
+  }
+  sim.observe();
+  const double y0 = sim.tcp_position().y();
+  const int steps = static_cast<int>(6.0 / dt);
+  double y_half = 0;
+  for (int k = 0; k < steps; ++k) {
+    sim.observe();
+    if (k == steps / 2) y_half = sim.tcp_position().y();
+    sim.control_step_linear(outward + sideways);
+  }
+  sim.observe();
+  const double y_end = sim.tcp_position().y();
+  // The sideways path curves down the boundary, so the arm slows; it still moves. Measured over the last 3 s:
+  // 34 mm on the leash; 2 mm with the frozen lead (it stood still after 2.5 s).
+  EXPECT_GT(y_half - y0, 0.05);
+  EXPECT_GT(y_end - y_half, 0.02);
+  EXPECT_LE((sim.controller().reference_position() - sim.tcp_position()).norm(),
+            sim.controller().config().max_position_error + 1e-6);
+}
+
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
