@@ -142,6 +142,9 @@ if(ANDP_BUILD_SIM AND ANDP_BUILD_BENCHMARKS)
   add_test(NAME pouring_sweep_table COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/pouring_sweep_table.sh
                                             $<TARGET_FILE:driver_sim_pouring> ${ANDP_README_PYTHON})
   set_tests_properties(pouring_sweep_table PROPERTIES LABELS sim TIMEOUT 300)
+  add_test(NAME pouring_demos_option COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/pouring_demos_option.sh
+                                             $<TARGET_FILE:driver_sim_pouring> ${ANDP_README_PYTHON})
+  set_tests_properties(pouring_demos_option PROPERTIES LABELS sim TIMEOUT 60)
 endif()
 
 # The Python package (python/), as a user imports it from the build tree.
