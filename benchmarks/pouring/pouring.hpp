@@ -33,8 +33,8 @@ extern const std::vector<double> kPaperReplicates;
 // The replicate starts' centres (hand down, cup upright): the experiment's start pose and two others to its
 // left/right, nearer/farther. The protocol's and the sweep's starts are drawn around these, round robin.
 extern const std::vector<sim::JointArray> kReplicateStarts;
-// The demonstration start configurations: the three replicate centres, then a low start (the TCP 10 cm lower,
-// turned 0.25 rad at joints 1 and 5). Settings::demos takes the first N.
+// The demonstration start configurations: the three replicate centres, then a low start (shoulder and
+// elbow bent further, turned 0.25 rad at joints 1 and 5). Settings::demos takes the first N.
 extern const std::vector<sim::JointArray> kDemoStarts;
 
 struct Settings {
