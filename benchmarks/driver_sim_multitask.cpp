@@ -138,10 +138,20 @@ int main(int argc, char** argv) {
                      : "Image-conditioned multi-task ANDP vs plain CNN (simulated Panda)";
     spec.config = cfg->to_json();
     spec.num_jobs = static_cast<int>(jobs->size());
-    // With 2 shards each trains one seed's models (make_jobs interleaves the seeds); the model cache is
-    // written atomically.
+    // Each shard trains only the models of its jobs (job_cost below); the model cache is written atomically.
     spec.may_shard = true;
     auto model_key = [](const Job& job) { return job.model + std::to_string(job.seed); };
+    // Measured on the 2-core machine: training the 16x16 ANDP ~56 s per 500 epochs (the paper network's
+    // ~385 s per 150), the baseline ~18 s (quick: ~13 s); a push run ~4 s, the certificate ~2.5 s, any
+    // other run ~1.5 s. So the quick run's two models train on two shards, not both on each.
+    spec.job_cost = [=](int k) {
+      const Job& job = jobs->at(k);
+      const double epochs = cfg->trainer.epochs;
+      const double train = job.model == "andp" ? (cfg->paper_cnn ? 385.0 / 150 : 56.0 / 500) * epochs
+                                               : (cfg->quick ? 13.0 : 18.0) / 500 * epochs;
+      const double run = job.experiment == "push" ? 4.0 : job.experiment == "certificate" ? 2.5 : 1.5;
+      return andp::bench::DriverSpec::JobCost{model_key(job), train, run};
+    };
     const std::string name = spec.name;
     spec.setup = [=, &options](const std::vector<int>& mine) -> json {
       *data = std::make_unique<Data>(load_data(*cfg));

@@ -106,6 +106,13 @@ int main(int argc, char** argv) {
     const int replicate_jobs = layout.replicate_jobs();
     spec.num_jobs = replicate_jobs;
     spec.may_shard = true;
+    // Measured on the 2-core machine (30 spheres, 4 demos, 2000 epochs): training a seed's ANDP and BC
+    // ~62 s, one 15 s rollout ~1.1 s. A seed's jobs are contiguous, so each shard trains about half the
+    // seeds.
+    spec.job_cost = [layout, s](int k) {
+      return andp::bench::DriverSpec::JobCost{"seed " + std::to_string(layout.seed_index(k)),
+                                              62.0 * s.epochs / 2000.0 * s.demos / 4.0, 1.1};
+    };
     // options.out_dir is set (default results/pouring) before setup runs.
     spec.setup = [&, s, layout, replicate_jobs](const std::vector<int>& mine) {
       std::vector<int> seed_indices;
@@ -115,7 +122,8 @@ int main(int argc, char** argv) {
           seed_indices.push_back(t);
       }
       shared = build_shared(s, options.out_dir, seed_indices);
-      if (andp::bench::saving_models(options)) {
+      const bool handoff = options.shard_count > 1;  // the merge films the worst replicate with these
+      if (andp::bench::saving_models(options) || handoff) {
         // pouring_<method>_seed<k>.json beside pouring_demos.csv, the demos both were trained on.
         for (const int t : seed_indices) {
           const SeedModels& m = shared->models.at(t);
@@ -130,12 +138,14 @@ int main(int argc, char** argv) {
                 {"trainer", json(trainer)},
                 {"velocity", json(shared->velocity)},
                 {"data", {{"source", "pouring_demos.csv"}, {"demos", shared->demos.demos.size()}}},
-                {"result", andp::summary_json(is_andp ? m.andp_result : m.bc_result)}};
-            andp::bench::save_driver_model(
-                options,
-                std::string("pouring_") + (is_andp ? "andp" : "bc") + "_seed" + std::to_string(m.seed),
-                andp::bench::driver_model_file(model, shared->train_x, shared->demos.state_names,
-                                               std::move(training)));
+                {"result", andp::summary_json(is_andp ? m.andp_result : m.bc_result)},
+                {"driver_config", to_json(s)}};
+            const andp::ModelFile file = andp::bench::driver_model_file(
+                model, shared->train_x, shared->demos.state_names, std::move(training));
+            const std::string method = is_andp ? "andp" : "bc";
+            andp::bench::save_driver_model(options, "pouring_" + method + "_seed" + std::to_string(m.seed),
+                                           file);
+            if (handoff) andp::save_model(handoff_model_path(options.out_dir, method, t), file);
           }
         }
         andp::bench::save_driver_demos(options, "pouring_demos", shared->demos);
@@ -156,14 +166,16 @@ int main(int argc, char** argv) {
                             andp::bench::Report& report) {
       json video;
       if (s.video) {
-        // The worst replicate is known only now. A merge (or a shard that did not train that seed) trains its
-        // models again: training is deterministic, so the film is the run the tables report.
+        // The worst replicate is known only now. A merge reads that seed's models from the shard that trained
+        // them (or, without its files, trains them again: training is deterministic), so the film is the run
+        // the tables report; the note below says so if it is not.
         const json worst = worst_protocol_replicate(s, records);
         const int t = worst.at("train_seed_index");
-        if (!shared || !shared->models.at(t).andp_model) shared = build_shared(s, options.out_dir, {t});
+        if (!shared || !shared->models.at(t).andp_model) shared = shared_for_video(s, options.out_dir, t);
         video = record_video(*shared, options.out_dir, t, worst.at("replicate"));
         if (video.contains("percent_in_bowl") &&
-            video.at("percent_in_bowl") != worst.at("record").at("percent_in_bowl"))
+            (video.at("percent_in_bowl") != worst.at("record").at("percent_in_bowl") ||
+             video.at("final_position_error_mm") != worst.at("record").at("final_position_error_mm")))
           video["note"] = "The filmed rerun put " + video.at("percent_in_bowl").dump() +
                           " % in the bowl, the table's run " +
                           worst.at("record").at("percent_in_bowl").dump() + " %: not the same run.";

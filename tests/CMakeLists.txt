@@ -32,7 +32,8 @@ endif()
 
 # The experiments' result tables (benchmarks/support), built with the drivers.
 if(TARGET andp_bench_support)
-  add_executable(bench_support_tests ${CMAKE_CURRENT_SOURCE_DIR}/bench/results_test.cpp)
+  add_executable(bench_support_tests ${CMAKE_CURRENT_SOURCE_DIR}/bench/results_test.cpp
+                                     ${CMAKE_CURRENT_SOURCE_DIR}/bench/driver_test.cpp)
   target_link_libraries(bench_support_tests PRIVATE andp_bench_support GTest::gtest_main)
   gtest_discover_tests(bench_support_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS andp)
 endif()

@@ -219,9 +219,8 @@ struct Job {
   double noise_percent = 0;
 };
 
-// Jobs of the seeds interleaved (seed 1 job 0, seed 2 job 0, seed 1 job 1, ...): every seed has the same
-// jobs, so `--shard i/n` with n = seeds gives each shard one seed and it trains only that seed's models
-// (scripts/bench.sh runs one shard per core).
+// Jobs of the seeds interleaved (seed 1 job 0, seed 2 job 0, seed 1 job 1, ...), the order of the tables;
+// `--shard i/n` regroups them by model and seed (the driver's job_cost), so a shard trains few models.
 std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed);
 
 std::string job_name(const Job& j);

@@ -136,6 +136,14 @@ Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::Orienta
 std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir,
                                      const std::vector<int>& seed_indices);
 
+// Where a shard leaves the models of training seed index t (method "andp" or "bc") for the merge, which
+// films the worst replicate with them: <out>/shards/, removed with the shard files.
+std::string handoff_model_path(const std::string& out_dir, const std::string& method, int t);
+
+// The shared state for filming a replicate of seed index t after the jobs ran: the demos recorded again and
+// seed t's models read from the shards' hand-off files, or trained again when those are missing.
+std::unique_ptr<Shared> shared_for_video(const Settings& s, const std::string& out_dir, int t);
+
 // What the summary needs of the shared state (the demos and their outcome): the harness keeps it in shard
 // files, so a merge needs no retraining. The training results travel in the replicate records.
 json setup_record(const Shared& sh);

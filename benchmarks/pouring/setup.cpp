@@ -5,6 +5,7 @@
 
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
+#include "andp/io/model_io.hpp"
 #include "pouring/pouring.hpp"
 
 namespace andp::bench::pouring {
@@ -150,6 +151,29 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
     m.bc_model = b.model;
     m.bc_result = b.result;
   }
+  return sh;
+}
+
+std::string handoff_model_path(const std::string& out_dir, const std::string& method, int t) {
+  return out_dir + "/shards/pouring_" + method + "_seed_index" + std::to_string(t) + ".model.json";
+}
+
+std::unique_ptr<Shared> shared_for_video(const Settings& s, const std::string& out_dir, int t) {
+  const std::string andp_file = handoff_model_path(out_dir, "andp", t);
+  const std::string bc_file = handoff_model_path(out_dir, "bc", t);
+  if (!std::filesystem::exists(andp_file) || !std::filesystem::exists(bc_file))
+    return build_shared(s, out_dir, {t});
+  const andp::ModelFile a = andp::load_model(andp_file), b = andp::load_model(bc_file);
+  // A file left by a run of another configuration (a reused shard folder) is not used.
+  if (a.training.value("driver_config", json()) != to_json(s) ||
+      b.training.value("driver_config", json()) != to_json(s))
+    return build_shared(s, out_dir, {t});
+  auto sh = build_shared(s, out_dir, {});
+  SeedModels& m = sh->models.at(t);
+  m.seed = train_seed(s, t);
+  m.andp_model = a.andp();
+  m.bc_model = b.as<andp::BcModel>();
+  if (!m.bc_model) throw std::runtime_error(bc_file + ": not a bc model");
   return sh;
 }
 

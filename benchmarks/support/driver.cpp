@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
@@ -53,13 +54,73 @@ std::vector<std::string> experiment_options(int argc, char** argv) {
 
 }  // namespace
 
+std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_count) {
+  const int n = spec.num_jobs;
+  std::vector<int> mine;
+  if (!spec.job_cost || shard_count == 1) {
+    for (int k = shard_index; k < n; k += shard_count) mine.push_back(k);
+    return mine;
+  }
+  // Jobs ordered by their group's first appearance, then by index.
+  std::vector<DriverSpec::JobCost> cost(n);
+  std::vector<int> group_rank(n), order(n);
+  std::vector<std::string> groups;
+  for (int k = 0; k < n; ++k) {
+    cost[k] = spec.job_cost(k);
+    if (!(cost[k].seconds >= 0) || !(cost[k].setup_seconds >= 0))
+      throw std::logic_error(spec.name + ": job " + std::to_string(k) + " has a negative or NaN cost");
+    const auto it = std::find(groups.begin(), groups.end(), cost[k].group);
+    group_rank[k] = static_cast<int>(it - groups.begin());
+    if (it == groups.end()) groups.push_back(cost[k].group);
+  }
+  for (int k = 0; k < n; ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return group_rank[a] < group_rank[b]; });
+  // Greedy fill of shards in that order under a cap on each shard's seconds; returns each job's shard.
+  auto fill = [&](double cap) {
+    std::vector<int> shard_of(n, 0);
+    int shard = 0;
+    double load = 0;
+    int last_group = -1;
+    for (const int k : order) {
+      const bool new_group = group_rank[k] != last_group;
+      double add = cost[k].seconds + (new_group ? cost[k].setup_seconds : 0.0);
+      if (load > 0 && load + add > cap) {
+        ++shard;
+        load = 0;
+        add = cost[k].seconds + cost[k].setup_seconds;
+      }
+      load += add;
+      last_group = group_rank[k];
+      shard_of[k] = shard;
+    }
+    return shard_of;
+  };
+  auto shards_used = [&](const std::vector<int>& shard_of) {
+    return n == 0 ? 0 : *std::max_element(shard_of.begin(), shard_of.end()) + 1;
+  };
+  // The smallest cap that needs at most shard_count shards, by bisection: the cap of one job alone
+  // always fits (each job gets a shard), the total of everything fits in one.
+  double lo = 0, hi = 0;
+  for (int k = 0; k < n; ++k) hi += cost[k].seconds + cost[k].setup_seconds;
+  for (int it = 0; it < 100 && hi - lo > 1e-9 * (1 + hi); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (shards_used(fill(mid)) <= shard_count ? hi : lo) = mid;
+  }
+  const std::vector<int> shard_of = fill(hi);
+  for (int k = 0; k < n; ++k)
+    if (shard_of[k] == shard_index) mine.push_back(k);
+  return mine;
+}
+
 int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
                const std::function<DriverSpec(const DriverOptions&)>& make_spec) {
   std::string shard;
   app.add_flag("--quick", o.quick, "Reduced configuration (CI and scripts/bench.sh --quick)");
   app.add_option("--out", o.out_dir, "Results folder (default: results/<driver>)");
   app.add_option("--seed", o.seed, "Base seed")->capture_default_str();
-  app.add_option("--shard", shard, "Run only jobs k with k % n == i, e.g. --shard 0/4 (job arrays)");
+  app.add_option(
+      "--shard", shard,
+      "Run only the i-th of n parts of the jobs, e.g. --shard 0/4 (job arrays; --merge joins them)");
   app.add_flag("--merge", o.merge, "Summarise the shard files in <out>/shards and write the report");
   app.add_flag("--describe", o.describe,
                "Print name, title, jobs, may_shard and config as JSON; run nothing");
@@ -128,8 +189,7 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
           throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir +
                                    "/shards");
     } else {
-      std::vector<int> jobs;
-      for (int k = o.shard_index; k < spec.num_jobs; k += o.shard_count) jobs.push_back(k);
+      const std::vector<int> jobs = shard_jobs(spec, o.shard_index, o.shard_count);
       if (spec.setup && (!jobs.empty() || o.shard_count == 1)) setup = spec.setup(jobs);
       nlohmann::json mine = nlohmann::json::array();
       for (const int k : jobs) {

@@ -20,7 +20,7 @@ struct DriverOptions {
   bool quick = false;   // reduced configuration (CI, --quick suite)
   std::string out_dir;  // default: <source>/results/<driver name>
   uint64_t seed = 1;
-  int shard_index = 0, shard_count = 1;  // --shard i/n: run jobs with index % n == i
+  int shard_index = 0, shard_count = 1;  // --shard i/n: run the i-th of n parts (shard_jobs)
   bool merge = false;                    // --merge: summarise the shard files already written, run nothing
   bool describe = false;                 // --describe: print the spec as JSON, run nothing
   // --save-models DIR: every trained model as DIR/<job name>.json (support/saved_models.hpp); empty: off.
@@ -37,6 +37,18 @@ struct DriverSpec {
   // merges (it reads this field with --describe); false: bench.sh runs it as one process. Whatever it says,
   // --shard i/n works for a job array by hand.
   bool may_shard = false;
+  // Optional, for wall time only: a job's record never depends on the shard that runs it. What job k costs
+  // (estimated seconds) and which group it belongs to: the jobs of a group share what setup builds for them
+  // (one model trained per seed), and every shard that runs a job of the group pays the group's setup.
+  // With it, shards are contiguous runs of the jobs ordered by group, cut so that the largest shard's
+  // estimated seconds are smallest (so a group is trained on one shard, not on all); without it, shard i
+  // runs the jobs k with k % n == i.
+  struct JobCost {
+    std::string group;
+    double setup_seconds = 0;  // of the group, paid once per shard that runs any of its jobs
+    double seconds = 1;        // of the job itself
+  };
+  std::function<JobCost(int job)> job_cost;
   // Optional. Builds what the jobs of this process share (data read once, models trained once, a simulated
   // world) from the indices of the jobs it will run, in order; runs once, before the first job, in every
   // process that runs jobs or writes the report of its own jobs (never at --merge). Returns what the summary
@@ -50,6 +62,10 @@ struct DriverSpec {
   std::function<void(const std::vector<nlohmann::json>& records, const nlohmann::json& setup, Report& report)>
       summarize;
 };
+
+// The jobs shard i of n runs, in increasing order (the plan described at DriverSpec::job_cost). Every
+// shard computes the same plan from the spec alone, so the shards of a job array agree without talking.
+std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_count);
 
 // Parses the common options (plus any the caller added to `app` before), builds the spec, runs setup and the
 // jobs of this shard, and either writes the shard's records (n > 1) or the full report. --describe prints the
