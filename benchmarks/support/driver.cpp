@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -106,7 +107,39 @@ std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_c
     const double mid = 0.5 * (lo + hi);
     (shards_used(fill(mid)) <= shard_count ? hi : lo) = mid;
   }
-  const std::vector<int> shard_of = fill(hi);
+  std::vector<int> shard_of = fill(hi);
+  // The other plan: whole groups, the costliest first, each to the least loaded shard (no setup paid twice).
+  // The one whose largest shard is estimated shorter wins; a tie goes to whole groups.
+  const int num_groups = static_cast<int>(groups.size());
+  std::vector<double> group_seconds(num_groups, 0.0);
+  std::vector<bool> counted(num_groups, false);
+  for (int k = 0; k < n; ++k) {
+    group_seconds[group_rank[k]] += cost[k].seconds;
+    if (!counted[group_rank[k]]) group_seconds[group_rank[k]] += cost[k].setup_seconds;
+    counted[group_rank[k]] = true;
+  }
+  std::vector<int> by_cost(num_groups);
+  for (int g = 0; g < num_groups; ++g) by_cost[g] = g;
+  std::stable_sort(by_cost.begin(), by_cost.end(),
+                   [&](int a, int b) { return group_seconds[a] > group_seconds[b]; });
+  std::vector<double> whole_load(shard_count, 0.0);
+  std::vector<int> shard_of_group(num_groups, 0);
+  for (const int g : by_cost) {
+    const int least =
+        static_cast<int>(std::min_element(whole_load.begin(), whole_load.end()) - whole_load.begin());
+    shard_of_group[g] = least;
+    whole_load[least] += group_seconds[g];
+  }
+  std::vector<double> split_load(shard_count, 0.0);
+  std::vector<std::set<int>> split_groups(shard_count);
+  for (int k = 0; k < n; ++k) {
+    split_load[shard_of[k]] += cost[k].seconds;
+    if (split_groups[shard_of[k]].insert(group_rank[k]).second)
+      split_load[shard_of[k]] += cost[k].setup_seconds;
+  }
+  if (*std::max_element(whole_load.begin(), whole_load.end()) <=
+      *std::max_element(split_load.begin(), split_load.end()))
+    for (int k = 0; k < n; ++k) shard_of[k] = shard_of_group[group_rank[k]];
   for (int k = 0; k < n; ++k)
     if (shard_of[k] == shard_index) mine.push_back(k);
   return mine;

@@ -40,9 +40,10 @@ struct DriverSpec {
   // Optional, for wall time only: a job's record never depends on the shard that runs it. What job k costs
   // (estimated seconds) and which group it belongs to: the jobs of a group share what setup builds for them
   // (one model trained per seed), and every shard that runs a job of the group pays the group's setup.
-  // With it, shards are contiguous runs of the jobs ordered by group, cut so that the largest shard's
-  // estimated seconds are smallest (so a group is trained on one shard, not on all); without it, shard i
-  // runs the jobs k with k % n == i.
+  // With it, of two plans the one whose largest shard is estimated shorter: whole groups, the costliest
+  // first, each to the least loaded shard; or contiguous runs of the jobs ordered by group, cut so that the
+  // largest shard is shortest (a group split over two shards pays its setup on both). Either way a group
+  // is trained on one or two shards, not on all. Without it, shard i runs the jobs k with k % n == i.
   struct JobCost {
     std::string group;
     double setup_seconds = 0;  // of the group, paid once per shard that runs any of its jobs

@@ -93,6 +93,28 @@ TEST(ShardJobs, ContiguousGroupsAreSplitAtMostOnceAndBalanced) {
   EXPECT_LT(std::abs(a - b), 62 + 1.1 + 1e-9);  // uneven by at most one setup and one job
 }
 
+// The full multi-task run: six seeds of two models, jobs interleaved by seed. Whole groups balance exactly,
+// so no model is trained twice.
+TEST(ShardJobs, ManyGroupsGoWholeToTheLeastLoadedShard) {
+  DriverSpec spec;
+  spec.num_jobs = 6 * 50;
+  spec.job_cost = [](int k) {
+    const int seed = k % 6, job = k / 6;
+    return job < 26 ? DriverSpec::JobCost{"andp" + std::to_string(seed), 56, 1.5}
+                    : DriverSpec::JobCost{"bc" + std::to_string(seed), 18, 1.5};
+  };
+  const auto shards = plan(spec, 2);
+  expect_partition(shards, spec.num_jobs);
+  std::map<std::string, int> shards_of_group;
+  for (const auto& s : shards) {
+    std::set<std::string> groups;
+    for (const int k : s) groups.insert(spec.job_cost(k).group);
+    for (const auto& g : groups) ++shards_of_group[g];
+  }
+  for (const auto& [g, count] : shards_of_group) EXPECT_EQ(count, 1) << g;
+  EXPECT_NEAR(load(spec, shards[0]), load(spec, shards[1]), 1e-9);
+}
+
 TEST(ShardJobs, MoreShardsThanJobsLeavesSomeEmptyAndRunsEveryJobOnce) {
   DriverSpec spec;
   spec.num_jobs = 3;
