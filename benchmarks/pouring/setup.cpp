@@ -47,7 +47,8 @@ json to_json(const Settings& s) {
           {"converge_position_m", s.converge_position},
           {"converge_angle_deg", s.converge_angle},
           {"control_hz", 100},
-          {"physics_dt_s", 0.002}};
+          {"physics_dt_s", 0.002},
+          {"sim", json(sim::pouring_sim_config())}};  // the controller's gains, leash and keep-out box
 }
 
 Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::OrientationChart chart,

@@ -122,6 +122,7 @@ PandaSimConfig pouring_sim_config() {
   c.controller.mode = TaskMode::kTwist;
   c.servo_damping_in_joints = true;
   c.joint_reference_anti_windup = true;
+  c.controller.keep_out_geom = "table";
   return c;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -20,6 +21,63 @@ Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
   const double angle = w.norm();
   if (angle < 1e-15) return Eigen::Matrix3d::Identity();
   return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+// Signed distance of point x to the axis-aligned box (centre c, half sizes h) and the unit outward direction
+// from the box to x (inside: toward the nearest face).
+double box_distance(const Eigen::Vector3d& x, const Eigen::Vector3d& c, const Eigen::Vector3d& h,
+                    Eigen::Vector3d& normal) {
+  const Eigen::Vector3d local = x - c;
+  const Eigen::Vector3d q = local.cwiseAbs() - h;
+  if ((q.array() > 0).any()) {
+    const Eigen::Vector3d outside = q.cwiseMax(0.0);
+    const double dist = outside.norm();
+    for (int k = 0; k < 3; ++k) normal[k] = local[k] < 0 ? -outside[k] : outside[k];
+    normal /= dist;
+    return dist;
+  }
+  int face = 0;
+  q.maxCoeff(&face);  // the least negative: the nearest face
+  normal.setZero();
+  normal[face] = local[face] < 0 ? -1.0 : 1.0;
+  return q[face];
+}
+
+// Up to 8 sample points of geom g (world frame) and the radius to subtract from their distances: a box's
+// corners (radius 0), a capsule's segment ends and middle, a sphere's centre; any other type its bounding
+// sphere. Returns the number of points.
+int geom_samples(const mjModel* m, const mjData* d, int g, Eigen::Vector3d* points, double* radius) {
+  const Eigen::Map<const Eigen::Vector3d> c(d->geom_xpos + 3 * g);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
+  const mjtNum* size = m->geom_size + 3 * g;
+  switch (m->geom_type[g]) {
+    case mjGEOM_BOX: {
+      int n = 0;
+      for (int sx = -1; sx <= 1; sx += 2)
+        for (int sy = -1; sy <= 1; sy += 2)
+          for (int sz = -1; sz <= 1; sz += 2)
+            points[n++] = c + R * Eigen::Vector3d(sx * size[0], sy * size[1], sz * size[2]);
+      *radius = 0;
+      return n;
+    }
+    case mjGEOM_CAPSULE:
+    case mjGEOM_CYLINDER: {
+      const Eigen::Vector3d axis = R.col(2) * size[1];
+      points[0] = c - axis;
+      points[1] = c;
+      points[2] = c + axis;
+      *radius = size[0];
+      return 3;
+    }
+    case mjGEOM_SPHERE:
+      points[0] = c;
+      *radius = size[0];
+      return 1;
+    default:
+      points[0] = c;
+      *radius = m->geom_rbound[g];
+      return 1;
+  }
 }
 
 }  // namespace
@@ -48,6 +106,69 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
     upper_[i] = model->jnt_range[2 * j + 1] - config.joint_limit_margin;
     vmax_[i] = config.velocity_limits[i];
     posture_[i] = config.nullspace_posture[i];
+  }
+  keep_out_distance_ = std::numeric_limits<double>::infinity();
+  if (!config.keep_out_geom.empty()) {
+    if (!(config.keep_out_clearance >= 0) || !(config.keep_out_influence > config.keep_out_clearance) ||
+        !(config.keep_out_speed > 0) || !std::isfinite(config.keep_out_influence) ||
+        !std::isfinite(config.keep_out_speed))
+      throw std::runtime_error(
+          "TaskSpaceControllerConfig: keep_out needs 0 <= clearance < influence and a finite speed > 0");
+    const int box = mj_name2id(model, mjOBJ_GEOM, config.keep_out_geom.c_str());
+    if (box < 0)
+      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: no geom '" + config.keep_out_geom +
+                               "' in the model");
+    if (model->geom_type[box] != mjGEOM_BOX || model->geom_bodyid[box] != 0)
+      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: '" + config.keep_out_geom +
+                               "' must be a box geom of the world body");
+    const mjtNum* quat = model->geom_quat + 4 * box;
+    if (std::abs(std::abs(quat[0]) - 1) > 1e-9)
+      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: '" + config.keep_out_geom +
+                               "' must be axis-aligned");
+    box_center_ = Eigen::Map<const Eigen::Vector3d>(model->geom_pos + 3 * box);
+    box_half_ = Eigen::Map<const Eigen::Vector3d>(model->geom_size + 3 * box);
+    // The arm's geoms (bodies moved by the arm's joints) that can collide with the box.
+    const int first_body = model->jnt_bodyid[idx_.joint[0]];
+    for (int g = 0; g < model->ngeom; ++g) {
+      int b = model->geom_bodyid[g];
+      while (b > 0 && b != first_body) b = model->body_parentid[b];
+      if (b != first_body) continue;
+      const bool collides = (model->geom_contype[g] & model->geom_conaffinity[box]) ||
+                            (model->geom_contype[box] & model->geom_conaffinity[g]);
+      if (collides) keep_out_geoms_.push_back(g);
+    }
+  }
+}
+
+void TaskSpaceController::keep_out(const mjData* d) {
+  keep_out_active_ = 0;
+  keep_out_distance_ = std::numeric_limits<double>::infinity();
+  if (keep_out_geoms_.empty()) return;
+  const double ds = config_.keep_out_clearance, di = config_.keep_out_influence;
+  const int nv = model_->nv;
+  Eigen::Vector3d points[8], normal;
+  Eigen::Matrix<double, 1, 7> row;
+  // Sequential projections onto each bound (a few sweeps settle the handful of points near the box).
+  for (int sweep = 0; sweep < 3; ++sweep) {
+    for (const int g : keep_out_geoms_) {
+      double radius = 0;
+      const int n = geom_samples(model_, d, g, points, &radius);
+      for (int k = 0; k < n; ++k) {
+        const double dist = box_distance(points[k], box_center_, box_half_, normal) - radius;
+        if (sweep == 0) keep_out_distance_ = std::min(keep_out_distance_, dist);
+        if (dist >= di) continue;
+        mj_jac(model_, d, jacp_.data(), nullptr, points[k].data(), model_->geom_bodyid[g]);
+        for (int i = 0; i < kPandaDof; ++i) {
+          const int c = idx_.dof[i];
+          row[i] = normal[0] * jacp_[c] + normal[1] * jacp_[nv + c] + normal[2] * jacp_[2 * nv + c];
+        }
+        const double bound = -config_.keep_out_speed * (dist - ds) / (di - ds);
+        const double speed = row.dot(qd_), norm2 = row.squaredNorm();
+        if (speed >= bound || norm2 < 1e-12) continue;
+        qd_ += row.transpose() * ((bound - speed) / norm2);
+        if (sweep == 0) ++keep_out_active_;
+      }
+    }
   }
 }
 
@@ -127,6 +248,7 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   qd_.noalias() += posture - J_pinv_ * (J_ * posture);
 
   // Velocity limits: uniform scaling keeps the task-space direction.
+  keep_out(d);  // before the scaling, which keeps a bounded approach bounded
   const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
   if (scale > 1) qd_ /= scale;
   // Position limits: never command a step past the range (minus margin), and approach a limit no faster than

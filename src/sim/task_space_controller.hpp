@@ -12,6 +12,8 @@
 // than lead_release_time is kept on a leash of that length (likewise the orientation in kTwist mode).
 // kPosition mode: only the 3-D linear velocity is commanded; the orientation reference is held (captured at
 // reset()). kTwist mode: the full 6-D twist [v; w] is commanded and R_ref integrates w.
+// An optional keep-out box (the table) bounds how fast the arm's geoms may approach it (a velocity damper on
+// the joint velocities, applied after the velocity limits).
 // compute() does not allocate (fixed-size Eigen, buffers sized in the constructor).
 #include <string>
 #include <vector>
@@ -64,11 +66,22 @@ struct TaskSpaceControllerConfig {
   // Deceleration (rad/s^2) a joint must be able to stop with before its limit: the speed toward a limit is
   // at most sqrt(2 joint_braking distance). The Panda's joint acceleration limits are 7.5-20 rad/s^2.
   double joint_braking = 5.0;
+  // Keep-out box (off when empty): the name of a world box geom (axis-aligned, e.g. the table) that the arm's
+  // geoms able to collide with it are kept away from by a velocity damper: a sample point of such a geom at
+  // distance d from the box may approach it no faster than keep_out_speed (d - keep_out_clearance) /
+  // (keep_out_influence - keep_out_clearance) once d < keep_out_influence (pushed out below the clearance).
+  // The field knows nothing of the table; resting a finger on it held the hand with friction (measured:
+  // a pouring sweep run 30 mm from its goal for 15 s while its open-loop rollout converged).
+  std::string keep_out_geom;
+  double keep_out_clearance = 0.01;  // m
+  double keep_out_influence = 0.05;  // m
+  double keep_out_speed = 0.1;       // m/s, the approach speed allowed at keep_out_influence
 };
 ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, max_damping,
                  max_position_error, max_orientation_error, lead_release_time, position_gain,
                  orientation_gain, nullspace_gain, nullspace_posture, velocity_limits, max_linear_speed,
-                 max_angular_speed, joint_limit_margin, joint_braking)
+                 max_angular_speed, joint_limit_margin, joint_braking, keep_out_geom, keep_out_clearance,
+                 keep_out_influence, keep_out_speed)
 
 class TaskSpaceController {
  public:
@@ -98,13 +111,25 @@ class TaskSpaceController {
   double last_slowdown() const { return slowdown_; }
   const Vector7d& last_joint_velocity() const { return qd_; }
   double last_min_singular_value() const { return s_min_; }
+  // The smallest distance (m) of the arm's sample points to the keep-out box at the last compute() (minus
+  // each geom's radius; infinity when keep_out_geom is empty), and how many points the damper bound.
+  double last_keep_out_distance() const { return keep_out_distance_; }
+  int last_keep_out_active() const { return keep_out_active_; }
   // The joint range minus joint_limit_margin, per joint: where the controller stops each joint.
   const Vector7d& joint_lower() const { return lower_; }
   const Vector7d& joint_upper() const { return upper_; }
 
  private:
+  // Applies the keep-out damper to qd_ (a few sequential projections, one row per bound point).
+  void keep_out(const mjData* d);
+
   const mjModel* model_;
   PandaIndices idx_;
+  // The keep-out box (centre, half sizes; world frame) and the arm geoms checked against it.
+  Eigen::Vector3d box_center_ = Eigen::Vector3d::Zero(), box_half_ = Eigen::Vector3d::Zero();
+  std::vector<int> keep_out_geoms_;
+  double keep_out_distance_ = 0;
+  int keep_out_active_ = 0;
   TaskSpaceControllerConfig config_;
   Vector7d lower_, upper_, vmax_, posture_;
   std::vector<mjtNum> jacp_, jacr_;  // 3 x nv, row-major, sized once

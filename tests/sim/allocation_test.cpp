@@ -2,6 +2,7 @@
 // while counting is switched on; MuJoCo's own allocator (mju_user_malloc) is counted too. Under a sanitizer
 // with its own allocator (ASan) the replacement is left out, so that its new/delete checks stay on, and the
 // counting tests skip themselves.
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -10,6 +11,7 @@
 
 #include "sim/panda_sim.hpp"
 #include "sim/perturbation.hpp"
+#include "sim/pouring.hpp"
 #include "sim/run_log.hpp"
 #include "sim_test_support.hpp"
 
@@ -119,6 +121,31 @@ TEST(Allocation, ControlStepDoesNotAllocate) {
   }
   mju_user_malloc = nullptr;
   mju_user_free = nullptr;
+}
+
+TEST(Allocation, ControlStepWithTheKeepOutBoxBoundDoesNotAllocate) {
+  ANDP_SKIP_UNLESS_COUNTING_ALLOCATIONS();
+  PouringSceneConfig sc;
+  sc.num_particles = 1;
+  PouringScene ps(sc);
+  PandaSim sim(ps.scene(), pouring_sim_config());
+  sim.reset({0.0, 0.3, 0.0, -1.9, 0.0, 2.2, kPi / 4});
+  Vector6d down = Vector6d::Zero();
+  down[2] = -0.1;
+  sim.control_step(down);  // warm-up outside the counted region
+  long n = 0;
+  int active = 0;
+  {
+    CountScope scope;
+    for (int k = 0; k < 300; ++k) {
+      sim.observe();
+      sim.control_step(down);
+      active = std::max(active, sim.controller().last_keep_out_active());
+    }
+    n = scope.count();
+  }
+  EXPECT_EQ(n, 0) << "allocations in 300 control steps against the keep-out box";
+  EXPECT_GT(active, 0);  // the damper did bind
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 // Task-space control on the simulated Panda: tracking, push recovery, determinism, limits.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -8,6 +9,7 @@
 
 #include "sim/panda_sim.hpp"
 #include "sim/perturbation.hpp"
+#include "sim/pouring.hpp"
 #include "sim/scene.hpp"
 #include "sim_test_support.hpp"
 
@@ -289,6 +291,78 @@ TEST(TaskSpaceController, AReferenceHeldAtTheWorkspaceBoundaryTurnsTowardTheFeas
             sim.controller().config().max_position_error + 1e-6);
 }
 
+// Whether any arm geom touches geom `box` (the arm: bodies below joint 1's body).
+bool arm_touches(const mjModel* m, const mjData* d, int box, int first_arm_body) {
+  auto on_arm = [&](int g) {
+    int b = m->geom_bodyid[g];
+    while (b > 0 && b != first_arm_body) b = m->body_parentid[b];
+    return b == first_arm_body;
+  };
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    if ((con.geom1 == box && on_arm(con.geom2)) || (con.geom2 == box && on_arm(con.geom1))) return true;
+  }
+  return false;
+}
+
+TEST(TaskSpaceController, AKeepOutBoxHoldsTheArmAboveTheTableAndLetsItSlideAlong) {
+  // Press the hand down onto the pouring table, then down and sideways. Without the keep-out box the hand
+  // lands on the table; with it the arm's geoms stop a clearance above and the sideways part still moves.
+  for (const bool keep_out : {false, true}) {
+    PouringSceneConfig sc;
+    sc.num_particles = 1;
+    PouringScene ps(sc);
+    PandaSimConfig cfg = pouring_sim_config();
+    if (!keep_out) cfg.controller.keep_out_geom.clear();
+    PandaSim sim(ps.scene(), cfg);
+    const mjModel* m = ps.scene().model();
+    const int table = ps.scene().geom_id("table");
+    const int first_arm_body = m->jnt_bodyid[PandaIndices::find(ps.scene()).joint[0]];
+    sim.reset(kStartPose);
+    const double dt = sim.config().control_dt;
+    // First to a point over the table, clear of the bowl (y 0.075-0.245 m).
+    const Eigen::Vector3d over_table(0.45, -0.08, 0.4);
+    for (int k = 0; k < static_cast<int>(2.0 / dt); ++k) {
+      sim.observe();
+      sim.control_step_linear(2.0 * (over_table - sim.tcp_position()));
+    }
+    Vector6d down = Vector6d::Zero(), slide = Vector6d::Zero();
+    down[2] = -0.25;  // 0.75 m down in 3 s: the hand meets the table top (z 0.2 m)
+    slide[0] = 0.05;
+    slide[2] = -0.1;
+    bool touched = false;
+    double min_distance = 1;
+    for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
+      sim.observe();
+      sim.control_step(down);
+      touched |= arm_touches(m, sim.data(), table, first_arm_body);
+      min_distance = std::min(min_distance, sim.controller().last_keep_out_distance());
+    }
+    sim.observe();
+    const double x0 = sim.tcp_position().x(), z0 = sim.tcp_position().z();
+    // The blocked part of the command holds the reference back (anti-windup) until the leash lets it go
+    // after lead_release_time (2 s); then the reference leads along the table.
+    for (int k = 0; k < static_cast<int>(5.0 / dt); ++k) {
+      sim.observe();
+      sim.control_step(slide);
+      touched |= arm_touches(m, sim.data(), table, first_arm_body);
+      min_distance = std::min(min_distance, sim.controller().last_keep_out_distance());
+    }
+    sim.observe();
+    if (!keep_out) {
+      EXPECT_TRUE(touched) << "the test's motion must reach the table";
+      EXPECT_TRUE(std::isinf(sim.controller().last_keep_out_distance()));
+      continue;
+    }
+    EXPECT_FALSE(touched);
+    // Measured: the closest point 10.0 mm from the table (the clearance), 0.23 m slid, 1 mm lower.
+    EXPECT_GT(min_distance, 0.0);
+    EXPECT_GT(sim.controller().last_keep_out_active(), 0);
+    EXPECT_GT(sim.tcp_position().x() - x0, 0.03);  // slides along the table
+    EXPECT_GT(sim.tcp_position().z(), z0 - 0.01);  // and goes no lower
+  }
+}
+
 TEST(TaskSpaceController, RejectsBadConfig) {
   Scene scene(model_path("panda.xml"));
   PandaSimConfig cfg;
@@ -301,6 +375,17 @@ TEST(TaskSpaceController, RejectsBadConfig) {
   cfg.controller.velocity_limits[3] = 0;
   EXPECT_THROW(PandaSim(scene, cfg), std::runtime_error);
   EXPECT_NE(describe(PandaSimConfig{}).find("controller.position_gain=5"), std::string::npos);
+  PouringSceneConfig sc;
+  sc.num_particles = 1;
+  PouringScene ps(sc);
+  for (const char* geom : {"no_such_geom", "floor", "bowl_base"}) {  // missing, a plane, not the world's
+    cfg = pouring_sim_config();
+    cfg.controller.keep_out_geom = geom;
+    EXPECT_THROW(PandaSim(ps.scene(), cfg), std::runtime_error) << geom;
+  }
+  cfg = pouring_sim_config();
+  cfg.controller.keep_out_influence = cfg.controller.keep_out_clearance;
+  EXPECT_THROW(PandaSim(ps.scene(), cfg), std::runtime_error);
 }
 
 TEST(Perturbation, PushActsOnlyInsideItsWindow) {

@@ -199,6 +199,7 @@ TEST(PouringScene, JointReferenceAntiWindupBoundsTheTargetsLeadWhileAContactBloc
   for (const bool anti_windup : {false, true}) {
     PandaSimConfig config = pouring_sim_config();
     config.joint_reference_anti_windup = anti_windup;
+    config.controller.keep_out_geom.clear();  // the test needs the hand pressed on the table
     PandaSim sim(ps.scene(), config);
     const PandaIndices& idx = sim.indices();
     sim.reset(kStartPose);
