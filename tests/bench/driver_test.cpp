@@ -43,6 +43,18 @@ double load(const DriverSpec& spec, const std::vector<int>& jobs) {
   return total;
 }
 
+// For each group, on how many shards its jobs run.
+std::map<std::string, int> shards_per_group(const DriverSpec& spec,
+                                            const std::vector<std::vector<int>>& shards) {
+  std::map<std::string, int> count;
+  for (const auto& s : shards) {
+    std::set<std::string> groups;
+    for (const int k : s) groups.insert(spec.job_cost(k).group);
+    for (const auto& g : groups) ++count[g];
+  }
+  return count;
+}
+
 TEST(ShardJobs, WithoutCostsShardIRunsTheJobsCongruentToI) {
   DriverSpec spec;
   spec.num_jobs = 7;
@@ -78,14 +90,8 @@ TEST(ShardJobs, ContiguousGroupsAreSplitAtMostOnceAndBalanced) {
   spec.job_cost = [](int k) { return DriverSpec::JobCost{"seed " + std::to_string(k / 120), 62, 1.1}; };
   const auto shards = plan(spec, 2);
   expect_partition(shards, spec.num_jobs);
-  std::map<std::string, int> shards_of_group;
-  for (const auto& s : shards) {
-    std::set<std::string> groups;
-    for (const int k : s) groups.insert(spec.job_cost(k).group);
-    for (const auto& g : groups) ++shards_of_group[g];
-  }
   int split = 0;
-  for (const auto& [g, count] : shards_of_group) split += count > 1;
+  for (const auto& [g, count] : shards_per_group(spec, shards)) split += count > 1;
   EXPECT_LE(split, 1);
   const double a = load(spec, shards[0]), b = load(spec, shards[1]);
   const double modulo = 5 * 62 + 300 * 1.1;
@@ -105,13 +111,7 @@ TEST(ShardJobs, ManyGroupsGoWholeToTheLeastLoadedShard) {
   };
   const auto shards = plan(spec, 2);
   expect_partition(shards, spec.num_jobs);
-  std::map<std::string, int> shards_of_group;
-  for (const auto& s : shards) {
-    std::set<std::string> groups;
-    for (const int k : s) groups.insert(spec.job_cost(k).group);
-    for (const auto& g : groups) ++shards_of_group[g];
-  }
-  for (const auto& [g, count] : shards_of_group) EXPECT_EQ(count, 1) << g;
+  for (const auto& [g, count] : shards_per_group(spec, shards)) EXPECT_EQ(count, 1) << g;
   EXPECT_NEAR(load(spec, shards[0]), load(spec, shards[1]), 1e-9);
 }
 

@@ -332,23 +332,20 @@ TEST(TaskSpaceController, AKeepOutBoxHoldsTheArmAboveTheTableAndLetsItSlideAlong
     slide[2] = -0.1;
     bool touched = false;
     double min_distance = 1;
-    for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
+    auto run = [&](const Vector6d& twist, double seconds) {
+      for (int k = 0; k < static_cast<int>(seconds / dt); ++k) {
+        sim.observe();
+        sim.control_step(twist);
+        touched |= arm_touches(m, sim.data(), table, first_arm_body);
+        min_distance = std::min(min_distance, sim.controller().last_keep_out_distance());
+      }
       sim.observe();
-      sim.control_step(down);
-      touched |= arm_touches(m, sim.data(), table, first_arm_body);
-      min_distance = std::min(min_distance, sim.controller().last_keep_out_distance());
-    }
-    sim.observe();
+    };
+    run(down, 3.0);
     const double x0 = sim.tcp_position().x(), z0 = sim.tcp_position().z();
     // The blocked part of the command holds the reference back (anti-windup) until the leash lets it go
     // after lead_release_time (2 s); then the reference leads along the table.
-    for (int k = 0; k < static_cast<int>(5.0 / dt); ++k) {
-      sim.observe();
-      sim.control_step(slide);
-      touched |= arm_touches(m, sim.data(), table, first_arm_body);
-      min_distance = std::min(min_distance, sim.controller().last_keep_out_distance());
-    }
-    sim.observe();
+    run(slide, 5.0);
     if (!keep_out) {
       EXPECT_TRUE(touched) << "the test's motion must reach the table";
       EXPECT_TRUE(std::isinf(sim.controller().last_keep_out_distance()));
