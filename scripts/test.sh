@@ -36,6 +36,7 @@ quick="$build/quick_results"
 rm -rf "$quick"
 mkdir -p "$quick"
 failed=()
+t_suite=$(date +%s)
 for exe in "$build"/bin/driver_*; do
   [ -x "$exe" ] || continue
   name=$(basename "$exe"); name=${name#driver_}; name=${name#sim_}
@@ -54,6 +55,7 @@ if /usr/bin/python3 "$root/scripts/figures.py" --results "$quick" --out "$build/
 else
   echo "quick suite: figures FAILED"; failed+=(figures)
 fi
+echo "quick suite: drivers and figures in $(( $(date +%s) - t_suite )) s"
 status=0
 "$build/bin/check_regression" --results "$quick" || status=$?
 "$root/scripts/reproduce.sh" --quick || status=1
