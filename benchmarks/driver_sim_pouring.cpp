@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
           seed_indices.push_back(t);
       }
       shared = build_shared(s, options.out_dir, seed_indices);
-      const bool handoff = options.shard_count > 1;  // the merge films the worst replicate with these
+      // The merge films the worst replicate with these (only a sharded run with a video needs them).
+      const bool handoff = options.shard_count > 1 && s.video;
       if (andp::bench::saving_models(options) || handoff) {
         // pouring_<method>_seed<k>.json beside pouring_demos.csv, the demos both were trained on.
         for (const int t : seed_indices) {

@@ -55,92 +55,116 @@ std::vector<std::string> experiment_options(int argc, char** argv) {
 
 }  // namespace
 
-std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_count) {
-  const int n = spec.num_jobs;
-  std::vector<int> mine;
-  if (!spec.job_cost || shard_count == 1) {
-    for (int k = shard_index; k < n; k += shard_count) mine.push_back(k);
-    return mine;
-  }
-  // Jobs ordered by their group's first appearance, then by index.
-  std::vector<DriverSpec::JobCost> cost(n);
-  std::vector<int> group_rank(n), order(n);
-  std::vector<std::string> groups;
-  for (int k = 0; k < n; ++k) {
-    cost[k] = spec.job_cost(k);
-    if (!(cost[k].seconds >= 0) || !(cost[k].setup_seconds >= 0))
+namespace {
+
+// The jobs' costs and groups (group index = order of first appearance), validated.
+struct CostTable {
+  std::vector<DriverSpec::JobCost> cost;
+  std::vector<int> group;     // per job
+  std::vector<double> setup;  // per group
+  int num_groups() const { return static_cast<int>(setup.size()); }
+};
+
+CostTable cost_table(const DriverSpec& spec) {
+  CostTable t;
+  std::vector<std::string> names;
+  for (int k = 0; k < spec.num_jobs; ++k) {
+    const DriverSpec::JobCost c = spec.job_cost(k);
+    if (!(c.seconds >= 0) || !(c.setup_seconds >= 0))
       throw std::logic_error(spec.name + ": job " + std::to_string(k) + " has a negative or NaN cost");
-    const auto it = std::find(groups.begin(), groups.end(), cost[k].group);
-    group_rank[k] = static_cast<int>(it - groups.begin());
-    if (it == groups.end()) groups.push_back(cost[k].group);
+    const auto it = std::find(names.begin(), names.end(), c.group);
+    t.group.push_back(static_cast<int>(it - names.begin()));
+    if (it == names.end()) {
+      names.push_back(c.group);
+      t.setup.push_back(c.setup_seconds);
+    }
+    t.cost.push_back(c);
   }
+  return t;
+}
+
+// The estimated seconds of the largest shard of a plan (each job's shard): its jobs, plus the setup of every
+// group it runs a job of.
+double largest_shard(const CostTable& t, const std::vector<int>& shard_of, int shard_count) {
+  std::vector<double> load(shard_count, 0.0);
+  std::vector<std::set<int>> groups(shard_count);
+  for (size_t k = 0; k < shard_of.size(); ++k) {
+    load[shard_of[k]] += t.cost[k].seconds;
+    if (groups[shard_of[k]].insert(t.group[k]).second) load[shard_of[k]] += t.setup[t.group[k]];
+  }
+  return *std::max_element(load.begin(), load.end());
+}
+
+// Contiguous cuts of the jobs ordered by group: the smallest cap on a shard's seconds that needs at most
+// shard_count shards, found by bisection (a cap of 0 gives each job a shard, the total fits in one).
+std::vector<int> contiguous_plan(const CostTable& t, int shard_count) {
+  const int n = static_cast<int>(t.group.size());
+  std::vector<int> order(n);
   for (int k = 0; k < n; ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return group_rank[a] < group_rank[b]; });
-  // Greedy fill of shards in that order under a cap on each shard's seconds; returns each job's shard.
-  auto fill = [&](double cap) {
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return t.group[a] < t.group[b]; });
+  auto fill = [&](double cap, int* used) {
     std::vector<int> shard_of(n, 0);
-    int shard = 0;
+    int shard = 0, last_group = -1;
     double load = 0;
-    int last_group = -1;
     for (const int k : order) {
-      const bool new_group = group_rank[k] != last_group;
-      double add = cost[k].seconds + (new_group ? cost[k].setup_seconds : 0.0);
+      double add = t.cost[k].seconds + (t.group[k] != last_group ? t.setup[t.group[k]] : 0.0);
       if (load > 0 && load + add > cap) {
         ++shard;
         load = 0;
-        add = cost[k].seconds + cost[k].setup_seconds;
+        add = t.cost[k].seconds + t.setup[t.group[k]];
       }
       load += add;
-      last_group = group_rank[k];
+      last_group = t.group[k];
       shard_of[k] = shard;
     }
+    *used = n == 0 ? 0 : shard + 1;
     return shard_of;
   };
-  auto shards_used = [&](const std::vector<int>& shard_of) {
-    return n == 0 ? 0 : *std::max_element(shard_of.begin(), shard_of.end()) + 1;
-  };
-  // The smallest cap that needs at most shard_count shards, by bisection: the cap of one job alone
-  // always fits (each job gets a shard), the total of everything fits in one.
   double lo = 0, hi = 0;
-  for (int k = 0; k < n; ++k) hi += cost[k].seconds + cost[k].setup_seconds;
+  for (int k = 0; k < n; ++k) hi += t.cost[k].seconds + t.setup[t.group[k]];
   for (int it = 0; it < 100 && hi - lo > 1e-9 * (1 + hi); ++it) {
     const double mid = 0.5 * (lo + hi);
-    (shards_used(fill(mid)) <= shard_count ? hi : lo) = mid;
+    int used = 0;
+    fill(mid, &used);
+    (used <= shard_count ? hi : lo) = mid;
   }
-  std::vector<int> shard_of = fill(hi);
-  // The other plan: whole groups, the costliest first, each to the least loaded shard (no setup paid twice).
-  // The one whose largest shard is estimated shorter wins; a tie goes to whole groups.
-  const int num_groups = static_cast<int>(groups.size());
-  std::vector<double> group_seconds(num_groups, 0.0);
-  std::vector<bool> counted(num_groups, false);
-  for (int k = 0; k < n; ++k) {
-    group_seconds[group_rank[k]] += cost[k].seconds;
-    if (!counted[group_rank[k]]) group_seconds[group_rank[k]] += cost[k].setup_seconds;
-    counted[group_rank[k]] = true;
-  }
-  std::vector<int> by_cost(num_groups);
-  for (int g = 0; g < num_groups; ++g) by_cost[g] = g;
-  std::stable_sort(by_cost.begin(), by_cost.end(),
-                   [&](int a, int b) { return group_seconds[a] > group_seconds[b]; });
-  std::vector<double> whole_load(shard_count, 0.0);
-  std::vector<int> shard_of_group(num_groups, 0);
+  int used = 0;
+  return fill(hi, &used);
+}
+
+// Whole groups, the costliest first, each to the least loaded shard (no setup paid twice).
+std::vector<int> whole_group_plan(const CostTable& t, int shard_count) {
+  std::vector<double> seconds = t.setup;
+  for (size_t k = 0; k < t.group.size(); ++k) seconds[t.group[k]] += t.cost[k].seconds;
+  std::vector<int> by_cost(t.num_groups());
+  for (int g = 0; g < t.num_groups(); ++g) by_cost[g] = g;
+  std::stable_sort(by_cost.begin(), by_cost.end(), [&](int a, int b) { return seconds[a] > seconds[b]; });
+  std::vector<double> load(shard_count, 0.0);
+  std::vector<int> shard_of_group(t.num_groups(), 0);
   for (const int g : by_cost) {
-    const int least =
-        static_cast<int>(std::min_element(whole_load.begin(), whole_load.end()) - whole_load.begin());
+    const int least = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
     shard_of_group[g] = least;
-    whole_load[least] += group_seconds[g];
+    load[least] += seconds[g];
   }
-  std::vector<double> split_load(shard_count, 0.0);
-  std::vector<std::set<int>> split_groups(shard_count);
-  for (int k = 0; k < n; ++k) {
-    split_load[shard_of[k]] += cost[k].seconds;
-    if (split_groups[shard_of[k]].insert(group_rank[k]).second)
-      split_load[shard_of[k]] += cost[k].setup_seconds;
+  std::vector<int> shard_of(t.group.size());
+  for (size_t k = 0; k < t.group.size(); ++k) shard_of[k] = shard_of_group[t.group[k]];
+  return shard_of;
+}
+
+}  // namespace
+
+std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_count) {
+  std::vector<int> mine;
+  if (!spec.job_cost || shard_count == 1) {
+    for (int k = shard_index; k < spec.num_jobs; k += shard_count) mine.push_back(k);
+    return mine;
   }
-  if (*std::max_element(whole_load.begin(), whole_load.end()) <=
-      *std::max_element(split_load.begin(), split_load.end()))
-    for (int k = 0; k < n; ++k) shard_of[k] = shard_of_group[group_rank[k]];
-  for (int k = 0; k < n; ++k)
+  const CostTable t = cost_table(spec);
+  // Of the two plans the one whose largest shard is estimated shorter; a tie goes to whole groups.
+  const std::vector<int> whole = whole_group_plan(t, shard_count), cut = contiguous_plan(t, shard_count);
+  const std::vector<int>& shard_of =
+      largest_shard(t, whole, shard_count) <= largest_shard(t, cut, shard_count) ? whole : cut;
+  for (int k = 0; k < spec.num_jobs; ++k)
     if (shard_of[k] == shard_index) mine.push_back(k);
   return mine;
 }
