@@ -41,7 +41,7 @@ void save_replicate_figure(const std::string& path, const std::vector<json>& rec
   const int width = 1100, height = 560;
   cv::Mat canvas(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const andp::plot::Axes axes(cv::Rect(100, 95, width - 130, height - 175), 0.5, replicates + 0.5, -5, 105,
-                              std::min(replicates, 11), 6);
+                              std::clamp(replicates, 2, 11), 6);  // one replicate still needs two ticks
   axes.draw_grid(canvas);
   const std::vector<cv::Scalar> palette = {{40, 39, 214},  {180, 119, 31}, {44, 160, 44},   {189, 103, 148},
                                            {14, 127, 255}, {75, 86, 140},  {194, 119, 227}, {34, 189, 188}};

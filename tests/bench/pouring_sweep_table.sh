@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The pouring driver's per-run sweep table: one row per ANDP sweep run, and the cause named for every run that
 # does not converge (the field when its open-loop rollout misses the tolerance too, the arm when it does not).
+# One protocol replicate: the smallest run still writes every table and figure (its figure once refused it).
 # Usage: pouring_sweep_table.sh DRIVER PYTHON
 set -euo pipefail
 driver=$1 python=$2
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$driver" --quick --sweep 2 --no-video --verbose 0 --out "$out" >"$out/log" 2>&1 || { tail -20 "$out/log"; exit 1; }
+"$driver" --quick --replicates 1 --sweep 2 --no-video --verbose 0 --out "$out" >"$out/log" 2>&1 || { tail -20 "$out/log"; exit 1; }
 "$python" - "$out/pouring.json" <<'PY'
 import json, sys
 report = json.load(open(sys.argv[1]))
