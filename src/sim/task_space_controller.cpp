@@ -23,63 +23,6 @@ Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
   return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
 }
 
-// Signed distance of point x to the axis-aligned box (centre c, half sizes h) and the unit outward direction
-// from the box to x (inside: toward the nearest face).
-double box_distance(const Eigen::Vector3d& x, const Eigen::Vector3d& c, const Eigen::Vector3d& h,
-                    Eigen::Vector3d& normal) {
-  const Eigen::Vector3d local = x - c;
-  const Eigen::Vector3d q = local.cwiseAbs() - h;
-  if ((q.array() > 0).any()) {
-    const Eigen::Vector3d outside = q.cwiseMax(0.0);
-    const double dist = outside.norm();
-    for (int k = 0; k < 3; ++k) normal[k] = local[k] < 0 ? -outside[k] : outside[k];
-    normal /= dist;
-    return dist;
-  }
-  int face = 0;
-  q.maxCoeff(&face);  // the least negative: the nearest face
-  normal.setZero();
-  normal[face] = local[face] < 0 ? -1.0 : 1.0;
-  return q[face];
-}
-
-// Up to 8 sample points of geom g (world frame) and the radius to subtract from their distances: a box's
-// corners (radius 0), a capsule's segment ends and middle, a sphere's centre; any other type its bounding
-// sphere. Returns the number of points.
-int geom_samples(const mjModel* m, const mjData* d, int g, Eigen::Vector3d* points, double* radius) {
-  const Eigen::Map<const Eigen::Vector3d> c(d->geom_xpos + 3 * g);
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
-  const mjtNum* size = m->geom_size + 3 * g;
-  switch (m->geom_type[g]) {
-    case mjGEOM_BOX: {
-      int n = 0;
-      for (int sx = -1; sx <= 1; sx += 2)
-        for (int sy = -1; sy <= 1; sy += 2)
-          for (int sz = -1; sz <= 1; sz += 2)
-            points[n++] = c + R * Eigen::Vector3d(sx * size[0], sy * size[1], sz * size[2]);
-      *radius = 0;
-      return n;
-    }
-    case mjGEOM_CAPSULE:
-    case mjGEOM_CYLINDER: {
-      const Eigen::Vector3d axis = R.col(2) * size[1];
-      points[0] = c - axis;
-      points[1] = c;
-      points[2] = c + axis;
-      *radius = size[0];
-      return 3;
-    }
-    case mjGEOM_SPHERE:
-      points[0] = c;
-      *radius = size[0];
-      return 1;
-    default:
-      points[0] = c;
-      *radius = m->geom_rbound[g];
-      return 1;
-  }
-}
-
 }  // namespace
 
 TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
@@ -108,66 +51,84 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
     posture_[i] = config.nullspace_posture[i];
   }
   keep_out_distance_ = std::numeric_limits<double>::infinity();
-  if (!config.keep_out_geom.empty()) {
-    if (!(config.keep_out_clearance >= 0) || !(config.keep_out_influence > config.keep_out_clearance) ||
-        !(config.keep_out_speed > 0) || !std::isfinite(config.keep_out_influence) ||
-        !std::isfinite(config.keep_out_speed))
-      throw std::runtime_error(
-          "TaskSpaceControllerConfig: keep_out needs 0 <= clearance < influence and a finite speed > 0");
-    const int box = mj_name2id(model, mjOBJ_GEOM, config.keep_out_geom.c_str());
-    if (box < 0)
-      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: no geom '" + config.keep_out_geom +
-                               "' in the model");
-    if (model->geom_type[box] != mjGEOM_BOX || model->geom_bodyid[box] != 0)
-      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: '" + config.keep_out_geom +
-                               "' must be a box geom of the world body");
-    const mjtNum* quat = model->geom_quat + 4 * box;
-    if (std::abs(std::abs(quat[0]) - 1) > 1e-9)
-      throw std::runtime_error("TaskSpaceControllerConfig.keep_out_geom: '" + config.keep_out_geom +
-                               "' must be axis-aligned");
-    box_center_ = Eigen::Map<const Eigen::Vector3d>(model->geom_pos + 3 * box);
-    box_half_ = Eigen::Map<const Eigen::Vector3d>(model->geom_size + 3 * box);
+  const int first_body = model->jnt_bodyid[idx_.joint[0]];
+  for (size_t e = 0; e < config_.keep_out.size(); ++e) {
+    const KeepOutBox& entry = config_.keep_out[e];
+    const std::string field = "TaskSpaceControllerConfig.keep_out: '" + entry.geom + "'";
+    if (!(entry.clearance >= 0) || !(entry.influence > entry.clearance) || !(entry.speed > 0) ||
+        !std::isfinite(entry.influence) || !std::isfinite(entry.speed))
+      throw std::runtime_error(field + " needs 0 <= clearance < influence and a finite speed > 0");
+    const int box = mj_name2id(model, mjOBJ_GEOM, entry.geom.c_str());
+    if (box < 0) throw std::runtime_error(field + ": no such geom in the model");
+    if (model->geom_type[box] != mjGEOM_BOX) throw std::runtime_error(field + " must be a box geom");
+    if (model->body_weldid[model->geom_bodyid[box]] != 0)
+      throw std::runtime_error(field + " must belong to a static body (welded to the world)");
+    for (size_t f = 0; f < e; ++f)
+      if (config_.keep_out[f].geom == entry.geom) throw std::runtime_error(field + " is listed twice");
     // The arm's geoms (bodies moved by the arm's joints) that can collide with the box.
-    const int first_body = model->jnt_bodyid[idx_.joint[0]];
     for (int g = 0; g < model->ngeom; ++g) {
       int b = model->geom_bodyid[g];
       while (b > 0 && b != first_body) b = model->body_parentid[b];
       if (b != first_body) continue;
       const bool collides = (model->geom_contype[g] & model->geom_conaffinity[box]) ||
                             (model->geom_contype[box] & model->geom_conaffinity[g]);
-      if (collides) keep_out_geoms_.push_back(g);
+      if (!collides) continue;
+      // MuJoCo's narrow phase takes the lower geom type first.
+      const int t_arm = model->geom_type[g];
+      if (!mjCOLLISIONFUNC[std::min(t_arm, int{mjGEOM_BOX})][std::max(t_arm, int{mjGEOM_BOX})])
+        throw std::runtime_error(field + ": MuJoCo has no distance function for arm geom " +
+                                 std::to_string(g) + " (type " + std::to_string(t_arm) + ") against a box");
+      keep_out_pairs_.push_back({box, g, static_cast<int>(e), t_arm > mjGEOM_BOX});
     }
   }
+  keep_out_contacts_.resize(mjMAXCONPAIR);
+  keep_out_rows_.reserve(keep_out_pairs_.size() * mjMAXCONPAIR);
 }
 
 void TaskSpaceController::keep_out(const mjData* d) {
   keep_out_active_ = 0;
   keep_out_distance_ = std::numeric_limits<double>::infinity();
-  if (keep_out_geoms_.empty()) return;
-  const double ds = config_.keep_out_clearance, di = config_.keep_out_influence;
+  keep_out_rows_.clear();  // keeps its capacity: no allocation here
   const int nv = model_->nv;
-  Eigen::Vector3d points[8], normal;
-  Eigen::Matrix<double, 1, 7> row;
-  // Sequential projections onto each bound (a few sweeps settle the handful of points near the box).
-  for (int sweep = 0; sweep < 3; ++sweep) {
-    for (const int g : keep_out_geoms_) {
-      double radius = 0;
-      const int n = geom_samples(model_, d, g, points, &radius);
-      for (int k = 0; k < n; ++k) {
-        const double dist = box_distance(points[k], box_center_, box_half_, normal) - radius;
-        if (sweep == 0) keep_out_distance_ = std::min(keep_out_distance_, dist);
-        if (dist >= di) continue;
-        mj_jac(model_, d, jacp_.data(), nullptr, points[k].data(), model_->geom_bodyid[g]);
-        for (int i = 0; i < kPandaDof; ++i) {
-          const int c = idx_.dof[i];
-          row[i] = normal[0] * jacp_[c] + normal[1] * jacp_[nv + c] + normal[2] * jacp_[2 * nv + c];
-        }
-        const double bound = -config_.keep_out_speed * (dist - ds) / (di - ds);
-        const double speed = row.dot(qd_), norm2 = row.squaredNorm();
-        if (speed >= bound || norm2 < 1e-12) continue;
-        qd_ += row.transpose() * ((bound - speed) / norm2);
-        if (sweep == 0) ++keep_out_active_;
+  // The arm's points within the influence distance of a box: MuJoCo's own narrow phase with the influence
+  // as margin gives each pair's nearest points and the normal between them (exact for the arm's capsules and
+  // boxes; a sampled surface missed a box edge crossing a thin wall between its samples).
+  for (const KeepOutPair& pair : keep_out_pairs_) {
+    const KeepOutBox& entry = config_.keep_out[pair.entry];
+    const double ds = entry.clearance, di = entry.influence;
+    const int g1 = pair.box_first ? pair.box : pair.arm, g2 = pair.box_first ? pair.arm : pair.box;
+    const mjtNum* c1 = d->geom_xpos + 3 * g1;
+    const mjtNum* c2 = d->geom_xpos + 3 * g2;
+    const double centres = std::sqrt((c1[0] - c2[0]) * (c1[0] - c2[0]) + (c1[1] - c2[1]) * (c1[1] - c2[1]) +
+                                     (c1[2] - c2[2]) * (c1[2] - c2[2]));
+    if (centres > model_->geom_rbound[g1] + model_->geom_rbound[g2] + di) continue;  // bounding spheres apart
+    const int n = mjCOLLISIONFUNC[model_->geom_type[g1]][model_->geom_type[g2]](
+        model_, d, keep_out_contacts_.data(), g1, g2, di);
+    for (int k = 0; k < n; ++k) {
+      const mjContact& con = keep_out_contacts_[k];
+      if (!(con.dist < di)) continue;
+      keep_out_distance_ = std::min(keep_out_distance_, con.dist);
+      // frame[0..2] points from g1 to g2; `away` from the box to the arm. The contact point lies between the
+      // surfaces on that normal, so the arm body's velocity there has the arm surface's normal component.
+      const double sign = pair.box_first ? 1.0 : -1.0;
+      mj_jac(model_, d, jacp_.data(), nullptr, con.pos, model_->geom_bodyid[pair.arm]);
+      KeepOutRow r;
+      for (int i = 0; i < kPandaDof; ++i) {
+        const int col = idx_.dof[i];
+        r.row[i] = sign * (con.frame[0] * jacp_[col] + con.frame[1] * jacp_[nv + col] +
+                           con.frame[2] * jacp_[2 * nv + col]);
       }
+      r.bound = -entry.speed * (con.dist - ds) / (di - ds);
+      keep_out_rows_.push_back(r);
+    }
+  }
+  // Sequential projections of qd_ onto each bound (a few sweeps settle the handful of rows).
+  for (int sweep = 0; sweep < 3; ++sweep) {
+    for (const KeepOutRow& r : keep_out_rows_) {
+      const double speed = r.row.dot(qd_), norm2 = r.row.squaredNorm();
+      if (speed >= r.bound || norm2 < 1e-12) continue;
+      qd_ += r.row.transpose() * ((r.bound - speed) / norm2);
+      if (sweep == 0) ++keep_out_active_;
     }
   }
 }

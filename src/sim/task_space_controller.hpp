@@ -31,6 +31,19 @@ namespace andp::sim {
 enum class TaskMode { kPosition, kTwist };
 ANDP_ENUM_JSON(TaskMode, {TaskMode::kPosition, "position"}, {TaskMode::kTwist, "twist"})
 
+// A keep-out box: a box geom of a static body (welded to the world: the table, a bowl's wall; any
+// orientation) that the arm's geoms able to collide with it are kept away from by a velocity damper. Where an
+// arm geom is at distance d from the box (MuJoCo's narrow phase), its nearest point may approach the box no
+// faster than speed (d - clearance) / (influence - clearance) once d < influence, and is pushed out below
+// the clearance.
+struct KeepOutBox {
+  std::string geom;
+  double clearance = 0.01;  // m
+  double influence = 0.05;  // m
+  double speed = 0.1;       // m/s, the approach speed allowed at the influence distance
+};
+ANDP_CONFIG_JSON(KeepOutBox, geom, clearance, influence, speed)
+
 struct TaskSpaceControllerConfig {
   TaskMode mode = TaskMode::kPosition;
   // lambda of the damped least squares. The damping scales the commanded motion by s^2 / (s^2 + lambda^2)
@@ -66,22 +79,15 @@ struct TaskSpaceControllerConfig {
   // Deceleration (rad/s^2) a joint must be able to stop with before its limit: the speed toward a limit is
   // at most sqrt(2 joint_braking distance). The Panda's joint acceleration limits are 7.5-20 rad/s^2.
   double joint_braking = 5.0;
-  // Keep-out box (off when empty): the name of a world box geom (axis-aligned, e.g. the table) that the arm's
-  // geoms able to collide with it are kept away from by a velocity damper: a sample point of such a geom at
-  // distance d from the box may approach it no faster than keep_out_speed (d - keep_out_clearance) /
-  // (keep_out_influence - keep_out_clearance) once d < keep_out_influence (pushed out below the clearance).
-  // The field knows nothing of the table; resting a finger on it held the hand with friction (measured:
-  // a pouring sweep run 30 mm from its goal for 15 s while its open-loop rollout converged).
-  std::string keep_out_geom;
-  double keep_out_clearance = 0.01;  // m
-  double keep_out_influence = 0.05;  // m
-  double keep_out_speed = 0.1;       // m/s, the approach speed allowed at keep_out_influence
+  // Keep-out boxes (none by default). The field knows nothing of obstacles; resting a finger on the table
+  // held the hand with friction (measured: a pouring sweep run 30 mm from its goal for 15 s while its
+  // open-loop rollout converged).
+  std::vector<KeepOutBox> keep_out;
 };
 ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, max_damping,
                  max_position_error, max_orientation_error, lead_release_time, position_gain,
                  orientation_gain, nullspace_gain, nullspace_posture, velocity_limits, max_linear_speed,
-                 max_angular_speed, joint_limit_margin, joint_braking, keep_out_geom, keep_out_clearance,
-                 keep_out_influence, keep_out_speed)
+                 max_angular_speed, joint_limit_margin, joint_braking, keep_out)
 
 class TaskSpaceController {
  public:
@@ -111,8 +117,8 @@ class TaskSpaceController {
   double last_slowdown() const { return slowdown_; }
   const Vector7d& last_joint_velocity() const { return qd_; }
   double last_min_singular_value() const { return s_min_; }
-  // The smallest distance (m) of the arm's sample points to the keep-out box at the last compute() (minus
-  // each geom's radius; infinity when keep_out_geom is empty), and how many points the damper bound.
+  // The smallest distance (m) between the arm and a keep-out box at the last compute(), infinity when none is
+  // within its influence distance, and how many of those near points the damper bound.
   double last_keep_out_distance() const { return keep_out_distance_; }
   int last_keep_out_active() const { return keep_out_active_; }
   // The joint range minus joint_limit_margin, per joint: where the controller stops each joint.
@@ -125,9 +131,20 @@ class TaskSpaceController {
 
   const mjModel* model_;
   PandaIndices idx_;
-  // The keep-out box (centre, half sizes; world frame) and the arm geoms checked against it.
-  Eigen::Vector3d box_center_ = Eigen::Vector3d::Zero(), box_half_ = Eigen::Vector3d::Zero();
-  std::vector<int> keep_out_geoms_;
+  // Keep-out: each (box, arm geom) pair that can collide, the narrow phase's contacts of one pair, and the
+  // velocity bounds of one step (row . qd >= bound), all sized at construction.
+  struct KeepOutPair {
+    int box = -1, arm = -1;
+    int entry = -1;          // in config_.keep_out
+    bool box_first = false;  // the narrow phase wants the lower geom type first
+  };
+  struct KeepOutRow {
+    Eigen::Matrix<double, 1, 7> row;
+    double bound = 0;
+  };
+  std::vector<KeepOutPair> keep_out_pairs_;
+  std::vector<mjContact> keep_out_contacts_;
+  std::vector<KeepOutRow> keep_out_rows_;
   double keep_out_distance_ = 0;
   int keep_out_active_ = 0;
   TaskSpaceControllerConfig config_;

@@ -313,7 +313,7 @@ TEST(TaskSpaceController, AKeepOutBoxHoldsTheArmAboveTheTableAndLetsItSlideAlong
     sc.num_particles = 1;
     PouringScene ps(sc);
     PandaSimConfig cfg = pouring_sim_config();
-    if (!keep_out) cfg.controller.keep_out_geom.clear();
+    if (!keep_out) cfg.controller.keep_out.clear();
     PandaSim sim(ps.scene(), cfg);
     const mjModel* m = ps.scene().model();
     const int table = ps.scene().geom_id("table");
@@ -352,8 +352,8 @@ TEST(TaskSpaceController, AKeepOutBoxHoldsTheArmAboveTheTableAndLetsItSlideAlong
       continue;
     }
     EXPECT_FALSE(touched);
-    // Measured: the closest point 10.0 mm from the table (the clearance), 0.23 m slid, 1 mm lower.
-    EXPECT_GT(min_distance, 0.0);
+    // Measured: the closest point 10.0 mm from the table (the clearance), 0.17 m slid, 2 mm lower.
+    EXPECT_GT(min_distance, 0.008) << "the clearance is 10 mm";
     EXPECT_GT(sim.controller().last_keep_out_active(), 0);
     EXPECT_GT(sim.tcp_position().x() - x0, 0.03);  // slides along the table
     EXPECT_GT(sim.tcp_position().z(), z0 - 0.01);  // and goes no lower
@@ -375,13 +375,20 @@ TEST(TaskSpaceController, RejectsBadConfig) {
   PouringSceneConfig sc;
   sc.num_particles = 1;
   PouringScene ps(sc);
-  for (const char* geom : {"no_such_geom", "floor", "bowl_base"}) {  // missing, a plane, not the world's
+  // Missing, a plane, a moving body's box, listed twice.
+  const std::vector<std::vector<std::string>> bad = {
+      {"no_such_geom"}, {"floor"}, {"hand_c"}, {"table", "bowl_base", "table"}};
+  for (const std::vector<std::string>& geoms : bad) {
     cfg = pouring_sim_config();
-    cfg.controller.keep_out_geom = geom;
-    EXPECT_THROW(PandaSim(ps.scene(), cfg), std::runtime_error) << geom;
+    cfg.controller.keep_out.clear();
+    for (const std::string& g : geoms) cfg.controller.keep_out.push_back({g});
+    EXPECT_THROW(PandaSim(ps.scene(), cfg), std::runtime_error) << geoms.front();
   }
   cfg = pouring_sim_config();
-  cfg.controller.keep_out_influence = cfg.controller.keep_out_clearance;
+  cfg.controller.keep_out = {{"table"}, {"bowl_base"}, {"bowl_wall_px"}};  // static bodies, any of them
+  EXPECT_NO_THROW(PandaSim(ps.scene(), cfg));
+  cfg = pouring_sim_config();
+  cfg.controller.keep_out[0].influence = cfg.controller.keep_out[0].clearance;
   EXPECT_THROW(PandaSim(ps.scene(), cfg), std::runtime_error);
 }
 

@@ -110,8 +110,9 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
   const PouringEpisode rushed = run_pouring_episode(ps, sim, rush, epc);
   EXPECT_NEAR(rushed.min_slowdown, 1.0 / 3.0, 1e-12);
 
-  // Contacts of the arm with the world: none while pouring or holding still; driving the hand down into the
-  // table for 4 s meets it (or the bowl on it) and names the pair.
+  // Contacts of the arm with the world: none while pouring or holding still. Driving the hand down for 4 s
+  // meets the table or the bowl on it, which names the pair; with the keep-out boxes of the pouring config
+  // (the table and the bowl's walls) it meets neither.
   for (const PouringEpisode* e : {&ep, &still}) {
     EXPECT_EQ(e->arm_world_contact_time, 0.0);
     EXPECT_EQ(e->first_arm_world_contact, "");
@@ -122,7 +123,13 @@ TEST(PouringScene, ParticlesStartInTheCupAndTheExpertPoursThemIntoTheBowl) {
     return t;
   };
   epc.duration = 4.0;
-  const PouringEpisode pressed = run_pouring_episode(ps, sim, down, epc);
+  const PouringEpisode kept = run_pouring_episode(ps, sim, down, epc);
+  EXPECT_EQ(kept.arm_world_contact_time, 0.0) << kept.first_arm_world_contact;
+  PandaSimConfig bare_config = pouring_sim_config();
+  bare_config.controller.keep_out.clear();
+  PouringScene bare_scene(c);  // one PandaSim per scene
+  PandaSim bare(bare_scene.scene(), bare_config);
+  const PouringEpisode pressed = run_pouring_episode(bare_scene, bare, down, epc);
   EXPECT_GT(pressed.arm_world_contact_time, 0.5);
   EXPECT_TRUE(std::regex_match(pressed.first_arm_world_contact, std::regex(".+/(table|bowl_.+|floor)")))
       << pressed.first_arm_world_contact;
@@ -199,7 +206,7 @@ TEST(PouringScene, JointReferenceAntiWindupBoundsTheTargetsLeadWhileAContactBloc
   for (const bool anti_windup : {false, true}) {
     PandaSimConfig config = pouring_sim_config();
     config.joint_reference_anti_windup = anti_windup;
-    config.controller.keep_out_geom.clear();  // the test needs the hand pressed on the table
+    config.controller.keep_out.clear();  // the test needs the hand pressed on the table
     PandaSim sim(ps.scene(), config);
     const PandaIndices& idx = sim.indices();
     sim.reset(kStartPose);
