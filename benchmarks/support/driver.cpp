@@ -59,9 +59,9 @@ namespace {
 
 // The jobs' costs and groups (group index = order of first appearance), validated.
 struct CostTable {
-  std::vector<DriverSpec::JobCost> cost;
-  std::vector<int> group;     // per job
-  std::vector<double> setup;  // per group
+  std::vector<double> seconds;  // per job
+  std::vector<int> group;       // per job
+  std::vector<double> setup;    // per group
   int num_groups() const { return static_cast<int>(setup.size()); }
 };
 
@@ -78,7 +78,7 @@ CostTable cost_table(const DriverSpec& spec) {
       names.push_back(c.group);
       t.setup.push_back(c.setup_seconds);
     }
-    t.cost.push_back(c);
+    t.seconds.push_back(c.seconds);
   }
   return t;
 }
@@ -89,7 +89,7 @@ double largest_shard(const CostTable& t, const std::vector<int>& shard_of, int s
   std::vector<double> load(shard_count, 0.0);
   std::vector<std::set<int>> groups(shard_count);
   for (size_t k = 0; k < shard_of.size(); ++k) {
-    load[shard_of[k]] += t.cost[k].seconds;
+    load[shard_of[k]] += t.seconds[k];
     if (groups[shard_of[k]].insert(t.group[k]).second) load[shard_of[k]] += t.setup[t.group[k]];
   }
   return *std::max_element(load.begin(), load.end());
@@ -107,11 +107,11 @@ std::vector<int> contiguous_plan(const CostTable& t, int shard_count) {
     int shard = 0, last_group = -1;
     double load = 0;
     for (const int k : order) {
-      double add = t.cost[k].seconds + (t.group[k] != last_group ? t.setup[t.group[k]] : 0.0);
+      double add = t.seconds[k] + (t.group[k] != last_group ? t.setup[t.group[k]] : 0.0);
       if (load > 0 && load + add > cap) {
         ++shard;
         load = 0;
-        add = t.cost[k].seconds + t.setup[t.group[k]];
+        add = t.seconds[k] + t.setup[t.group[k]];
       }
       load += add;
       last_group = t.group[k];
@@ -121,7 +121,7 @@ std::vector<int> contiguous_plan(const CostTable& t, int shard_count) {
     return shard_of;
   };
   double lo = 0, hi = 0;
-  for (int k = 0; k < n; ++k) hi += t.cost[k].seconds + t.setup[t.group[k]];
+  for (int k = 0; k < n; ++k) hi += t.seconds[k] + t.setup[t.group[k]];
   for (int it = 0; it < 100 && hi - lo > 1e-9 * (1 + hi); ++it) {
     const double mid = 0.5 * (lo + hi);
     int used = 0;
@@ -134,17 +134,18 @@ std::vector<int> contiguous_plan(const CostTable& t, int shard_count) {
 
 // Whole groups, the costliest first, each to the least loaded shard (no setup paid twice).
 std::vector<int> whole_group_plan(const CostTable& t, int shard_count) {
-  std::vector<double> seconds = t.setup;
-  for (size_t k = 0; k < t.group.size(); ++k) seconds[t.group[k]] += t.cost[k].seconds;
+  std::vector<double> group_seconds = t.setup;
+  for (size_t k = 0; k < t.group.size(); ++k) group_seconds[t.group[k]] += t.seconds[k];
   std::vector<int> by_cost(t.num_groups());
   for (int g = 0; g < t.num_groups(); ++g) by_cost[g] = g;
-  std::stable_sort(by_cost.begin(), by_cost.end(), [&](int a, int b) { return seconds[a] > seconds[b]; });
+  std::stable_sort(by_cost.begin(), by_cost.end(),
+                   [&](int a, int b) { return group_seconds[a] > group_seconds[b]; });
   std::vector<double> load(shard_count, 0.0);
   std::vector<int> shard_of_group(t.num_groups(), 0);
   for (const int g : by_cost) {
     const int least = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
     shard_of_group[g] = least;
-    load[least] += seconds[g];
+    load[least] += group_seconds[g];
   }
   std::vector<int> shard_of(t.group.size());
   for (size_t k = 0; k < t.group.size(); ++k) shard_of[k] = shard_of_group[t.group[k]];

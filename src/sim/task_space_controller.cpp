@@ -51,7 +51,14 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
     posture_[i] = config.nullspace_posture[i];
   }
   keep_out_distance_ = std::numeric_limits<double>::infinity();
+  // The arm's geoms: those of the bodies moved by the arm's joints.
+  std::vector<int> arm_geoms;
   const int first_body = model->jnt_bodyid[idx_.joint[0]];
+  for (int g = 0; g < model->ngeom; ++g) {
+    int b = model->geom_bodyid[g];
+    while (b > 0 && b != first_body) b = model->body_parentid[b];
+    if (b == first_body) arm_geoms.push_back(g);
+  }
   for (size_t e = 0; e < config_.keep_out.size(); ++e) {
     const KeepOutBox& entry = config_.keep_out[e];
     const std::string field = "TaskSpaceControllerConfig.keep_out: '" + entry.geom + "'";
@@ -65,11 +72,8 @@ TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndice
       throw std::runtime_error(field + " must belong to a static body (welded to the world)");
     for (size_t f = 0; f < e; ++f)
       if (config_.keep_out[f].geom == entry.geom) throw std::runtime_error(field + " is listed twice");
-    // The arm's geoms (bodies moved by the arm's joints) that can collide with the box.
-    for (int g = 0; g < model->ngeom; ++g) {
-      int b = model->geom_bodyid[g];
-      while (b > 0 && b != first_body) b = model->body_parentid[b];
-      if (b != first_body) continue;
+    // The arm's geoms that can collide with the box.
+    for (const int g : arm_geoms) {
       const bool collides = (model->geom_contype[g] & model->geom_conaffinity[box]) ||
                             (model->geom_contype[box] & model->geom_conaffinity[g]);
       if (!collides) continue;
@@ -97,10 +101,9 @@ void TaskSpaceController::keep_out(const mjData* d) {
     const KeepOutBox& entry = config_.keep_out[pair.entry];
     const double ds = entry.clearance, di = entry.influence;
     const int g1 = pair.box_first ? pair.box : pair.arm, g2 = pair.box_first ? pair.arm : pair.box;
-    const mjtNum* c1 = d->geom_xpos + 3 * g1;
-    const mjtNum* c2 = d->geom_xpos + 3 * g2;
-    const double centres = std::sqrt((c1[0] - c2[0]) * (c1[0] - c2[0]) + (c1[1] - c2[1]) * (c1[1] - c2[1]) +
-                                     (c1[2] - c2[2]) * (c1[2] - c2[2]));
+    const double centres = (Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g1) -
+                            Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g2))
+                               .norm();
     if (centres > model_->geom_rbound[g1] + model_->geom_rbound[g2] + di) continue;  // bounding spheres apart
     const int n = mjCOLLISIONFUNC[model_->geom_type[g1]][model_->geom_type[g2]](
         model_, d, keep_out_contacts_.data(), g1, g2, di);
