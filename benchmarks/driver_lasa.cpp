@@ -69,9 +69,11 @@ std::vector<std::vector<int>> all_splits() {
 struct Settings {
   std::vector<std::string> shapes;
   std::vector<std::string> methods = recipe_methods();
-  int splits = 35;
+  // The default is the table results/lasa/ holds (and scripts/bench.sh regenerates): the LPV-DS split over
+  // 5 training seeds. --splits 35 runs the ANDP-journal protocol in full (about 50 min on 2 cores).
+  int splits = 1;
   int convergence_starts = 10000;  // ANDP: starts of the time-to-converge statistic (0 = off)
-  int seeds = 1;  // training seeds per (shape, split, method): seed + split + 1000 r, r = 0..seeds-1
+  int seeds = 5;  // training seeds per (shape, split, method): seed + split + 1000 r, r = 0..seeds-1
   // Recipe selection: 4-fold cross-validation inside the LPV-DS training demos 1-4 (train on three, score on
   // the fourth); the test demos 5-7 are never read. "splits" are then the 4 folds.
   bool cv = false;
@@ -604,14 +606,17 @@ int main(int argc, char** argv) {
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
   std::string data, write_dir, shapes_arg, methods_arg, recipe_path;
-  int splits = 0, seeds = 1, convergence_starts = -1;
+  int splits = 0, seeds = 0, convergence_starts = -1;
   bool cv = false;
   app.add_option("--data", data, "The data set's DataSet/ folder (default: $ANDP_LASA_DIR)");
   app.add_option("--shapes", shapes_arg,
                  "Comma-separated shapes (default: the 26 single-pattern ones; quick: 2)");
-  app.add_option("--splits", splits, "Number of the 35 train/test splits, in order (default 35; quick 1)")
+  app.add_option("--splits", splits,
+                 "Number of the 35 train/test splits, in order (default 1, the LPV-DS split; 35: the "
+                 "ANDP-journal protocol in full)")
       ->check(CLI::Range(1, 35));
-  app.add_option("--seeds", seeds, "Training seeds per fit (default 1); tables report the spread over them")
+  app.add_option("--seeds", seeds,
+                 "Training seeds per fit (default 5; quick and --cv 1); tables report the spread over them")
       ->check(CLI::Range(1, 100));
   app.add_option("--convergence-starts", convergence_starts,
                  "ANDP: random starts (3x the data's box) of the time-to-converge statistic (default 10000, "
@@ -648,9 +653,9 @@ int main(int argc, char** argv) {
     if (!missing.empty() || s.shapes.empty())
       throw std::runtime_error(folder.dir + ": shape file(s) missing: " +
                                (missing.empty() ? "(none selected)" : missing) + ". " + lasa::data_help());
-    s.splits = splits > 0 ? splits : (o.quick ? 1 : 35);
+    if (splits > 0) s.splits = splits;
     s.cv = cv;
-    s.seeds = seeds;
+    s.seeds = seeds > 0 ? seeds : (o.quick || cv ? 1 : s.seeds);
     s.convergence_starts = convergence_starts >= 0 ? convergence_starts : (o.quick ? 500 : 10000);
     if (cv) {
       if (splits > 0)
@@ -675,6 +680,9 @@ int main(int argc, char** argv) {
     spec.config["quick"] = o.quick;
     spec.num_jobs =
         static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;
+    // A fit's record depends only on its job index (the training seed comes from the split and the seed
+    // index), and each shard reads only its jobs' shapes: scripts/bench.sh runs one shard per core.
+    spec.may_shard = true;
     const uint64_t seed = o.seed;
     auto shapes = std::make_shared<std::map<std::string, DemoSet>>();
     spec.setup = [folder, s, shapes](const std::vector<int>& jobs) {

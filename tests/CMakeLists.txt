@@ -41,11 +41,13 @@ endif()
 # End-to-end tests of drivers, run as a user runs them (scripts in tests/bench). They lived in
 # benchmarks/CMakeLists.txt, before enable_testing(), where CMake ignored them.
 if(TARGET driver_lasa)
+  add_test(NAME driver_lasa_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
+           $<TARGET_FILE:driver_lasa> ${PROJECT_SOURCE_DIR})
   add_test(NAME driver_lasa_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/lasa_driver_test.sh
                                                $<TARGET_FILE:driver_lasa>)
   add_test(NAME driver_stability_sweep_end_to_end
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/stability_sweep_test.sh $<TARGET_FILE:driver_stability_sweep>)
-  set_tests_properties(driver_lasa_end_to_end driver_stability_sweep_end_to_end PROPERTIES LABELS bench TIMEOUT 300)
+  set_tests_properties(driver_lasa_end_to_end driver_lasa_shard_merge driver_stability_sweep_end_to_end PROPERTIES LABELS bench TIMEOUT 300)
 endif()
 
 # The command line is tested as a user runs it: scripts in tests/cli.
@@ -91,7 +93,7 @@ if(TARGET driver_shapes_2d)
   add_test(NAME reproduce_script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/reproduce_test.sh
                                          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   add_test(NAME driver_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/shard_merge_test.sh
-           $<TARGET_FILE:driver_shapes_2d>)
+           $<TARGET_FILE:driver_shapes_2d> ${PROJECT_SOURCE_DIR})
   add_test(NAME bench_may_shard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_may_shard_test.sh
            ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:driver_shapes_2d>)
 endif()

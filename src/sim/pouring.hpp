@@ -87,7 +87,11 @@ class PouringScene {
 // about world x into the pour pose, with minimum-jerk timing, a path bump and a slow tremor (human-like).
 // Phases overlap (the tilt starts before the transport ends), as people blend motions.
 struct PouringExpertConfig {
-  Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.44);  // TCP at the end (m)
+  // TCP at the end (m). Its height leaves the arm 28-45 mm above the bowl's nx/py corner at the end of the
+  // four demos (with their +-1 cm variation): outside the walls' keep-out influence (2 cm,
+  // pouring_sim_config), so the goal is not a pose the damper must hold the hand at. At z = 0.44 the demos
+  // ended 0-17 mm above that corner, and a start could settle on a wall beside the goal.
+  Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.47);
   double pour_tilt = -2.1;       // rad about world x from the upright (hand-down) orientation; < 0: +y side
   double pre_pour_tilt = -0.25;  // rad (same sign as pour_tilt), reached at the end of the transport
   Eigen::Vector3d pre_pour_offset = Eigen::Vector3d(0, -0.04, 0.06);  // pre-pour TCP = pour_position + this

@@ -40,8 +40,8 @@ grep -qx "driver_fake_true (sharded)" <<<"$list" || fail "a driver with may_shar
 grep -qx "driver_fake_false" <<<"$list" || fail "a driver with may_shard false is sharded: $list"
 passed=$((passed + 1))
 
-# 2. The real drivers: --describe is JSON naming the driver, and the choice is the one bench.sh always made
-# (all but LASA shard).
+# 2. The real drivers: --describe is JSON naming the driver, and every one of them shards (LASA too: its fits
+# are independent jobs, as the other drivers' runs are).
 for exe in "$bin"/driver_*; do
   name=$(basename "$exe")
   args=()
@@ -53,9 +53,7 @@ for exe in "$bin"/driver_*; do
   python3 -c 'import json, sys; j = json.loads(sys.argv[1]); assert {"name", "title", "num_jobs", "may_shard", "config"} <= set(j)' "$d" ||
     fail "$name --describe: not the expected JSON: $d"
   no_budgets "$name" "$d"
-  want=true
-  [ "$name" = driver_lasa ] && want=false
-  [[ $d == *"\"may_shard\":$want"* ]] || fail "$name: may_shard is not $want"
+  [[ $d == *'"may_shard":true'* ]] || fail "$name: may_shard is not true"
   # --describe runs nothing: no results folder appears.
   [ ! -e "$dir/out_$name" ] || fail "$name --describe created its results folder"
   passed=$((passed + 1))
@@ -67,9 +65,10 @@ if [ -x "$bin/driver_sim_multitask" ]; then
   no_budgets "driver_sim_multitask --paper-cnn" "$d"
   passed=$((passed + 1))
 fi
-list=$(ANDP_BUILD_DIR="$(dirname "$bin")" ANDP_LASA_DIR="$dir/lasa" bash "$root/scripts/bench.sh" --list) ||
+# --quick: the synthetic LASA folder holds a few shapes, not the 26 a full run needs.
+list=$(ANDP_BUILD_DIR="$(dirname "$bin")" ANDP_LASA_DIR="$dir/lasa" bash "$root/scripts/bench.sh" --list --quick) ||
   fail "bench.sh --list on the build failed"
 grep -qx "driver_shapes_2d (sharded)" <<<"$list" || fail "bench.sh does not shard driver_shapes_2d: $list"
-grep -qx "driver_lasa" <<<"$list" || fail "bench.sh shards driver_lasa: $list"
+grep -qx "driver_lasa (sharded)" <<<"$list" || fail "bench.sh does not shard driver_lasa: $list"
 passed=$((passed + 1))
 echo "bench_may_shard: $passed passed, 0 failed"
