@@ -123,9 +123,8 @@ PandaSimConfig pouring_sim_config() {
   c.servo_damping_in_joints = true;
   c.joint_reference_anti_windup = true;
   // The table: 1 cm clear, slowed from 5 cm. The bowl's walls: no clearance, slowed from 2 cm, so only an
-  // approach onto a wall is damped, sliding over it is not. The expert's pour pose leaves the arm 28-45 mm
-  // above the corner of walls nx and py (measured on the four demos), outside that influence: at the goal no
-  // damper row binds. (With the pour 3 cm lower the demos ended 0-17 mm above it.)
+  // approach onto a wall is damped, sliding over it is not. The expert's pour pose ends outside that
+  // influence, so at the goal no damper row binds (PouringExpertConfig::pour_position).
   c.controller.keep_out = {{"table", 0.01, 0.05, 0.1}};
   for (const char* wall : {"bowl_wall_px", "bowl_wall_nx", "bowl_wall_py", "bowl_wall_ny"})
     c.controller.keep_out.push_back({wall, 0.0, 0.02, 0.1});

@@ -8,7 +8,7 @@ driver=${1:?usage: shard_merge_test.sh path/to/driver [SOURCE_DIR]}
 root=${2:-}
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
-name=$(basename "$driver"); name=${name#driver_}
+name=$(basename "$driver"); name=${name#driver_}; name=${name#sim_}  # the results' short name
 args=(--quick --verbose 0)
 if [ "$name" = lasa ]; then
   "$driver" --write-synthetic "$dir/data" >/dev/null || { echo "FAIL: --write-synthetic"; exit 1; }
@@ -25,7 +25,6 @@ for csv in "$dir"/single/*_1.csv; do
   if [ "$a" != "$b" ]; then echo "FAIL: $(basename "$csv") differs between single and merged runs"; exit 1; fi
 done
 if [ -n "$root" ]; then
-  name=${name#sim_}
   python3 "$root/scripts/compare_results.py" "$dir/single/$name.json" "$dir/sharded/$name.json" >"$dir/cmp" ||
     { cat "$dir/cmp"; echo "FAIL: $name.json: the merged tables differ from the single run's"; exit 1; }
 fi
