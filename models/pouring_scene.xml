@@ -21,7 +21,9 @@
   Bowl: square, inner half-width given by the custom numeric `bowl_inner` (half x, half y, rim height above
   the bowl body origin, m), a 20 mm thick base (thin bases let falling spheres tunnel).
 
-  Physics: dt 2 ms, Euler, CG solver with 30 iterations, nconmax 400 / njmax 1600. Euler, not implicit: MuJoCo
+  Physics: dt 2 ms, Euler, CG solver with 20 iterations (tolerance 1e-6), nconmax 400 / njmax 1600. 20, not
+  30: the pour phase runs at 8.5x real time instead of 7.8x and the validation sweep pours as well or better
+  (results/pouring/recipe_selection.md). Euler, not implicit: MuJoCo
   2.2.2's implicit integrator differentiates every force by every velocity, Coriolis included, a cost that grows
   with the spheres' free joints times the bodies (30 spheres: 2.2x real time for the physics alone, Euler 16x).
   Euler integrates the joint damping implicitly but the actuators' bias damping explicitly (unstable for the
@@ -34,7 +36,7 @@
 -->
 <mujoco model="pouring_scene">
   <include file="panda.xml"/>
-  <option timestep="0.002" integrator="Euler" solver="CG" iterations="30" tolerance="1e-6"/>
+  <option timestep="0.002" integrator="Euler" solver="CG" iterations="20" tolerance="1e-6"/>
   <size nconmax="400" njmax="1600"/>
 
   <visual>
