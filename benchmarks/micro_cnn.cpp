@@ -1,7 +1,8 @@
 // Cost of the paper's image weight network (64x64 grey, conv 1->5->10 k5, fc 1693-512-256-128-64-8, d_c = 3)
-// in double precision on one core: a training step (forward + backward) on a batch of 64 -- the libtorch
-// reference is ~25 ms -- and single-image inference as in the 100 Hz control loop. The fully connected head
-// alone is timed too, so that conv cost = step - head.
+// on one core: a training step (forward + backward) on a batch of 64 -- the libtorch reference is ~25 ms --
+// and single-image inference as in the 100 Hz control loop. The fully connected head alone is timed too, so
+// that conv cost = step - head. Argument `bits`: the workspace's arithmetic (64: double, the reference; 32:
+// Precision::kFloat32, the training option).
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -11,6 +12,10 @@
 #include "andp/methods/andp/andp_model.hpp"
 
 namespace {
+
+andp::Precision precision_of(const benchmark::State& state, int arg) {
+  return state.range(arg) == 32 ? andp::Precision::kFloat32 : andp::Precision::kFloat64;
+}
 
 struct Setup {
   explicit Setup(int batch) : cnn(andp::CnnConfig{}), in(cnn.input_dim(), batch), params(cnn.num_params()) {
@@ -30,7 +35,7 @@ struct Setup {
 void BM_CnnTrainStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   Setup s(batch);
-  auto ws = s.cnn.make_workspace(batch);
+  auto ws = s.cnn.make_workspace(batch, precision_of(state, 1));
   andp::Mat out(s.cnn.output_dim(), batch);
   andp::Vec grad = andp::Vec::Zero(s.cnn.num_params());
   for (auto _ : state) {
@@ -40,12 +45,16 @@ void BM_CnnTrainStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_CnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CnnTrainStep)
+    ->ArgNames({"batch", "bits"})
+    ->Args({64, 64})
+    ->Args({64, 32})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_CnnForward(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   Setup s(batch);
-  auto ws = s.cnn.make_workspace(batch);
+  auto ws = s.cnn.make_workspace(batch, precision_of(state, 1));
   andp::Mat out(s.cnn.output_dim(), batch);
   for (auto _ : state) {
     s.cnn.forward(s.params.data(), s.in, *ws, out);
@@ -53,14 +62,19 @@ void BM_CnnForward(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_CnnForward)->Arg(64)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_CnnForward)->Arg(1)->Unit(benchmark::kMicrosecond);  // control-loop inference
+BENCHMARK(BM_CnnForward)
+    ->ArgNames({"batch", "bits"})
+    ->Args({64, 64})
+    ->Args({64, 32})
+    ->Unit(benchmark::kMillisecond);
+// Control-loop inference (policies evaluate in double).
+BENCHMARK(BM_CnnForward)->ArgNames({"batch", "bits"})->Args({1, 64})->Unit(benchmark::kMicrosecond);
 
 // The convolutional trunk alone (conv 1->5, pool, conv 5->10, pool: 64x64 -> 1690 features), forward.
 void BM_CnnTrunkForward(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   Setup s(batch);
-  auto ws = s.cnn.make_workspace(batch);
+  auto ws = s.cnn.make_workspace(batch, precision_of(state, 1));
   andp::Mat features(s.cnn.num_features(), batch);
   const int hw = s.cnn.config().height * s.cnn.config().width;
   for (auto _ : state) {
@@ -69,14 +83,18 @@ void BM_CnnTrunkForward(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_CnnTrunkForward)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CnnTrunkForward)
+    ->ArgNames({"batch", "bits"})
+    ->Args({64, 64})
+    ->Args({64, 32})
+    ->Unit(benchmark::kMillisecond);
 
 // The fully connected head alone (1693-512-256-128-64-8), forward + backward.
 void BM_CnnHeadTrainStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   Setup s(batch);
   const andp::Mlp& head = s.cnn.head();
-  auto ws = head.make_workspace(batch);
+  auto ws = head.make_workspace(batch, precision_of(state, 1));
   andp::Mat in = andp::Mat::Random(head.input_dim(), batch).cwiseAbs();
   andp::Mat out(head.output_dim(), batch), gin(head.input_dim(), batch);
   andp::MatRef gref(gin);
@@ -88,7 +106,11 @@ void BM_CnnHeadTrainStep(benchmark::State& state) {
     benchmark::DoNotOptimize(grad.data());
   }
 }
-BENCHMARK(BM_CnnHeadTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CnnHeadTrainStep)
+    ->ArgNames({"batch", "bits"})
+    ->Args({64, 64})
+    ->Args({64, 32})
+    ->Unit(benchmark::kMillisecond);
 
 // The ANDP of the paper (8 stable systems mixed by the CNN's softmax), at perturbed parameters: initialize()
 // may start the head's output at zero (uniform weights, no gradient into the convs), and the timing must
@@ -113,7 +135,7 @@ void BM_AndpCnnTrainStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
   Setup s(batch);
   const andp::AndpModel model = paper_andp(s);
-  andp::AndpWorkspace ws(model, batch);
+  andp::AndpWorkspace ws(model, batch, precision_of(state, 1));
   const andp::Mat xc = s.in.bottomRows(3), gv = andp::Mat::Random(3, batch);
   const andp::Vec p = model.params();
   andp::Vec grad = andp::Vec::Zero(p.size());
@@ -124,7 +146,11 @@ void BM_AndpCnnTrainStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_AndpCnnTrainStep)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AndpCnnTrainStep)
+    ->ArgNames({"batch", "bits"})
+    ->Args({64, 64})
+    ->Args({64, 32})
+    ->Unit(benchmark::kMillisecond);
 
 // The training step as the trainer runs it: the loss and gradient of one batch of 64 through
 // RegressionObjective, with the batch split into `parts` parts on their own cores
@@ -136,7 +162,7 @@ void BM_AndpCnnObjectiveStep(benchmark::State& state) {
   const andp::Vec p = model.params();
   const andp::Mat xc = s.in.bottomRows(3), target = andp::Mat::Random(3, batch);
   andp::RegressionObjective objective(model, xc, s.in, target, andp::Vec::Ones(3), andp::kObjectiveChunk,
-                                      parts);
+                                      parts, precision_of(state, 1));
   std::vector<int> samples(batch);
   for (int k = 0; k < batch; ++k) samples[k] = k;
   andp::Vec grad;
@@ -146,7 +172,11 @@ void BM_AndpCnnObjectiveStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_AndpCnnObjectiveStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AndpCnnObjectiveStep)
+    ->ArgNames({"parts", "bits"})
+    ->ArgsProduct({{1, 2}, {64, 32}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "andp/core/limits.hpp"
 #include "common/json_file.hpp"
@@ -12,32 +13,37 @@ namespace andp {
 namespace {
 
 using IntMat = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic>;
-using MapMat = Eigen::Map<Mat>;
-using ConstMapMat = Eigen::Map<const Mat>;
+template <class S>
+using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <class S>
+using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+template <class S>
+using Packet = typename Eigen::internal::packet_traits<S>::type;
+template <class S>
+inline constexpr int kLanes = Eigen::internal::unpacket_traits<Packet<S>>::size;
 
-struct CnnWorkspace final : NetworkWorkspace {
-  int capacity = 0;
-  int batch = 0;
-  Mat pixels;               // normalised pixels, (H W) x cap
-  std::vector<Mat> act;     // per conv layer: pooled, ReLU'd output, (C oh ow) x cap
-  std::vector<IntMat> arg;  // per conv layer: argmax of each pooled value, index into the P x C conv output
-  Mat head_in;              // [features; x_c] x cap, the head's input
-  Mat grad_head;            // dL/d head_in
-  std::unique_ptr<NetworkWorkspace> head;
-  // One-image scratch, sized for the largest layer and viewed through Maps.
-  Vec cols, conv, dinput, dact;
-  int max_batch() const override { return capacity; }
+// The trunk's cached activations and one-image scratch in one arithmetic.
+template <class S>
+struct TrunkBuffers {
+  MatS<S> pixels;                    // normalised pixels, (H W) x cap
+  std::vector<MatS<S>> act;          // per conv layer: pooled, ReLU'd output, (C oh ow) x cap
+  VecS<S> cols, conv, dinput, dact;  // sized for the largest layer and viewed through Maps
 };
 
 // Rows of one GEMM chunk: Eigen packs a (rows x depth) block of the left operand into a buffer that lives on
 // the stack below EIGEN_STACK_ALLOCATION_LIMIT (128 KiB) and on the heap above; chunking keeps the
 // single-image forward free of heap allocations at no measurable cost.
-int chunk_rows(int depth) { return std::max(8, (96 * 1024 / 8) / std::max(1, depth) / 8 * 8); }
+template <class S>
+int chunk_rows(int depth) {
+  return std::max(8, (96 * 1024 / static_cast<int>(sizeof(S))) / std::max(1, depth) / 8 * 8);
+}
 
 // out = a * b (out P x C, a P x K, b K x C), in row chunks of a.
-void gemm_chunked(const ConstMapMat& a, const ConstMapMat& b, MapMat& out) {
+template <class S>
+void gemm_chunked(const Eigen::Map<const MatS<S>>& a, const Eigen::Map<const MatS<S>>& b,
+                  Eigen::Map<MatS<S>>& out) {
   const int rows = static_cast<int>(a.rows());
-  const int step = chunk_rows(static_cast<int>(a.cols()));
+  const int step = chunk_rows<S>(static_cast<int>(a.cols()));
   for (int r0 = 0; r0 < rows; r0 += step) {
     const int m = std::min(step, rows - r0);
     out.middleRows(r0, m).noalias() = a.middleRows(r0, m) * b;
@@ -46,49 +52,91 @@ void gemm_chunked(const ConstMapMat& a, const ConstMapMat& b, MapMat& out) {
 
 // im2col of C planes (h x w, row-major) into a P x (C k k) matrix, P = oh ow positions (row-major), column
 // (c, ky, kx): each column is oh runs of ow contiguous pixels.
-void im2col(const double* in, int ch, int h, int w, int k, int oh, int ow, double* cols) {
+template <class S>
+void im2col(const S* in, int ch, int h, int w, int k, int oh, int ow, S* cols) {
   const int p = oh * ow;
   for (int c = 0; c < ch; ++c)
     for (int ky = 0; ky < k; ++ky)
       for (int kx = 0; kx < k; ++kx) {
-        double* col = cols + static_cast<std::ptrdiff_t>((c * k + ky) * k + kx) * p;
-        const double* src = in + c * h * w + ky * w + kx;
+        S* col = cols + static_cast<std::ptrdiff_t>((c * k + ky) * k + kx) * p;
+        const S* src = in + c * h * w + ky * w + kx;
         for (int r = 0; r < oh; ++r) std::copy(src + r * w, src + r * w + ow, col + r * ow);
       }
 }
 
+// One output row segment of P SIMD packets (P * lanes columns), its accumulators held in registers across
+// all the taps: one load per multiply-add instead of a load and a store. Each output gets its bias, then the
+// taps in (c, ky, kx) order as fused multiply-adds.
+template <int P, class S>
+void conv_row_packets(const S* __restrict in, int ch, int h, int w, int k, int row, const S* wo, S bias,
+                      S* __restrict dst) {
+  using Eigen::internal::pmadd;
+  Packet<S> acc[P];
+  for (int i = 0; i < P; ++i) acc[i] = Eigen::internal::pset1<Packet<S>>(bias);
+  for (int c = 0; c < ch; ++c)
+    for (int ky = 0; ky < k; ++ky) {
+      const S* src = in + (c * h + row + ky) * w;
+      const S* wr = wo + (c * k + ky) * k;
+      for (int kx = 0; kx < k; ++kx) {
+        const Packet<S> wv = Eigen::internal::pset1<Packet<S>>(wr[kx]);
+        for (int i = 0; i < P; ++i)
+          acc[i] = pmadd(wv, Eigen::internal::ploadu<Packet<S>>(src + kx + i * kLanes<S>), acc[i]);
+      }
+    }
+  for (int i = 0; i < P; ++i) Eigen::internal::pstoreu(dst + i * kLanes<S>, acc[i]);
+}
+
+// The same sums for the row's last columns (fewer than one packet), with the same fused multiply-adds; the
+// columns are interleaved so that their multiply-add chains overlap.
+template <class S>
+void conv_row_scalar(const S* in, int ch, int h, int w, int k, int row, const S* wo, S bias, int width,
+                     S* dst) {
+  constexpr int kMax = 16;  // >= the lanes of any packet
+  S acc[kMax];
+  for (int j = 0; j < width; ++j) acc[j] = bias;
+  for (int c = 0; c < ch; ++c)
+    for (int ky = 0; ky < k; ++ky) {
+      const S* src = in + (c * h + row + ky) * w;
+      const S* wr = wo + (c * k + ky) * k;
+      for (int kx = 0; kx < k; ++kx)
+        for (int j = 0; j < width; ++j) acc[j] = std::fma(wr[kx], src[kx + j], acc[j]);
+    }
+  std::copy(acc, acc + width, dst);
+}
+
 // Direct valid convolution of C planes into out_ch planes (conv output layout: plane o at out + o * oh ow),
 // bias included. For one input channel this beats im2col + GEMM: the GEMM has only out_ch (5) columns, and
-// im2col copies every pixel k^2 times; here each tap is one fused multiply-add over a contiguous row.
-void conv_direct(const double* __restrict in, int ch, int h, int w, int k, int oh, int ow,
-                 const double* __restrict weights, const double* __restrict bias, int out_ch,
-                 double* __restrict out) {
+// im2col copies every pixel k^2 times.
+template <class S>
+void conv_direct(const S* __restrict in, int ch, int h, int w, int k, int oh, int ow,
+                 const S* __restrict weights, const S* __restrict bias, int out_ch, S* __restrict out) {
+  constexpr int kPackets = 4;  // 4 accumulators hide the multiply-add latency
+  constexpr int lanes = kLanes<S>;
+  static_assert(lanes <= 16, "conv_row_scalar holds up to 16 columns");
   const int kk = ch * k * k;
   for (int o = 0; o < out_ch; ++o) {
-    double* plane = out + static_cast<std::ptrdiff_t>(o) * oh * ow;
-    std::fill(plane, plane + oh * ow, bias[o]);
-    const double* wo = weights + o * kk;
-    for (int c = 0; c < ch; ++c)
-      for (int r = 0; r < oh; ++r) {
-        double* __restrict dst = plane + r * ow;
-        for (int ky = 0; ky < k; ++ky) {
-          const double* src = in + (c * h + r + ky) * w;
-          const double* wr = wo + (c * k + ky) * k;
-          for (int kx = 0; kx < k; ++kx) {
-            const double wv = wr[kx];
-            const double* __restrict s = src + kx;
-            for (int col = 0; col < ow; ++col) dst[col] += wv * s[col];
-          }
-        }
-      }
+    S* plane = out + static_cast<std::ptrdiff_t>(o) * oh * ow;
+    const S* wo = weights + o * kk;
+    for (int r = 0; r < oh; ++r) {
+      S* dst = plane + r * ow;
+      int col = 0;
+      for (; col + kPackets * lanes <= ow; col += kPackets * lanes)
+        conv_row_packets<kPackets>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      // The remaining whole packets in one segment: single-packet segments would wait on each multiply-add.
+      const int rest = (ow - col) / lanes;
+      if (rest == 3) conv_row_packets<3>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      if (rest == 2) conv_row_packets<2>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      if (rest == 1) conv_row_packets<1>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      col += rest * lanes;
+      conv_row_scalar(in + col, ch, h, w, k, r, wo, bias[o], ow - col, dst + col);
+    }
   }
 }
 
 // Backward of one conv output with gradient g: gw += g * patch, and din[patch] += g * w (when din is set).
 // K > 0 fixes the kernel width at compile time so that the short rows unroll; K = 0 is the generic case.
-template <int K>
-void accumulate_patch(double g, const double* in, const double* w, int in_ch, int in_plane, int in_w, int k,
-                      double* gw, double* din) {
+template <int K, class S>
+void accumulate_patch(S g, const S* in, const S* w, int in_ch, int in_plane, int in_w, int k, S* gw, S* din) {
   const int kw = K > 0 ? K : k;
   for (int ci = 0; ci < in_ch; ++ci)
     for (int ky = 0; ky < kw; ++ky) {
@@ -105,15 +153,15 @@ void accumulate_patch(double g, const double* in, const double* w, int in_ch, in
 
 // Floor-mode max pooling (window = stride = pool) of the P x C conv output, then ReLU. arg gets the flat
 // index into conv of each maximum (first one on ties).
-void pool_relu(const double* conv, int ch, int ch_h, int ch_w, int pool, int oh, int ow, double* out,
-               int* arg) {
+template <class S>
+void pool_relu(const S* conv, int ch, int ch_h, int ch_w, int pool, int oh, int ow, S* out, int* arg) {
   const int p = ch_h * ch_w;
   for (int c = 0; c < ch; ++c) {
-    const double* plane = conv + static_cast<std::ptrdiff_t>(c) * p;
+    const S* plane = conv + static_cast<std::ptrdiff_t>(c) * p;
     for (int pr = 0; pr < oh; ++pr)
       for (int pc = 0; pc < ow; ++pc) {
         int best = (pr * pool) * ch_w + pc * pool;
-        double vbest = plane[best];
+        S vbest = plane[best];
         for (int i = 0; i < pool; ++i) {
           const int row = (pr * pool + i) * ch_w + pc * pool;
           for (int j = 0; j < pool; ++j)
@@ -123,7 +171,7 @@ void pool_relu(const double* conv, int ch, int ch_h, int ch_w, int pool, int oh,
             }
         }
         const int o = (c * oh + pr) * ow + pc;
-        out[o] = vbest > 0.0 ? vbest : (std::isnan(vbest) ? vbest : 0.0);
+        out[o] = vbest > S(0) ? vbest : (std::isnan(vbest) ? vbest : S(0));
         arg[o] = c * p + best;
       }
   }
@@ -203,6 +251,28 @@ Mlp make_head(const CnnConfig& cfg) {
 }
 
 }  // namespace
+
+struct CnnWorkspace final : NetworkWorkspace {
+  int capacity = 0;
+  int batch = 0;
+  Precision precision = Precision::kFloat64;
+  TrunkBuffers<double> f64;
+  TrunkBuffers<float> f32;
+  std::vector<IntMat> arg;  // per conv layer: argmax of each pooled value, index into the P x C conv output
+  Mat head_in;              // [features; x_c] x cap, the head's input
+  Mat grad_head;            // dL/d head_in
+  std::unique_ptr<NetworkWorkspace> head;  // of the same precision
+  // kFloat32 only: the conv layers' parameters of the last forward rounded to float, and their gradient.
+  VecS<float> params32, grad32;
+  int max_batch() const override { return capacity; }
+  template <class S>
+  TrunkBuffers<S>& buffers() {
+    if constexpr (std::is_same_v<S, float>)
+      return f32;
+    else
+      return f64;
+  }
+};
 
 CnnConfig small_cnn_config(int controlled_dim, int outputs) {
   CnnConfig cfg;
@@ -286,57 +356,84 @@ void Cnn::decay_mask(double* mask) const {
   head_.decay_mask(mask + head_offset_);
 }
 
-std::unique_ptr<NetworkWorkspace> Cnn::make_workspace(int max_batch) const {
-  if (max_batch < 1) throw std::invalid_argument("cnn: workspace batch must be >= 1");
-  auto ws = std::make_unique<CnnWorkspace>();
-  ws->capacity = max_batch;
-  ws->pixels.resize(cfg_.height * cfg_.width, max_batch);
-  const int k2 = cfg_.kernel * cfg_.kernel;
+template <class S>
+void resize_trunk(const std::vector<Cnn::ConvLayer>& layers, int pixels, int k2, int max_batch,
+                  TrunkBuffers<S>& b) {
+  b.pixels.resize(pixels, max_batch);
   std::ptrdiff_t max_cols = 0, max_conv = 0, max_in = 0, max_out = 0;
-  for (const auto& L : layers_) {
+  for (const auto& L : layers) {
     const std::ptrdiff_t p = L.conv_h * L.conv_w, outs = L.out_ch * L.out_h * L.out_w;
-    ws->act.emplace_back(outs, max_batch);
-    ws->arg.emplace_back(outs, max_batch);
+    b.act.emplace_back(outs, max_batch);
     max_cols = std::max(max_cols, p * L.in_ch * k2);
     max_conv = std::max(max_conv, p * L.out_ch);
     max_in = std::max<std::ptrdiff_t>(max_in, L.in_ch * L.in_h * L.in_w);
     max_out = std::max(max_out, outs);
   }
+  b.cols.resize(max_cols);
+  b.conv.resize(max_conv);
+  b.dinput.resize(max_in);
+  b.dact.resize(std::max(max_in, max_out));
+}
+
+std::unique_ptr<NetworkWorkspace> Cnn::make_workspace(int max_batch, Precision precision) const {
+  if (max_batch < 1) throw std::invalid_argument("cnn: workspace batch must be >= 1");
+  auto ws = std::make_unique<CnnWorkspace>();
+  ws->capacity = max_batch;
+  ws->precision = precision;
+  const int k2 = cfg_.kernel * cfg_.kernel, hw = cfg_.height * cfg_.width;
+  if (precision == Precision::kFloat32) {
+    resize_trunk(layers_, hw, k2, max_batch, ws->f32);
+    ws->params32.resize(head_offset_);
+    ws->grad32.resize(head_offset_);
+  } else {
+    resize_trunk(layers_, hw, k2, max_batch, ws->f64);
+  }
+  for (const auto& L : layers_) ws->arg.emplace_back(L.out_ch * L.out_h * L.out_w, max_batch);
   ws->head_in.resize(num_features_ + cfg_.controlled_dim, max_batch);
   ws->grad_head.resize(num_features_ + cfg_.controlled_dim, max_batch);
-  ws->head = head_.make_workspace(max_batch);
-  ws->cols.resize(max_cols);
-  ws->conv.resize(max_conv);
-  ws->dinput.resize(max_in);
-  ws->dact.resize(std::max(max_in, max_out));
+  ws->head = head_.make_workspace(max_batch, precision);
   return ws;
 }
 
-void Cnn::run_trunk(const double* params, const ConstMatRef& pixels, NetworkWorkspace& base_ws) const {
-  auto& ws = static_cast<CnnWorkspace&>(base_ws);
+template <class S>
+void Cnn::run_trunk(const S* params, const ConstMatRef& pixels, CnnWorkspace& ws) const {
+  TrunkBuffers<S>& b = ws.buffers<S>();
   const int n = static_cast<int>(pixels.cols()), k = cfg_.kernel, k2 = k * k;
   ws.batch = n;
-  ws.pixels.leftCols(n) = (pixels.array() - pixel_mean_) * (1.0 / pixel_std_);
-  if (!ws.pixels.leftCols(n).allFinite()) throw std::runtime_error("cnn: input pixels contain NaN or Inf");
+  b.pixels.leftCols(n) = ((pixels.array() - pixel_mean_) * (1.0 / pixel_std_)).template cast<S>();
+  if (!b.pixels.leftCols(n).allFinite()) throw std::runtime_error("cnn: input pixels contain NaN or Inf");
   for (int s = 0; s < n; ++s) {
-    const double* layer_in = ws.pixels.col(s).data();
+    const S* layer_in = b.pixels.col(s).data();
     for (size_t l = 0; l < layers_.size(); ++l) {
       const auto& L = layers_[l];
       const int p = L.conv_h * L.conv_w, kk = L.in_ch * k2;
-      MapMat conv(ws.conv.data(), p, L.out_ch);
+      Eigen::Map<MatS<S>> conv(b.conv.data(), p, L.out_ch);
       if (L.in_ch == 1) {
         conv_direct(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, params + L.weight_offset,
                     params + L.bias_offset, L.out_ch, conv.data());
       } else {
-        im2col(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, ws.cols.data());
-        ConstMapMat cols(ws.cols.data(), p, kk), w(params + L.weight_offset, kk, L.out_ch);
-        gemm_chunked(cols, w, conv);
-        conv.rowwise() += Eigen::Map<const Eigen::RowVectorXd>(params + L.bias_offset, L.out_ch);
+        im2col(layer_in, L.in_ch, L.in_h, L.in_w, k, L.conv_h, L.conv_w, b.cols.data());
+        Eigen::Map<const MatS<S>> cols(b.cols.data(), p, kk), w(params + L.weight_offset, kk, L.out_ch);
+        gemm_chunked<S>(cols, w, conv);
+        conv.rowwise() +=
+            Eigen::Map<const Eigen::Matrix<S, 1, Eigen::Dynamic>>(params + L.bias_offset, L.out_ch);
       }
       pool_relu(conv.data(), L.out_ch, L.conv_h, L.conv_w, cfg_.pool, L.out_h, L.out_w,
-                ws.act[l].col(s).data(), ws.arg[l].col(s).data());
-      layer_in = ws.act[l].col(s).data();
+                b.act[l].col(s).data(), ws.arg[l].col(s).data());
+      layer_in = b.act[l].col(s).data();
     }
+  }
+}
+
+void Cnn::run_trunk_any(const double* params, const ConstMatRef& pixels, CnnWorkspace& ws, MatRef out) const {
+  const int n = static_cast<int>(pixels.cols());
+  if (ws.precision == Precision::kFloat32) {
+    ws.params32 = Eigen::Map<const Vec>(params, head_offset_).cast<float>();
+    run_trunk(ws.params32.data(), pixels, ws);
+    out = ws.f32.act.back().leftCols(n).cast<double>();
+  } else {
+    run_trunk(params, pixels, ws);
+    out = ws.f64.act.back().leftCols(n);
   }
 }
 
@@ -349,8 +446,7 @@ void Cnn::features(const double* params, const ConstMatRef& pixels, NetworkWorks
     throw std::invalid_argument("cnn: features dimensions do not match (pixels " +
                                 std::to_string(pixels.rows()) + "x" + std::to_string(n) + ", expected " +
                                 std::to_string(cfg_.height * cfg_.width) + " rows)");
-  run_trunk(params, pixels, ws);
-  out = ws.act.back().leftCols(n);
+  run_trunk_any(params, pixels, ws, out);
 }
 
 void Cnn::forward(const double* params, const ConstMatRef& in, NetworkWorkspace& base_ws, MatRef out) const {
@@ -361,10 +457,60 @@ void Cnn::forward(const double* params, const ConstMatRef& in, NetworkWorkspace&
                                 "x" + std::to_string(n) + ", expected " + std::to_string(input_dim()) +
                                 " rows)");
   const int hw = cfg_.height * cfg_.width, dc = cfg_.controlled_dim;
-  run_trunk(params, in.topRows(hw), ws);
+  run_trunk_any(params, in.topRows(hw), ws, ws.head_in.topLeftCorner(num_features_, n));
   ws.head_in.block(num_features_, 0, dc, n) = in.bottomRows(dc);
-  ws.head_in.topLeftCorner(num_features_, n) = ws.act.back().leftCols(n);
   head_.forward(params + head_offset_, ws.head_in.leftCols(n), *ws.head, out);
+}
+
+template <class S>
+void Cnn::backward_trunk(const S* params, CnnWorkspace& ws, S* grad, MatRef* grad_in) const {
+  TrunkBuffers<S>& b = ws.buffers<S>();
+  const int n = ws.batch, hw = cfg_.height * cfg_.width, k = cfg_.kernel, k2 = k * k;
+  const int n_layers = static_cast<int>(layers_.size());
+  for (int s = 0; s < n; ++s) {
+    // dact holds dL/d(pooled, ReLU'd output) of the current layer.
+    const auto& last = layers_.back();
+    const int last_outs = last.out_ch * last.out_h * last.out_w;
+    b.dact.head(last_outs) = ws.grad_head.col(s).head(last_outs).template cast<S>();
+    for (int l = n_layers - 1; l >= 0; --l) {
+      const auto& L = layers_[l];
+      // Only the pooled maxima with an active ReLU carry gradient (<= 1/pool^2 of the conv outputs), so the
+      // weight and input gradients are accumulated patch by patch from those alone: ~8x fewer multiply-adds
+      // than the dense cols^T dconv and dconv W^T products, and no im2col/col2im in backward.
+      const int plane = L.conv_h * L.conv_w, in_plane = L.in_h * L.in_w, kk = L.in_ch * k2;
+      const int outs = L.out_ch * L.out_h * L.out_w;
+      const bool want_input = l > 0 || grad_in;
+      const S* act = b.act[l].col(s).data();
+      const int* arg = ws.arg[l].col(s).data();
+      const S* layer_in = l == 0 ? b.pixels.col(s).data() : b.act[l - 1].col(s).data();
+      const S* w = params + L.weight_offset;
+      S* gw = grad + L.weight_offset;
+      S* gb = grad + L.bias_offset;
+      S* din = b.dinput.data();
+      if (want_input) std::fill(din, din + L.in_ch * in_plane, S(0));
+      for (int o = 0; o < outs; ++o) {
+        const S g = b.dact[o];
+        if (!(act[o] > S(0)) || g == S(0)) continue;
+        const int c = arg[o] / plane, pos = arg[o] - c * plane;
+        const int corner = (pos / L.conv_w) * L.in_w + pos % L.conv_w;  // top-left input pixel of the patch
+        gb[c] += g;
+        S* gwc = gw + c * kk;
+        const S* wc = w + c * kk;
+        S* dpatch = want_input ? din + corner : nullptr;
+        if (k == 5)
+          accumulate_patch<5>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc, dpatch);
+        else if (k == 3)
+          accumulate_patch<3>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc, dpatch);
+        else
+          accumulate_patch<0>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc, dpatch);
+      }
+      if (!want_input) break;
+      if (l > 0)
+        std::copy(din, din + L.in_ch * in_plane, b.dact.data());
+      else
+        grad_in->col(s).head(hw) = b.dinput.head(hw).template cast<double>() * (1.0 / pixel_std_);
+    }
+  }
 }
 
 void Cnn::backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& base_ws, double* grad,
@@ -375,55 +521,15 @@ void Cnn::backward(const double* params, const ConstMatRef& grad_out, NetworkWor
     throw std::invalid_argument("cnn: backward dimensions do not match the last forward");
   if (grad_in && (grad_in->rows() != input_dim() || grad_in->cols() != n))
     throw std::invalid_argument("cnn: grad_in must be input_dim x batch of the last forward");
-  const int hw = cfg_.height * cfg_.width, dc = cfg_.controlled_dim, k = cfg_.kernel, k2 = k * k;
+  const int dc = cfg_.controlled_dim;
   MatRef grad_head(ws.grad_head.leftCols(n));
   head_.backward(params + head_offset_, grad_out, *ws.head, grad + head_offset_, &grad_head);
-  const int n_layers = static_cast<int>(layers_.size());
-  for (int s = 0; s < n; ++s) {
-    // dact holds dL/d(pooled, ReLU'd output) of the current layer.
-    const auto& last = layers_.back();
-    std::copy(grad_head.col(s).data(), grad_head.col(s).data() + last.out_ch * last.out_h * last.out_w,
-              ws.dact.data());
-    for (int l = n_layers - 1; l >= 0; --l) {
-      const auto& L = layers_[l];
-      // Only the pooled maxima with an active ReLU carry gradient (<= 1/pool^2 of the conv outputs), so the
-      // weight and input gradients are accumulated patch by patch from those alone: ~8x fewer multiply-adds
-      // than the dense cols^T dconv and dconv W^T products, and no im2col/col2im in backward.
-      const int plane = L.conv_h * L.conv_w, in_plane = L.in_h * L.in_w, kk = L.in_ch * k2;
-      const int outs = L.out_ch * L.out_h * L.out_w;
-      const bool want_input = l > 0 || grad_in;
-      const double* act = ws.act[l].col(s).data();
-      const int* arg = ws.arg[l].col(s).data();
-      const double* layer_in = l == 0 ? ws.pixels.col(s).data() : ws.act[l - 1].col(s).data();
-      const double* w = params + L.weight_offset;
-      double* gw = grad + L.weight_offset;
-      double* gb = grad + L.bias_offset;
-      double* din = ws.dinput.data();
-      if (want_input) std::fill(din, din + L.in_ch * in_plane, 0.0);
-      for (int o = 0; o < outs; ++o) {
-        const double g = ws.dact[o];
-        if (!(act[o] > 0.0) || g == 0.0) continue;
-        const int c = arg[o] / plane, pos = arg[o] - c * plane;
-        const int corner = (pos / L.conv_w) * L.in_w + pos % L.conv_w;  // top-left input pixel of the patch
-        gb[c] += g;
-        double* gwc = gw + c * kk;
-        const double* wc = w + c * kk;
-        if (k == 5)
-          accumulate_patch<5>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
-                              want_input ? din + corner : nullptr);
-        else if (k == 3)
-          accumulate_patch<3>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
-                              want_input ? din + corner : nullptr);
-        else
-          accumulate_patch<0>(g, layer_in + corner, wc, L.in_ch, in_plane, L.in_w, k, gwc,
-                              want_input ? din + corner : nullptr);
-      }
-      if (!want_input) break;
-      if (l > 0)
-        std::copy(din, din + L.in_ch * in_plane, ws.dact.data());
-      else
-        grad_in->col(s).head(hw) = ws.dinput.head(hw) * (1.0 / pixel_std_);
-    }
+  if (ws.precision == Precision::kFloat32) {
+    ws.grad32.setZero();
+    backward_trunk(ws.params32.data(), ws, ws.grad32.data(), grad_in);
+    Eigen::Map<Vec>(grad, head_offset_) += ws.grad32.cast<double>();
+  } else {
+    backward_trunk(params, ws, grad, grad_in);
   }
   if (grad_in) grad_in->bottomRows(dc) = grad_head.bottomRows(dc);
 }

@@ -43,6 +43,8 @@ ANDP_CONFIG_JSON(CnnConfig, height, width, channels, kernel, pool, controlled_di
 // (14 -> 12 -> 6 -> 4 -> 2: 12 features).
 CnnConfig small_cnn_config(int controlled_dim = 2, int outputs = 4);
 
+struct CnnWorkspace;  // defined in cnn.cpp
+
 class Cnn final : public WeightNetwork {
  public:
   explicit Cnn(const CnnConfig& cfg);
@@ -66,7 +68,8 @@ class Cnn final : public WeightNetwork {
   int num_params() const override { return num_params_; }
   void init_params(double* params, std::mt19937_64& rng) const override;
   void decay_mask(double* mask) const override;
-  std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch) const override;
+  using WeightNetwork::make_workspace;
+  std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch, Precision precision) const override;
   void forward(const double* params, const ConstMatRef& in, NetworkWorkspace& ws, MatRef out) const override;
   void backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& ws, double* grad,
                 MatRef* grad_in = nullptr) const override;
@@ -100,7 +103,14 @@ class Cnn final : public WeightNetwork {
   const std::vector<ConvLayer>& layers() const { return layers_; }
 
  private:
-  void run_trunk(const double* params, const ConstMatRef& pixels, NetworkWorkspace& ws) const;
+  // The trunk in arithmetic S (double or float): caches every layer's activations in ws.
+  template <class S>
+  void run_trunk(const S* params, const ConstMatRef& pixels, CnnWorkspace& ws) const;
+  // run_trunk in the workspace's precision, the last layer's features into out (double).
+  void run_trunk_any(const double* params, const ConstMatRef& pixels, CnnWorkspace& ws, MatRef out) const;
+  // ADDS the conv layers' gradient (in S, indexed like params) from ws.grad_head; pixel gradient if asked.
+  template <class S>
+  void backward_trunk(const S* params, CnnWorkspace& ws, S* grad, MatRef* grad_in) const;
   CnnConfig cfg_;
   std::vector<ConvLayer> layers_;
   int num_features_ = 0;

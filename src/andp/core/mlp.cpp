@@ -1,7 +1,9 @@
 #include "andp/core/mlp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "andp/core/gemm_blocking.hpp"
 #include "andp/core/limits.hpp"
@@ -10,54 +12,91 @@
 namespace andp {
 namespace {
 
-struct MlpWorkspace final : NetworkWorkspace {
-  int capacity = 0;
-  int batch = 0;
-  Mat input;               // normalised (and squashed) input, in x cap
-  Mat unsquashed;          // normalised input before the radial squash (input_radius > 0 only)
-  std::vector<Mat> pre;    // pre-activations per layer
-  std::vector<Mat> post;   // activations per hidden layer (post[l] = act(pre[l]))
-  std::vector<Mat> delta;  // backward scratch per layer
-  int max_batch() const override { return capacity; }
+template <class S>
+using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <class S>
+using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+// The cached activations of one arithmetic.
+template <class S>
+struct MlpBuffers {
+  MatS<S> input;               // normalised (and squashed) input, in x cap
+  MatS<S> unsquashed;          // normalised input before the radial squash (input_radius > 0 only)
+  std::vector<MatS<S>> pre;    // pre-activations per layer
+  std::vector<MatS<S>> post;   // activations per hidden layer (post[l] = act(pre[l]))
+  std::vector<MatS<S>> delta;  // backward scratch per layer
 };
 
 // Activations applied in place on a block; derivative expressed from pre-activation z.
-void activate(Activation a, const ConstMatRef& z, MatRef out) {
+template <class S, class In, class Out>
+void activate(Activation a, const In& z, Out&& out) {
   switch (a) {
     case Activation::kRelu:
-      out = z.cwiseMax(0.0);
+      out = z.cwiseMax(S(0));
       break;
     case Activation::kTanh:
       out = z.array().tanh().matrix();
       break;
     case Activation::kElu:
-      out = (z.array() > 0).select(z.array(), z.array().exp() - 1.0).matrix();
+      out = (z.array() > S(0)).select(z.array(), z.array().exp() - S(1)).matrix();
       break;
     case Activation::kSoftplus:  // numerically stable log(1 + e^z)
-      out = (z.array().max(0.0) + (-z.array().abs()).exp().log1p()).matrix();
+      out = (z.array().max(S(0)) + (-z.array().abs()).exp().log1p()).matrix();
       break;
   }
 }
 
 // delta .*= act'(z)
-void activation_backward(Activation a, const ConstMatRef& z, MatRef delta) {
+template <class S, class In, class Out>
+void activation_backward(Activation a, const In& z, Out&& delta) {
   switch (a) {
     case Activation::kRelu:
-      delta.array() *= (z.array() > 0).cast<double>();
+      delta.array() *= (z.array() > S(0)).template cast<S>();
       break;
     case Activation::kTanh:
-      delta.array() *= 1.0 - z.array().tanh().square();
+      delta.array() *= S(1) - z.array().tanh().square();
       break;
     case Activation::kElu:
-      delta.array() *= (z.array() > 0).select(1.0, z.array().exp());
+      delta.array() *= (z.array() > S(0)).select(S(1), z.array().exp());
       break;
     case Activation::kSoftplus:
-      delta.array() *= 1.0 / (1.0 + (-z.array()).exp());
+      delta.array() *= S(1) / (S(1) + (-z.array()).exp());
       break;
   }
 }
 
+template <class S>
+void resize_buffers(const MlpConfig& cfg, int max_batch, MlpBuffers<S>& b) {
+  b.input.resize(cfg.layers.front(), max_batch);
+  if (cfg.input_radius > 0) b.unsquashed.resize(cfg.layers.front(), max_batch);
+  for (size_t l = 0; l + 1 < cfg.layers.size(); ++l) {
+    b.pre.emplace_back(cfg.layers[l + 1], max_batch);
+    b.post.emplace_back(cfg.layers[l + 1], max_batch);
+    b.delta.emplace_back(cfg.layers[l + 1], max_batch);
+  }
+}
+
 }  // namespace
+
+struct MlpWorkspace final : NetworkWorkspace {
+  int capacity = 0;
+  int batch = 0;
+  Precision precision = Precision::kFloat64;
+  MlpBuffers<double> f64;
+  MlpBuffers<float> f32;
+  // kFloat32 only: the parameters of the last forward rounded to float, one layer's weight gradient, and
+  // dL/d(normalised input).
+  VecS<float> params32, grad32;
+  MatS<float> grad_in32;
+  int max_batch() const override { return capacity; }
+  template <class S>
+  MlpBuffers<S>& buffers() {
+    if constexpr (std::is_same_v<S, float>)
+      return f32;
+    else
+      return f64;
+  }
+};
 
 // The names are the ones ANDP_ENUM_JSON declares in mlp.hpp: one list for files, configs and the CLI.
 Activation activation_from_string(const std::string& name) {
@@ -138,20 +177,53 @@ void Mlp::decay_mask(double* mask) const {
   }
 }
 
-std::unique_ptr<NetworkWorkspace> Mlp::make_workspace(int max_batch) const {
+std::unique_ptr<NetworkWorkspace> Mlp::make_workspace(int max_batch, Precision precision) const {
   if (max_batch < 1) throw std::invalid_argument("mlp: workspace batch must be >= 1");
   fix_gemm_blocking();  // the same summation order on every CPU
   auto ws = std::make_unique<MlpWorkspace>();
   ws->capacity = max_batch;
-  ws->input.resize(input_dim(), max_batch);
-  if (cfg_.input_radius > 0) ws->unsquashed.resize(input_dim(), max_batch);
-  const size_t n_layers = cfg_.layers.size() - 1;
-  for (size_t l = 0; l < n_layers; ++l) {
-    ws->pre.emplace_back(cfg_.layers[l + 1], max_batch);
-    ws->post.emplace_back(cfg_.layers[l + 1], max_batch);
-    ws->delta.emplace_back(cfg_.layers[l + 1], max_batch);
+  ws->precision = precision;
+  if (precision == Precision::kFloat32) {
+    resize_buffers(cfg_, max_batch, ws->f32);
+    ws->params32.resize(num_params_);
+    int largest = 0;
+    for (size_t l = 1; l < cfg_.layers.size(); ++l)
+      largest = std::max(largest, cfg_.layers[l] * cfg_.layers[l - 1]);
+    ws->grad32.resize(largest);
+    ws->grad_in32.resize(input_dim(), max_batch);
+  } else {
+    resize_buffers(cfg_, max_batch, ws->f64);
   }
   return ws;
+}
+
+template <class S>
+void Mlp::forward_in(const S* params, const ConstMatRef& in, MlpWorkspace& ws, MatRef out) const {
+  MlpBuffers<S>& b = ws.buffers<S>();
+  const int n = static_cast<int>(in.cols());
+  b.input.leftCols(n) = ((in.colwise() - shift_).array().colwise() * scale_.array()).template cast<S>();
+  if (cfg_.input_radius > 0) {
+    b.unsquashed.leftCols(n) = b.input.leftCols(n);
+    const S rho = static_cast<S>(cfg_.input_radius);
+    for (int s = 0; s < n; ++s) {
+      const S r = b.input.col(s).norm();
+      if (r > S(1e-12) * rho) b.input.col(s) *= rho * std::tanh(r / rho) / r;
+    }
+  }
+  const size_t n_layers = cfg_.layers.size() - 1;
+  for (size_t l = 0; l < n_layers; ++l) {
+    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
+    Eigen::Map<const MatS<S>> w(params + weight_offset_[l], rows, cols);
+    Eigen::Map<const VecS<S>> bias(params + bias_offset_[l], rows);
+    auto z = b.pre[l].leftCols(n);
+    if (l == 0)
+      z.noalias() = w * b.input.leftCols(n);
+    else
+      z.noalias() = w * b.post[l - 1].leftCols(n);
+    z.colwise() += bias;
+    if (l + 1 < n_layers) activate<S>(cfg_.activation, z, b.post[l].leftCols(n));
+  }
+  out = b.pre[n_layers - 1].leftCols(n).template cast<double>();
 }
 
 void Mlp::forward(const double* params, const ConstMatRef& in, NetworkWorkspace& base_ws, MatRef out) const {
@@ -160,29 +232,60 @@ void Mlp::forward(const double* params, const ConstMatRef& in, NetworkWorkspace&
   if (in.rows() != input_dim() || n > ws.capacity || out.rows() != output_dim() || out.cols() != n)
     throw std::invalid_argument("mlp: forward dimensions do not match");
   ws.batch = n;
-  ws.input.leftCols(n) = (in.colwise() - shift_).array().colwise() * scale_.array();
-  if (cfg_.input_radius > 0) {
-    ws.unsquashed.leftCols(n) = ws.input.leftCols(n);
-    const double rho = cfg_.input_radius;
-    for (int s = 0; s < n; ++s) {
-      const double r = ws.input.col(s).norm();
-      if (r > 1e-12 * rho) ws.input.col(s) *= rho * std::tanh(r / rho) / r;
+  if (ws.precision == Precision::kFloat32) {
+    ws.params32 = Eigen::Map<const Vec>(params, num_params_).cast<float>();
+    forward_in(ws.params32.data(), in, ws, out);
+  } else {
+    forward_in(params, in, ws, out);
+  }
+}
+
+template <class S>
+void Mlp::backward_in(const S* params, const ConstMatRef& grad_out, MlpWorkspace& ws, double* grad,
+                      Eigen::Ref<MatS<S>>* grad_in) const {
+  MlpBuffers<S>& b = ws.buffers<S>();
+  const int n = ws.batch;
+  const int n_layers = static_cast<int>(cfg_.layers.size()) - 1;
+  b.delta[n_layers - 1].leftCols(n) = grad_out.template cast<S>();
+  for (int l = n_layers - 1; l >= 0; --l) {
+    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
+    Eigen::Map<const MatS<S>> w(params + weight_offset_[l], rows, cols);
+    Eigen::Map<Mat> gw(grad + weight_offset_[l], rows, cols);
+    Eigen::Map<Vec> gb(grad + bias_offset_[l], rows);
+    auto delta = b.delta[l].leftCols(n);
+    const auto layer_in = l == 0 ? b.input.leftCols(n) : b.post[l - 1].leftCols(n);
+    if constexpr (std::is_same_v<S, float>) {
+      // The layer's gradient in float, then added to the double one: the products keep float's speed.
+      Eigen::Map<MatS<float>> gw32(ws.grad32.data(), rows, cols);
+      gw32.noalias() = delta * layer_in.transpose();
+      gw += gw32.cast<double>();
+      gb += delta.rowwise().sum().template cast<double>();
+    } else {
+      gw.noalias() += delta * layer_in.transpose();
+      gb += delta.rowwise().sum();
+    }
+    if (l > 0) {
+      auto prev = b.delta[l - 1].leftCols(n);
+      prev.noalias() = w.transpose() * delta;
+      activation_backward<S>(cfg_.activation, b.pre[l - 1].leftCols(n), prev);
+    } else if (grad_in) {
+      auto& gin = *grad_in;
+      gin.noalias() = w.transpose() * delta;
+      if (cfg_.input_radius > 0) {
+        // Jacobian of z -> s(r) z, r = |z|, s = rho tanh(r / rho) / r: s I + (s'(r) / r) z z^T (symmetric).
+        const S rho = static_cast<S>(cfg_.input_radius);
+        for (int s = 0; s < n; ++s) {
+          const auto z = b.unsquashed.col(s);
+          const S r = z.norm();
+          if (!(r > S(1e-12) * rho)) continue;  // s -> 1, s' -> 0 at the origin
+          const S th = std::tanh(r / rho), scale = rho * th / r;
+          const S ds_over_r = ((1 - th * th) * r - rho * th) / (r * r * r);
+          const S zg = z.dot(gin.col(s));
+          gin.col(s) = scale * gin.col(s) + ds_over_r * zg * z;
+        }
+      }
     }
   }
-  const size_t n_layers = cfg_.layers.size() - 1;
-  for (size_t l = 0; l < n_layers; ++l) {
-    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
-    Eigen::Map<const Mat> w(params + weight_offset_[l], rows, cols);
-    Eigen::Map<const Vec> b(params + bias_offset_[l], rows);
-    auto z = ws.pre[l].leftCols(n);
-    if (l == 0)
-      z.noalias() = w * ws.input.leftCols(n);
-    else
-      z.noalias() = w * ws.post[l - 1].leftCols(n);
-    z.colwise() += b;
-    if (l + 1 < n_layers) activate(cfg_.activation, z, ws.post[l].leftCols(n));
-  }
-  out = ws.pre[n_layers - 1].leftCols(n);
 }
 
 void Mlp::backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& base_ws, double* grad,
@@ -191,41 +294,14 @@ void Mlp::backward(const double* params, const ConstMatRef& grad_out, NetworkWor
   const int n = ws.batch;
   if (grad_out.rows() != output_dim() || grad_out.cols() != n)
     throw std::invalid_argument("mlp: backward dimensions do not match the last forward");
-  const int n_layers = static_cast<int>(cfg_.layers.size()) - 1;
-  ws.delta[n_layers - 1].leftCols(n) = grad_out;
-  for (int l = n_layers - 1; l >= 0; --l) {
-    const int rows = cfg_.layers[l + 1], cols = cfg_.layers[l];
-    Eigen::Map<const Mat> w(params + weight_offset_[l], rows, cols);
-    Eigen::Map<Mat> gw(grad + weight_offset_[l], rows, cols);
-    Eigen::Map<Vec> gb(grad + bias_offset_[l], rows);
-    auto delta = ws.delta[l].leftCols(n);
-    if (l == 0)
-      gw.noalias() += delta * ws.input.leftCols(n).transpose();
-    else
-      gw.noalias() += delta * ws.post[l - 1].leftCols(n).transpose();
-    gb += delta.rowwise().sum();
-    if (l > 0) {
-      auto prev = ws.delta[l - 1].leftCols(n);
-      prev.noalias() = w.transpose() * delta;
-      activation_backward(cfg_.activation, ws.pre[l - 1].leftCols(n), prev);
-    } else if (grad_in) {
-      grad_in->noalias() = w.transpose() * delta;
-      if (cfg_.input_radius > 0) {
-        // Jacobian of z -> s(r) z, r = |z|, s = rho tanh(r / rho) / r: s I + (s'(r) / r) z z^T (symmetric).
-        const double rho = cfg_.input_radius;
-        for (int s = 0; s < n; ++s) {
-          const auto z = ws.unsquashed.col(s);
-          const double r = z.norm();
-          if (!(r > 1e-12 * rho)) continue;  // s -> 1, s' -> 0 at the origin
-          const double th = std::tanh(r / rho), scale = rho * th / r;
-          const double ds_over_r = ((1 - th * th) * r - rho * th) / (r * r * r);
-          const double zg = z.dot(grad_in->col(s));
-          grad_in->col(s) = scale * grad_in->col(s) + ds_over_r * zg * z;
-        }
-      }
-      grad_in->array().colwise() *= scale_.array();
-    }
+  if (ws.precision == Precision::kFloat32) {
+    Eigen::Ref<MatS<float>> gin(ws.grad_in32.leftCols(n));
+    backward_in(ws.params32.data(), grad_out, ws, grad, grad_in ? &gin : nullptr);
+    if (grad_in) *grad_in = gin.cast<double>();
+  } else {
+    backward_in(params, grad_out, ws, grad, grad_in);
   }
+  if (grad_in) grad_in->array().colwise() *= scale_.array();
 }
 
 nlohmann::json Mlp::to_json() const {

@@ -26,6 +26,8 @@ struct MlpConfig {
 };
 ANDP_CONFIG_JSON(MlpConfig, layers, activation, input_radius)
 
+struct MlpWorkspace;  // defined in mlp.cpp
+
 class Mlp final : public WeightNetwork {
  public:
   explicit Mlp(const MlpConfig& cfg);
@@ -40,7 +42,8 @@ class Mlp final : public WeightNetwork {
   int num_params() const override { return num_params_; }
   void init_params(double* params, std::mt19937_64& rng) const override;
   void decay_mask(double* mask) const override;
-  std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch) const override;
+  using WeightNetwork::make_workspace;
+  std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch, Precision precision) const override;
   void forward(const double* params, const ConstMatRef& in, NetworkWorkspace& ws, MatRef out) const override;
   void backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& ws, double* grad,
                 MatRef* grad_in = nullptr) const override;
@@ -53,6 +56,12 @@ class Mlp final : public WeightNetwork {
   const Vec& input_scale() const { return scale_; }
 
  private:
+  // The passes in arithmetic S (double or float); params in S, everything at the interface in double.
+  template <class S>
+  void forward_in(const S* params, const ConstMatRef& in, MlpWorkspace& ws, MatRef out) const;
+  template <class S>
+  void backward_in(const S* params, const ConstMatRef& grad_out, MlpWorkspace& ws, double* grad,
+                   Eigen::Ref<Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>>* grad_in) const;
   MlpConfig cfg_;
   Vec shift_, scale_;
   std::vector<int> weight_offset_, bias_offset_;

@@ -10,8 +10,17 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/velocity_field.hpp"
+#include "common/config_json.hpp"
 
 namespace andp {
+
+// The arithmetic of a workspace's forward and backward passes. Parameters, inputs, outputs and gradients are
+// double at the interface either way. kFloat32 rounds the parameters to float once per forward pass, runs
+// the layers in float (twice the SIMD lanes, half the memory traffic) and adds its float gradient into the
+// caller's double one: a training-time option (TrainerConfig::precision). kFloat64 is the reference that
+// the gradient checks test against finite differences, and what policies evaluate with.
+enum class Precision { kFloat64, kFloat32 };
+ANDP_ENUM_JSON(Precision, {Precision::kFloat64, "float64"}, {Precision::kFloat32, "float32"})
 
 // Per-network scratch memory (activations cached for backward), sized once for a maximum batch.
 class NetworkWorkspace {
@@ -30,12 +39,16 @@ class WeightNetwork {
   virtual void init_params(double* params, std::mt19937_64& rng) const = 0;
   // 1 for parameters that weight decay should shrink (weights), 0 for biases.
   virtual void decay_mask(double* mask) const = 0;
-  virtual std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch) const = 0;
+  virtual std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch, Precision precision) const = 0;
+  std::unique_ptr<NetworkWorkspace> make_workspace(int max_batch) const {
+    return make_workspace(max_batch, Precision::kFloat64);
+  }
   // in: input_dim x n (n <= ws.max_batch()), out: output_dim x n. Caches what backward needs in ws.
   // Must not allocate for n == 1 once ws exists.
   virtual void forward(const double* params, const ConstMatRef& in, NetworkWorkspace& ws,
                        MatRef out) const = 0;
   // Given dL/dout of the last forward, ADDS dL/dparams into grad. If grad_in is non-null, writes dL/din.
+  // `params` must be those of the last forward (a kFloat32 workspace reuses their rounded copy).
   virtual void backward(const double* params, const ConstMatRef& grad_out, NetworkWorkspace& ws, double* grad,
                         MatRef* grad_in = nullptr) const = 0;
   virtual nlohmann::json to_json()

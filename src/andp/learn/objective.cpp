@@ -23,7 +23,8 @@ Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& schem
 }
 
 RegressionObjective::RegressionObjective(const RegressionModel& model, const Mat& xc, const Mat& net_in,
-                                         const Mat& target, const Vec& dim_weights, int chunk, int parts)
+                                         const Mat& target, const Vec& dim_weights, int chunk, int parts,
+                                         Precision precision)
     : model_(model), xc_(xc), net_in_(net_in), target_(target), dim_weights_(dim_weights), chunk_(chunk) {
   if (xc.cols() != target.cols() || net_in.cols() != target.cols() || xc.rows() != target.rows() ||
       dim_weights.size() != target.rows() || target.rows() != model.controlled_dim())
@@ -36,7 +37,7 @@ RegressionObjective::RegressionObjective(const RegressionModel& model, const Mat
   const int part_cap = (chunk_ + parts - 1) / parts;
   parts_.resize(parts);
   for (Part& part : parts_) {
-    part.ws = model_.make_train_workspace(part_cap);
+    part.ws = model_.make_train_workspace(part_cap, precision);
     part.xc_buf.resize(xc.rows(), part_cap);
     part.in_buf.resize(net_in.rows(), part_cap);
     part.target_buf.resize(target.rows(), part_cap);

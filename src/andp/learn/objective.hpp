@@ -41,12 +41,14 @@ inline constexpr int kMaxBatchParts = 64;  // TrainerConfig::batch_parts
 // `parts` > 1 splits every chunk into that many contiguous parts of (nearly) equal size, each run on its own
 // core with its own workspace, loss and gradient; the parts' sums are added in part order at the end. The
 // result depends on `parts` (the summation order), never on how many cores run them: the same bits on a
-// 1-core and a 16-core machine. parts = 1 is the plain serial evaluation.
+// 1-core and a 16-core machine. parts = 1 is the plain serial evaluation. `precision` is the networks'
+// arithmetic (Precision): kFloat32 trains about twice as fast, on other bits.
 class RegressionObjective final : public Objective {
  public:
   // The model and the matrices are referenced, not copied: they must outlive the objective.
   RegressionObjective(const RegressionModel& model, const Mat& xc, const Mat& net_in, const Mat& target,
-                      const Vec& dim_weights, int chunk = kObjectiveChunk, int parts = 1);
+                      const Vec& dim_weights, int chunk = kObjectiveChunk, int parts = 1,
+                      Precision precision = Precision::kFloat64);
   ~RegressionObjective() override;
   int num_params() const override { return model_.num_params(); }
   int num_samples() const override { return static_cast<int>(target_.cols()); }

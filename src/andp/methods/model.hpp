@@ -56,7 +56,8 @@ class RegressionModel {
   virtual int num_params() const = 0;
   virtual int controlled_dim() const = 0;
   virtual Vec decay_mask() const = 0;  // 1 where weight decay applies
-  virtual std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch) const = 0;
+  // precision: the arithmetic of the network's passes (Precision; the model's own algebra stays double).
+  virtual std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch, Precision precision) const = 0;
   // xc: d_c x n positions, net_in: the network's input per sample -> pred (d_c x n), with explicit params.
   virtual void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
                              TrainWorkspace& ws, MatRef pred) const = 0;

@@ -9,10 +9,11 @@
 
 namespace andp {
 
-AndpWorkspace::AndpWorkspace(const AndpModel& model, int max_batch) : capacity(max_batch) {
+AndpWorkspace::AndpWorkspace(const AndpModel& model, int max_batch, Precision precision)
+    : capacity(max_batch) {
   const auto& cfg = model.config();
   const int n = cfg.num_systems, d = cfg.controlled_dim;
-  net = model.network().make_workspace(max_batch);
+  net = model.network().make_workspace(max_batch, precision);
   net_in.resize(model.network().input_dim(), max_batch);
   logits.resize(n, max_batch);
   weights.resize(n, max_batch);
@@ -229,8 +230,8 @@ Vec AndpModel::decay_mask() const {
   return mask;
 }
 
-std::unique_ptr<TrainWorkspace> AndpModel::make_train_workspace(int max_batch) const {
-  return std::make_unique<AndpWorkspace>(*this, max_batch);
+std::unique_ptr<TrainWorkspace> AndpModel::make_train_workspace(int max_batch, Precision precision) const {
+  return std::make_unique<AndpWorkspace>(*this, max_batch, precision);
 }
 
 void AndpModel::forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,

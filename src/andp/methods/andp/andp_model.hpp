@@ -46,7 +46,7 @@ class AndpModel;
 
 // Scratch memory for one caller and a maximum batch size.
 struct AndpWorkspace final : TrainWorkspace {
-  AndpWorkspace(const AndpModel& model, int max_batch);
+  AndpWorkspace(const AndpModel& model, int max_batch, Precision precision = Precision::kFloat64);
   int capacity;
   std::unique_ptr<NetworkWorkspace> net;
   Mat net_in;                     // network input for state-based evaluation (input_dim x cap)
@@ -119,7 +119,7 @@ class AndpModel final : public Model, public RegressionModel {
 
   // RegressionModel (ws: an AndpWorkspace). No weight decay on the A_i: shrinking them slows convergence.
   Vec decay_mask() const override;
-  std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch) const override;
+  std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch, Precision precision) const override;
   void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, TrainWorkspace& ws,
                      MatRef pred) const override;
   void backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,

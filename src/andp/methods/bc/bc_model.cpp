@@ -114,9 +114,9 @@ Vec BcModel::decay_mask() const {
   return mask;
 }
 
-std::unique_ptr<TrainWorkspace> BcModel::make_train_workspace(int max_batch) const {
+std::unique_ptr<TrainWorkspace> BcModel::make_train_workspace(int max_batch, Precision precision) const {
   auto ws = std::make_unique<BcWorkspace>();
-  ws->net = network_->make_workspace(max_batch);
+  ws->net = network_->make_workspace(max_batch, precision);
   ws->out.resize(controlled_dim_, max_batch);
   ws->grad_out.resize(controlled_dim_, max_batch);
   return ws;

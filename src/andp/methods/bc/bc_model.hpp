@@ -47,7 +47,7 @@ class BcModel final : public Model, public RegressionModel {
 
   // RegressionModel: net_in is the network's input (the state, or [picture; x_c]); xc is not used.
   Vec decay_mask() const override;
-  std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch) const override;
+  std::unique_ptr<TrainWorkspace> make_train_workspace(int max_batch, Precision precision) const override;
   void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in, TrainWorkspace& ws,
                      MatRef pred) const override;
   void backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
