@@ -64,26 +64,27 @@ void im2col(const S* in, int ch, int h, int w, int k, int oh, int ow, S* cols) {
       }
 }
 
-// One output row segment of P SIMD packets (P * lanes columns), its accumulators held in registers across
-// all the taps: one load per multiply-add instead of a load and a store. Each output gets its bias, then the
-// taps in (c, ky, kx) order as fused multiply-adds.
-template <int P, class S>
+// One output row segment of P SIMD packets of type Pk (P * lanes columns), its accumulators held in registers
+// across all the taps: one load per multiply-add instead of a load and a store. Each output gets its bias,
+// then the taps in (c, ky, kx) order as fused multiply-adds.
+template <int P, class Pk, class S>
 void conv_row_packets(const S* __restrict in, int ch, int h, int w, int k, int row, const S* wo, S bias,
                       S* __restrict dst) {
   using Eigen::internal::pmadd;
-  Packet<S> acc[P];
-  for (int i = 0; i < P; ++i) acc[i] = Eigen::internal::pset1<Packet<S>>(bias);
+  constexpr int lanes = Eigen::internal::unpacket_traits<Pk>::size;
+  Pk acc[P];
+  for (int i = 0; i < P; ++i) acc[i] = Eigen::internal::pset1<Pk>(bias);
   for (int c = 0; c < ch; ++c)
     for (int ky = 0; ky < k; ++ky) {
       const S* src = in + (c * h + row + ky) * w;
       const S* wr = wo + (c * k + ky) * k;
       for (int kx = 0; kx < k; ++kx) {
-        const Packet<S> wv = Eigen::internal::pset1<Packet<S>>(wr[kx]);
+        const Pk wv = Eigen::internal::pset1<Pk>(wr[kx]);
         for (int i = 0; i < P; ++i)
-          acc[i] = pmadd(wv, Eigen::internal::ploadu<Packet<S>>(src + kx + i * kLanes<S>), acc[i]);
+          acc[i] = pmadd(wv, Eigen::internal::ploadu<Pk>(src + kx + i * lanes), acc[i]);
       }
     }
-  for (int i = 0; i < P; ++i) Eigen::internal::pstoreu(dst + i * kLanes<S>, acc[i]);
+  for (int i = 0; i < P; ++i) Eigen::internal::pstoreu(dst + i * lanes, acc[i]);
 }
 
 // The same sums for the row's last columns (fewer than one packet), with the same fused multiply-adds; the
@@ -111,7 +112,10 @@ template <class S>
 void conv_direct(const S* __restrict in, int ch, int h, int w, int k, int oh, int ow,
                  const S* __restrict weights, const S* __restrict bias, int out_ch, S* __restrict out) {
   constexpr int kPackets = 4;  // 4 accumulators hide the multiply-add latency
+  using Pk = Packet<S>;
+  using Half = typename Eigen::internal::unpacket_traits<Pk>::half;
   constexpr int lanes = kLanes<S>;
+  constexpr int half_lanes = Eigen::internal::unpacket_traits<Half>::size;
   static_assert(lanes <= 16, "conv_row_scalar holds up to 16 columns");
   const int kk = ch * k * k;
   for (int o = 0; o < out_ch; ++o) {
@@ -121,13 +125,17 @@ void conv_direct(const S* __restrict in, int ch, int h, int w, int k, int oh, in
       S* dst = plane + r * ow;
       int col = 0;
       for (; col + kPackets * lanes <= ow; col += kPackets * lanes)
-        conv_row_packets<kPackets>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+        conv_row_packets<kPackets, Pk>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
       // The remaining whole packets in one segment: single-packet segments would wait on each multiply-add.
       const int rest = (ow - col) / lanes;
-      if (rest == 3) conv_row_packets<3>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
-      if (rest == 2) conv_row_packets<2>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
-      if (rest == 1) conv_row_packets<1>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      if (rest == 3) conv_row_packets<3, Pk>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      if (rest == 2) conv_row_packets<2, Pk>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+      if (rest == 1) conv_row_packets<1, Pk>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
       col += rest * lanes;
+      if (half_lanes < lanes && col + half_lanes <= ow) {  // e.g. 4 floats of an 8-float AVX packet
+        conv_row_packets<1, Half>(in + col, ch, h, w, k, r, wo, bias[o], dst + col);
+        col += half_lanes;
+      }
       conv_row_scalar(in + col, ch, h, w, k, r, wo, bias[o], ow - col, dst + col);
     }
   }
@@ -156,6 +164,28 @@ void accumulate_patch(S g, const S* in, const S* w, int in_ch, int in_plane, int
 template <class S>
 void pool_relu(const S* conv, int ch, int ch_h, int ch_w, int pool, int oh, int ow, S* out, int* arg) {
   const int p = ch_h * ch_w;
+  if (pool == 2) {  // the paper's window: the same comparisons, in the same order, without the inner loops
+    for (int c = 0; c < ch; ++c) {
+      const S* plane = conv + static_cast<std::ptrdiff_t>(c) * p;
+      for (int pr = 0; pr < oh; ++pr) {
+        const S* r0 = plane + 2 * pr * ch_w;
+        const S* r1 = r0 + ch_w;
+        S* o = out + (c * oh + pr) * ow;
+        int* a = arg + (c * oh + pr) * ow;
+        const int base = c * p + 2 * pr * ch_w;
+        for (int pc = 0; pc < ow; ++pc) {
+          S v = r0[2 * pc];
+          int at = 0;
+          if (r0[2 * pc + 1] > v) v = r0[2 * pc + 1], at = 1;
+          if (r1[2 * pc] > v) v = r1[2 * pc], at = ch_w;
+          if (r1[2 * pc + 1] > v) v = r1[2 * pc + 1], at = ch_w + 1;
+          o[pc] = v > S(0) ? v : (v != v ? v : S(0));  // NaN passes through, as max and ReLU would
+          a[pc] = base + 2 * pc + at;
+        }
+      }
+    }
+    return;
+  }
   for (int c = 0; c < ch; ++c) {
     const S* plane = conv + static_cast<std::ptrdiff_t>(c) * p;
     for (int pr = 0; pr < oh; ++pr)
