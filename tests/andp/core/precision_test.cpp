@@ -72,8 +72,7 @@ TEST(Precision, MlpFloat32MatchesFloat64ForEveryActivationAndTheSquash) {
       Mlp mlp(mc);
       const Mat in = Mat::Random(6, 37) * 3.0;
       mlp.fit_input_normalization(in);
-      expect_float_agrees(mlp, random_params(mlp, 3), in,
-                          to_string(a) + " radius " + std::to_string(radius));
+      expect_float_agrees(mlp, random_params(mlp, 3), in, to_string(a) + " radius " + std::to_string(radius));
     }
 }
 
@@ -94,8 +93,8 @@ TEST(Precision, CnnFloat32MatchesFloat64ForSmallOddAndPaperGeometries) {
     for (int k = 0; k < in.size(); ++k) in.data()[k] = pix(rng);
     in.bottomRows(cfg.controlled_dim).setRandom();
     cnn.fit_normalization(in);
-    expect_float_agrees(cnn, random_params(cnn, 6), in, std::to_string(cfg.height) + "x" +
-                                                            std::to_string(cfg.width));
+    expect_float_agrees(cnn, random_params(cnn, 6), in,
+                        std::to_string(cfg.height) + "x" + std::to_string(cfg.width));
   }
 }
 
@@ -137,7 +136,8 @@ TEST(Precision, SingleSampleFloat32ForwardDoesNotAllocate) {
   mc.layers = {6, 32, 4};
   Mlp mlp(mc);
   Cnn cnn(small_cnn_config());
-  for (const WeightNetwork* net : {static_cast<const WeightNetwork*>(&mlp), static_cast<const WeightNetwork*>(&cnn)}) {
+  for (const WeightNetwork* net :
+       {static_cast<const WeightNetwork*>(&mlp), static_cast<const WeightNetwork*>(&cnn)}) {
     const Vec p = random_params(*net, 9);
     auto ws = net->make_workspace(1, Precision::kFloat32);
     Mat in = Mat::Random(net->input_dim(), 1).cwiseAbs() * 100.0;
