@@ -110,7 +110,8 @@ BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
 
 // The pouring-sized ANDP (6-D pose, 6-128-64-32, N = 4, batch 128, 10 % validation) on 5000 samples of a
 // linear 6-D field, 20 Adam epochs per iteration, with each batch split into `parts` (TrainerConfig::
-// batch_parts). Counter s_per_2000_epochs: the pouring recipe's 2000 epochs at this rate. Real time.
+// batch_parts), in the networks' arithmetic `bits` (64 or 32: TrainerConfig::precision). Counter
+// s_per_2000_epochs: the pouring recipe's 2000 epochs at this rate. Real time.
 void BM_PouringSizedTraining(benchmark::State& state) {
   constexpr int kSamples = 5000, kEpochs = 20;
   std::mt19937_64 rng(7);
@@ -129,6 +130,7 @@ void BM_PouringSizedTraining(benchmark::State& state) {
   tc.patience = 0;
   tc.log_every = 0;
   tc.batch_parts = static_cast<int>(state.range(0));
+  tc.precision = state.range(1) == 32 ? Precision::kFloat32 : Precision::kFloat64;
   double seconds = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -138,7 +140,12 @@ void BM_PouringSizedTraining(benchmark::State& state) {
   state.counters["s_per_2000_epochs"] =
       seconds / static_cast<double>(state.iterations()) * (2000.0 / kEpochs);
 }
-BENCHMARK(BM_PouringSizedTraining)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_PouringSizedTraining)
+    ->ArgNames({"parts", "bits"})
+    ->ArgsProduct({{1, 2}, {64, 32}})
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(2);
 
 // The default recipe (Adam 300 epochs with early stopping, then L-BFGS 400 evaluations) to its plateau.
 void BM_TrainToPlateau(benchmark::State& state) {

@@ -23,7 +23,7 @@ namespace andp::cli {
 namespace {
 
 struct TrainOptions {
-  std::string demos, out, kind = "andp", attractor, activation = "relu";
+  std::string demos, out, kind = "andp", attractor, activation = "relu", precision = "float64";
   int controlled_dim = 0;
   std::vector<int> hidden;
   LearnerConfig learner;
@@ -169,6 +169,7 @@ int run_train(TrainOptions& o) {
   o.image.corrective_copies = o.learner.corrective_copies;
   if (!o.hidden.empty()) o.learner.hidden = o.hidden;
   o.learner.activation = activation_from_string(o.activation);
+  o.trainer.precision = nlohmann::json(o.precision).get<Precision>();
   o.image.num_systems = o.learner.num_systems;
   o.image.eps_fraction = o.learner.eps_fraction;
   o.image.loss_weighting = o.learner.loss_weighting;
@@ -345,6 +346,10 @@ void register_train(CLI::App& app, Commands& commands) {
                   "cores)")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxBatchParts));
+  cmd->add_option("--precision", o->precision,
+                  "The networks' arithmetic in training: float64 (the reference) or float32 (faster)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"float64", "float32"}));
   cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")
       ->capture_default_str()
       ->check(positive_finite());

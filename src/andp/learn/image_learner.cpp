@@ -98,7 +98,7 @@ Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdo
          << describe(tc) << "\n";
   // Chunks of 256 images: the CNN's activations are large.
   RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, lc.loss_weighting),
-                                kImageObjectiveChunk, tc.batch_parts);
+                                kImageObjectiveChunk, tc.batch_parts, tc.precision);
   return train_model(model, objective, tc, log);
 }
 

@@ -86,7 +86,7 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
     *log << "[" << tag << "] params=" << model->num_params() << " eps=" << model->config().eps << "\n[" << tag
          << "] " << describe(tc) << "\n";
   RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting),
-                                kObjectiveChunk, tc.batch_parts);
+                                kObjectiveChunk, tc.batch_parts, tc.precision);
   objective.set_direction_weight(direction_weight);
   return train_model(model, objective, tc, log);
 }
@@ -110,7 +110,7 @@ Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, c
     *log << "[bc] " << describe(lc) << " params=" << model->num_params() << "\n[bc] " << describe(tc) << "\n";
   const Mat xc = x.topRows(dc);  // not read by BC: its network sees the whole state
   RegressionObjective objective(*model, xc, x, xdot, velocity_dimension_weights(xdot, lc.loss_weighting),
-                                kObjectiveChunk, tc.batch_parts);
+                                kObjectiveChunk, tc.batch_parts, tc.precision);
   return train_model(model, objective, tc, log);
 }
 

@@ -31,10 +31,14 @@ struct TrainerConfig {
   // Every batch is split into this many parts, each run on its own core (RegressionObjective). It sets the
   // summation order, so the model depends on it and not on the machine's cores; 1 = serial.
   int batch_parts = 1;
+  // The networks' arithmetic in every loss and gradient evaluation (Precision): float32 trains the paper's
+  // image network about twice as fast as float64 (results/micro/micro_cnn.json), on other bits. The
+  // optimiser's state, the parameters and the ANDP's stable systems stay double either way.
+  Precision precision = Precision::kFloat64;
 };
 ANDP_CONFIG_JSON(TrainerConfig, optimizer, epochs, batch_size, learning_rate, weight_decay, beta1, beta2,
                  adam_eps, lbfgs_max_evals, lbfgs_ftol_rel, validation_fraction, patience, max_seconds, seed,
-                 log_every, batch_parts)
+                 log_every, batch_parts, precision)
 
 struct TrainResult {
   Vec params;  // best parameters (lowest validation loss, or training loss without a split)

@@ -93,6 +93,25 @@ TEST(Learner, TrainingIsRepeatableForASeedAndDiffersAcrossSeeds) {
   EXPECT_NE(a.model->params(), c.model->params());
 }
 
+// TrainerConfig::precision reaches the networks: float32 trains other bits (so it is not float64 under
+// another name), repeatably, to a loss as low as float64's on the same recipe.
+TEST(Learner, Float32TrainsRepeatablyToTheFloat64Loss) {
+  const Data d = make_data("line", 200);
+  TrainerConfig tc = fast_trainer();
+  tc.optimizer = "adam";
+  tc.epochs = 60;
+  LearnerConfig lc;
+  const auto f64 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  tc.precision = Precision::kFloat32;
+  const auto f32 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  const auto again = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  EXPECT_EQ(f32.model->params(), again.model->params());
+  EXPECT_NE(f32.model->params(), f64.model->params());
+  EXPECT_LT(f32.result.train_loss, 1.05 * f64.result.train_loss + 1e-6)
+      << "float64 " << f64.result.train_loss << ", float32 " << f32.result.train_loss;
+  EXPECT_EQ(nlohmann::json(tc).at("precision"), "float32");
+}
+
 TEST(Learner, LbfgsPolishesBelowAdamAlone) {
   const Data d = make_data("sine", 300);
   TrainerConfig adam = fast_trainer();
