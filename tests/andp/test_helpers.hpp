@@ -1,6 +1,8 @@
 #pragma once
 // Shared test utilities: central finite differences of a scalar function of a flat parameter vector.
+#include <cstdint>
 #include <functional>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -8,8 +10,20 @@
 #include <gtest/gtest.h>
 
 #include "andp/core/velocity_field.hpp"
+#include "andp/core/weight_network.hpp"
 
 namespace andp::test {
+
+// A network's initial parameters plus N(0, 0.1) on every entry, so that no bias is zero and no ReLU sits
+// exactly at its kink (finite differences and float-vs-double comparisons need smooth points).
+inline Vec perturbed_network_params(const WeightNetwork& net, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Vec p(net.num_params());
+  net.init_params(p.data(), rng);
+  std::normal_distribution<double> g(0.0, 0.1);
+  for (int k = 0; k < p.size(); ++k) p[k] += g(rng);
+  return p;
+}
 
 inline Vec finite_difference_gradient(const std::function<double(const Vec&)>& f, const Vec& x,
                                       double h = 1e-6) {

@@ -297,10 +297,7 @@ struct CnnWorkspace final : NetworkWorkspace {
   int max_batch() const override { return capacity; }
   template <class S>
   TrunkBuffers<S>& buffers() {
-    if constexpr (std::is_same_v<S, float>)
-      return f32;
-    else
-      return f64;
+    return buffers_for<S>(f64, f32);
   }
 };
 

@@ -6,6 +6,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -21,6 +22,15 @@ namespace andp {
 // the gradient checks test against finite differences, and what policies evaluate with.
 enum class Precision { kFloat64, kFloat32 };
 ANDP_ENUM_JSON(Precision, {Precision::kFloat64, "float64"}, {Precision::kFloat32, "float32"})
+
+// The one of a workspace's two buffer sets that a pass in arithmetic S (double or float) uses.
+template <class S, class F64, class F32>
+auto& buffers_for(F64& f64, F32& f32) {
+  if constexpr (std::is_same_v<S, float>)
+    return f32;
+  else
+    return f64;
+}
 
 // Per-network scratch memory (activations cached for backward), sized once for a maximum batch.
 class NetworkWorkspace {

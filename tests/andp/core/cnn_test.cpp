@@ -12,14 +12,8 @@
 namespace andp {
 namespace {
 
-// Random parameters with non-zero biases (so no ReLU sits exactly at a kink) for a network.
 Vec random_params(const WeightNetwork& net, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  Vec p(net.num_params());
-  net.init_params(p.data(), rng);
-  std::normal_distribution<double> g(0.0, 0.1);
-  for (int k = 0; k < p.size(); ++k) p[k] += g(rng);
-  return p;
+  return test::perturbed_network_params(net, seed);
 }
 
 // Input columns: raw 0-255 pixels then x_c in metres.

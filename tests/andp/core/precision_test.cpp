@@ -15,12 +15,7 @@ namespace andp {
 namespace {
 
 Vec random_params(const WeightNetwork& net, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  Vec p(net.num_params());
-  net.init_params(p.data(), rng);
-  std::normal_distribution<double> g(0.0, 0.1);
-  for (int k = 0; k < p.size(); ++k) p[k] += g(rng);  // non-zero biases: no ReLU sits at its kink
-  return p;
+  return test::perturbed_network_params(net, seed);
 }
 
 struct Pass {
