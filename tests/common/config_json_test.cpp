@@ -39,6 +39,7 @@ json perturbed(const json& j, const std::string& key = "") {
   }
   if (key == "activation") return j == "relu" ? "tanh" : "relu";
   if (key == "integrator") return j == "euler" ? "rk4" : "euler";
+  if (key == "precision") return j == "float64" ? "float32" : "float64";
   if (j.is_boolean()) return !j.get<bool>();
   if (j.is_number_unsigned()) return j.get<std::uint64_t>() + 3;
   if (j.is_number_integer()) return j.get<long>() + 3;

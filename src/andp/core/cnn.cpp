@@ -20,7 +20,7 @@ using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 template <class S>
 using Packet = typename Eigen::internal::packet_traits<S>::type;
 template <class S>
-inline constexpr int kLanes = Eigen::internal::unpacket_traits<Packet<S>>::size;
+inline constexpr int kLanes = static_cast<int>(sizeof(Packet<S>) / sizeof(S));
 
 // The trunk's cached activations and one-image scratch in one arithmetic.
 template <class S>
@@ -71,7 +71,7 @@ template <int P, class Pk, class S>
 void conv_row_packets(const S* __restrict in, int ch, int h, int w, int k, int row, const S* wo, S bias,
                       S* __restrict dst) {
   using Eigen::internal::pmadd;
-  constexpr int lanes = Eigen::internal::unpacket_traits<Pk>::size;
+  constexpr int lanes = static_cast<int>(sizeof(Pk) / sizeof(S));
   Pk acc[P];
   for (int i = 0; i < P; ++i) acc[i] = Eigen::internal::pset1<Pk>(bias);
   for (int c = 0; c < ch; ++c)
@@ -113,9 +113,9 @@ void conv_direct(const S* __restrict in, int ch, int h, int w, int k, int oh, in
                  const S* __restrict weights, const S* __restrict bias, int out_ch, S* __restrict out) {
   constexpr int kPackets = 4;  // 4 accumulators hide the multiply-add latency
   using Pk = Packet<S>;
-  using Half = typename Eigen::internal::unpacket_traits<Pk>::half;
+  using Half = typename Eigen::internal::packet_traits<S>::half;
   constexpr int lanes = kLanes<S>;
-  constexpr int half_lanes = Eigen::internal::unpacket_traits<Half>::size;
+  constexpr int half_lanes = static_cast<int>(sizeof(Half) / sizeof(S));
   static_assert(lanes <= 16, "conv_row_scalar holds up to 16 columns");
   const int kk = ch * k * k;
   for (int o = 0; o < out_ch; ++o) {
@@ -282,23 +282,13 @@ Mlp make_head(const CnnConfig& cfg) {
 
 }  // namespace
 
-struct CnnWorkspace final : NetworkWorkspace {
-  int capacity = 0;
-  int batch = 0;
-  Precision precision = Precision::kFloat64;
-  TrunkBuffers<double> f64;
-  TrunkBuffers<float> f32;
+struct CnnWorkspace final : PrecisionWorkspace<TrunkBuffers> {
   std::vector<IntMat> arg;  // per conv layer: argmax of each pooled value, index into the P x C conv output
   Mat head_in;              // [features; x_c] x cap, the head's input
   Mat grad_head;            // dL/d head_in
   std::unique_ptr<NetworkWorkspace> head;  // of the same precision
   // kFloat32 only: the conv layers' parameters of the last forward rounded to float, and their gradient.
   VecS<float> params32, grad32;
-  int max_batch() const override { return capacity; }
-  template <class S>
-  TrunkBuffers<S>& buffers() {
-    return buffers_for<S>(f64, f32);
-  }
 };
 
 CnnConfig small_cnn_config(int controlled_dim, int outputs) {

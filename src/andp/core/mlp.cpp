@@ -78,21 +78,11 @@ void resize_buffers(const MlpConfig& cfg, int max_batch, MlpBuffers<S>& b) {
 
 }  // namespace
 
-struct MlpWorkspace final : NetworkWorkspace {
-  int capacity = 0;
-  int batch = 0;
-  Precision precision = Precision::kFloat64;
-  MlpBuffers<double> f64;
-  MlpBuffers<float> f32;
+struct MlpWorkspace final : PrecisionWorkspace<MlpBuffers> {
   // kFloat32 only: the parameters of the last forward rounded to float, one layer's weight gradient, and
   // dL/d(normalised input).
   VecS<float> params32, grad32;
   MatS<float> grad_in32;
-  int max_batch() const override { return capacity; }
-  template <class S>
-  MlpBuffers<S>& buffers() {
-    return buffers_for<S>(f64, f32);
-  }
 };
 
 // The names are the ones ANDP_ENUM_JSON declares in mlp.hpp: one list for files, configs and the CLI.

@@ -23,20 +23,30 @@ namespace andp {
 enum class Precision { kFloat64, kFloat32 };
 ANDP_ENUM_JSON(Precision, {Precision::kFloat64, "float64"}, {Precision::kFloat32, "float32"})
 
-// The one of a workspace's two buffer sets that a pass in arithmetic S (double or float) uses.
-template <class S, class F64, class F32>
-auto& buffers_for(F64& f64, F32& f32) {
-  if constexpr (std::is_same_v<S, float>)
-    return f32;
-  else
-    return f64;
-}
-
 // Per-network scratch memory (activations cached for backward), sized once for a maximum batch.
 class NetworkWorkspace {
  public:
   virtual ~NetworkWorkspace() = default;
   virtual int max_batch() const = 0;
+};
+
+// What a network's workspace holds in either arithmetic: Buffers<double> and Buffers<float> (only the one
+// of `precision` sized), and the batch of the last forward.
+template <template <class> class Buffers>
+struct PrecisionWorkspace : NetworkWorkspace {
+  int capacity = 0;
+  int batch = 0;
+  Precision precision = Precision::kFloat64;
+  Buffers<double> f64;
+  Buffers<float> f32;
+  int max_batch() const override { return capacity; }
+  template <class S>
+  Buffers<S>& buffers() {
+    if constexpr (std::is_same_v<S, float>)
+      return f32;
+    else
+      return f64;
+  }
 };
 
 class WeightNetwork {
