@@ -14,10 +14,6 @@ namespace {
 
 using IntMat = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic>;
 template <class S>
-using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-template <class S>
-using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
-template <class S>
 using Packet = typename Eigen::internal::packet_traits<S>::type;
 template <class S>
 inline constexpr int kLanes = static_cast<int>(sizeof(Packet<S>) / sizeof(S));

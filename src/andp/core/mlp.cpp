@@ -12,11 +12,6 @@
 namespace andp {
 namespace {
 
-template <class S>
-using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-template <class S>
-using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
-
 // The cached activations of one arithmetic.
 template <class S>
 struct MlpBuffers {

@@ -61,7 +61,7 @@ class Mlp final : public WeightNetwork {
   void forward_in(const S* params, const ConstMatRef& in, MlpWorkspace& ws, MatRef out) const;
   template <class S>
   void backward_in(const S* params, const ConstMatRef& grad_out, MlpWorkspace& ws, double* grad,
-                   Eigen::Ref<Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>>* grad_in) const;
+                   Eigen::Ref<MatS<S>>* grad_in) const;
   MlpConfig cfg_;
   Vec shift_, scale_;
   std::vector<int> weight_offset_, bias_offset_;

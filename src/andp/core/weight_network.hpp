@@ -23,6 +23,12 @@ namespace andp {
 enum class Precision { kFloat64, kFloat32 };
 ANDP_ENUM_JSON(Precision, {Precision::kFloat64, "float64"}, {Precision::kFloat32, "float32"})
 
+// Matrices and vectors of a pass's arithmetic S (double or float).
+template <class S>
+using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <class S>
+using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
 // Per-network scratch memory (activations cached for backward), sized once for a maximum batch.
 class NetworkWorkspace {
  public:

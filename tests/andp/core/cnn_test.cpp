@@ -150,6 +150,34 @@ TEST(Cnn, ForwardMatchesDirectConvolutionReference) {
   EXPECT_LT((run_forward(cnn_odd, q, in_odd) - reference_forward(cnn_odd, q, in_odd)).norm(), 1e-10);
 }
 
+// Pools other than the paper's 2x2 take the general pooling loop: forward against the reference, and the
+// gradient (routed through each window's argmax) against finite differences.
+TEST(Cnn, ThreeWidePoolMatchesTheReferenceAndFiniteDifferences) {
+  CnnConfig cfg = small_cnn_config(2, 4);
+  cfg.height = 20;
+  cfg.width = 17;
+  cfg.pool = 3;  // 20x17 -> 18x15 -> 6x5 -> 4x3 -> 1x1
+  Cnn cnn(cfg);
+  const Vec p = random_params(cnn, 21);
+  const int n = 3;
+  const Mat in = random_inputs(cfg, n, 22);
+  EXPECT_LT((run_forward(cnn, p, in) - reference_forward(cnn, p, in)).norm(), 1e-10);
+  const Mat weights = Mat::Random(4, n);
+  auto ws = cnn.make_workspace(n);
+  auto loss = [&](const Vec& q) {
+    Mat out(4, n);
+    cnn.forward(q.data(), in, *ws, out);
+    return (out.array() * weights.array()).sum();
+  };
+  loss(p);
+  Vec grad = Vec::Zero(p.size());
+  cnn.backward(p.data(), weights, *ws, grad.data());
+  const int conv = cnn.head_offset();
+  EXPECT_LT(test::relative_error(grad.head(conv), test::finite_difference_gradient(loss, p).head(conv)),
+            1e-6);
+  EXPECT_GT(grad.head(conv).norm(), 1e-6);
+}
+
 TEST(Cnn, BatchedForwardEqualsPerSampleForward) {
   Cnn cnn = small_cnn();
   const Vec p = random_params(cnn, 7);
