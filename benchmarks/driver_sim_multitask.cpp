@@ -24,6 +24,7 @@
 #include <memory>
 #include <random>
 
+#include "andp/learn/objective.hpp"
 #include "multitask/multitask.hpp"
 #include "support/driver.hpp"
 #include "support/saved_models.hpp"
@@ -77,6 +78,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000));
   app.add_option("--augment-copies", aug_copies, "Ablation: augmented picture copies per sample");
   app.add_option("--augment-shift", aug_shift, "Ablation: max picture shift [px] (rotation scales with it)");
+  std::string precision;
+  int batch_parts = -1;
+  app.add_option("--precision", precision, "The networks' training arithmetic: float64 | float32")
+      ->check(CLI::IsMember({"float64", "float32"}));
+  app.add_option("--batch-parts", batch_parts, "Split each training batch into this many parallel parts")
+      ->check(CLI::Range(1, andp::kMaxBatchParts));
   // State shared by the jobs of one process (built by the harness's setup): data, models per seed, the
   // simulated world.
   auto cfg = std::make_shared<Config>();
@@ -116,6 +123,8 @@ int main(int argc, char** argv) {
     if (corrective_copies >= 0) cfg->corrective_copies = corrective_copies;
     if (direction_weight >= 0) cfg->direction_weight = direction_weight;
     if (aug_copies >= 0) cfg->augment.copies = aug_copies;
+    if (!precision.empty()) cfg->trainer.precision = nlohmann::json(precision).get<andp::Precision>();
+    if (batch_parts > 0) cfg->trainer.batch_parts = batch_parts;
     if (aug_shift >= 0) {
       cfg->augment.max_rotation_deg *= cfg->augment.max_shift > 0 ? aug_shift / cfg->augment.max_shift : 0.0;
       cfg->augment.max_shift = aug_shift;
