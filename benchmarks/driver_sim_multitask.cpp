@@ -99,16 +99,18 @@ int main(int argc, char** argv) {
       cfg->image_size = 64;
       cfg->cnn = andp::CnnConfig{};  // the paper's sizes are the defaults
       cfg->paper_cnn = true;
-      // 2 x 968 samples (one extra x_c-noise copy), a fixed 150 epochs (~1 s each on one core: inside the
-      // issue's 3 minutes) so that the result does not depend on the machine's speed (no wall-clock budget:
-      // it would stop a slow machine earlier, at another model). Learning rate: at 1e-3 the deep ReLU head
-      // stalled at the best constant mixture (loss 2.2 after 50 epochs, as at 3e-3 before); at 2e-4 it learns
-      // (0.39 after 120 epochs, still falling).
+      // 2 x 968 samples (one extra x_c-noise copy), a fixed 150 epochs so that the result does not depend on
+      // the machine's speed (no wall-clock budget: it would stop a slow machine earlier, at another model),
+      // in float32 on both cores (batch split in 2): ~55 s per model on the 2-core machine. Learning rate,
+      // chosen on the training data's validation split (seed 1, 150 epochs): 2e-4 ends at 0.36, the
+      // authors' 5e-4 at 0.076, 1e-3 stalls at the best constant mixture (2.1 after 100 epochs).
       cfg->augment.copies = 1;
-      cfg->trainer.learning_rate = 2e-4;
+      cfg->trainer.learning_rate = 5e-4;
       cfg->trainer.epochs = 150;
+      cfg->trainer.precision = andp::Precision::kFloat32;
+      cfg->trainer.batch_parts = 2;
       cfg->trainer.max_seconds = 0;
-      // No corrective copies: each would add the data once more, i.e. another 3 minutes of training.
+      // No corrective copies: each would add the data once more, i.e. another minute of training.
       cfg->corrective_copies = 0;
       // Every DS evaluation runs the 1693-wide first layer (~150 us): 20 certificate starts per sign, not
       // 300.
@@ -156,7 +158,7 @@ int main(int argc, char** argv) {
     spec.job_cost = [=](int k) {
       const Job& job = jobs->at(k);
       const double epochs = cfg->trainer.epochs;
-      const double train = job.model == "andp" ? (cfg->paper_cnn ? 385.0 / 150 : 56.0 / 500) * epochs
+      const double train = job.model == "andp" ? (cfg->paper_cnn ? 100.0 / 150 : 56.0 / 500) * epochs
                                                : (cfg->quick ? 13.0 : 18.0) / 500 * epochs;
       const double run = job.experiment == "push" ? 4.0 : job.experiment == "certificate" ? 2.5 : 1.5;
       return andp::bench::DriverSpec::JobCost{model_key(job), train, run};

@@ -109,9 +109,11 @@ void BM_TrainingEpoch(benchmark::State& state) {
 BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
 
 // The pouring-sized ANDP (6-D pose, 6-128-64-32, N = 4, batch 128, 10 % validation) on 5000 samples of a
-// linear 6-D field, 20 Adam epochs per iteration, with each batch split into `parts` (TrainerConfig::
-// batch_parts), in the networks' arithmetic `bits` (64 or 32: TrainerConfig::precision). Counter
-// s_per_2000_epochs: the pouring recipe's 2000 epochs at this rate. Real time.
+// linear 6-D field plus `copies` corrective copies of them (LearnerConfig::corrective_copies: 0 = the 5000
+// samples alone; 2 = 15000 rows per epoch, the learner's default), 20 Adam epochs per iteration, with each
+// batch split into `parts` (TrainerConfig::batch_parts), in the networks' arithmetic `bits` (64 or 32:
+// TrainerConfig::precision). Counter s_per_2000_epochs: the pouring recipe's 2000 epochs at this rate. Real
+// time.
 void BM_PouringSizedTraining(benchmark::State& state) {
   constexpr int kSamples = 5000, kEpochs = 20;
   std::mt19937_64 rng(7);
@@ -123,6 +125,7 @@ void BM_PouringSizedTraining(benchmark::State& state) {
   LearnerConfig lc;
   lc.hidden = {128, 64, 32};
   lc.num_systems = 4;
+  lc.corrective_copies = static_cast<int>(state.range(2));
   TrainerConfig tc;
   tc.optimizer = "adam";
   tc.epochs = kEpochs;
@@ -141,8 +144,8 @@ void BM_PouringSizedTraining(benchmark::State& state) {
       seconds / static_cast<double>(state.iterations()) * (2000.0 / kEpochs);
 }
 BENCHMARK(BM_PouringSizedTraining)
-    ->ArgNames({"parts", "bits"})
-    ->ArgsProduct({{1, 2}, {64, 32}})
+    ->ArgNames({"parts", "bits", "copies"})
+    ->ArgsProduct({{1, 2}, {64, 32}, {0, 2}})
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(2);

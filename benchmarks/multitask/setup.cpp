@@ -62,8 +62,9 @@ Config make_config(bool quick) {
   c.trainer.log_every = 10;
   // Images are area-averaged from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
   // features): 500 epochs in ~30 s. The paper's 64x64 network (1.04 M parameters, --paper-cnn) needs a
-  // 15x smaller learning rate and ~1 s per epoch; in the 3 minutes it reaches a validation loss of
-  // ~0.4 against ~0.07 here.
+  // 6x smaller learning rate and ~0.37 s per epoch of 2 x 968 samples (float32, both cores); in 150 epochs
+  // (55 s) it reaches a validation loss of ~0.08, about this network's ~0.07, but on 6x fewer samples
+  // per epoch (no corrective copies, one x_c-noise copy instead of three).
   c.image_size = 16;
   c.cnn = andp::CnnConfig{};
   c.cnn.height = c.cnn.width = 16;

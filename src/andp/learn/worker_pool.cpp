@@ -1,10 +1,32 @@
 #include "andp/learn/worker_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 #include <sched.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 namespace andp {
+namespace {
+
+// Spins while done() is false, for at most WorkerPool::kSpinMicroseconds (a pause instruction lasts 3 to
+// 140 cycles depending on the CPU, so the bound is on the clock); the caller checks again under the lock.
+template <class Done>
+void spin_until(const Done& done, int microseconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(microseconds);
+  for (int k = 1; !done(); ++k) {
+#if defined(__x86_64__) || defined(__i386__)
+    _mm_pause();
+#else
+    std::this_thread::yield();
+#endif
+    if (k % 32 == 0 && std::chrono::steady_clock::now() > until) return;
+  }
+}
+
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) {
   for (int t = 1; t < threads; ++t) workers_.emplace_back([this] { work_loop(); });
@@ -48,6 +70,7 @@ void WorkerPool::run_parts() {
 void WorkerPool::work_loop() {
   std::uint64_t seen = 0;
   for (;;) {
+    spin_until([&] { return generation_.load(std::memory_order_acquire) != seen; }, kSpinMicroseconds);
     {
       std::unique_lock<std::mutex> lock(mutex_);
       start_.wait(lock, [&] { return quit_ || generation_ != seen; });
@@ -85,6 +108,7 @@ void WorkerPool::run_erased(int parts, Call call, void* ctx) {
   }
   start_.notify_all();
   run_parts();
+  spin_until([&] { return unfinished_.load(std::memory_order_acquire) == 0; }, kSpinMicroseconds);
   std::exception_ptr failure;
   {
     std::unique_lock<std::mutex> lock(mutex_);

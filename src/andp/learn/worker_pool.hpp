@@ -5,6 +5,11 @@
 // fixed, so a caller that wants the same bits on any machine gives every part its own output and combines
 // them in part order afterwards (RegressionObjective does): the result then depends on the number of parts,
 // never on the number of threads.
+//
+// A worker between jobs, and the caller waiting for the last part, first spin for a few microseconds
+// (kSpinMicroseconds) before they block on the condition variable: a training step hands out
+// jobs every ~100 us, and a futex sleep and wake-up per job cost ~13 % of a pouring-sized step.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -43,13 +48,16 @@ class WorkerPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
-  std::uint64_t generation_ = 0;  // one per job, under mutex_
+  static constexpr int kSpinMicroseconds = 50;
+  // Written under mutex_, read without it only by the spins (which then take the lock and check again).
+  std::atomic<std::uint64_t> generation_{0};  // one per job
   bool quit_ = false;
   // The current job, written by run() before it wakes the workers.
   Call call_ = nullptr;
   void* ctx_ = nullptr;
-  int parts_ = 0, next_part_ = 0, unfinished_ = 0;  // under mutex_
-  std::exception_ptr error_;                        // under mutex_
+  int parts_ = 0, next_part_ = 0;   // under mutex_
+  std::atomic<int> unfinished_{0};  // written under mutex_, as generation_
+  std::exception_ptr error_;        // under mutex_
 };
 
 }  // namespace andp
