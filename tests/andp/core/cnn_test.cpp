@@ -37,6 +37,14 @@ Mat run_forward(const WeightNetwork& net, const Vec& p, const Mat& in) {
   return out;
 }
 
+// sum(out .* weights) for out = forward(params, in): a scalar loss whose gradient backward(weights) gives.
+double weighted_output(const Cnn& cnn, const double* params, const ConstMatRef& in, const Mat& weights,
+                       NetworkWorkspace& ws) {
+  Mat out(cnn.output_dim(), in.cols());
+  cnn.forward(params, in, ws, out);
+  return (out.array() * weights.array()).sum();
+}
+
 // Direct (loop) implementation of the documented semantics and parameter layout, independent of im2col.
 Mat reference_forward(const Cnn& cnn, const Vec& p, const Mat& in) {
   const CnnConfig& cfg = cnn.config();
@@ -164,11 +172,7 @@ TEST(Cnn, ThreeWidePoolMatchesTheReferenceAndFiniteDifferences) {
   EXPECT_LT((run_forward(cnn, p, in) - reference_forward(cnn, p, in)).norm(), 1e-10);
   const Mat weights = Mat::Random(4, n);
   auto ws = cnn.make_workspace(n);
-  auto loss = [&](const Vec& q) {
-    Mat out(4, n);
-    cnn.forward(q.data(), in, *ws, out);
-    return (out.array() * weights.array()).sum();
-  };
+  auto loss = [&](const Vec& q) { return weighted_output(cnn, q.data(), in, weights, *ws); };
   loss(p);
   Vec grad = Vec::Zero(p.size());
   cnn.backward(p.data(), weights, *ws, grad.data());
@@ -201,11 +205,7 @@ TEST(Cnn, ParameterGradientMatchesFiniteDifferences) {
   const Mat in = random_inputs(cnn.config(), n, 12);
   const Mat weights = Mat::Random(4, n);
   auto ws = cnn.make_workspace(n);
-  auto loss = [&](const Vec& q) {
-    Mat out(4, n);
-    cnn.forward(q.data(), in, *ws, out);
-    return (out.array() * weights.array()).sum();
-  };
+  auto loss = [&](const Vec& q) { return weighted_output(cnn, q.data(), in, weights, *ws); };
   loss(p);
   Vec grad = Vec::Constant(p.size(), 0.5);  // backward ADDS: start from a non-zero gradient
   cnn.backward(p.data(), weights, *ws, grad.data());
@@ -229,9 +229,7 @@ TEST(Cnn, InputGradientMatchesFiniteDifferences) {
   const Mat weights = Mat::Random(4, n);
   auto ws = cnn.make_workspace(n);
   auto loss = [&](const Vec& v) {
-    Mat out(4, n);
-    cnn.forward(p.data(), Eigen::Map<const Mat>(v.data(), d, n), *ws, out);
-    return (out.array() * weights.array()).sum();
+    return weighted_output(cnn, p.data(), Eigen::Map<const Mat>(v.data(), d, n), weights, *ws);
   };
   const Vec in_flat = Eigen::Map<const Vec>(in.data(), in.size());
   loss(in_flat);
