@@ -69,8 +69,11 @@ positive() { [[ $2 =~ ^[1-9][0-9]*$ ]] || die "$1: expected a positive integer, 
 if [ -n "$resubmit" ] && [ ${#fixed[@]} -gt 0 ]; then
   die "--resubmit-failed: ${fixed[*]} cannot change a submitted run (its shards must match); submit a new run"
 fi
-[ $dry -eq 1 ] || command -v sbatch >/dev/null ||
-  die "sbatch not found: run this where Slurm's client commands are (a login node), or try --dry-run"
+# need_slurm: called once the arguments are known to be valid, so a bad option is named even without Slurm.
+need_slurm() {
+  [ $dry -eq 1 ] || command -v sbatch >/dev/null ||
+    die "sbatch not found: run this where Slurm's client commands are (a login node), or try --dry-run"
+}
 
 # sbatch_run WHAT KEY SBATCH_ARGS...: submits (or prints, with --dry-run) and sets `job` to the job id.
 sbatch_run() {
@@ -150,6 +153,7 @@ if [ -n "$resubmit" ]; then
   keys=()
   for f in "$run"/drivers/*.env; do [ -f "$f" ] && keys+=("$(basename "$f" .env)"); done
   [ ${#keys[@]} -gt 0 ] || die "--resubmit-failed: $run/drivers holds no driver"
+  need_slurm
   busy=()
   for key in "${keys[@]}"; do
     ids=$(slurm_active "$run" "$key") || die "squeue failed: is the Slurm controller reachable?"
@@ -244,6 +248,7 @@ for exe in "${exes[@]}"; do
   echo "$key: $n shard(s) of $num_jobs jobs, $cpus cpu, $mem, $time each -> $out_dir"
 done
 [ ${#keys[@]} -gt 0 ] || die "nothing to submit"
+need_slurm
 if [ $dry -eq 0 ]; then
   mkdir -p "$run/logs" "$run/state" || die "--run-dir: cannot create $run"
   mkdir -p "$run/drivers" && cp "$plan"/*.env "$run/drivers/"

@@ -10,6 +10,19 @@ submit=$root/scripts/slurm/submit.sh
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+# The whole test runs with a PATH that has no Slurm, whatever this machine has installed (the slurm_sweep
+# test installs it): every program of the PATH's folders but Slurm's client commands, linked into one folder.
+mkdir -p "$dir/path"
+IFS=: read -ra path_dirs <<<"$PATH"
+for d in "${path_dirs[@]}"; do
+  for f in "$d"/*; do
+    name=$(basename "$f")
+    case "$name" in sbatch | squeue | scontrol | scancel | sacct | sinfo | srun | salloc | sstat) continue ;; esac
+    [ -x "$f" ] && [ ! -e "$dir/path/$name" ] && ln -s "$f" "$dir/path/$name"
+  done
+done
+export PATH=$dir/path
+! command -v sbatch >/dev/null || fail "sbatch still on the test's PATH"
 passed=0
 plan() { ANDP_BUILD_DIR=$(dirname "$bin") "$submit" --dry-run --out "$dir/out" --run-dir "$dir/run" "$@" 2>&1; }
 refused() {  # refused MESSAGE ARGS...: submit.sh --dry-run ... ARGS exits 2 and says MESSAGE
@@ -86,6 +99,16 @@ refused "--resubmit-failed: no such run folder" --resubmit-failed "$dir/none"
 mkdir -p "$dir/not_a_run"
 refused "is not a run folder of submit.sh" --resubmit-failed "$dir/not_a_run"
 refused "--resubmit-failed: --quick cannot change a submitted run" --resubmit-failed "$dir/not_a_run" --quick
+# 5. Without --dry-run and without Slurm: a valid plan is refused for want of sbatch, after the arguments are
+#    checked (a bad option is still named as such), and nothing is created.
+got=$(ANDP_BUILD_DIR=$(dirname "$bin") "$submit" --only stability_sweep --quick --run-dir "$dir/run" 2>&1)
+rc=$?
+[ $rc -eq 2 ] && [[ $got == *"sbatch not found"* ]] || fail "no-Slurm submission: exit $rc: $got"
+[ ! -e "$dir/run" ] || fail "a submission refused for want of sbatch created the run folder"
+passed=$((passed + 1))
+got=$(ANDP_BUILD_DIR=$(dirname "$bin") "$submit" --only stability_sweep --shards 0 2>&1)
+[[ $got == *"--shards: expected a positive integer"* ]] || fail "bad option without Slurm not named: $got"
+passed=$((passed + 1))
 if [ -x "$bin/driver_lasa" ]; then
   ANDP_LASA_DIR="" refused "lasa: set ANDP_LASA_DIR" --only lasa
 fi
