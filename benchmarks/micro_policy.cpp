@@ -103,7 +103,7 @@ void BM_TrainingEpoch(benchmark::State& state) {
   tc.optimizer = "adam";
   tc.epochs = 1;
   tc.validation_fraction = 0;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   for (auto _ : state) benchmark::DoNotOptimize(train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr));
 }
 BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
@@ -131,7 +131,7 @@ void BM_PouringSizedTraining(benchmark::State& state) {
   tc.epochs = kEpochs;
   tc.batch_size = 128;
   tc.patience = 0;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   tc.batch_parts = static_cast<int>(state.range(0));
   tc.precision = state.range(1) == 32 ? Precision::kFloat32 : Precision::kFloat64;
   double seconds = 0;
@@ -155,7 +155,7 @@ void BM_TrainToPlateau(benchmark::State& state) {
   const auto& d = shape_data();
   LearnerConfig lc;
   TrainerConfig tc;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   double loss = 0;
   for (auto _ : state) {
     auto learned = train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr);

@@ -59,7 +59,7 @@ Config make_config(bool quick) {
   c.trainer.weight_decay = 1e-4;
   c.trainer.validation_fraction = 0.1;
   c.trainer.patience = 0;
-  c.trainer.log_every = 10;
+  c.trainer.checkpoint_every = 10;
   // Images are area-averaged from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
   // features): 500 epochs in ~30 s. The paper's 64x64 network (1.04 M parameters, --paper-cnn) needs a
   // 6x smaller learning rate and ~0.37 s per epoch of 2 x 968 samples (float32, both cores); in 150 epochs

@@ -134,7 +134,7 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   tc.patience = 0;
   tc.validation_fraction = 0.1;
   tc.seed = lc.seed;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   sh->learner = lc;
   sh->trainer = tc;
   sh->velocity = vc;

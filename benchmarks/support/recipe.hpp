@@ -35,7 +35,7 @@ inline Recipe standard_recipe(bool quick) {
     r.trainer.epochs = 20;
     r.trainer.lbfgs_max_evals = 40;
   }
-  r.trainer.log_every = 0;
+  r.trainer.checkpoint_every = 0;
   r.seds.components = 6;
   r.seds.max_evals = quick ? 100 : 1000;
   return r;

@@ -16,6 +16,7 @@
 
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
+#include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "andp/eval/certificate.hpp"
@@ -101,6 +102,35 @@ Mat check_data(const ModelFile& file, const py::handle& data) {
   if ((box.col(1).array() < box.col(0).array()).any())
     throw py::value_error("training.data: box_hi is below box_lo");
   return box;
+}
+
+// The orientation chart a pose model was trained with (training.orientation), if any.
+std::optional<PoseConversion> model_pose(const ModelFile& f) {
+  if (!f.training.is_object() || !f.training.contains("orientation")) return std::nullopt;
+  return pose_conversion_from_json(f.training.at("orientation"), "training.orientation");
+}
+
+const PoseConversion& require_pose(const std::optional<PoseConversion>& pc, const char* what) {
+  if (!pc) throw py::value_error(std::string(what) + ": not a pose model (trained without orientation=)");
+  return *pc;
+}
+
+// Demos for a model as andp eval reads them: a pose model's orientation columns through its chart; plain
+// models refuse orientation columns.
+DemoSet demos_for_model(const ModelFile& f, const DemoSet& demos) {
+  const auto pc = model_pose(f);
+  if (!pc) {
+    refuse_orientation_columns(demos, "this model (trained without orientation=)",
+                               "train it with andp.train_demos(..., orientation='logmap')");
+    return demos;
+  }
+  const auto oc = find_orientation_columns(demos.state_names, demos.source);
+  if (!oc || oc->kind != pc->columns.kind || oc->first != pc->columns.first)
+    throw py::value_error(demos.source +
+                          ": the model is a pose policy trained on the orientation columns at "
+                          "state column " +
+                          std::to_string(pc->columns.first) + "; these demos do not have them there");
+  return to_pose_states(demos, *oc, pc->chart);
 }
 
 MethodConfig method_config(const nlohmann::json& j) {
@@ -301,13 +331,64 @@ void bind_model(py::module_& m) {
               r = rollout(*p.field, start, cfg);
             }
             py::dict out;
+            if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
             out["t"] = to_numpy(std::move(r.t));
             out["x"] = to_rows(std::move(r.x));
             out["stopped_early"] = r.stopped_early;
             return out;
           },
           py::arg("x0"), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "Rollout from x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns t, x (T, d)")
+          "Rollout from the state x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns "
+          "t, "
+          "x (T, d) and, for a pose model, pose (T, columns): the demo file's columns (quaternion or "
+          "rotation "
+          "vector). A pose start: x0 = model.pose_to_state(columns)")
+      .def_property_readonly(
+          "pose",
+          [](const ModelFile& f) -> py::object {
+            const auto pc = model_pose(f);
+            return pc ? from_json_value(to_json(*pc)) : py::object(py::none());
+          },
+          "The orientation chart of a pose model (training.orientation), or None")
+      .def(
+          "pose_to_state",
+          [](const ModelFile& f, const py::handle& columns) -> py::object {
+            const auto pose = model_pose(f);
+            const PoseConversion& pc = require_pose(pose, "pose_to_state");
+            const CArray a = CArray::ensure(columns);
+            if (!a) throw py::value_error("columns: expected a float array");
+            if (a.ndim() == 1)
+              return to_numpy(pose_state_from_columns(as_vector(columns, "columns"), pc, "columns"));
+            const Mat rows = to_mat(columns, "columns");
+            Mat out(f.state_dim(), rows.cols());
+            for (Eigen::Index j = 0; j < rows.cols(); ++j)
+              out.col(j) = pose_state_from_columns(rows.col(j), pc, "columns row " + std::to_string(j));
+            return to_rows(std::move(out));
+          },
+          py::arg("columns"),
+          "A pose in the demo file's columns (e.g. x,y,z,qw,qx,qy,qz), (n,) or (M, n), to the model's state")
+      .def(
+          "state_to_pose",
+          [](const ModelFile& f, const py::handle& states) -> py::object {
+            const auto pose = model_pose(f);
+            const PoseConversion& pc = require_pose(pose, "state_to_pose");
+            const CArray a = CArray::ensure(states);
+            if (!a) throw py::value_error("states: expected a float array");
+            if (a.ndim() == 1)
+              return to_numpy(columns_from_pose_state(as_vector(states, "states", f.state_dim()), pc));
+            return to_rows(columns_from_pose_states(to_mat(states, "states", f.state_dim()), pc));
+          },
+          py::arg("states"),
+          "The model's states (d,) or (M, d) back to the demo file's columns (a quaternion's sign kept "
+          "continuous along a trajectory)")
+      .def_property_readonly(
+          "pose_columns",
+          [](const ModelFile& f) -> py::object {
+            const auto pc = model_pose(f);
+            if (!pc) return py::none();
+            return py::cast(column_names_from_pose_state_names(f.state_names, *pc));
+          },
+          "The demo file's column names of a pose model's state (None for other models)")
       .def(
           "certificate",
           [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
@@ -344,7 +425,8 @@ void bind_model(py::module_& m) {
           "Empirical stability check of any model (rollouts from random starts)")
       .def(
           "evaluate_on_demos",
-          [](const ModelFile& f, DemoSet demos, const py::object& config, const py::object& velocity) {
+          [](const ModelFile& f, const DemoSet& given, const py::object& config, const py::object& velocity) {
+            DemoSet demos = demos_for_model(f, given);
             const auto cfg = read_config<EvaluationConfig>(to_json_value(config), "evaluation config");
             const auto vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
             if (demos.state_dim() != f.state_dim())
@@ -397,14 +479,42 @@ void bind_training(py::module_& m) {
       "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds} dicts");
   m.def(
       "train_demos",
-      [](const DemoSet& demos, const std::string& method, int controlled_dim, const py::handle& attractor,
-         const py::object& velocity, const py::object& images, const py::object& config, bool verbose) {
+      [](const DemoSet& given, const std::string& method, int controlled_dim, const py::handle& attractor,
+         const py::object& velocity, const py::object& images, const py::object& config, bool verbose,
+         const py::object& orientation, double rotation_scale) {
         const MethodConfig mc = method_config(to_json_value(config));
-        const int dc = controlled_dim > 0 ? controlled_dim : demos.state_dim();
+        const int dc_file = controlled_dim > 0 ? controlled_dim : given.state_dim();
         std::optional<VelocityConfig> vc;
         if (!velocity.is_none()) vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
         std::optional<Vec> target;
-        if (!attractor.is_none()) target = as_vector(attractor, "attractor", dc);
+        if (!attractor.is_none()) target = as_vector(attractor, "attractor", dc_file);
+        // Pose demos as andp train --orientation takes them (the same library call); orientation columns
+        // without a chart are refused as the CLI refuses them.
+        DemoSet demos = given;
+        int dc = dc_file;
+        std::optional<PoseConversion> pose;
+        if (orientation.is_none()) {
+          if (rotation_scale != 1.0)
+            throw py::value_error("rotation_scale applies to pose demos: pass orientation=");
+          refuse_orientation_columns(
+              demos, "andp.train_demos",
+              "pass orientation='logmap' (or 'euler') to learn on chart coordinates "
+              "relative to the attractor orientation, or rename the columns to fit them as "
+              "plain state");
+        } else {
+          const std::string chart = orientation.cast<std::string>();
+          if (chart != "logmap" && chart != "euler")
+            throw py::value_error("orientation must be 'logmap' or 'euler', not '" + chart + "'");
+          PoseOptions po;
+          po.chart = chart == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
+          po.rotation_scale = rotation_scale;
+          po.attractor = target;
+          PoseDemos pd = prepare_pose_demos(demos, dc_file, po);
+          demos = std::move(pd.set);
+          dc = pd.controlled_dim;
+          target = pd.attractor;
+          pose = pd.conversion;
+        }
         const PreparedData data = prepare(demos, dc, vc, target);
         for (const auto& w : data.warnings)
           PyErr_WarnEx(PyExc_UserWarning, (demos.source + ": " + w).c_str(), 1);
@@ -414,14 +524,20 @@ void bind_training(py::module_& m) {
           ic = read_config<ImageLoadConfig>(to_json_value(images), "images config");
           source["images"] = nlohmann::json(*ic);
         }
-        return fit(method, method_data_for(data, ic, mc.image), mc, source, demos.state_names, verbose);
+        ModelFile file =
+            fit(method, method_data_for(data, ic, mc.image), mc, source, demos.state_names, verbose);
+        if (pose) file.training["orientation"] = to_json(*pose);
+        return file;
       },
       py::arg("demos"), py::arg("method") = "andp", py::arg("controlled_dim") = 0,
       py::arg("attractor") = py::none(), py::arg("velocity") = py::dict(), py::arg("images") = py::none(),
-      py::arg("config") = py::none(), py::arg("verbose") = false,
+      py::arg("config") = py::none(), py::arg("verbose") = false, py::arg("orientation") = py::none(),
+      py::arg("rotation_scale") = 1.0,
       "Trains on demos as andp train does (prepare(): attractor, velocities, trimming). velocity=None keeps "
       "the demos' velocities (LASA); images={...} (width, height, ...) trains an image model on the image "
-      "column");
+      "column; orientation='logmap'|'euler' (and rotation_scale, state units per radian) trains a pose model "
+      "on "
+      "demos with qw,qx,qy,qz or rx,ry,rz columns, as andp train --orientation");
 }
 
 // (T, d) arrays, samples as rows, like every array of the package.

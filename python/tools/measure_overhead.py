@@ -70,7 +70,7 @@ def main():
         model = andp.load_model(args.model)
     else:
         demos = andp.synthetic_demos({"name": "angle", "samples": 300})
-        model = andp.train_demos(demos, "andp", config={"trainer": {"epochs": 5, "lbfgs_max_evals": 5, "log_every": 0}})
+        model = andp.train_demos(demos, "andp", config={"trainer": {"epochs": 5, "lbfgs_max_evals": 5, "checkpoint_every": 0}})
     policy = model.policy()
     x = np.ascontiguousarray(model.training["data"]["box_hi"], dtype=float)
     out = np.empty(model.controlled_dim)

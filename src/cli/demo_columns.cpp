@@ -24,19 +24,4 @@ std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_re
   return out;
 }
 
-void refuse_orientation_columns(const DemoSet& set, const std::string& what, const std::string& remedy) {
-  std::optional<OrientationColumns> c;
-  try {
-    c = find_orientation_columns(set.state_names, set.source);
-  } catch (const std::runtime_error&) {
-    return;  // an incomplete block (a lone 'rx', say) is not an orientation: plain state columns
-  }
-  if (!c) return;
-  std::string names;
-  for (const auto& n : c->names()) names += (names.empty() ? "" : ",") + n;
-  throw std::runtime_error(set.source + ": columns " + names + " hold an orientation (" + c->kind_name() +
-                           ", docs/demo_format.md), which " + what +
-                           " would read as Euclidean coordinates: " + remedy);
-}
-
 }  // namespace andp::cli

@@ -1,6 +1,6 @@
 #pragma once
-// What the commands say about a demo file's columns: the ones they do not read, named on one line, and the
-// orientation columns that must not be read as Euclidean coordinates.
+// What the commands say about a demo file's columns: the ones they do not read, named on one line
+// (refuse_orientation_columns, for the orientation columns, is the learner's: andp/data/pose_demos.hpp).
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,9 +22,5 @@ void report_unused_columns(const std::string& csv, const std::vector<UnusedColum
 // false, with `reason` for it.
 std::vector<UnusedColumn> unused_image_columns(const DemoSet& set, bool image_read,
                                                const std::string& reason);
-
-// Throws std::runtime_error when the state columns hold a complete orientation block (rx,ry,rz or
-// qw,qx,qy,qz) that `what` would otherwise read as Euclidean coordinates; `remedy` says what to do.
-void refuse_orientation_columns(const DemoSet& set, const std::string& what, const std::string& remedy);
 
 }  // namespace andp::cli

@@ -1,5 +1,7 @@
 #include <cmath>
+#include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -9,6 +11,7 @@
 #include "andp/data/pose_demos.hpp"
 #include "andp/eval/certificate.hpp"
 #include "andp/eval/evaluation.hpp"
+#include "andp/eval/metrics.hpp"
 #include "andp/eval/rollout.hpp"
 #include "andp/io/model_io.hpp"
 #include "andp/methods/bc/bc_model.hpp"
@@ -144,6 +147,35 @@ Mat data_box(const LoadedModel& m, const std::string& demos_path) {
   return box;
 }
 
+// A warning when a state lies outside three times the model's training data box (about its centre: the box
+// the certificate checks) in some dimension: the fit says nothing there (the proof still holds). Names the
+// first such state, its dimension and how far out it is. Nothing when the model records no box.
+void warn_outside_training_box(const ModelFile& m, const std::string& path, const std::vector<Vec>& states,
+                               const std::string& what) {
+  const nlohmann::json& t = m.training;
+  if (!t.is_object() || !t.contains("data") || !t.at("data").is_object() || !t.at("data").contains("box_lo"))
+    return;
+  const Vec lo = read_json_vector(t.at("data"), "box_lo", m.state_dim());
+  const Vec hi = read_json_vector(t.at("data"), "box_hi", m.state_dim());
+  const Vec margin = (hi - lo).cwiseMax(1e-12 * (1 + lo.cwiseAbs().maxCoeff()));
+  int outside = 0, first = -1, dim = 0;
+  double by = 0;
+  for (size_t k = 0; k < states.size(); ++k) {
+    const Vec over = (states[k] - hi - margin).cwiseMax(lo - margin - states[k]);
+    Eigen::Index j = 0;
+    if (over.maxCoeff(&j) > 0) {
+      if (outside++ == 0) first = static_cast<int>(k), dim = static_cast<int>(j), by = over(j) + margin(j);
+    }
+  }
+  if (outside == 0) return;
+  const std::string name =
+      dim < static_cast<int>(m.state_names.size()) ? m.state_names[dim] : "x" + std::to_string(dim);
+  std::cerr << "warning: " << outside << " " << what << (outside == 1 ? "" : "s")
+            << " outside 3x the training data box of " << path << " (first: #" << first << ", " << name << " "
+            << states[first](dim) << ", " << by << " beyond [" << lo(dim) << ", " << hi(dim)
+            << "]): the model was not fitted there, nor checked\n";
+}
+
 // Every command validates what it may use of the file's training record up front, so a broken field is
 // named with the model file by `info` and `check` too, not only later by `eval`.
 LoadedModel load(const std::string& path) {
@@ -172,10 +204,87 @@ Integrator parse_integrator(const std::string& s) {
 struct ModelOptions {
   std::string model, demos, out, start, integrator = "euler", json, title, dims = "0,1", image;
   double dt = 0.01, box_scale = 3.0, horizon = 0;
-  int steps = 1000, starts = 1000;
-  bool time_series = false, dt_given = false;
+  int steps = 1000, starts = 1000, max_steps = 0;
+  bool time_series = false, dt_given = false, steps_given = false;
   uint64_t seed = 1;
 };
+
+// The step of a rollout: --dt, or 0.01 s lowered for an ANDP to a step its certificate covers (inside the
+// Euler bound for Euler, half of it contracting fastest; resolving the fastest system for RK4).
+double rollout_step(const ModelOptions& o, const ModelFile& m, Integrator integrator) {
+  const auto andp = m.as<AndpModel>();
+  if (!andp) return o.dt;
+  const MatrixCertificate mc = certify_matrices(*andp);
+  const bool euler = integrator == Integrator::kEuler;
+  if (o.dt_given) {
+    if (euler && !(o.dt < mc.euler_step_bound))
+      std::cerr << "warning: --dt " << o.dt << " s is not below the model's certified Euler step bound "
+                << "2 mu / sigma^2 = " << mc.euler_step_bound
+                << " s: V = |R (x_c - x*)|^2 may increase along this Euler rollout\n";
+    return o.dt;
+  }
+  if (!mc.premise) return o.dt;
+  const double safe = euler ? 0.5 * mc.euler_step_bound : kStepResolution / mc.sigma;
+  if (!(safe < o.dt)) return o.dt;
+  std::cerr << "rollout: dt " << safe << " s ("
+            << (euler ? "half the certified Euler bound" : std::to_string(kStepResolution) + " / sigma")
+            << "; the default 0.01 s is above it)";
+  if (euler)
+    std::cerr << "; --integrator rk4 steps by " << std::min(0.01, kStepResolution / mc.sigma) << " s";
+  std::cerr << "\n";
+  return safe;
+}
+
+// Without --steps a rollout runs until x_c is within the convergence radius r of x* (the certificate's:
+// 1 % of the training data's x_c extent) or until a horizon: for an ANDP 1.5 x the certificate's guaranteed
+// time from this start, ln(cond(R) |x_c - x*| / r) / mu; for a model without a guarantee 100 s.
+constexpr double kUnguaranteedHorizon = 100;
+struct RolloutPlan {
+  RolloutConfig config;
+  std::string horizon_rule;
+};
+RolloutPlan rollout_plan(const ModelOptions& o, const LoadedModel& loaded, const Vec& start, double dt,
+                         Integrator integrator, bool steps_given) {
+  const ModelFile& m = loaded.file;
+  RolloutPlan p;
+  p.config.dt = dt;
+  p.config.integrator = integrator;
+  p.config.max_steps = o.steps;
+  if (steps_given) {
+    p.horizon_rule = "--steps " + std::to_string(o.steps);
+    return p;
+  }
+  const double radius = convergence_radius(data_box(loaded, o.demos), m.controlled_dim(), 0.01);
+  p.config.stop_radius = radius;
+  double horizon = kUnguaranteedHorizon;
+  std::ostringstream rule;
+  rule << std::setprecision(4);
+  const auto andp = m.as<AndpModel>();
+  const MatrixCertificate mc = andp ? certify_matrices(*andp) : MatrixCertificate{};
+  const double t_g = andp && mc.premise
+                         ? guaranteed_time(mc.mu, mc.metric_condition,
+                                           (start.head(m.controlled_dim()) - m.attractor()).norm(), radius)
+                         : std::numeric_limits<double>::infinity();
+  if (std::isfinite(t_g)) {
+    horizon = std::max(kHorizonFactor * t_g, 10 * dt);
+    rule << kHorizonFactor << " x the certificate's guaranteed time from this start (" << t_g << " s)";
+  } else {
+    rule << kUnguaranteedHorizon << " s (" << m.kind() << ": no guaranteed time)";
+  }
+  const double steps = std::ceil(horizon / dt - 1e-9);
+  p.config.max_steps = static_cast<int>(std::min<double>(steps, kMaxRolloutSteps));
+  if (steps > kMaxRolloutSteps) rule << ", cut to " << kMaxRolloutSteps << " steps";
+  p.horizon_rule = rule.str();
+  return p;
+}
+
+// A start: the file's columns (a pose model: position and its quaternion or rotation vector) to the state.
+Vec start_state(const ModelOptions& o, const LoadedModel& loaded) {
+  const ModelFile& m = loaded.file;
+  if (!loaded.pose) return parse_vector(o.start, "--start", m.state_dim());
+  const int columns = m.state_dim() + loaded.pose->columns.count() - 3;
+  return pose_state_from_columns(parse_vector(o.start, "--start", columns), *loaded.pose, "--start");
+}
 
 int run_rollout(const ModelOptions& o) {
   require_distinct_output(o.out, "--out", {o.model, o.demos});
@@ -184,50 +293,38 @@ int run_rollout(const ModelOptions& o) {
   require_state_model(loaded, "rollout");
   auto policy = m.make_policy();
   std::vector<Vec> starts;
-  if (!o.start.empty()) starts.push_back(parse_vector(o.start, "--start", m.state_dim()));
+  if (!o.start.empty()) starts.push_back(start_state(o, loaded));
   if (!o.demos.empty())
     for (const auto& demo : load_demos_for(loaded, o.demos).demos) starts.push_back(demo.x.col(0));
   if (starts.empty()) throw std::runtime_error("rollout needs --start or --demos");
-  RolloutConfig rc;
-  rc.dt = o.dt;
-  rc.max_steps = o.steps;
-  rc.integrator = parse_integrator(o.integrator);
-  if (const auto andp = m.as<AndpModel>()) {
-    // The default step must be one the certificate covers: inside the Euler bound for Euler (half of it
-    // contracts fastest), resolving the fastest system for RK4.
-    const MatrixCertificate mc = certify_matrices(*andp);
-    const bool euler = rc.integrator == Integrator::kEuler;
-    if (!o.dt_given && mc.premise) {
-      const double safe = euler ? 0.5 * mc.euler_step_bound : kStepResolution / mc.sigma;
-      if (safe < rc.dt) {
-        rc.dt = safe;
-        std::cerr << "rollout: dt " << rc.dt << " s ("
-                  << (euler ? "half the certified Euler bound" : std::to_string(kStepResolution) + " / sigma")
-                  << "; the default 0.01 s is above it): " << rc.max_steps << " steps cover "
-                  << rc.max_steps * rc.dt << " s";
-        if (euler)
-          std::cerr << "; --integrator rk4 steps by " << std::min(0.01, kStepResolution / mc.sigma) << " s";
-        std::cerr << "\n";
-      }
-    }
-    if (o.dt_given && euler && !(rc.dt < mc.euler_step_bound))
-      std::cerr << "warning: --dt " << rc.dt << " s is not below the model's certified Euler step bound "
-                << "2 mu / sigma^2 = " << mc.euler_step_bound
-                << " s: V = |R (x_c - x*)|^2 may increase along this Euler rollout\n";
-  }
+  warn_outside_training_box(m, o.model, starts, "rollout start");
+  const Integrator integrator = parse_integrator(o.integrator);
+  const double dt = rollout_step(o, m, integrator);
   DemoSet out;
   out.state_names = m.state_names;
   if (out.state_names.empty())
     for (int k = 0; k < m.state_dim(); ++k) out.state_names.push_back("x" + std::to_string(k));
+  if (loaded.pose) out.state_names = column_names_from_pose_state_names(out.state_names, *loaded.pose);
   out.source = o.out;
   for (size_t k = 0; k < starts.size(); ++k) {
-    Rollout r = rollout(*policy, starts[k], rc);
+    const RolloutPlan plan = rollout_plan(o, loaded, starts[k], dt, integrator, o.steps_given);
+    Rollout r = rollout(*policy, starts[k], plan.config);
+    const double final = (r.x.col(r.x.cols() - 1).head(m.controlled_dim()) - m.attractor()).norm();
+    std::cerr << "rollout " << k << ": " << r.x.cols() << " samples over " << r.t(r.t.size() - 1) << " s, "
+              << (r.stopped_early
+                      ? "within r = " + std::to_string(plan.config.stop_radius) + " of the attractor"
+                      : "stopped at the horizon: " + plan.horizon_rule)
+              << "; final distance to the attractor " << final;
+    if (loaded.pose)
+      std::cerr << " (position "
+                << (r.x.col(r.x.cols() - 1) - Vec(m.attractor())).head(loaded.pose->columns.first).norm()
+                << ", rotation "
+                << rotation_angle_to_attractor(r.x.col(r.x.cols() - 1), *loaded.pose) * 180 / M_PI << " deg)";
+    std::cerr << "\n";
     Demonstration demo;
     demo.id = static_cast<int>(k);
     demo.t = r.t;
-    demo.x = r.x;
-    std::cerr << "rollout " << k << ": " << r.x.cols() << " samples, final distance to the attractor "
-              << (r.x.col(r.x.cols() - 1).head(m.controlled_dim()) - m.attractor()).norm() << "\n";
+    demo.x = loaded.pose ? columns_from_pose_states(r.x, *loaded.pose) : r.x;
     out.demos.push_back(std::move(demo));
   }
   save_demo_csv(o.out, out);
@@ -244,10 +341,11 @@ int run_check(const ModelOptions& o) {
   cfg.starts = o.starts;
   cfg.box_scale = o.box_scale;
   cfg.seed = o.seed;
-  cfg.horizon = o.horizon;  // 0: the certificate's default (covers the guaranteed time)
-  cfg.dt = o.dt;            // 0: resolves the fastest system
+  cfg.horizon = o.horizon;      // 0: the certificate's default (covers the guaranteed time)
+  cfg.dt = o.dt;                // 0: resolves the fastest system
+  cfg.max_steps = o.max_steps;  // 0: the step budget's share (kCheckStepBudget / starts)
   nlohmann::json j;
-  bool passed = false, matrix_part_only = false;
+  bool passed = false, matrix_part_only = false, over_budget = false;
   const auto andp = m.as<AndpModel>();
   if (!o.image.empty() && !m.needs_image())
     throw std::runtime_error("--image applies to an image model; " + o.model + " is a state " + m.kind() +
@@ -273,12 +371,14 @@ int run_check(const ModelOptions& o) {
       j = to_json(c);
       j["image"] = o.image;
       passed = c.passed;
+      over_budget = c.over_budget;
     }
   } else if (andp) {
     const Certificate c = certify(andp, data, cfg);
     std::cout << o.model << ": " << to_text(c);
     j = to_json(c);
     passed = c.passed;
+    over_budget = c.over_budget;
   } else {
     if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
     StabilityCheck e;
@@ -313,7 +413,55 @@ int run_check(const ModelOptions& o) {
                    {"dt", cfg.dt}};
     write_file_atomic(o.json, j.dump(2) + "\n");
   }
-  return passed ? 0 : matrix_part_only ? 4 : 3;
+  // 4: not certified, no defect found (the matrix part only, or the check over its step budget); 3: FAILED.
+  return passed ? 0 : (matrix_part_only || over_budget) ? 4 : 3;
+}
+
+// A pose policy's errors in their own units: position (the state rows before the orientation, in the
+// data's units) and rotation (the geodesic angle on SO(3), in degrees), never added together.
+nlohmann::json pose_errors(const EvaluationReport& r, const DemoSet& set, const PoseConversion& pc,
+                           std::ostream& os) {
+  const int first = pc.columns.first;
+  const double deg = 180 / M_PI;
+  const auto rotations = [&](const Mat& x) {
+    std::vector<Mat3> out;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) out.push_back(rotation_of_pose_state(x.col(j), pc));
+    return out;
+  };
+  os << "pose errors (position in the data's units over rows 0.." << first - 1
+     << ", rotation in degrees on SO(3)):\n"
+     << "demo   pos-DTW/N  pos-final  rot-DTW/N[deg]  rot-final[deg]\n";
+  nlohmann::json rows = nlohmann::json::array();
+  double sums[4] = {0, 0, 0, 0};
+  for (size_t k = 0; k < r.demos.size(); ++k) {
+    const Mat& roll = r.demos[k].rollout;
+    const Mat& demo = set.demos[k].x;
+    const double v[4] = {
+        first > 0 ? metrics::dtw_per_point(roll.topRows(first), demo.topRows(first)) : 0.0,
+        first > 0 ? (roll.col(roll.cols() - 1).head(first) - demo.col(demo.cols() - 1).head(first)).norm()
+                  : 0.0,
+        deg * metrics::dtw_per_point_rotations(rotations(roll), rotations(demo)),
+        deg * rotation_angle_to_attractor(roll.col(roll.cols() - 1), pc)};
+    os << std::left << std::setw(5) << r.demos[k].demo_id << std::right;
+    for (int q = 0; q < 4; ++q) {
+      os << "  " << std::setw(q < 2 ? 9 : 14) << std::setprecision(4) << v[q];
+      sums[q] += v[q] / static_cast<double>(r.demos.size());
+    }
+    os << "\n";
+    rows.push_back({{"demo", r.demos[k].demo_id},
+                    {"position_dtw_per_point", v[0]},
+                    {"position_final_error", v[1]},
+                    {"rotation_dtw_per_point_deg", v[2]},
+                    {"rotation_final_error_deg", v[3]}});
+  }
+  os << "mean ";
+  for (int q = 0; q < 4; ++q) os << "  " << std::setw(q < 2 ? 9 : 14) << sums[q];
+  os << "\n(pos-final: to the demo's end; rot-final: to the attractor orientation R*)\n";
+  return {{"demos", rows},
+          {"position_dtw_per_point", sums[0]},
+          {"position_final_error", sums[1]},
+          {"rotation_dtw_per_point_deg", sums[2]},
+          {"rotation_final_error_deg", sums[3]}};
 }
 
 int run_eval(const ModelOptions& o) {
@@ -322,15 +470,27 @@ int run_eval(const ModelOptions& o) {
   const ModelFile& m = loaded.file;
   require_state_model(loaded, "eval");
   const DemoSet set = load_demos_for(loaded, o.demos);
+  std::vector<Vec> samples;
+  for (const auto& demo : set.demos)
+    for (Eigen::Index j = 0; j < demo.x.cols(); ++j) samples.push_back(demo.x.col(j));
+  warn_outside_training_box(m, o.model, samples, "demo sample");
   auto policy = m.make_policy();
   EvaluationConfig cfg;
   cfg.integrator = parse_integrator(o.integrator);
   const EvaluationReport r = evaluate_on_demos(*policy, set, m.attractor(), cfg);
   std::cout << o.model << " on " << o.demos << ":\n" << to_text(r);
+  nlohmann::json pose;
+  if (loaded.pose) {
+    std::cout
+        << "(a pose model: DTW/N, Frechet and final-dist above mix the data's units and the rotation rows; "
+           "the pose errors below keep them apart)\n";
+    pose = pose_errors(r, set, *loaded.pose, std::cout);
+  }
   if (!o.json.empty()) {
     nlohmann::json j = to_json(r);
     j["model"] = o.model;
     j["demos"] = o.demos;
+    if (loaded.pose) j["pose"] = pose;
     write_file_atomic(o.json, j.dump(2) + "\n");
   }
   return 0;
@@ -463,21 +623,25 @@ void register_rollout(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<ModelOptions>();
   auto* cmd =
       add_model_command(app, "rollout", "Integrate the learned system; writes a CSV in the demo format", o);
-  cmd->add_option("--start", o->start, "Start state, comma-separated");
+  cmd->add_option("--start", o->start,
+                  "Start state, comma-separated, in the demo file's columns (a pose model: the position and "
+                  "its quaternion or rotation vector)");
   cmd->add_option("--demos", o->demos, "Also start from every demo's first state");
   cmd->add_option("-o,--out", o->out, "Output CSV")->required();
   auto* dt =
       cmd->add_option("--dt", o->dt, "Step [s] (ANDP: default lowered to a step the certificate covers)")
           ->capture_default_str()
           ->check(positive_finite());
-  cmd->add_option("--steps", o->steps, "Number of steps")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxRolloutSteps));
+  auto* steps = cmd->add_option("--steps", o->steps,
+                                "Exactly this many steps (default: until within the convergence radius, or a "
+                                "horizon of 1.5 x the certificate's guaranteed time)")
+                    ->check(CLI::Range(1, kMaxRolloutSteps));
   cmd->add_option("--integrator", o->integrator, "euler or rk4")
       ->capture_default_str()
       ->check(CLI::IsMember({"euler", "rk4"}));
-  cmd->callback([o, dt, &commands] {
+  cmd->callback([o, dt, steps, &commands] {
     o->dt_given = dt->count() > 0;
+    o->steps_given = steps->count() > 0;
     commands.selected = [o] { return run_rollout(*o); };
   });
 }
@@ -504,6 +668,10 @@ void register_check(CLI::App& app, Commands& commands) {
   cmd->add_option(
       "--image", o->image,
       "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");
+  cmd->add_option("--max-steps", o->max_steps,
+                  "Steps per rollout at most (default: 1e8 over all starts); a check cut short with starts "
+                  "outside the radius is NOT CHECKED, exit 4")
+      ->check(CLI::Range(1, kMaxRolloutSteps));
   cmd->callback([o, &commands] { commands.selected = [o] { return run_check(*o); }; });
 }
 

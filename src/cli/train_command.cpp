@@ -29,7 +29,7 @@ struct TrainOptions {
   LearnerConfig learner;
   TrainerConfig trainer;
   VelocityConfig velocity;
-  bool no_trim = false, quiet = false;
+  bool no_trim = false, quiet = false, verbose = false;
   // Image models (a demo file with an `image` column).
   bool ignore_images = false;
   ImageLearnerConfig image;  // cnn size and layers, x_c scaling and noise; N, eps, weighting from above
@@ -69,48 +69,31 @@ void refuse_given(const std::vector<CLI::Option*>& options, const std::string& w
     if (opt->count() > 0) throw std::runtime_error(opt->get_name() + " " + why);
 }
 
-// Pose demos: the orientation block becomes chart rows relative to R*, and the attractor [p*; 0] (the
-// orientation rows of R* itself are exactly 0). R* is the orientation in --attractor if given, else the
-// chordal mean of the demos' recorded final orientations. Returns the controlled dimension of the result.
+// Pose demos: the orientation block becomes chart rows relative to R* (prepare_pose_demos, as Python's
+// train_demos). R* is the orientation in --attractor if given, else the chordal mean of the demos' recorded
+// final orientations. Returns the controlled dimension of the result.
 int convert_pose_demos(const TrainOptions& o, DemoSet& set, int dc_file, PoseConversion& pc,
                        std::optional<Vec>& attractor) {
   const auto oc = find_orientation_columns(set.state_names, o.demos);
-  if (!oc)
+  if (oc && oc->first + oc->count() > dc_file)
     throw std::runtime_error(
-        "--orientation " + o.orientation + ": " + o.demos +
-        " has no orientation columns (rx,ry,rz: a rotation vector, or qw,qx,qy,qz: a unit "
-        "quaternion; docs/demo_format.md)");
-  const std::vector<std::string> names = oc->names();
-  if (oc->first + oc->count() > dc_file)
-    throw std::runtime_error(
-        "--controlled-dim " + std::to_string(dc_file) + " leaves the orientation column '" + names.back() +
-        "' of " + o.demos + " out of the controlled part: it is state column " +
+        "--controlled-dim " + std::to_string(dc_file) + " leaves the orientation column '" +
+        oc->names().back() + "' of " + o.demos + " out of the controlled part: it is state column " +
         std::to_string(oc->first + oc->count()) + ", and the orientation must be controlled");
-  pc.columns = *oc;
-  pc.chart.chart =
-      o.orientation == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
-  pc.chart.rotation_scale = o.rotation_scale;
-  Vec given;
-  if (!o.attractor.empty()) {
-    given = parse_vector(o.attractor, "--attractor", dc_file);
-    pc.chart.R_star = rotation_from_columns(given.segment(oc->first, oc->count()), oc->kind,
-                                            "--attractor (orientation part)");
-  } else {
-    pc.chart.R_star = chordal_mean(final_orientations(set, *oc));
+  PoseOptions options;
+  options.chart = o.orientation == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
+  options.rotation_scale = o.rotation_scale;
+  if (!o.attractor.empty()) options.attractor = parse_vector(o.attractor, "--attractor", dc_file);
+  PoseDemos pose;
+  try {
+    pose = prepare_pose_demos(set, dc_file, options);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("--orientation " + o.orientation + ": " + e.what());
   }
-  set = to_pose_states(set, *oc, pc.chart);
-  const int dc = dc_file - (oc->count() - 3);
-  Vec a = Vec::Zero(dc);
-  if (o.attractor.empty()) {
-    a = mean_final_point(set, dc);  // the recorded ends, as prepare() takes them
-  } else {
-    const int after = dc_file - oc->first - oc->count();
-    a.head(oc->first) = given.head(oc->first);
-    a.tail(after) = given.tail(after);
-  }
-  a.segment<3>(oc->first).setZero();
-  attractor = a;
-  return dc;
+  set = std::move(pose.set);
+  pc = pose.conversion;
+  attractor = pose.attractor;
+  return pose.controlled_dim;
 }
 
 int run_train(TrainOptions& o) {
@@ -188,7 +171,9 @@ int run_train(TrainOptions& o) {
                                " --cnn-channels/--cnn-hidden: " + e.what());
     }
   }
-  if (o.quiet) o.trainer.log_every = 0;
+  // Verbosity sets only what is printed (print_every is not a training setting): -q, the default and -v
+  // train the same model, bit for bit.
+  if (o.verbose) o.trainer.print_every = 1;
   o.velocity.trim_motionless = !o.no_trim;
   std::ostream* log = o.quiet ? nullptr : &std::cerr;
 
@@ -436,7 +421,9 @@ void register_train(CLI::App& app, Commands& commands) {
           ->group(pose_group)
           ->capture_default_str()
           ->check(positive_finite()));
-  cmd->add_flag("-q,--quiet", o->quiet, "No progress output");
+  auto* quiet = cmd->add_flag("-q,--quiet", o->quiet, "No progress output (the model is the same)");
+  cmd->add_flag("-v,--verbose", o->verbose, "A progress line every Adam epoch (the model is the same)")
+      ->excludes(quiet);
   cmd->callback([o, old_kind, &commands] {
     if (old_kind->count() > 0)
       throw CLI::ValidationError("--model",

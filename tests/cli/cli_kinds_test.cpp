@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "andp/data/orientation.hpp"
+#include "andp/data/pose_demos.hpp"
 #include "andp/io/model_io.hpp"
 
 namespace andp {
@@ -312,6 +313,27 @@ TEST_F(CliKinds, PoseDemosTrainOnChartCoordinatesRelativeToTheAttractorOrientati
       // eval and rollout read the same file through the model's chart.
       const CliRun eval = andp_cli("eval -m " + model + " --demos " + path("pose.csv"));
       EXPECT_EQ(eval.status, 0) << eval.out;
+      // Position and rotation errors apart: the data's units and degrees.
+      EXPECT_NE(eval.out.find("pose errors (position in the data's units"), std::string::npos) << eval.out;
+      EXPECT_NE(eval.out.find("rot-DTW/N[deg]"), std::string::npos) << eval.out;
+      // A rollout starts from, and writes, the file's own columns (a quaternion stays a unit quaternion).
+      const std::string start = kind == "quaternion" ? "0.1,0.2,0.5,1,0,0,0" : "0.1,0.2,0.5,0,0,0";
+      const CliRun roll =
+          andp_cli("rollout -m " + model + " --start " + start + " -o " + path("pose_roll.csv"));
+      ASSERT_EQ(roll.status, 0) << roll.out;
+      EXPECT_NE(roll.out.find("deg)"), std::string::npos) << roll.out;
+      const DemoSet back = load_demo_csv(path("pose_roll.csv"));
+      EXPECT_EQ(back.state_names,
+                (kind == "quaternion" ? std::vector<std::string>{"x", "y", "z", "qw", "qx", "qy", "qz"}
+                                      : std::vector<std::string>{"x", "y", "z", "rx", "ry", "rz"}));
+      const Mat& x = back.demos.at(0).x;
+      const Vec first = x.col(0), last = x.col(x.cols() - 1);
+      EXPECT_NEAR((first.head<3>() - Vec3(0.1, 0.2, 0.5)).norm(), 0, 1e-12);
+      const Mat3 R_end = rotation_from_columns(last.tail(kind == "quaternion" ? 4 : 3),
+                                               kind == "quaternion" ? OrientationColumnsKind::kQuaternion
+                                                                    : OrientationColumnsKind::kRotationVector,
+                                               "end");
+      EXPECT_LT(so3_log(p.R_star.transpose() * R_end).norm(), 0.05);
       const CliRun info = andp_cli("info -m " + model);
       EXPECT_NE(info.out.find("orientation: " + kind + " columns -> chart"), std::string::npos) << info.out;
     }

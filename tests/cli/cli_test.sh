@@ -226,5 +226,70 @@ if [ $status -eq 130 ] && grep -q "interrupted: wrote the best model so far" "$d
   "$andp" info -m "$dir/interrupted.json" | grep -q '"stop_reason":"interrupted"'; then ok; else
   bad "Ctrl-C during training: exit $status, $(cat "$dir/int.txt")"; fi
 
+# Verbosity never changes a result: -q, the default and -v train the same model, byte for byte but for the
+# wall-clock fields (the provenance's time and the training's seconds), and the same loss curve.
+for v in q default v; do
+  flag=(); [ $v = default ] || flag=(-$v)
+  mkdir -p "$dir/verb_$v"  # the same relative output name in each: the model records it
+  (cd "$dir/verb_$v" && "$andp" train --demos "$dir/demos.csv" -o model.json --epochs 30 --lbfgs-evals 80 \
+    "${flag[@]}" >"$dir/verb_$v.txt" 2>&1) || bad "train ${flag[*]}: $(tail -3 "$dir/verb_$v.txt")"
+  grep -v -e '"seconds"' -e '"started_utc"' "$dir/verb_$v/model.json" >"$dir/verb_$v.cmp"
+  cp "$dir/verb_$v/model.loss.csv" "$dir/verb_$v.loss.csv"
+  cp "$dir/verb_$v/model.json" "$dir/verb_$v.json"
+done
+cmp -s "$dir/verb_q.cmp" "$dir/verb_default.cmp" && cmp -s "$dir/verb_v.cmp" "$dir/verb_default.cmp" &&
+  cmp -s "$dir/verb_q.loss.csv" "$dir/verb_default.loss.csv" && cmp -s "$dir/verb_v.loss.csv" "$dir/verb_default.loss.csv" &&
+  ok || bad "-q, default and -v trained different models: $(diff "$dir/verb_q.cmp" "$dir/verb_default.cmp" | head -5)"
+[ "$(grep -c 'adam epoch' "$dir/verb_v.txt")" -eq "$(grep -c '^adam,' "$dir/verb_v.loss.csv")" ] &&
+  ! grep -q '^\[' "$dir/verb_q.txt" && ok || bad "-v should print every Adam epoch and -q no progress line"
+grep -q '"checkpoint_every": 25' "$dir/verb_q.json" && ! grep -q '"print_every"' "$dir/verb_q.json" && ok ||
+  bad "the model file should record checkpoint_every and not the printing interval"
+
+# Command-line errors: the CLI's own format and exit status, with a suggestion for a misspelt option.
+"$andp" train --demos "$dir/demos.csv" -o "$dir/x.json" --epoch 10 >"$dir/typo.txt" 2>&1; status=$?
+[ $status -eq 1 ] && grep -q "^andp: error: " "$dir/typo.txt" && grep -q "did you mean --epochs?" "$dir/typo.txt" && ok ||
+  bad "--epoch: exit $status, $(cat "$dir/typo.txt")"
+"$andp" rollout -m "$dir/model.json" -o "$dir/x.csv" --start >"$dir/noarg.txt" 2>&1; status=$?
+[ $status -eq 1 ] && grep -q "^andp: error: " "$dir/noarg.txt" && ok || bad "--start without a value: exit $status"
+"$andp" train --help >/dev/null 2>&1 && ok || bad "--help should exit 0"
+
+# A rollout without --steps runs until it is within the convergence radius, and says so; one from far
+# outside the training box warns.
+"$andp" rollout -m "$dir/model.json" --start 40,40 -o "$dir/auto.csv" 2>"$dir/auto.err" >/dev/null
+grep -q "within r = " "$dir/auto.err" && ! grep -q warning "$dir/auto.err" && ok ||
+  bad "default rollout did not stop within the radius: $(cat "$dir/auto.err")"
+"$andp" rollout -m "$dir/model.json" --start 400,-300 -o "$dir/far.csv" 2>"$dir/far.err" >/dev/null
+grep -q "warning: 1 rollout start outside 3x the training data box" "$dir/far.err" && grep -q "within r = " "$dir/far.err" &&
+  ok || bad "a start far outside the box: $(cat "$dir/far.err")"
+/usr/bin/python3 - "$dir/demos.csv" "$dir/big.csv" <<'PY'
+import sys
+rows = open(sys.argv[1]).read().splitlines()
+out = [r if r.startswith("#") or r.startswith("demo") else ",".join(
+    [*r.split(",")[:2], *(str(10 * float(v)) for v in r.split(",")[2:])]) for r in rows]
+open(sys.argv[2], "w").write("\n".join(out) + "\n")
+PY
+"$andp" eval -m "$dir/model.json" --demos "$dir/big.csv" >"$dir/big.txt" 2>&1
+grep -q "demo samples outside 3x the training data box" "$dir/big.txt" && ok ||
+  bad "eval on demos 10x the training box should warn: $(head -3 "$dir/big.txt")"
+
+# A certificate always finishes: a model whose first 32 parameters underflow its softplus diagonals, and a
+# check capped by --max-steps, end in bounded time, NOT CHECKED (exit 4) or FAILED, never hanging.
+/usr/bin/python3 - "$dir/model.json" "$dir/broken.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+p = m["params"]
+for k in range(32):
+    p[k] = -800.0
+json.dump(m, open(sys.argv[2], "w"))
+PY
+t0=$(date +%s)
+timeout 600 "$andp" check -m "$dir/broken.json" >"$dir/broken.txt" 2>&1; status=$?
+[ $status -ne 124 ] && [ $status -lt 128 ] && [ $status -ne 0 ] && grep -q "(a) proof" "$dir/broken.txt" && ok ||
+  bad "check of the underflowed model: exit $status after $(( $(date +%s) - t0 )) s: $(tail -3 "$dir/broken.txt")"
+"$andp" check -m "$dir/model.json" --starts 20 --max-steps 3 >"$dir/capped.txt" 2>&1; status=$?
+[ $status -eq 4 ] && grep -q "stability certificate: NOT CHECKED" "$dir/capped.txt" &&
+  grep -q "above the budget of 3 (--max-steps)" "$dir/capped.txt" && ok ||
+  bad "a check capped by --max-steps: exit $status, $(tail -3 "$dir/capped.txt")"
+
 echo "cli: $passes passed, $fails failed"
 [ $fails -eq 0 ]

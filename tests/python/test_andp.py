@@ -9,7 +9,7 @@ import pytest
 
 import andp
 
-QUICK = {"trainer": {"epochs": 40, "lbfgs_max_evals": 60, "log_every": 0}}
+QUICK = {"trainer": {"epochs": 40, "lbfgs_max_evals": 60, "checkpoint_every": 0}}
 
 
 @pytest.fixture(scope="module")
@@ -149,7 +149,7 @@ def test_every_state_method_trains_from_numpy(method, demos):
 
 IMAGE_CONFIG = {
     "image": {"cnn": {"height": 8, "width": 8, "channels": [2], "kernel": 3, "pool": 2, "fc_hidden": [8]}},
-    "trainer": {"optimizer": "adam", "epochs": 5, "log_every": 0},
+    "trainer": {"optimizer": "adam", "epochs": 5, "checkpoint_every": 0},
 }
 
 
@@ -247,3 +247,69 @@ def test_metrics():
 def test_package_location():
     # Importable from the build tree (PYTHONPATH=build/python) or from an install.
     assert os.path.basename(os.path.dirname(andp.__file__)) == "andp"
+
+
+def _quat_about_z(angle):
+    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
+
+
+@pytest.fixture(scope="module")
+def pose_demos():
+    """Three 6-D pose demos: the position goes to (0.5, 0.1, 0.3), the orientation turns about z to 0.3 rad."""
+    demos = []
+    for k, (p0, a0) in enumerate([((0.2, -0.1, 0.5), -0.6), ((0.7, 0.3, 0.45), 0.9), ((0.3, 0.4, 0.2), -0.2)]):
+        t = np.linspace(0.0, 4.0, 120)
+        s = (1 - np.exp(-1.5 * t)) / (1 - np.exp(-6.0))  # 0 to 1, the end at the target exactly
+        p = np.array(p0) + np.outer(s, np.array([0.5, 0.1, 0.3]) - np.array(p0))
+        q = np.array([_quat_about_z(a0 + (0.3 - a0) * si) for si in s])
+        demos.append((t, np.hstack([p, q])))
+    return andp.Demos.from_arrays(demos, ["x", "y", "z", "qw", "qx", "qy", "qz"])
+
+
+def test_pose_demos_without_a_chart_are_refused_as_the_cli_refuses_them(pose_demos):
+    with pytest.raises(Exception, match=r"columns qw,qx,qy,qz hold an orientation \(quaternion"):
+        andp.train_demos(pose_demos, "andp", config=QUICK)
+    with pytest.raises(ValueError, match="rotation_scale applies to pose demos"):
+        andp.train_demos(pose_demos, "andp", config=QUICK, rotation_scale=0.1)
+    with pytest.raises(ValueError, match="orientation must be 'logmap' or 'euler'"):
+        andp.train_demos(pose_demos, "andp", config=QUICK, orientation="quaternion")
+
+
+def test_pose_model_maps_poses_to_states_and_back(tmp_path, pose_demos):
+    model = andp.train_demos(pose_demos, "andp", config=QUICK, orientation="logmap", rotation_scale=0.2)
+    assert model.state_dim == 6 and model.controlled_dim == 6
+    assert model.pose_columns == ["x", "y", "z", "qw", "qx", "qy", "qz"]
+    pose = model.pose
+    assert pose["chart"] == "rotation_vector" and pose["rotation_scale"] == 0.2
+    # R* is the demos' final orientation: its quaternion is about z by 0.3 rad.
+    assert np.allclose(pose["R_star_quaternion"], _quat_about_z(0.3), atol=1e-9)
+    assert np.allclose(model.attractor[3:], 0.0) and np.allclose(model.attractor[:3], [0.5, 0.1, 0.3], atol=1e-6)
+    # A pose to the state: the orientation rows are 0.2 x the rotation vector relative to R*.
+    start = np.array([0.2, -0.1, 0.5, *_quat_about_z(-0.6)])
+    x0 = model.pose_to_state(start)
+    assert np.allclose(x0[3:], [0.0, 0.0, 0.2 * (-0.9)], atol=1e-12)
+    # -q is the same rotation as q.
+    assert np.allclose(model.pose_to_state(np.r_[start[:3], -start[3:]]), x0, atol=1e-12)
+    assert np.allclose(model.state_to_pose(x0), start, atol=1e-12)
+    both = model.pose_to_state(np.vstack([start, start]))
+    assert both.shape == (2, 6) and np.allclose(both[1], x0)
+    with pytest.raises(Exception, match="norm"):
+        model.pose_to_state(np.r_[start[:3], 1.5 * start[3:]])
+    # A rollout returns poses in the demo file's columns, ending at the attractor pose.
+    r = model.rollout(x0, {"max_steps": 3000, "dt": 0.01})
+    assert r["pose"].shape == (r["x"].shape[0], 7)
+    assert np.allclose(np.linalg.norm(r["pose"][:, 3:], axis=1), 1.0, atol=1e-12)
+    assert np.allclose(r["pose"][-1], model.state_to_pose(r["x"][-1]), atol=1e-12)
+    assert np.linalg.norm(r["x"][-1] - model.attractor) < 0.01
+    # The file records the chart as andp train does, so the CLI reads the Python model (and back).
+    path = str(tmp_path / "pose.json")
+    model.save(path)
+    assert andp.load_model(path).pose["R_star_quaternion"] == pose["R_star_quaternion"]
+    report = model.evaluate_on_demos(pose_demos)
+    assert report["converged"] == 3
+    plain = andp.train_demos(andp.synthetic_demos({"name": "angle", "samples": 100}), "andp", config=QUICK)
+    assert plain.pose is None and plain.pose_columns is None
+    with pytest.raises(ValueError, match="not a pose model"):
+        plain.pose_to_state(start)
+    with pytest.raises(Exception, match="hold an orientation"):
+        plain.evaluate_on_demos(pose_demos)

@@ -220,4 +220,130 @@ PoseConversion pose_conversion_from_json(const nlohmann::json& j, const std::str
   return c;
 }
 
+PoseDemos prepare_pose_demos(const DemoSet& set, int controlled_columns, const PoseOptions& options) {
+  const auto oc = find_orientation_columns(set.state_names, set.source);
+  if (!oc)
+    throw std::runtime_error(
+        set.source +
+        " has no orientation columns (rx,ry,rz: a rotation vector, or qw,qx,qy,qz: a unit "
+        "quaternion; docs/demo_format.md)");
+  if (oc->first + oc->count() > controlled_columns)
+    throw std::runtime_error("the " + std::to_string(controlled_columns) +
+                             " controlled columns leave the orientation column '" + oc->names().back() +
+                             "' of " + set.source +
+                             " out of the controlled part; the orientation must be controlled");
+  PoseDemos out;
+  PoseConversion& pc = out.conversion;
+  pc.columns = *oc;
+  pc.chart.chart = options.chart;
+  pc.chart.rotation_scale = options.rotation_scale;
+  if (!(options.rotation_scale > 0) || !std::isfinite(options.rotation_scale))
+    throw std::runtime_error("rotation scale must be finite and > 0");
+  const Vec* given = options.attractor ? &*options.attractor : nullptr;
+  if (given && given->size() != controlled_columns)
+    throw std::runtime_error("attractor: expected " + std::to_string(controlled_columns) + " values, got " +
+                             std::to_string(given->size()));
+  pc.chart.R_star = given ? rotation_from_columns(given->segment(oc->first, oc->count()), oc->kind,
+                                                  "attractor (orientation part)")
+                          : chordal_mean(final_orientations(set, *oc));
+  out.set = to_pose_states(set, *oc, pc.chart);
+  out.controlled_dim = controlled_columns - (oc->count() - 3);
+  if (given) {
+    out.attractor = pose_state_from_columns(*given, pc, "attractor");
+  } else {
+    out.attractor =
+        mean_final_point(out.set, out.controlled_dim);  // the recorded ends, as prepare() takes them
+  }
+  out.attractor.segment<3>(oc->first).setZero();
+  return out;
+}
+
+Vec pose_state_from_columns(const Eigen::Ref<const Vec>& columns, const PoseConversion& c,
+                            const std::string& what) {
+  const int n = c.columns.count(), first = c.columns.first;
+  if (columns.size() < first + n)
+    throw std::runtime_error(what + ": expected at least " + std::to_string(first + n) +
+                             " values (the orientation columns " + joined(c.columns.names()) +
+                             " from column " + std::to_string(first + 1) + "), got " +
+                             std::to_string(columns.size()));
+  const Eigen::Index rest = columns.size() - first - n;
+  Vec state(first + 3 + rest);
+  state.head(first) = columns.head(first);
+  state.segment<3>(first) =
+      pose_orientation_rows(rotation_from_columns(columns.segment(first, n), c.columns.kind, what), c.chart);
+  state.tail(rest) = columns.tail(rest);
+  return state;
+}
+
+Mat3 rotation_of_pose_state(const Eigen::Ref<const Vec>& state, const PoseConversion& c) {
+  const Vec3 r = state.segment<3>(c.columns.first) / c.chart.rotation_scale;
+  return orientation_from_coordinates(r, c.chart.R_star, c.chart.chart);
+}
+
+double rotation_angle_to_attractor(const Eigen::Ref<const Vec>& state, const PoseConversion& c) {
+  return so3_log(c.chart.R_star.transpose() * rotation_of_pose_state(state, c)).norm();
+}
+
+namespace {
+// The orientation block's values of R: a quaternion (w, x, y, z) in the hemisphere of `previous` (w >= 0
+// without one), or a rotation vector.
+Vec block_values(const Mat3& R, OrientationColumnsKind kind, const Vec* previous) {
+  if (kind == OrientationColumnsKind::kRotationVector) return so3_log(R);
+  const Eigen::Quaterniond q(R);
+  Vec v(4);
+  v << q.w(), q.x(), q.y(), q.z();
+  v.normalize();
+  const bool flip = previous ? v.dot(*previous) < 0 : v(0) < 0;
+  return flip ? Vec(-v) : v;
+}
+}  // namespace
+
+Vec columns_from_pose_state(const Eigen::Ref<const Vec>& state, const PoseConversion& c) {
+  const Mat states = state;
+  return columns_from_pose_states(states, c).col(0);
+}
+
+Mat columns_from_pose_states(const Mat& states, const PoseConversion& c) {
+  const int n = c.columns.count(), first = c.columns.first;
+  if (states.rows() < first + 3)
+    throw std::invalid_argument("columns_from_pose_states: a state has " + std::to_string(states.rows()) +
+                                " rows, the orientation rows start at " + std::to_string(first));
+  const Eigen::Index rest = states.rows() - first - 3;
+  Mat out(first + n + rest, states.cols());
+  Vec previous;
+  for (Eigen::Index j = 0; j < states.cols(); ++j) {
+    out.col(j).head(first) = states.col(j).head(first);
+    const Vec v =
+        block_values(rotation_of_pose_state(states.col(j), c), c.columns.kind, j > 0 ? &previous : nullptr);
+    out.col(j).segment(first, n) = v;
+    out.col(j).tail(rest) = states.col(j).tail(rest);
+    previous = v;
+  }
+  return out;
+}
+
+std::vector<std::string> column_names_from_pose_state_names(const std::vector<std::string>& names,
+                                                            const PoseConversion& c) {
+  const int first = c.columns.first;
+  if (static_cast<int>(names.size()) < first + 3)
+    throw std::invalid_argument("column_names_from_pose_state_names: fewer names than orientation rows");
+  std::vector<std::string> out(names.begin(), names.begin() + first);
+  for (const auto& n : c.columns.names()) out.push_back(n);
+  out.insert(out.end(), names.begin() + first + 3, names.end());
+  return out;
+}
+
+void refuse_orientation_columns(const DemoSet& set, const std::string& what, const std::string& remedy) {
+  std::optional<OrientationColumns> c;
+  try {
+    c = find_orientation_columns(set.state_names, set.source);
+  } catch (const std::runtime_error&) {
+    return;  // an incomplete block (a lone 'rx', say) is not an orientation: plain state columns
+  }
+  if (!c) return;
+  throw std::runtime_error(set.source + ": columns " + joined(c->names()) + " hold an orientation (" +
+                           c->kind_name() + ", docs/demo_format.md), which " + what +
+                           " would read as Euclidean coordinates: " + remedy);
+}
+
 }  // namespace andp

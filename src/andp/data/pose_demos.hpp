@@ -86,4 +86,44 @@ nlohmann::json to_json(const PoseConversion& conversion);
 // must be a rotation to 1e-6).
 PoseConversion pose_conversion_from_json(const nlohmann::json& j, const std::string& where);
 
+// Pose demos as every front end trains on them (andp train --orientation, andp.train_demos(orientation=)).
+struct PoseOptions {
+  OrientationChart chart = OrientationChart::kRotationVector;
+  double rotation_scale = 1.0;  // state units per radian of the orientation rows
+  // The attractor in the file's controlled columns (its orientation part gives R*); empty: the demos' mean
+  // recorded end position and the chordal mean of their final orientations.
+  std::optional<Vec> attractor;
+};
+struct PoseDemos {
+  DemoSet set;  // the demos in pose states (velocities not carried: estimate them after)
+  PoseConversion conversion;
+  Vec attractor;           // x*_c in pose states: [p*; 0] (the orientation rows of R* are exactly 0)
+  int controlled_dim = 0;  // of the pose states (a quaternion's 4 columns are 3 rows)
+};
+// Throws std::runtime_error naming set.source when the file has no orientation block, or when the block is
+// not inside the first `controlled_columns` columns (the orientation must be controlled).
+PoseDemos prepare_pose_demos(const DemoSet& set, int controlled_columns, const PoseOptions& options);
+
+// One sample in the file's columns (the orientation block as its columns) to the pose state, and back. The
+// way back writes a quaternion with w >= 0 (q and -q are one rotation) and a rotation vector with |r| <= pi.
+// `what` names the sample in errors (a quaternion of the wrong norm, a wrong length).
+Vec pose_state_from_columns(const Eigen::Ref<const Vec>& columns, const PoseConversion& conversion,
+                            const std::string& what);
+Vec columns_from_pose_state(const Eigen::Ref<const Vec>& state, const PoseConversion& conversion);
+// A trajectory (one state per column) back to the file's columns, a quaternion's sign kept continuous along
+// it (the hemisphere of the previous sample).
+Mat columns_from_pose_states(const Mat& states, const PoseConversion& conversion);
+// The file's column names of a pose state's names (r_x, r_y, r_z back to the orientation columns).
+std::vector<std::string> column_names_from_pose_state_names(const std::vector<std::string>& names,
+                                                            const PoseConversion& conversion);
+// The angle [rad] of the rotation between a pose state's orientation and R* (0 at the attractor).
+double rotation_angle_to_attractor(const Eigen::Ref<const Vec>& state, const PoseConversion& conversion);
+// The orientation of a pose state, R = R* phi^-1(rows / s).
+Mat3 rotation_of_pose_state(const Eigen::Ref<const Vec>& state, const PoseConversion& conversion);
+
+// Throws std::runtime_error when the state columns hold a complete orientation block (rx,ry,rz or
+// qw,qx,qy,qz) that `what` would otherwise read as Euclidean coordinates; `remedy` says what to do. Every
+// front end (CLI, Python) refuses the same way.
+void refuse_orientation_columns(const DemoSet& set, const std::string& what, const std::string& remedy);
+
 }  // namespace andp

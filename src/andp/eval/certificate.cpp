@@ -411,6 +411,13 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
         std::isfinite(m.guaranteed_time) ? std::max(kHorizonFactor * m.guaranteed_time, 10 * run.dt) : 10.0;
   const double resolution = have_sigma ? run.dt * m.sigma : 0.0;
   if (run.v_tolerance < 0) run.v_tolerance = v_increase_tolerance(Integrator::kRk4, resolution);
+  // Bounded time: rollouts are capped at the step budget's share (part (a) stands as computed). Rollouts stop
+  // once inside the radius, so most checks end long before the cap; one that reaches it unconverged is
+  // reported as not checked, not as a defect.
+  const double needed = std::ceil(run.horizon / run.dt - 1e-9);
+  const double allowed = run.max_steps > 0 ? run.max_steps : std::floor(kCheckStepBudget / run.starts);
+  const bool capped = !(needed <= allowed);
+  if (capped) run.max_steps = static_cast<int>(std::min(allowed, 2e9));
   FieldStepper one(policy, run.integrator);
   c.empirical = run_check(stepper ? *stepper : one, policy, data, model.attractor(), run, m.metric);
   c.empirical.step_resolution = resolution;
@@ -418,6 +425,8 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
   c.empirical.step_within_bound = c.empirical.dt < m.euler_step_bound;
 
   const StabilityCheck& e = c.empirical;
+  // Capped short of the horizon, with starts not yet within the radius and no defect seen: not checked.
+  c.over_budget = capped && e.converged < e.starts && e.monotone == e.starts && e.diverged == 0;
   const std::string vacuous = vacuity(model, m, e);
   c.passed =
       m.premise && e.diverged == 0 && e.converged == e.starts && e.monotone == e.starts && vacuous.empty();
@@ -430,7 +439,14 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
     why << e.starts - e.monotone << "/" << e.starts << " starts had a V increase beyond the tolerance "
         << e.v_tolerance << " that persisted under " << kRefinements[1] << " substeps (worst "
         << e.worst_v_increase << "): the policy is not the certified field; ";
-  if (e.converged < e.starts) {
+  if (c.over_budget) {
+    why << "not checked: the horizon " << run.horizon << " s at dt " << run.dt << " s needs " << needed
+        << " steps per rollout, above the budget of " << allowed << " ("
+        << (cfg.max_steps > 0 ? "--max-steps" : "1e8 steps over all starts") << "), and "
+        << e.starts - e.converged << "/" << e.starts << " starts were not within r = " << e.radius
+        << " after the budget's " << e.horizon << " s (guaranteed time " << m.guaranteed_time
+        << " s; mu = " << m.mu << " 1/s); ";
+  } else if (e.converged < e.starts) {
     why << e.starts - e.converged << "/" << e.starts << " starts not within r = " << e.radius << " after "
         << e.horizon << " s";
     why << (e.horizon < m.guaranteed_time ? " (below the guaranteed time: raise the horizon); " : "; ");
@@ -633,6 +649,7 @@ nlohmann::json to_json(const Certificate& c) {
   return {{"matrices", to_json(c.matrices)},
           {"empirical", to_json(c.empirical)},
           {"passed", c.passed},
+          {"over_budget", c.over_budget},
           {"reason", c.reason}};
 }
 
@@ -685,14 +702,14 @@ std::string to_text(const MatrixCertificate& m) {
 std::string to_text(const Certificate& c) {
   std::ostringstream os;
   os << std::setprecision(4);
-  os << "stability certificate: " << (c.passed ? "PASSED" : "FAILED") << "\n";
+  os << "stability certificate: " << (c.passed ? "PASSED" : c.over_budget ? "NOT CHECKED" : "FAILED") << "\n";
   os << "(a) proof: V = |R (x_c - x*)|^2 decreases at rate >= 2 mu along the continuous flow\n"
      << to_text(c.matrices);
   os << "(b) numerical check of the implementation";
   if (c.matrices.guaranteed_time > 0 && std::isfinite(c.matrices.guaranteed_time))
     os << " (horizon " << c.empirical.horizon / c.matrices.guaranteed_time << " x the guaranteed time)";
   os << ": " << to_text(c.empirical);
-  if (!c.passed) os << "FAILED: " << c.reason << "\n";
+  if (!c.passed) os << (c.over_budget ? "NOT CHECKED: " : "FAILED: ") << c.reason << "\n";
   return os.str();
 }
 

@@ -36,6 +36,12 @@ inline constexpr double kHorizonFactor = 1.5;
 // data scale the network was normalised on, or when mu, sigma, the step or the horizon leave double's
 // normal range (a model with eps = 1e300).
 inline constexpr double kMinRelativeRadius = 1e-6;
+// The numerical check's budget: at most this many integration steps over all its rollouts (starts x steps
+// per rollout; about 2 minutes of a small state ANDP on 2 cores). Where the horizon needs more (a tiny mu
+// makes the guaranteed time, and with it the horizon, huge), the rollouts stop at the budget's share; starts
+// not within the radius by then make the certificate NOT CHECKED (over_budget), never PASSED, instead of an
+// integration of hours. StabilityCheckConfig::max_steps, when set, replaces the per-rollout share.
+inline constexpr double kCheckStepBudget = 1e8;
 inline constexpr double kMinBoxToDataScale = 1e-3;
 
 struct MatrixCertificate {
@@ -122,6 +128,9 @@ struct Certificate {
   // The premise holds, the numerical check agrees with the proof and the check is not vacuous (see
   // kMinRelativeRadius).
   bool passed = false;
+  // The rollouts were capped by kCheckStepBudget (or max_steps) short of the horizon and some start had not
+  // reached the radius, with no defect seen: neither PASSED nor FAILED; `reason` says what it would need.
+  bool over_budget = false;
   std::string reason;  // why it failed (empty when passed)
 };
 

@@ -143,19 +143,16 @@ double v_rmse(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& att
 
 namespace {
 
-// dtw_with_path_length(), reporting errors as fn.
-DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b, bool open_begin = false) {
-  check_matrix(fn, "a", a);
-  check_matrix(fn, "b", b);
-  check_same_rows(fn, "a", a, "b", b);
-  const Eigen::Index n = a.cols(), m = b.cols();
+// The DTW recursion over n x m points with cost(i, j).
+template <class Cost>
+DtwResult dtw_core(Eigen::Index n, Eigen::Index m, bool open_begin, const Cost& point_cost) {
   // Two rows of (cost, path length), minimised lexicographically: least cost, then shortest path.
   std::vector<double> prev_c(m), cur_c(m);
   std::vector<int> prev_l(m), cur_l(m);
   auto better = [](double c1, int l1, double c2, int l2) { return c1 < c2 || (c1 == c2 && l1 < l2); };
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < m; ++j) {
-      const double cost = (a.col(i) - b.col(j)).norm();
+      const double cost = point_cost(i, j);
       double best_c;
       int best_l;
       if (i == 0 && (j == 0 || open_begin)) {  // open begin: a_0 may start the path at any b_j
@@ -186,6 +183,15 @@ DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b, bool open_begin =
   return {prev_c[m - 1], prev_l[m - 1]};
 }
 
+// dtw_with_path_length(), reporting errors as fn.
+DtwResult dtw_impl(const char* fn, const Mat& a, const Mat& b, bool open_begin = false) {
+  check_matrix(fn, "a", a);
+  check_matrix(fn, "b", b);
+  check_same_rows(fn, "a", a, "b", b);
+  return dtw_core(a.cols(), b.cols(), open_begin,
+                  [&](Eigen::Index i, Eigen::Index j) { return (a.col(i) - b.col(j)).norm(); });
+}
+
 }  // namespace
 
 DtwResult dtw_with_path_length(const Mat& a, const Mat& b) { return dtw_impl("dtw_with_path_length", a, b); }
@@ -195,6 +201,20 @@ double dtw(const Mat& a, const Mat& b) { return dtw_impl("dtw", a, b).distance; 
 double dtw_per_point(const Mat& a, const Mat& b) {
   const DtwResult r = dtw_impl("dtw_per_point", a, b);
   return r.distance / static_cast<double>(r.path_length);
+}
+
+double dtw_per_point_rotations(const std::vector<Mat3>& a, const std::vector<Mat3>& b) {
+  if (a.empty() || b.empty()) fail("dtw_per_point_rotations", "an empty sequence of rotations");
+  const DtwResult r =
+      dtw_core(static_cast<Eigen::Index>(a.size()), static_cast<Eigen::Index>(b.size()), false,
+               [&](Eigen::Index i, Eigen::Index j) { return rotation_angle(a[i], b[j]); });
+  return r.distance / static_cast<double>(r.path_length);
+}
+
+double rotation_angle(const Mat3& a, const Mat3& b) {
+  // acos of (trace(a^T b) - 1) / 2, clamped; accurate enough for an error metric in degrees.
+  const double c = std::clamp(0.5 * ((a.transpose() * b).trace() - 1), -1.0, 1.0);
+  return std::acos(c);
 }
 
 DtwResult dtw_open_begin(const Mat& query, const Mat& reference) {

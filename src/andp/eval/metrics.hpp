@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "andp/core/velocity_field.hpp"
+#include "andp/data/orientation.hpp"
 
 namespace andp::metrics {
 
@@ -58,6 +59,10 @@ DtwResult dtw_with_path_length(const Mat& a, const Mat& b);
 // DTW / N in position units, where N is the length of the optimal warping path (not T_a or T_b): the mean
 // matched distance, comparable across sampling rates.
 double dtw_per_point(const Mat& a, const Mat& b);
+// The angle [rad] of the rotation between a and b, and dtw_per_point of two sequences of rotations with that
+// angle as the cost (the geodesic distance on SO(3)): a pose policy's orientation error in radians.
+double rotation_angle(const Mat3& a, const Mat3& b);
+double dtw_per_point_rotations(const std::vector<Mat3>& a, const std::vector<Mat3>& b);
 
 // Open-begin (subsequence-start) DTW: the whole of `query` is matched against a suffix of `reference`
 // starting at any column, both ending at their last columns. Equals min over j0 of

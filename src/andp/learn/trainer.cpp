@@ -103,7 +103,7 @@ void adam_stage(Run& run, Vec& p) {
     run.result.curve_step.push_back(epoch);
     run.result.epochs = epoch;
     since_best = run.tracker.offer(val, epoch_loss, p) ? 0 : since_best + 1;
-    if (run.log && cfg.log_every > 0 && (epoch % cfg.log_every == 0 || epoch == 1))
+    if (run.log && cfg.print_every > 0 && (epoch % cfg.print_every == 0 || epoch == 1))
       *run.log << "[train] adam epoch " << std::setw(5) << epoch << "/" << cfg.epochs << "  train "
                << std::scientific << std::setprecision(3) << epoch_loss << "  val " << val
                << std::defaultfloat << "  (" << std::fixed << std::setprecision(1) << seconds_since(run.t0)
@@ -127,8 +127,8 @@ void adam_stage(Run& run, Vec& p) {
 }
 
 // Full-batch L-BFGS (NLopt) on the training split with an L2 penalty of weight_decay on the decayed
-// parameters; every log_every evaluations the point is scored on the validation split and offered to the
-// tracker, and NLopt's final point is offered at the end.
+// parameters; every checkpoint_every evaluations the point is scored on the validation split and offered to
+// the tracker, and NLopt's final point is offered at the end. What is printed never changes either.
 void lbfgs_stage(Run& run, Vec& p) {
   const TrainerConfig& cfg = run.cfg;
   if (cfg.lbfgs_max_evals <= 0) return;
@@ -145,14 +145,14 @@ void lbfgs_stage(Run& run, Vec& p) {
     }
     ++evals;
     if (!std::isfinite(loss)) return loss;
-    if (cfg.log_every > 0 && evals % cfg.log_every == 0) {
+    if (cfg.checkpoint_every > 0 && evals % cfg.checkpoint_every == 0) {
       const double val = run.score(x, loss);
       run.tracker.offer(val, loss, x);
       run.result.train_curve.push_back(loss);
       run.result.validation_curve.push_back(val);
       run.result.curve_stage.push_back("lbfgs");
       run.result.curve_step.push_back(evals);
-      if (run.log)
+      if (run.log && cfg.print_every > 0)
         *run.log << "[train] lbfgs eval " << std::setw(5) << evals << "  train " << std::scientific
                  << std::setprecision(3) << loss << "  val " << val << std::defaultfloat << "  ("
                  << std::fixed << std::setprecision(1) << seconds_since(run.t0) << " s)\n"
@@ -231,7 +231,8 @@ void check_config(const TrainerConfig& cfg) {
   require(cfg.patience >= 0, "patience must be >= 0 (0 = off), got " + std::to_string(cfg.patience));
   require(cfg.max_seconds >= 0 && std::isfinite(cfg.max_seconds),
           "max_seconds must be finite and >= 0 (0 = none)");
-  require(cfg.log_every >= 0, "log_every must be >= 0");
+  require(cfg.checkpoint_every >= 0, "checkpoint_every must be >= 0 (0 = the final point only)");
+  require(cfg.print_every >= 0, "print_every must be >= 0");
   require(cfg.batch_parts >= 1 && cfg.batch_parts <= kMaxBatchParts,
           "batch_parts must be in [1, " + std::to_string(kMaxBatchParts) + "], got " +
               std::to_string(cfg.batch_parts));
@@ -263,7 +264,7 @@ TrainResult train(Objective& objective, const Vec& initial, const TrainerConfig&
   result.train_loss = objective.evaluate(result.params, run.split.train, nullptr);
   result.validation_loss = run.split.validation.empty() ? result.train_loss : tracker.best;
   result.seconds = seconds_since(run.t0);
-  if (log && cfg.log_every > 0)
+  if (log && cfg.print_every > 0)
     *log << "[train] done in " << std::fixed << std::setprecision(2) << result.seconds << " s: train "
          << std::scientific << std::setprecision(3) << result.train_loss << " val " << result.validation_loss
          << std::defaultfloat << " (" << result.stop_reason << ")\n";

@@ -27,7 +27,12 @@ struct TrainerConfig {
   int patience = 30;                 // Adam epochs without validation improvement before stopping (0 = off)
   double max_seconds = 0;            // wall-clock budget for the whole run (0 = none)
   uint64_t seed = 1;
-  int log_every = 25;  // epochs (Adam) / evaluations (L-BFGS) between progress lines; 0 = quiet
+  // L-BFGS evaluations between checkpoints, where the point is scored on the validation split, offered as
+  // the best so far and added to the loss curve (0 = NLopt's final point only). Adam checkpoints every epoch.
+  int checkpoint_every = 25;
+  // Adam epochs between progress lines (L-BFGS prints at its checkpoints). Only what is printed: it is not a
+  // training setting, so it is not serialised and no result depends on it.
+  int print_every = 25;
   // Every batch is split into this many parts, each run on its own core (RegressionObjective). It sets the
   // summation order, so the model depends on it and not on the machine's cores; 1 = serial.
   int batch_parts = 1;
@@ -38,7 +43,7 @@ struct TrainerConfig {
 };
 ANDP_CONFIG_JSON(TrainerConfig, optimizer, epochs, batch_size, learning_rate, weight_decay, beta1, beta2,
                  adam_eps, lbfgs_max_evals, lbfgs_ftol_rel, validation_fraction, patience, max_seconds, seed,
-                 log_every, batch_parts, precision)
+                 checkpoint_every, batch_parts, precision)
 
 struct TrainResult {
   Vec params;  // best parameters (lowest validation loss, or training loss without a split)
@@ -46,7 +51,7 @@ struct TrainResult {
   int epochs = 0, evaluations = 0;
   double seconds = 0;
   std::string stop_reason;  // "interrupted" after request_stop()
-  // One point per Adam epoch, then one per log_every L-BFGS evaluations (none when log_every is 0).
+  // One point per Adam epoch, then one per L-BFGS checkpoint (checkpoint_every evaluations).
   std::vector<double> train_curve, validation_curve;
   std::vector<std::string> curve_stage;  // "adam" or "lbfgs", per point
   std::vector<int> curve_step;           // the epoch or the evaluation, per point

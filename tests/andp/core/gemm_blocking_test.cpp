@@ -62,7 +62,7 @@ Learned<AndpModel> train_wide_andp() {
   TrainerConfig tc;
   tc.epochs = 5;
   tc.lbfgs_max_evals = 10;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   return train_andp(td.x, td.xdot, attractor, lc, tc, nullptr);
 }
 

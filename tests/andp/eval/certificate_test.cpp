@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -277,6 +278,41 @@ TEST(Certificate, SlowModelPassesThanksToTheHorizon) {
   EXPECT_LT(s.empirical.converged, s.empirical.starts);
   EXPECT_EQ(s.empirical.monotone, s.empirical.starts);
   EXPECT_NE(s.reason.find("below the guaranteed time"), std::string::npos) << s.reason;
+}
+
+TEST(Certificate, TinyMuEndsWithinTheStepBudgetAsNotChecked) {
+  // eps = 1e-7 and a dominating system at that rate: the guaranteed time is ~1e8 s, which at the resolving
+  // step would take ~1e9 steps per rollout. The check stops at its budget (here max_steps, the per-rollout
+  // share that kCheckStepBudget / starts sets by default) and says NOT CHECKED, not FAILED: no V increase
+  // was seen, the starts just had not arrived.
+  const auto slow = [](AndpModel& m, Vec& p) {
+    set_system(m, p, 0, 1e-17, 1e-17, 0.2);
+    for (int i = 1; i < 4; ++i) set_system(m, p, i, 1.5, 1.2, 0.5 * i);
+  };
+  auto model = hand_model(3, 4, 1e-7, 5, slow, {30.0, 0, 0, 0});
+  Mat data(3, 2);
+  data << -1, 1, -1, 1, -1, 1;
+  StabilityCheckConfig cfg;
+  cfg.starts = 40;
+  cfg.max_steps = 2000;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Certificate c = certify(model, data, cfg);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GT(c.matrices.guaranteed_time, 1e7);
+  EXPECT_FALSE(c.passed);
+  EXPECT_TRUE(c.over_budget) << to_text(c);
+  EXPECT_LE(c.empirical.horizon / c.empirical.dt, cfg.max_steps + 1e-6);
+  EXPECT_NE(c.reason.find("above the budget"), std::string::npos) << c.reason;
+  EXPECT_NE(to_text(c).find("stability certificate: NOT CHECKED"), std::string::npos);
+  EXPECT_LT(seconds, 60);
+  // A budget that suffices (max_steps above what the horizon needs) is no cap: the usual verdict.
+  auto fine = hand_model(3, 4, 0.01, 5, slow, {4.0, 0, 0, 0});
+  StabilityCheckConfig small = cfg;
+  small.starts = 40;
+  small.max_steps = 10'000'000;
+  const Certificate f = certify(fine, data, small);
+  EXPECT_TRUE(f.passed) << to_text(f);
+  EXPECT_FALSE(f.over_budget);
 }
 
 TEST(Certificate, LearnedMetricModelPassesWithVInTheMetric) {

@@ -33,7 +33,7 @@ TrainerConfig fast_trainer() {
   TrainerConfig tc;
   tc.epochs = 60;
   tc.lbfgs_max_evals = 150;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   return tc;
 }
 
@@ -129,7 +129,7 @@ TEST(Learner, EarlyStoppingStopsBeforeTheEpochBudget) {
   tc.epochs = 5000;
   tc.patience = 5;
   tc.learning_rate = 0.05;  // noisy: validation stops improving quickly
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   const auto r = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, tc, nullptr);
   EXPECT_LT(r.result.epochs, 5000);
   EXPECT_NE(r.result.stop_reason.find("early stop"), std::string::npos);

@@ -52,7 +52,7 @@ TrainerConfig quiet(const std::string& optimizer) {
   c.epochs = 200;
   c.learning_rate = 0.05;
   c.patience = 0;
-  c.log_every = 0;
+  c.checkpoint_every = 0;
   return c;
 }
 

@@ -104,7 +104,7 @@ TrainerConfig small_trainer() {
   tc.weight_decay = 1e-4;
   tc.validation_fraction = 0;
   tc.patience = 0;
-  tc.log_every = 0;
+  tc.checkpoint_every = 0;
   return tc;
 }
 
