@@ -5,6 +5,7 @@ import csv
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import textwrap
@@ -19,10 +20,35 @@ DEMO_COLOUR = "#1f77b4"
 ROLLOUT_COLOUR = "#d62728"
 OTHER_COLOURS = ["#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
 STREAM_COLOUR = "#afafaf"
+NOT_CONVERGED_COLOUR = "#b2182b"
+# The Debian packages that provide the modules the figures need.
+DEBIAN_PACKAGES = {"numpy": "python3-numpy", "matplotlib": "python3-matplotlib"}
+# Positions in the 2-D drivers' figure data: no unit is recorded (the shapes are synthetic).
+POSITION_UNIT = "data units"
 
 
 class FigureError(Exception):
     """A results file that is not in its format, or a figure that cannot be written."""
+
+
+class MissingPackages(FigureError):
+    """numpy or matplotlib cannot be imported: the message names the modules and the Debian packages."""
+
+
+def require_packages():
+    """Imports numpy and matplotlib (Agg), or raises MissingPackages naming what to install."""
+    missing = {}
+    for module, load in (("numpy", lambda: __import__("numpy")), ("matplotlib", _pyplot)):
+        try:
+            load()
+        except ImportError as e:  # e.name: the module that is missing (numpy when matplotlib lacks it)
+            name = e.name if e.name in DEBIAN_PACKAGES else module
+            missing[name] = DEBIAN_PACKAGES[name]
+    if missing:
+        raise MissingPackages(
+            f"{sys.executable} cannot import the Python module(s) {', '.join(missing)} that the figures need:"
+            f" install the Debian package(s) with `apt-get install {' '.join(missing.values())}` (for"
+            f" /usr/bin/python3), or for this interpreter `{sys.executable} -m pip install {' '.join(missing)}`")
 
 
 def check_figure_name(path):
@@ -254,6 +280,8 @@ def _draw_field(ax, data, title=None, legend=True, density=1.0):
     ax.set_xlim(data["xs"][0], data["xs"][-1])
     ax.set_ylim(data["ys"][0], data["ys"][-1])
     ax.set_aspect("equal")
+    ax.set_xlabel(f"x [{POSITION_UNIT}]")
+    ax.set_ylabel(f"y [{POSITION_UNIT}]")
     if title:
         ax.set_title(title)
     if legend:
@@ -289,11 +317,13 @@ def field_figures(driver_dir, out_dir, formats):
                         continue
                     _draw_field(ax, grid[i][j], m if i == 0 else None, legend=False, density=0.6)
                     ax.tick_params(labelsize=6)
-                    if j == 0:
-                        ax.set_ylabel(s)
+                    ax.set_xlabel(ax.get_xlabel(), fontsize=6, labelpad=1)
+                    ax.set_ylabel(f"{s}\n{ax.get_ylabel()}" if j == 0 else ax.get_ylabel(),
+                                  fontsize=8 if j == 0 else 6, labelpad=1)
             handles, labels = next(ax for row in axes for ax in row if ax.lines).get_legend_handles_labels()
+            fig.tight_layout(rect=(0, 0.03, 1, 1), h_pad=0.6, w_pad=0.4)
             fig.legend(handles, ["demos", "rollouts", "attractor"][:len(handles)], loc="lower center",
-                       ncol=3, bbox_to_anchor=(0.5, -0.02))
+                       ncol=3, bbox_to_anchor=(0.5, 0.0))
             written += _save(fig, out_dir, f"{name}_fields", formats)
     return written
 
@@ -319,7 +349,7 @@ def time_series_figure(path, out_dir, formats):
                             label=group if (k == 0 and group not in seen) else None)
         seen.add(group)
     for k, name in enumerate(dims):
-        axes[k][0].set_ylabel(name)
+        axes[k][0].set_ylabel(name if re.search(r"\[[^]]+\]", name) else f"{name} [{POSITION_UNIT}]")
         axes[k][0].grid(True, lw=0.3, color="#e8e8e8")
     axes[-1][0].set_xlabel("time [s]")
     fig.legend(loc="upper center", ncol=min(len(colours), 4), bbox_to_anchor=(0.5, 1.0), frameon=False)
@@ -333,8 +363,37 @@ def _row_label(columns, row, skip):
     return ", ".join(parts) if parts else f"row {row}"
 
 
+def axis_label(column):
+    """A table column's name as an axis label with its unit in brackets: the one the name gives ("[mm]", "%",
+    a trailing " s"), dimensionless for the SEDS error (src/andp/eval/metrics.hpp), else the data's units."""
+    name = re.sub(r"\s*\(p25 / median / p75\)$", "", column).strip()
+    if re.search(r"\[[^]]+\]", name):
+        return name
+    if "%" in name:
+        return f"{' '.join(w for w in name.split() if w != '%')} [%]"
+    if re.search(r"[ _]s$", name):
+        return f"{name[:-2]} [s]"
+    if name.lower().startswith("seds err"):
+        return f"{name} [dimensionless]"
+    return f"{name} [{POSITION_UNIT}]"
+
+
+def split_converged(cell):
+    """A percentile cell's finite values, how many of its values are not finite (runs that did not converge),
+    their number, and whether most did not converge (then the finite few are no distribution to draw)."""
+    import numpy as np
+
+    vals = np.array(cell["values"] if isinstance(cell, dict) and "values" in cell else [], float)
+    finite = vals[np.isfinite(vals)]
+    bad = vals.size - finite.size
+    most = bad > vals.size / 2 or (isinstance(cell, dict) and not math.isfinite(_cell_value(cell["median"], "")))
+    return finite, bad, vals.size, most
+
+
 def box_plot_figures(report_path, out_dir, formats):
-    """A box plot of every table with percentile cells: one panel per such column, one box per row."""
+    """A box plot of every table with percentile cells: one panel per such column, one box per row. A row whose
+    runs did not all converge (non-finite values) is marked "k/n did not converge"; where that is most of them,
+    no box is drawn, only the marker."""
     import numpy as np
 
     plt = _pyplot()
@@ -342,28 +401,36 @@ def box_plot_figures(report_path, out_dir, formats):
     name = os.path.splitext(os.path.basename(report_path))[0]
     written = []
     for t, table in enumerate(report["tables"]):
-        cols = [c for c in range(len(table["columns"]))
-                if any(isinstance(r[c], dict) and "values" in r[c] for r in table["rows"])]
+        columns, rows = table["columns"], table["rows"]
+        cols = [c for c in range(len(columns)) if any(isinstance(r[c], dict) and "values" in r[c] for r in rows)]
         if not cols:
             continue
-        labels = [_row_label(table["columns"], r, set(cols)) for r in table["rows"]]
+        labels = [_row_label(columns, r, set(cols)) for r in rows]
+        keys = [k for k in range(len(columns)) if k not in cols and any(isinstance(r[k], str) and r[k] for r in rows)]
         fig, axes = plt.subplots(1, len(cols), sharey=True, squeeze=False,
                                  figsize=(2.6 * len(cols) + 1.2, 0.35 * len(labels) + 1.4))
         for a, c in enumerate(cols):
             ax = axes[0][a]
-            data, dropped = [], 0
-            for r in table["rows"]:
-                cell = r[c]
-                vals = np.array(cell["values"] if isinstance(cell, dict) and "values" in cell else [], float)
-                dropped += int(np.sum(~np.isfinite(vals)))
-                data.append(vals[np.isfinite(vals)])
+            data, marks = [], []
+            for pos, r in enumerate(rows, start=1):
+                finite, bad, n, most = split_converged(r[c])
+                data.append(np.array([]) if most else finite)
+                if bad or most:
+                    marks.append((pos, f"{bad}/{n} did not converge", most))
             ax.boxplot(data, vert=False, labels=labels, widths=0.6, flierprops={"markersize": 2})
-            finite = np.concatenate([d for d in data if d.size]) if any(d.size for d in data) else np.array([])
-            if finite.size and finite.min() > 0 and finite.max() / finite.min() > 1e3:
+            drawn = np.concatenate([d for d in data if d.size]) if any(d.size for d in data) else np.array([])
+            if drawn.size and drawn.min() > 0 and drawn.max() / drawn.min() > 1e3:
                 ax.set_xscale("log")
-            title = table["columns"][c] + (f"\n({dropped} non-finite left out)" if dropped else "")
-            ax.set_title(title, fontsize=8)
+            for pos, text, most in marks:  # x in axes fractions, y at the row
+                if most:
+                    ax.text(0.5, pos, text, transform=ax.get_yaxis_transform(), ha="center", va="center",
+                            fontsize=7, color=NOT_CONVERGED_COLOUR, fontstyle="italic")
+                else:
+                    ax.text(0.98, pos + 0.32, text, transform=ax.get_yaxis_transform(), ha="right", va="top",
+                            fontsize=6, color=NOT_CONVERGED_COLOUR)
+            ax.set_xlabel(axis_label(columns[c]), fontsize=8)
             ax.grid(True, axis="x", lw=0.3, color="#e8e8e8")
+        axes[0][0].set_ylabel(", ".join(columns[k] for k in keys) or "row")
         axes[0][0].invert_yaxis()  # the table's first row on top
         fig.suptitle(textwrap.fill(table["title"], 90), fontsize=9)
         fig.tight_layout()
@@ -401,8 +468,8 @@ def pouring_figures(report_path, out_dir, formats):
                 col, OTHER_COLOURS[b % len(OTHER_COLOURS)])
             ax.bar(x + (b - (len(bars) - 1) / 2) * width, heights, width, label=label, color=colour)
         ax.set_xticks(x, [str(r[columns.index(key)]) for r in rows])
-        ax.set_xlabel(key)
-        ax.set_ylabel("% in the bowl")
+        ax.set_xlabel({"replicate": "protocol replicate", "demo": "demonstration"}[key])
+        ax.set_ylabel("spheres in the bowl [%]")
         ax.set_ylim(0, 105)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         ax.set_title(textwrap.fill(table["title"], 70), fontsize=8)
@@ -412,6 +479,7 @@ def pouring_figures(report_path, out_dir, formats):
 
 def make_figures(results_dir, out_dir, formats=("pdf", "svg")):
     """Every figure the results folder has data for, into out_dir/<driver>/; returns the files written."""
+    require_packages()
     for fmt in formats:
         check_figure_name(f"figure.{fmt}")
     if not os.path.isdir(results_dir):
@@ -452,6 +520,9 @@ def main(argv=None):
         if not formats:
             raise FigureError("--formats: no format given")
         written = make_figures(args.results, args.out, formats)
+    except MissingPackages as e:
+        print(f"figures: error: {e}", file=sys.stderr)
+        return 2
     except FigureError as e:
         print(f"figures: error: {e}", file=sys.stderr)
         return 1

@@ -1,18 +1,24 @@
-"""python/andp_figures: figures from a small fixture in every input format and from a --quick driver's output
-(ANDP_FIGURES_QUICK_RESULTS, set by ctest); malformed inputs and figure names are refused, naming the file."""
+"""python/andp_figures: figures from a small fixture in every input format, from the committed results and from
+a --quick driver's output (ANDP_FIGURES_QUICK_RESULTS, set by ctest); malformed inputs and figure names are
+refused, naming the file; every axis is labelled with its unit; runs that did not converge are marked, not drawn
+as a distribution; without numpy or matplotlib the command line names the packages to install."""
 
+import importlib.util
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
 import pytest
 
-import andp_figures as af
-
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+sys.path.insert(0, os.path.join(ROOT, "python"))
+
+import andp_figures as af  # noqa: E402
+from andp_figures import figures as af_figures  # noqa: E402
 
 
 def check_figure(path):
@@ -186,11 +192,15 @@ def test_command_line(tmp_path):
     assert out.returncode == 1 and "figure.gif" in out.stderr
 
 
-def test_quick_driver_output(tmp_path):
+def test_quick_driver_output(tmp_path, monkeypatch):
     results = os.environ.get("ANDP_FIGURES_QUICK_RESULTS")
     if not results:
         pytest.skip("ANDP_FIGURES_QUICK_RESULTS not set (ctest sets it to a --quick driver's results)")
+    figures, save = [], af_figures._save
+    monkeypatch.setattr(af_figures, "_save", lambda fig, *a: figures.append((a[1], fig)) or save(fig, *a))
     written = af.make_figures(results, str(tmp_path / "quick"))
+    problems = [p for stem, fig in figures for p in unlabelled_axes(stem, fig)]
+    assert not problems, "\n".join(problems)
     names = {os.path.relpath(p, str(tmp_path / "quick")) for p in written}
     # driver_shapes_2d --quick: 2 shapes x 4 methods, each field figure, and the overview.
     for shape in ("angle", "sine"):
@@ -206,3 +216,132 @@ def test_quick_driver_output(tmp_path):
     data_dir = os.path.join(results, "shapes_2d", "figure_data")
     size = sum(os.path.getsize(os.path.join(data_dir, f)) for f in os.listdir(data_dir))
     assert 0 < size < 200_000, size
+
+
+def capture_figures(monkeypatch):
+    """The figures make_figures draws, as (stem, matplotlib Figure), none written to disk."""
+    figures = []
+
+    def save(fig, out_dir, stem, formats):
+        figures.append((stem, fig))
+        af_figures._pyplot().close(fig)
+        return [os.path.join(out_dir, f"{stem}.{fmt}") for fmt in formats]
+
+    monkeypatch.setattr(af_figures, "_save", save)
+    return figures
+
+
+def unlabelled_axes(stem, fig):
+    """Every axis of fig without a label, or (a numeric one) without a unit in brackets. A categorical axis (fixed
+    tick labels: the box plots' rows, the replicates) needs only a label; a panel sharing an axis with a labelled
+    one (the time series' common time axis) counts as labelled."""
+    from matplotlib.ticker import FixedFormatter, FuncFormatter  # what boxplot's and set_xticks' labels install
+
+    problems = []
+    for k, ax in enumerate(fig.axes):
+        if not ax.axison:
+            continue
+        for name, axis, shared in (("x", ax.xaxis, ax.get_shared_x_axes()), ("y", ax.yaxis, ax.get_shared_y_axes())):
+            label = next((lb for lb in (a.get_xlabel() if name == "x" else a.get_ylabel()
+                                        for a in [ax] + shared.get_siblings(ax)) if lb.strip()), "")
+            categorical = isinstance(axis.get_major_formatter(), (FixedFormatter, FuncFormatter))
+            if not label or not (categorical or re.search(r"\[[^]]+\]", label)):
+                problems.append(f"{stem}: axes {k} {name}: label {label!r}")
+    return problems
+
+
+def test_every_axis_has_a_label_with_its_unit(tmp_path, monkeypatch):
+    figures = capture_figures(monkeypatch)
+    fixture_results(str(tmp_path / "results"))
+    af.make_figures(str(tmp_path / "results"), str(tmp_path / "out"))
+    assert len(figures) == 7
+    problems = [p for stem, fig in figures for p in unlabelled_axes(stem, fig)]
+    assert not problems, "\n".join(problems)
+    by_stem = dict(figures)
+    assert by_stem["field_s_shape_andp"].axes[0].get_xlabel() == "x [data units]"
+    assert by_stem["multitask_sine"].axes[-1].get_xlabel() == "time [s]"
+    box = by_stem["shapes_2d_table1_box"].axes
+    assert [ax.get_xlabel() for ax in box] == ["SEDS err [dimensionless]", "far conv. [%]"]
+    assert box[0].get_ylabel() == "method"
+
+
+def test_committed_results_axes_are_labelled(tmp_path, monkeypatch):
+    results = os.path.join(ROOT, "results")
+    if not os.path.isdir(results):
+        pytest.skip("no results folder")
+    import matplotlib.axes
+
+    # The streamlines take most of the time and label nothing.
+    monkeypatch.setattr(matplotlib.axes.Axes, "streamplot", lambda self, *a, **k: None)
+    figures = capture_figures(monkeypatch)
+    af.make_figures(results, str(tmp_path / "out"))
+    assert figures
+    problems = [p for stem, fig in figures for p in unlabelled_axes(stem, fig)]
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("column,label", [
+    ("time to converge [s]", "time to converge [s]"), ("far conv. %", "far conv. [%]"), ("train s", "train [s]"),
+    ("% in bowl (p25 / median / p75)", "in bowl [%]"), ("SEDS error (p25 / median / p75)", "SEDS error [dimensionless]"),
+    ("DTW/N test", "DTW/N test [data units]"),
+])
+def test_axis_label_units(column, label):
+    assert af.axis_label(column) == label
+
+
+def box_rows(ax):
+    """Row position -> whether any of the box plot's lines at that row has finite x data (something drawn)."""
+    import numpy as np
+
+    drawn = {}
+    for line in ax.lines:
+        x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        for pos in np.unique(np.round(y[np.isfinite(y)])):
+            near = np.abs(y - pos) < 0.5
+            drawn[int(pos)] = drawn.get(int(pos), False) or bool(np.any(np.isfinite(x[near])))
+    return drawn
+
+
+def test_runs_that_did_not_converge_are_marked_not_drawn(tmp_path, monkeypatch):
+    figures = capture_figures(monkeypatch)
+    cnn_bc = ["inf"] * 211 + [7.7]  # one finite run of 212: no distribution
+    push = [0.5, 1.0, 2.0, 3.0] * 4 + ["inf", "inf"]  # 2 of 18 did not converge: a box of the 16, marked
+    table = {"title": "Closed-loop runs", "columns": ["experiment", "model", "time to converge [s]"],
+             "rows": [["multitask", "andp", percentile([4.1, 4.5, 5.0, 6.2])],
+                      ["multitask", "cnn_bc", dict(percentile(cnn_bc), p25="inf", median="inf", p75="inf")],
+                      ["push", "cnn_bc", percentile(push)]]}
+    write(str(tmp_path / "results" / "drv" / "drv.json"), json.dumps({"title": "t", "tables": [table]}))
+    af.make_figures(str(tmp_path / "results"), str(tmp_path / "out"))
+    [(stem, fig)] = figures
+    ax = fig.axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    assert sorted(texts) == ["2/18 did not converge", "211/212 did not converge"], texts
+    assert box_rows(ax) == {1: True, 2: False, 3: True}  # no box for cnn_bc's one finite run
+    assert ax.get_xlabel() == "time to converge [s]" and ax.get_ylabel() == "experiment, model"
+
+
+def blocked_module_dir(tmp_path, *modules):
+    """A folder that, first on PYTHONPATH, makes `import <module>` fail as if it were not installed."""
+    d = tmp_path / "blocked"
+    for m in modules:
+        write(str(d / f"{m}.py"), f"raise ModuleNotFoundError(\"No module named '{m}'\", name='{m}')\n")
+    return str(d)
+
+
+@pytest.mark.parametrize("blocked,packages", [
+    (("numpy",), ["python3-numpy"]), (("matplotlib",), ["python3-matplotlib"]),
+    (("numpy", "matplotlib"), ["python3-numpy", "python3-matplotlib"]),
+])
+def test_missing_packages_are_named(tmp_path, blocked, packages):
+    results = str(tmp_path / "results")
+    fixture_results(results, ["pouring"])
+    env = dict(os.environ, PYTHONPATH=blocked_module_dir(tmp_path, *blocked))
+    out = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "figures.py"), "--results", results,
+                          "--out", str(tmp_path / "f")], capture_output=True, text=True, env=env)
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr and out.stderr.count("\n") == 1, out.stderr
+    assert f"apt-get install {' '.join(packages)}`" in out.stderr, out.stderr
+    for m in ("numpy", "matplotlib"):
+        # numpy blocked: matplotlib fails on numpy, and only numpy is missing.
+        assert (m in out.stderr) == (m in blocked or importlib.util.find_spec(m) is None), out.stderr
+    assert not os.path.exists(str(tmp_path / "f"))
