@@ -20,7 +20,7 @@ endforeach()
 file(GLOB DRIVER_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(andp_bench_support STATIC ${DRIVER_SUPPORT_SOURCES})
 target_include_directories(andp_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(andp_bench_support PUBLIC andp andp_plot CLI11::CLI11)
+target_link_libraries(andp_bench_support PUBLIC andp andp_images andp_plot CLI11::CLI11)
 # The fingerprint of the code that trains the drivers' cached models (the learner, common and the drivers'
 # own training code) and of the build: generated/code_fingerprint.hpp, regenerated when any of them changes.
 file(GLOB_RECURSE FINGERPRINT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/andp/*.[ch]pp

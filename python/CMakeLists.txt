@@ -2,7 +2,7 @@
 # the package is assembled in ${PROJECT_BINARY_DIR}/python (PYTHONPATH=build/python); cmake --install puts
 # it under ANDP_PYTHON_INSTALL_DIR.
 pybind11_add_module(andp_python MODULE src/module.cpp src/arrays.cpp)
-target_link_libraries(andp_python PRIVATE andp andp_lasa)
+target_link_libraries(andp_python PRIVATE andp andp_images andp_lasa)
 set(ANDP_PYTHON_BUILD_DIR ${PROJECT_BINARY_DIR}/python/andp)
 set_target_properties(andp_python PROPERTIES OUTPUT_NAME _andp LIBRARY_OUTPUT_DIRECTORY ${ANDP_PYTHON_BUILD_DIR})
 add_custom_command(TARGET andp_python POST_BUILD COMMAND ${CMAKE_COMMAND} -E copy_if_different

@@ -4,7 +4,8 @@ file(GLOB_RECURSE ANDP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_executable(andp_tests ${ANDP_TEST_SOURCES})
 target_include_directories(andp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The LASA loader tests write synthetic MAT files with libmatio.
-target_link_libraries(andp_tests PRIVATE andp andp_plot andp_lasa GTest::gtest_main GTest::gmock PkgConfig::MATIO)
+target_link_libraries(andp_tests PRIVATE andp andp_images andp_plot andp_lasa GTest::gtest_main GTest::gmock
+                      PkgConfig::MATIO)
 if(ANDP_SANITIZE)
   # A sanitized process takes about 1 s to start and rebuilds the shared fixtures (trained models) each time:
   # two processes (GoogleTest shards, for ctest -j2) instead of one per test (the ctest took 384 s, now 122 s).

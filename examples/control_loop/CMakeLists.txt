@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-find_package(andp CONFIG REQUIRED)
+# The learner alone: Eigen3, nlohmann_json, NLopt and Threads, no OpenCV, MuJoCo, OpenGL or matio (the
+# components images, plot, lasa and sim bring those; see the comment at the top of andpConfig.cmake).
+find_package(andp CONFIG REQUIRED COMPONENTS learner)
 add_executable(control_loop main.cpp)
 target_link_libraries(control_loop PRIVATE andp::andp)

@@ -11,6 +11,8 @@
 // in [-max_rotation_deg, max_rotation_deg] and a translation uniform in [-max_shift, max_shift] pixels per
 // axis, bilinear, the border replicated (the view beyond the frame is the scene around the sign, not black).
 // Deterministic for a seed.
+//
+// Defined in the target andp_images (installed andp::images), which links OpenCV; the learner andp does not.
 #include <cstdint>
 #include <random>
 #include <string>

@@ -13,6 +13,8 @@
 // grey value for them.
 //
 // Every defect throws std::runtime_error "<csv>: demo <id>, sample <j> (t = <t> s): <file>: <problem>".
+//
+// Defined in the target andp_images (installed andp::images), which links OpenCV; the learner andp does not.
 #include <cstdint>
 #include <string>
 #include <vector>

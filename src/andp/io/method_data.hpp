@@ -1,6 +1,7 @@
 #pragma once
 // The data of one fit from prepared demonstrations, for a state model or an image model: the one place
 // that decides what an image model trains on (the CLI's `andp train` and the Python `train_demos` call it).
+// Defined in the target andp_images (installed andp::images): it loads pictures with OpenCV.
 #include <optional>
 
 #include "andp/data/image_dataset.hpp"

@@ -11,6 +11,10 @@
 // is called at camera rate and runs the convolutional trunk once (the expensive part), evaluate(x_c) runs
 // at control rate and costs only the fully connected head. Neither allocates after the first picture of a
 // given size.
+//
+// Libraries: network_pixels and ImageVelocityField::set_image resize with OpenCV, so they are defined in
+// network_pixels.cpp, part of the target andp_images (installed andp::images), not of the learner (andp);
+// everything else here, set_image_pixels included, is the learner's.
 #include "andp/core/cnn.hpp"
 #include "andp/core/grey_image.hpp"
 #include "andp/core/velocity_field.hpp"
