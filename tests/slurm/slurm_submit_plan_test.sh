@@ -51,7 +51,7 @@ done
 [ ! -e "$dir/out" ] || fail "--dry-run created the results folder"
 passed=$((passed + 1))
 
-# 1b. --arg passes driver options through, in order (the README's `--arg --seeds --arg 5`).
+# 1b. --arg passes driver options through, in order (`--arg --seeds --arg 5` of docs/cluster.md).
 out=$(plan --only stability_sweep --quick --shards 2 --arg --seeds --arg 5) || fail "dry run with --arg: $out"
 grep -q -- "stability_sweep 2 $bin/driver_stability_sweep --quick --save-models $(dirname "$bin")/models/stability_sweep --seeds 5 --out " <<<"$out" ||
   fail "--arg --seeds --arg 5 not passed to the driver: $out"
