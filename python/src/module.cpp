@@ -28,6 +28,7 @@
 #include "andp/io/model_io.hpp"
 #include "andp/lasa/lasa.hpp"
 #include "andp/methods/image_input.hpp"
+#include "andp/methods/seds/seds.hpp"
 #include "arrays.hpp"
 #include "common/config_json.hpp"
 #include "common/run_info.hpp"
@@ -393,8 +394,17 @@ void bind_model(py::module_& m) {
           "certificate",
           [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
             const auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "certificate config");
-            const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
             const Mat states = check_data(f, data);
+            if (const auto seds = f.as<SedsModel>()) {  // stable by construction: the same certificate
+              if (!image.is_none()) throw py::value_error("certificate: a SEDS model reads no picture");
+              Certificate c;
+              {
+                py::gil_scoped_release release;
+                c = certify(seds, states, cfg);
+              }
+              return from_json_value(to_json(c));
+            }
+            const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
             Policy p = policy_with_image(f, image, "certificate");
             Certificate c;
             {
@@ -404,7 +414,9 @@ void bind_model(py::module_& m) {
             return from_json_value(to_json(c));
           },
           py::arg("data") = py::none(), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "The ANDP's stability certificate (andp check) around data (M, d) or the training box")
+          "The stability certificate of an ANDP or SEDS model (andp check) around data (M, d) or the "
+          "training "
+          "box")
       .def(
           "check_stability",
           [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {

@@ -379,6 +379,14 @@ int run_check(const ModelOptions& o) {
     j = to_json(c);
     passed = c.passed;
     over_budget = c.over_budget;
+  } else if (const auto seds = m.as<SedsModel>()) {
+    // SEDS is stable by construction (every A_k + A_k^T negative definite): the same two-part certificate.
+    const Certificate c = certify(seds, data, cfg);
+    std::cout << o.model << ": SEDS (xdot = sum_k h_k(x) A_k (x - x*); the systems below are -A_k, R = I): "
+              << to_text(c);
+    j = to_json(c);
+    passed = c.passed;
+    over_budget = c.over_budget;
   } else {
     if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
     StabilityCheck e;

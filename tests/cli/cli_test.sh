@@ -204,6 +204,14 @@ if [ $status -eq 4 ] && grep -q "matrix part only, NOT certified" "$dir/image_ch
 # The method is --kind; --model in train says so.
 expect_error "train --model" "--kind" "$andp" train --model bc --demos "$dir/demos.csv" -o "$dir/x.json" -q
 expect_ok "train seds" "$andp" train --kind seds --demos "$dir/demos.csv" -o "$dir/seds.json" -q
+# SEDS is stable by construction: andp check certifies it in two parts, like an ANDP (its mu, sigma and
+# guaranteed time), and PASSED means its RK4 check agrees.
+"$andp" check -m "$dir/seds.json" --starts 200 --json "$dir/seds_cert.json" >"$dir/seds_check.txt" 2>&1; status=$?
+grep -q "SEDS (xdot = sum_k h_k(x) A_k (x - x\*)" "$dir/seds_check.txt" && grep -q "guaranteed time" "$dir/seds_check.txt" &&
+  grep -q "all symmetric parts positive definite: yes" "$dir/seds_check.txt" &&
+  { { [ $status -eq 0 ] && grep -q "stability certificate: PASSED" "$dir/seds_check.txt"; } ||
+    { [ $status -eq 4 ] && grep -q "NOT CHECKED" "$dir/seds_check.txt"; }; } && ok ||
+  bad "SEDS certificate: exit $status, $(head -12 "$dir/seds_check.txt")"
 # A loss curve beside the model: one row per Adam epoch (40 here) after the header.
 rows=$(grep -c '^adam,' "$dir/model.loss.csv" 2>/dev/null || echo 0)
 [ "$rows" -eq 40 ] && head -1 "$dir/model.loss.csv" | grep -q '^stage,step,train_loss,validation_loss$' && ok ||

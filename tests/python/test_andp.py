@@ -142,6 +142,11 @@ def test_every_state_method_trains_from_numpy(method, demos):
     assert check["starts"] == 20
     if method == "andp":
         assert model.certificate(config={"starts": 50})["passed"] is True
+    elif method == "seds":
+        # Stable by construction: the same two-part certificate, its proof from the A_k.
+        cert = model.certificate(config={"starts": 50})
+        assert cert["matrices"]["positive_definite"] is True and cert["matrices"]["mu"] > 0
+        assert cert["passed"] or cert["over_budget"], cert["reason"]
     else:
         with pytest.raises(RuntimeError, match=method):
             model.certificate()

@@ -15,6 +15,7 @@
 #include "andp/core/mlp.hpp"
 #include "andp/eval/rollout.hpp"
 #include "andp/eval/statistics.hpp"
+#include "andp/methods/seds/seds.hpp"
 
 namespace andp {
 
@@ -33,12 +34,12 @@ const char* name(Integrator i) { return i == Integrator::kEuler ? "Euler" : "RK4
 
 }  // namespace
 
-MatrixCertificate certify_matrices(const AndpModel& model) {
+namespace {
+// Part (a) for systems xdot = A_i (x* - x) in the metric R (any method of that form).
+MatrixCertificate certify_systems(const std::vector<Mat>& systems, const Mat& metric) {
   MatrixCertificate c;
-  const int n = model.config().num_systems;
   c.mu = kInf;
-  for (int i = 0; i < n; ++i) {
-    const Mat a = model.system_matrix(i);
+  for (const Mat& a : systems) {
     const Mat sym = a + a.transpose();
     const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(sym).eigenvalues().minCoeff();
     const double norm = Eigen::JacobiSVD<Mat>(a).singularValues()(0);
@@ -47,7 +48,7 @@ MatrixCertificate certify_matrices(const AndpModel& model) {
     c.mu = std::min(c.mu, lmin / 2);
     c.sigma = std::max(c.sigma, norm);
   }
-  c.metric = model.metric();
+  c.metric = metric;
   const Vec sv = Eigen::JacobiSVD<Mat>(c.metric).singularValues();
   c.metric_sigma_min = sv(sv.size() - 1);
   c.metric_condition = c.metric_sigma_min > 0 ? sv(0) / c.metric_sigma_min : kInf;
@@ -55,6 +56,20 @@ MatrixCertificate certify_matrices(const AndpModel& model) {
   c.premise = c.positive_definite && std::isfinite(c.metric_condition) && std::isfinite(c.sigma);
   c.euler_step_bound = c.positive_definite ? 2 * c.mu / (c.sigma * c.sigma) : 0.0;
   return c;
+}
+}  // namespace
+
+MatrixCertificate certify_matrices(const AndpModel& model) {
+  std::vector<Mat> systems;
+  for (int i = 0; i < model.config().num_systems; ++i) systems.push_back(model.system_matrix(i));
+  return certify_systems(systems, model.metric());
+}
+
+MatrixCertificate certify_matrices(const SedsModel& model) {
+  // SEDS writes xdot = A_k (x - x*): in the ANDP's form xdot = (-A_k) (x* - x), with V = |x - x*|^2.
+  std::vector<Mat> systems;
+  for (const auto& c : model.components()) systems.push_back(-c.a);
+  return certify_systems(systems, Mat::Identity(model.dim(), model.dim()));
 }
 
 double guaranteed_time(double mu, double metric_condition, double farthest_start, double radius) {
@@ -357,7 +372,7 @@ double normalisation_scale(const AndpModel& model) {
 // Why a check that passed would prove nothing, or "" when it is meaningful: numbers that over- or underflow
 // (eps = 1e300 gives sigma^2 = inf, an Euler bound of 0 and a horizon of 1e-299 s), or a start box shrunk
 // onto the attractor, far below the data the model was trained on.
-std::string vacuity(const AndpModel& model, const MatrixCertificate& m, const StabilityCheck& e) {
+std::string vacuity(const Vec& attractor, double scale, const MatrixCertificate& m, const StabilityCheck& e) {
   std::ostringstream why;
   why << std::setprecision(4);
   const auto normal = [](double v) { return std::isnormal(v) && v > 0; };
@@ -367,12 +382,11 @@ std::string vacuity(const AndpModel& model, const MatrixCertificate& m, const St
   if (!normal(e.dt) || !normal(e.horizon) || !normal(e.radius))
     why << "degenerate check: dt " << e.dt << " s, horizon " << e.horizon << " s, radius " << e.radius
         << "; ";
-  const double magnitude = model.attractor().lpNorm<Eigen::Infinity>();
+  const double magnitude = attractor.lpNorm<Eigen::Infinity>();
   if (e.radius < kMinRelativeRadius * magnitude)
     why << "the radius r = " << e.radius << " is below " << kMinRelativeRadius
         << " x |x*| = " << kMinRelativeRadius * magnitude
         << ": the start box has collapsed onto the attractor; ";
-  const double scale = normalisation_scale(model);
   const double box = 2 * m.farthest_start;
   if (scale > 0 && box < kMinBoxToDataScale * scale)
     why << "the start box (R0 = " << m.farthest_start << ") is below " << kMinBoxToDataScale
@@ -390,16 +404,19 @@ void check_config(const StabilityCheckConfig& cfg) {
     throw std::invalid_argument("stability check: converge_fraction must be in (0, 1)");
 }
 
-Certificate certify_with(const AndpModel& model, BatchStepper* stepper, VelocityField& policy,
-                         const Mat& data, const StabilityCheckConfig& cfg) {
-  if (policy.controlled_dim() != model.config().controlled_dim)
+// Parts (a) and (b) for any model of the form xdot = sum_i w_i(x) A_i (x* - x): `matrices` is part (a),
+// `scale` the data scale its network was normalised on (0: none), for the vacuity test.
+Certificate certify_with(const MatrixCertificate& matrices, const Vec& attractor, double scale,
+                         BatchStepper* stepper, VelocityField& policy, const Mat& data,
+                         const StabilityCheckConfig& cfg) {
+  if (policy.controlled_dim() != attractor.size())
     throw std::invalid_argument("certify: the policy's controlled_dim does not match the model's");
   check_config(cfg);
   if (!data.allFinite()) throw std::invalid_argument("certify: the data box holds a non-finite value");
   Certificate c;
   MatrixCertificate& m = c.matrices;
-  m = certify_matrices(model);
-  add_guaranteed_time(m, data, model.attractor(), cfg);
+  m = matrices;
+  add_guaranteed_time(m, data, attractor, cfg);
 
   StabilityCheckConfig run = cfg;
   run.integrator = Integrator::kRk4;  // the tolerance below is RK4's
@@ -419,7 +436,7 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
   const bool capped = !(needed <= allowed);
   if (capped) run.max_steps = static_cast<int>(std::min(allowed, 2e9));
   FieldStepper one(policy, run.integrator);
-  c.empirical = run_check(stepper ? *stepper : one, policy, data, model.attractor(), run, m.metric);
+  c.empirical = run_check(stepper ? *stepper : one, policy, data, attractor, run, m.metric);
   c.empirical.step_resolution = resolution;
   c.empirical.dt_resolves = have_sigma && resolution <= kStepResolution * (1 + 1e-12);
   c.empirical.step_within_bound = c.empirical.dt < m.euler_step_bound;
@@ -427,7 +444,7 @@ Certificate certify_with(const AndpModel& model, BatchStepper* stepper, Velocity
   const StabilityCheck& e = c.empirical;
   // Capped short of the horizon, with starts not yet within the radius and no defect seen: not checked.
   c.over_budget = capped && e.converged < e.starts && e.monotone == e.starts && e.diverged == 0;
-  const std::string vacuous = vacuity(model, m, e);
+  const std::string vacuous = vacuity(attractor, scale, m, e);
   c.passed =
       m.premise && e.diverged == 0 && e.converged == e.starts && e.monotone == e.starts && vacuous.empty();
   std::ostringstream why;
@@ -571,12 +588,22 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
                     const StabilityCheckConfig& cfg) {
   AndpStatePolicy policy(model);
   AndpStepper stepper(*model, Integrator::kRk4, kAndpLanes);
-  return certify_with(*model, &stepper, policy, data, cfg);
+  return certify_with(certify_matrices(*model), model->attractor(), normalisation_scale(*model), &stepper,
+                      policy, data, cfg);
+}
+
+Certificate certify(const std::shared_ptr<const SedsModel>& model, const Mat& data,
+                    const StabilityCheckConfig& cfg) {
+  auto policy = model->make_policy();
+  return certify_with(certify_matrices(*model), model->attractor(), 0.0, nullptr, *policy, data, cfg);
 }
 
 Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& data,
                     const StabilityCheckConfig& cfg) {
-  return certify_with(model, nullptr, policy, data, cfg);
+  if (policy.controlled_dim() != model.config().controlled_dim)
+    throw std::invalid_argument("certify: the policy's controlled_dim does not match the model's");
+  return certify_with(certify_matrices(model), model.attractor(), normalisation_scale(model), nullptr, policy,
+                      data, cfg);
 }
 
 ConvergenceTimes convergence_times(VelocityField& field, const Mat& data, const Vec& attractor,

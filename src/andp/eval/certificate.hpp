@@ -61,6 +61,11 @@ struct MatrixCertificate {
 };
 
 MatrixCertificate certify_matrices(const AndpModel& model);
+// SEDS (xdot = sum_k h_k(x) A_k (x - x*)) is of the same form with the systems -A_k and R = I: every
+// A_k + A_k^T negative definite makes V = |x - x*|^2 decrease at rate >= 2 mu, mu = min_k
+// lambda_min(-(A_k + A_k^T)) / 2, with the same Euler bound and guaranteed time.
+class SedsModel;
+MatrixCertificate certify_matrices(const SedsModel& model);
 
 // ln(metric_condition * farthest_start / radius) / mu, 0 when the right side is not positive; +inf when
 // mu <= 0 (no guarantee).
@@ -140,6 +145,9 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
 // one image fixed (FixedImageField): the matrix part holds for every image, the rollouts test one.
 // Throws std::invalid_argument when the policy's controlled_dim differs from the model's.
 Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& data,
+                    const StabilityCheckConfig& cfg);
+// The SEDS certificate: part (a) from certify_matrices(SedsModel), part (b) the same RK4 check.
+Certificate certify(const std::shared_ptr<const SedsModel>& model, const Mat& data,
                     const StabilityCheckConfig& cfg);
 // Fills farthest_start, radius and guaranteed_time of `c` for starts in cfg's box around `data`.
 void add_guaranteed_time(MatrixCertificate& c, const Mat& data, const Vec& attractor,

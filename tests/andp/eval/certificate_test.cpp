@@ -12,6 +12,7 @@
 #include "andp/core/mlp.hpp"
 #include "andp/eval/rollout.hpp"
 #include "andp/eval/statistics.hpp"
+#include "andp/methods/seds/seds.hpp"
 
 namespace andp {
 namespace {
@@ -313,6 +314,37 @@ TEST(Certificate, TinyMuEndsWithinTheStepBudgetAsNotChecked) {
   const Certificate f = certify(fine, data, small);
   EXPECT_TRUE(f.passed) << to_text(f);
   EXPECT_FALSE(f.over_budget);
+}
+
+TEST(Certificate, SedsModelIsCertifiedFromItsSystems) {
+  // Two components with known A_k: the proof's rates are -lambda_max(A_k + A_k^T), its norms |A_k|.
+  SedsModel::Component c0, c1;
+  c0.prior = 0.4;
+  c0.mean = (Vec(2) << -3, 1).finished();
+  c0.covariance = 4 * Mat::Identity(2, 2);
+  c0.a = (Mat(2, 2) << -1.0, 2.0, -2.0, -1.0).finished();  // A + A^T = -2 I, |A| = sqrt(5)
+  c1.prior = 0.6;
+  c1.mean = (Vec(2) << 2, 2).finished();
+  c1.covariance = Mat::Identity(2, 2);
+  c1.a = (Mat(2, 2) << -0.5, 0.0, 0.0, -3.0).finished();  // lambda_max(A + A^T) = -1, |A| = 3
+  const auto model = std::make_shared<const SedsModel>((Vec(2) << 1, -1).finished(),
+                                                       std::vector<SedsModel::Component>{c0, c1});
+  const MatrixCertificate m = certify_matrices(*model);
+  ASSERT_EQ(m.lambda_min_sym.size(), 2u);
+  EXPECT_NEAR(m.lambda_min_sym[0], 2.0, 1e-12);
+  EXPECT_NEAR(m.lambda_min_sym[1], 1.0, 1e-12);
+  EXPECT_NEAR(m.mu, 0.5, 1e-12);
+  EXPECT_NEAR(m.sigma, 3.0, 1e-12);
+  EXPECT_TRUE(m.premise);
+  EXPECT_NEAR(m.euler_step_bound, 2 * 0.5 / 9.0, 1e-12);
+  Mat data(2, 2);
+  data << -5, 5, -4, 4;
+  StabilityCheckConfig cfg;
+  cfg.starts = 100;
+  const Certificate c = certify(model, data, cfg);
+  EXPECT_TRUE(c.passed) << to_text(c);
+  EXPECT_EQ(c.empirical.converged, 100);
+  EXPECT_GE(c.empirical.horizon, c.matrices.guaranteed_time);
 }
 
 TEST(Certificate, LearnedMetricModelPassesWithVInTheMetric) {
