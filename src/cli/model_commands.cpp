@@ -343,7 +343,7 @@ int run_check(const ModelOptions& o) {
   cfg.seed = o.seed;
   cfg.horizon = o.horizon;      // 0: the certificate's default (covers the guaranteed time)
   cfg.dt = o.dt;                // 0: resolves the fastest system
-  cfg.max_steps = o.max_steps;  // 0: the step budget's share (kCheckStepBudget / starts)
+  cfg.max_steps = o.max_steps;  // 0: the step budget (kCheckStepsPerRollout, kCheckStepBudget)
   nlohmann::json j;
   bool passed = false, matrix_part_only = false, over_budget = false;
   const auto andp = m.as<AndpModel>();
@@ -676,9 +676,10 @@ void register_check(CLI::App& app, Commands& commands) {
   cmd->add_option(
       "--image", o->image,
       "Image ANDP: grey picture the network sees during the rollouts (area-averaged to its size)");
-  cmd->add_option("--max-steps", o->max_steps,
-                  "Steps per rollout at most (default: 1e8 over all starts); a check cut short with starts "
-                  "outside the radius is NOT CHECKED, exit 4")
+  cmd->add_option(
+         "--max-steps", o->max_steps,
+         "Steps per rollout at most (default: 1e5, and 1e8 over all starts); a check cut short with starts "
+         "outside the radius is NOT CHECKED, exit 4")
       ->check(CLI::Range(1, kMaxRolloutSteps));
   cmd->callback([o, &commands] { commands.selected = [o] { return run_check(*o); }; });
 }

@@ -291,8 +291,8 @@ for k in range(32):
 json.dump(m, open(sys.argv[2], "w"))
 PY
 t0=$(date +%s)
-timeout 600 "$andp" check -m "$dir/broken.json" >"$dir/broken.txt" 2>&1; status=$?
-[ $status -ne 124 ] && [ $status -lt 128 ] && [ $status -ne 0 ] && grep -q "(a) proof" "$dir/broken.txt" && ok ||
+timeout 600 "$andp" check -m "$dir/broken.json" --starts 20 >"$dir/broken.txt" 2>&1; status=$?
+[ $status -eq 4 ] && grep -q "(a) proof" "$dir/broken.txt" && grep -q "NOT CHECKED" "$dir/broken.txt" && ok ||
   bad "check of the underflowed model: exit $status after $(( $(date +%s) - t0 )) s: $(tail -3 "$dir/broken.txt")"
 "$andp" check -m "$dir/model.json" --starts 20 --max-steps 3 >"$dir/capped.txt" 2>&1; status=$?
 [ $status -eq 4 ] && grep -q "stability certificate: NOT CHECKED" "$dir/capped.txt" &&

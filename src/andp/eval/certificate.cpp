@@ -432,7 +432,9 @@ Certificate certify_with(const MatrixCertificate& matrices, const Vec& attractor
   // once inside the radius, so most checks end long before the cap; one that reaches it unconverged is
   // reported as not checked, not as a defect.
   const double needed = std::ceil(run.horizon / run.dt - 1e-9);
-  const double allowed = run.max_steps > 0 ? run.max_steps : std::floor(kCheckStepBudget / run.starts);
+  const double allowed = run.max_steps > 0
+                             ? run.max_steps
+                             : std::min(kCheckStepsPerRollout, std::floor(kCheckStepBudget / run.starts));
   const bool capped = !(needed <= allowed);
   if (capped) run.max_steps = static_cast<int>(std::min(allowed, 2e9));
   FieldStepper one(policy, run.integrator);
@@ -459,10 +461,10 @@ Certificate certify_with(const MatrixCertificate& matrices, const Vec& attractor
   if (c.over_budget) {
     why << "not checked: the horizon " << run.horizon << " s at dt " << run.dt << " s needs " << needed
         << " steps per rollout, above the budget of " << allowed << " ("
-        << (cfg.max_steps > 0 ? "--max-steps" : "1e8 steps over all starts") << "), and "
-        << e.starts - e.converged << "/" << e.starts << " starts were not within r = " << e.radius
-        << " after the budget's " << e.horizon << " s (guaranteed time " << m.guaranteed_time
-        << " s; mu = " << m.mu << " 1/s); ";
+        << (cfg.max_steps > 0 ? "--max-steps" : "at most 1e5 per rollout and 1e8 over all starts")
+        << "), and " << e.starts - e.converged << "/" << e.starts
+        << " starts were not within r = " << e.radius << " after the budget's " << e.horizon
+        << " s (guaranteed time " << m.guaranteed_time << " s; mu = " << m.mu << " 1/s); ";
   } else if (e.converged < e.starts) {
     why << e.starts - e.converged << "/" << e.starts << " starts not within r = " << e.radius << " after "
         << e.horizon << " s";

@@ -36,11 +36,13 @@ inline constexpr double kHorizonFactor = 1.5;
 // data scale the network was normalised on, or when mu, sigma, the step or the horizon leave double's
 // normal range (a model with eps = 1e300).
 inline constexpr double kMinRelativeRadius = 1e-6;
-// The numerical check's budget: at most this many integration steps over all its rollouts (starts x steps
-// per rollout; about 2 minutes of a small state ANDP on 2 cores). Where the horizon needs more (a tiny mu
-// makes the guaranteed time, and with it the horizon, huge), the rollouts stop at the budget's share; starts
-// not within the radius by then make the certificate NOT CHECKED (over_budget), never PASSED, instead of an
-// integration of hours. StabilityCheckConfig::max_steps, when set, replaces the per-rollout share.
+// The numerical check's budget: at most kCheckStepsPerRollout steps per rollout and kCheckStepBudget over
+// all its rollouts (about 50 s for 1000 starts of a small state ANDP, at 0.5 us per batched RK4 step).
+// Where the horizon needs more (a tiny mu makes the guaranteed time, and with it the horizon, huge; a huge
+// sigma the step tiny), the rollouts stop at the budget; starts not within the radius by then make the
+// certificate NOT CHECKED (over_budget), never PASSED, instead of an integration of hours.
+// StabilityCheckConfig::max_steps, when set, replaces the per-rollout budget.
+inline constexpr double kCheckStepsPerRollout = 1e5;
 inline constexpr double kCheckStepBudget = 1e8;
 inline constexpr double kMinBoxToDataScale = 1e-3;
 

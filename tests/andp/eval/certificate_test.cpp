@@ -284,8 +284,8 @@ TEST(Certificate, SlowModelPassesThanksToTheHorizon) {
 TEST(Certificate, TinyMuEndsWithinTheStepBudgetAsNotChecked) {
   // eps = 1e-7 and a dominating system at that rate: the guaranteed time is ~1e8 s, which at the resolving
   // step would take ~1e9 steps per rollout. The check stops at its budget (here max_steps, the per-rollout
-  // share that kCheckStepBudget / starts sets by default) and says NOT CHECKED, not FAILED: no V increase
-  // was seen, the starts just had not arrived.
+  // budget that kCheckStepsPerRollout and kCheckStepBudget set by default) and says NOT CHECKED, not FAILED:
+  // no V increase was seen, the starts just had not arrived.
   const auto slow = [](AndpModel& m, Vec& p) {
     set_system(m, p, 0, 1e-17, 1e-17, 0.2);
     for (int i = 1; i < 4; ++i) set_system(m, p, i, 1.5, 1.2, 0.5 * i);
