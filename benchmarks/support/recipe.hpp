@@ -57,8 +57,11 @@ inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::
       base.learner = read_config(value, source + ": learner", base.learner);
     } else if (key == "trainer") {
       base.trainer = read_config(value, source + ": trainer", base.trainer);
+    } else if (key == "seds") {
+      base.seds = read_config(value, source + ": seds", base.seds);
     } else {
-      throw std::runtime_error(source + ": unknown recipe field '" + key + "' (expected learner, trainer)");
+      throw std::runtime_error(source + ": unknown recipe field '" + key +
+                               "' (expected learner, trainer, seds)");
     }
   }
   return base;

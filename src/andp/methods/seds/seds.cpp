@@ -249,7 +249,8 @@ Gmm fit_gmm(const Mat& z, int K, int em_iterations, std::mt19937_64& rng, int* i
 // Packs a normalised starting point for the optimiser from priors, x-means, x-covariances and A_k (projected
 // onto {A : A + A^T <= -delta I} if needed).
 Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& covs, const std::vector<Mat>& as,
-                double delta, int per_component) {
+                double delta, const seds_detail::MseObjective& objective) {
+  const int per_component = objective.per_component();
   const int K = static_cast<int>(priors.size());
   const int d = static_cast<int>(means.rows());
   Vec p(K * per_component);
@@ -268,10 +269,10 @@ Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& cov
     Eigen::SelfAdjointEigenSolver<Mat> eig(p_sym);
     const Vec lam = eig.eigenvalues().cwiseMax(1e-2);
     const Mat bb = eig.eigenvectors() * lam.asDiagonal() * eig.eigenvectors().transpose();
-    const Mat b = Eigen::LLT<Mat>(0.5 * (bb + bb.transpose())).matrixL();
+    const Mat b = objective.raw_b(Eigen::LLT<Mat>(0.5 * (bb + bb.transpose())).matrixL());
     for (int i = 0; i < d; ++i)
       for (int j = 0; j <= i; ++j) *q++ = b(i, j);
-    const Mat skew = 0.5 * (a - a.transpose());
+    const Mat skew = objective.raw_c((0.5 * (a - a.transpose())).triangularView<Eigen::StrictlyLower>());
     for (int i = 0; i < d; ++i)
       for (int j = 0; j < i; ++j) *q++ = skew(i, j);
   }
@@ -288,9 +289,21 @@ double mean_squared_error(const SedsModel& m, const Mat& x, const Mat& v) {
 
 namespace seds_detail {
 
-MseObjective::MseObjective(const Mat& x, const Mat& v, int components, double delta)
+MseObjective::MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate)
     : x_(x), v_(v), d_(static_cast<int>(x.rows())), components_(components), delta_(delta) {
   const int d = d_;
+  if (max_rate > 0) {
+    // |B B^T + delta/2 I|_2 <= |B|_F^2 + delta/2 < max_rate / 2, and |C - C^T|_2 <= sqrt(2) |C|_F < max_rate
+    // / 2.
+    if (!(0.5 * max_rate > 0.5 * delta))
+      throw std::invalid_argument("seds fit: max_rate_factor leaves no room above min_eigen_margin");
+    b_scale_ = std::sqrt(0.5 * max_rate - 0.5 * delta);
+    c_scale_ = 0.5 * max_rate / std::sqrt(2.0);
+  }
+  b_raw_.assign(components, Mat::Zero(d, d));
+  c_raw_.assign(components, Mat::Zero(d, d));
+  b_norm_.setOnes(components);
+  c_norm_.setOnes(components);
   per_component_ = 1 + d + d * (d + 1) / 2 + d * (d + 1) / 2 + d * (d - 1) / 2;
   l_.assign(components, Mat::Zero(d, d));
   a_.assign(components, Mat::Zero(d, d));
@@ -328,19 +341,44 @@ void MseObjective::unpack(const double* p) {
           l(i, j) = *q++;
         }
       }
-    Mat& b = b_[k];
+    Mat& u = b_raw_[k];
     for (int i = 0; i < d; ++i)
-      for (int j = 0; j <= i; ++j) b(i, j) = *q++;
+      for (int j = 0; j <= i; ++j) u(i, j) = *q++;
+    Mat& w = c_raw_[k];
+    for (int i = 0; i < d; ++i)
+      for (int j = 0; j < i; ++j) w(i, j) = *q++;
+    Mat& b = b_[k];
+    Mat c = w;
+    if (b_scale_ > 0) {
+      b_norm_[k] = std::sqrt(1 + u.squaredNorm());
+      c_norm_[k] = std::sqrt(1 + w.squaredNorm());
+      b = (b_scale_ / b_norm_[k]) * u;
+      c *= c_scale_ / c_norm_[k];
+    } else {
+      b = u;
+    }
     Mat& a = a_[k];
     a.noalias() = -b * b.transpose();
     a.diagonal().array() -= 0.5 * delta_;
-    for (int i = 0; i < d; ++i)
-      for (int j = 0; j < i; ++j) {
-        a(i, j) += *q;
-        a(j, i) -= *q++;
-      }
+    a += c - c.transpose();
   }
 }
+
+namespace {
+// The inverse of y = scale x / sqrt(1 + |x|^2), y first shrunk to 0.99 scale if it is longer.
+Mat unsquash(Mat y, double scale) {
+  const double n = y.norm(), limit = 0.99 * scale;
+  if (n > limit) y *= limit / n;
+  return y / std::sqrt(scale * scale - y.squaredNorm());
+}
+// dJ/dx of y = scale x / n, n = sqrt(1 + |x|^2), from g = dJ/dy: scale (g / n - x (x . g) / n^3).
+Mat squash_gradient(const Mat& g, const Mat& x, double scale, double n) {
+  return scale * (g / n - x * ((x.array() * g.array()).sum() / (n * n * n)));
+}
+}  // namespace
+
+Mat MseObjective::raw_b(const Mat& b) const { return b_scale_ > 0 ? unsquash(b, b_scale_) : b; }
+Mat MseObjective::raw_c(const Mat& c) const { return c_scale_ > 0 ? unsquash(c, c_scale_) : c; }
 
 Mat MseObjective::a_matrix(const double* p, int k) const {
   auto* self = const_cast<MseObjective*>(this);  // unpack only writes scratch
@@ -425,11 +463,16 @@ double MseObjective::evaluate(const double* p, double* grad) {
           *q++ = (i == j ? (gl * l(i, i) - grad_logit_[k]) : gl) * inv_n;
         }
       const Mat& ga = grad_a_[k];
-      const Mat gb = -(ga + ga.transpose()) * b_[k];  // A = -B B^T + ...
+      Mat gb = (-(ga + ga.transpose()) * b_[k]).triangularView<Eigen::Lower>();  // A = -B B^T + ...
+      Mat gc = (ga - ga.transpose()).triangularView<Eigen::StrictlyLower>();     // ... + C - C^T
+      if (b_scale_ > 0) {
+        gb = squash_gradient(gb, b_raw_[k], b_scale_, b_norm_[k]);
+        gc = squash_gradient(gc, c_raw_[k], c_scale_, c_norm_[k]);
+      }
       for (int i = 0; i < d; ++i)
         for (int j = 0; j <= i; ++j) *q++ = gb(i, j) * inv_n;
       for (int i = 0; i < d; ++i)
-        for (int j = 0; j < i; ++j) *q++ = (ga(i, j) - ga(j, i)) * inv_n;
+        for (int j = 0; j < i; ++j) *q++ = gc(i, j) * inv_n;
     }
   }
   return loss * inv_n;
@@ -525,6 +568,9 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   if (!(std::isfinite(cfg.min_eigen_margin) && cfg.min_eigen_margin > 0))
     throw std::invalid_argument("seds fit: config.min_eigen_margin = " + str(cfg.min_eigen_margin) +
                                 " must be finite and > 0");
+  if (!(std::isfinite(cfg.max_rate_factor) && cfg.max_rate_factor >= 0))
+    throw std::invalid_argument("seds fit: config.max_rate_factor = " + str(cfg.max_rate_factor) +
+                                " must be finite and >= 0 (0 = unbounded)");
   if (cfg.objective != "mse")
     throw std::invalid_argument("seds fit: config.objective '" + cfg.objective +
                                 "' is not implemented (only \"mse\")");
@@ -591,8 +637,9 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
     as[k] = sxx.llt().solve(svx.transpose()).transpose();  // A = Svx Sxx^{-1}, Sxx symmetric
   }
 
-  seds_detail::MseObjective objective(xn, vn, K, delta_n);
-  Vec p = pack_params(priors, means, covs, as, delta_n, objective.per_component());
+  // In normalised units the data's rate s_v / s_x is 1: the bound is max_rate_factor there.
+  seds_detail::MseObjective objective(xn, vn, K, delta_n, cfg.max_rate_factor);
+  Vec p = pack_params(priors, means, covs, as, delta_n, objective);
 
   SedsResult res;
   res.em_iterations = em_run;

@@ -50,8 +50,13 @@ struct SedsConfig {
   double min_eigen_margin = 1e-3;  // delta: lambda_max(A_k + A_k^T) <= -delta, 1/s
   uint64_t seed = 1;
   std::string objective = "mse";  // only "mse" (velocity regression) is implemented
+  // Bound on the systems' rates: |A_k|_2 < max_rate_factor x the data's rate (RMS speed / RMS distance to
+  // x*), by construction (0 = unbounded). Without it a component the data barely weighs can take any rate:
+  // fits of LASA CShape reached |A_k| = 1915 1/s, which no Euler step of the protocol (0.01 s) resolves.
+  double max_rate_factor = 0;
 };
-ANDP_CONFIG_JSON(SedsConfig, components, em_iterations, max_evals, min_eigen_margin, seed, objective)
+ANDP_CONFIG_JSON(SedsConfig, components, em_iterations, max_evals, min_eigen_margin, seed, objective,
+                 max_rate_factor)
 
 struct SedsResult {
   double seconds = 0;     // wall clock of the whole fit
@@ -150,13 +155,19 @@ namespace seds_detail {
 // (d(d+1)/2), C_k strict lower triangle (d(d-1)/2). Exposed so tests can check the analytic gradient.
 class MseObjective {
  public:
-  MseObjective(const Mat& x, const Mat& v, int components, double delta);
+  // max_rate > 0 bounds |A_k|_2 < max_rate (normalised units): the symmetric part's norm below max_rate / 2
+  // and the skew part's below max_rate / 2, each through a smooth squashing of its raw parameters.
+  MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate = 0);
   int num_params() const { return components_ * per_component_; }
   int per_component() const { return per_component_; }
   // J, and dJ/dp into grad (num_params() entries) unless grad is nullptr.
   double evaluate(const double* p, double* grad);
   // A_k of a parameter vector (d x d).
   Mat a_matrix(const double* p, int k) const;
+  // The raw parameters of B_k (lower triangular) and C_k (strictly lower) that give b and c: the inverse of
+  // the squashing (b and c first shrunk inside the bound if they exceed it). Identity when unbounded.
+  Mat raw_b(const Mat& b) const;
+  Mat raw_c(const Mat& c) const;
 
  private:
   void unpack(const double* p);
@@ -164,7 +175,12 @@ class MseObjective {
   const Mat& v_;
   int d_, components_, per_component_;
   double delta_;
-  std::vector<Mat> l_, a_, b_;  // per component: Cholesky factor, A_k, B_k
+  // Squashing scales (0: unbounded): B = b_scale u / sqrt(1 + |u|^2), C = c_scale w / sqrt(1 + |w|^2) for the
+  // raw lower-triangular parameters u (of B) and w (of C).
+  double b_scale_ = 0, c_scale_ = 0;
+  std::vector<Mat> l_, a_, b_;      // per component: Cholesky factor, A_k, B_k
+  std::vector<Mat> b_raw_, c_raw_;  // per component: the raw parameters u and w (bounded case)
+  Vec b_norm_, c_norm_;             // per component: sqrt(1 + |u|^2), sqrt(1 + |w|^2)
   Vec sum_log_diag_, logits_;
   Mat means_;
   // Per-sample scratch and per-component gradient accumulators.

@@ -10,6 +10,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include <gtest/gtest.h>
 
@@ -301,6 +302,50 @@ TEST(Seds, AnalyticGradientMatchesFiniteDifferences) {
     EXPECT_LE(Eigen::SelfAdjointEigenSolver<Mat>(a + a.transpose()).eigenvalues().maxCoeff(),
               -1e-3 * (1 - 1e-9));
   }
+}
+
+TEST(Seds, BoundedRatesHoldForAnyParametersAndTheGradientMatches) {
+  // max_rate bounds |A_k|_2 below it for every parameter vector, large ones included, and the squashing's
+  // chain rule matches finite differences.
+  const Fitted& f = fitted();
+  const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
+  const Mat v = subsample(f.v, 8) / 40.0;
+  const double max_rate = 5.0;
+  seds_detail::MseObjective obj(x, v, 3, 1e-3, max_rate);
+  std::mt19937_64 rng(7);
+  for (const double scale : {0.5, 30.0}) {
+    std::normal_distribution<double> n(0.0, scale);
+    Vec p(obj.num_params());
+    for (int i = 0; i < p.size(); ++i) p[i] = n(rng);
+    for (int k = 0; k < 3; ++k) {
+      const Mat a = obj.a_matrix(p.data(), k);
+      EXPECT_LT(Eigen::JacobiSVD<Mat>(a).singularValues()(0), max_rate) << "scale " << scale;
+      EXPECT_LE(Eigen::SelfAdjointEigenSolver<Mat>(a + a.transpose()).eigenvalues().maxCoeff(),
+                -1e-3 * (1 - 1e-9));
+    }
+    if (scale > 1) continue;
+    Vec grad(p.size());
+    obj.evaluate(p.data(), grad.data());
+    const Vec fd =
+        test::finite_difference_gradient([&](const Vec& q) { return obj.evaluate(q.data(), nullptr); }, p);
+    EXPECT_LT(test::relative_error(grad, fd), 1e-6)
+        << "analytic " << grad.transpose() << "\nfd " << fd.transpose();
+  }
+  // The inverse of the squashing gives back B and C inside the bound.
+  Mat b(2, 2), c = Mat::Zero(2, 2);
+  b << 0.7, 0, -0.4, 0.9;
+  c(1, 0) = 0.8;
+  Vec p = Vec::Zero(obj.num_params());
+  const Mat u = obj.raw_b(b), w = obj.raw_c(c);
+  const int per = obj.per_component();
+  p[per - 4] = u(0, 0);  // component 0's B block (3 entries) then its C entry
+  p[per - 3] = u(1, 0);
+  p[per - 2] = u(1, 1);
+  p[per - 1] = w(1, 0);
+  const Mat a = obj.a_matrix(p.data(), 0);
+  Mat expect = -b * b.transpose() - 0.5e-3 * Mat::Identity(2, 2);
+  expect += c - c.transpose();
+  EXPECT_LT((a - expect).norm(), 1e-12) << a << "\n" << expect;
 }
 
 TEST(Seds, ProjectionRestoresFeasibilityAndKeepsTheRotation) {
