@@ -306,44 +306,10 @@ void bind_policy(py::module_& m) {
           py::arg("x"), py::arg("calls"), "The C++ call timed in a C++ loop (for the overhead measurement)");
 }
 
-void bind_model(py::module_& m) {
-  py::class_<ModelFile>(m, "Model", "A model file: any registered method's trained model and its record")
-      .def_property_readonly("kind", &ModelFile::kind)
-      .def_property_readonly("state_dim", &ModelFile::state_dim)
-      .def_property_readonly("controlled_dim", &ModelFile::controlled_dim)
-      .def_property_readonly("attractor", [](const ModelFile& f) { return to_numpy(f.attractor()); })
-      .def_property_readonly("needs_image", &ModelFile::needs_image)
-      .def_property_readonly("state_names", [](const ModelFile& f) { return f.state_names; })
-      .def_property_readonly("training", [](const ModelFile& f) { return from_json_value(f.training); })
-      .def_property_readonly("provenance", [](const ModelFile& f) { return from_json_value(f.provenance); })
-      .def("to_dict", [](const ModelFile& f) { return from_json_value(model_to_json(f)); })
-      .def(
-          "save", [](const ModelFile& f, const std::string& path) { save_model(path, f); }, py::arg("path"))
-      .def("policy", &make_policy, "A fresh policy (own workspace) for a control loop")
-      .def(
-          "rollout",
-          [](const ModelFile& f, const py::handle& x0, const py::object& config, const py::handle& image) {
-            const RolloutConfig cfg = read_config<RolloutConfig>(to_json_value(config), "rollout config");
-            Policy p = policy_with_image(f, image, "rollout");
-            const Vec start = as_vector(x0, "x0", f.state_dim());
-            Rollout r;
-            {
-              py::gil_scoped_release release;
-              r = rollout(*p.field, start, cfg);
-            }
-            py::dict out;
-            if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
-            out["t"] = to_numpy(std::move(r.t));
-            out["x"] = to_rows(std::move(r.x));
-            out["stopped_early"] = r.stopped_early;
-            return out;
-          },
-          py::arg("x0"), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "Rollout from the state x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns "
-          "t, "
-          "x (T, d) and, for a pose model, pose (T, columns): the demo file's columns (quaternion or "
-          "rotation "
-          "vector). A pose start: x0 = model.pose_to_state(columns)")
+// A pose model's conversions between the demo file's columns (position and quaternion or rotation vector)
+// and its states: the library's pose_demos functions, as andp rollout and andp eval use them.
+void bind_pose(py::class_<ModelFile>& model) {
+  model
       .def_property_readonly(
           "pose",
           [](const ModelFile& f) -> py::object {
@@ -389,7 +355,49 @@ void bind_model(py::module_& m) {
             if (!pc) return py::none();
             return py::cast(column_names_from_pose_state_names(f.state_names, *pc));
           },
-          "The demo file's column names of a pose model's state (None for other models)")
+          "The demo file's column names of a pose model's state (None for other models)");
+}
+
+void bind_model(py::module_& m) {
+  py::class_<ModelFile> model(m, "Model",
+                              "A model file: any registered method's trained model and its record");
+  bind_pose(model);
+  model.def_property_readonly("kind", &ModelFile::kind)
+      .def_property_readonly("state_dim", &ModelFile::state_dim)
+      .def_property_readonly("controlled_dim", &ModelFile::controlled_dim)
+      .def_property_readonly("attractor", [](const ModelFile& f) { return to_numpy(f.attractor()); })
+      .def_property_readonly("needs_image", &ModelFile::needs_image)
+      .def_property_readonly("state_names", [](const ModelFile& f) { return f.state_names; })
+      .def_property_readonly("training", [](const ModelFile& f) { return from_json_value(f.training); })
+      .def_property_readonly("provenance", [](const ModelFile& f) { return from_json_value(f.provenance); })
+      .def("to_dict", [](const ModelFile& f) { return from_json_value(model_to_json(f)); })
+      .def(
+          "save", [](const ModelFile& f, const std::string& path) { save_model(path, f); }, py::arg("path"))
+      .def("policy", &make_policy, "A fresh policy (own workspace) for a control loop")
+      .def(
+          "rollout",
+          [](const ModelFile& f, const py::handle& x0, const py::object& config, const py::handle& image) {
+            const RolloutConfig cfg = read_config<RolloutConfig>(to_json_value(config), "rollout config");
+            Policy p = policy_with_image(f, image, "rollout");
+            const Vec start = as_vector(x0, "x0", f.state_dim());
+            Rollout r;
+            {
+              py::gil_scoped_release release;
+              r = rollout(*p.field, start, cfg);
+            }
+            py::dict out;
+            if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
+            out["t"] = to_numpy(std::move(r.t));
+            out["x"] = to_rows(std::move(r.x));
+            out["stopped_early"] = r.stopped_early;
+            return out;
+          },
+          py::arg("x0"), py::arg("config") = py::none(), py::arg("image") = py::none(),
+          "Rollout from the state x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns "
+          "t, "
+          "x (T, d) and, for a pose model, pose (T, columns): the demo file's columns (quaternion or "
+          "rotation "
+          "vector). A pose start: x0 = model.pose_to_state(columns)")
       .def(
           "certificate",
           [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
@@ -458,6 +466,33 @@ void bind_model(py::module_& m) {
   m.def("load_model", &load_model, py::arg("path"), "Reads and validates a model file");
 }
 
+// train_demos' orientation=: the demos become pose states (dc and the attractor with them) through
+// prepare_pose_demos, or, without a chart, orientation columns are refused as andp train refuses them.
+std::optional<PoseConversion> pose_demos_for_training(DemoSet& demos, int& dc, std::optional<Vec>& target,
+                                                      const py::object& orientation, double rotation_scale) {
+  if (orientation.is_none()) {
+    if (rotation_scale != 1.0)
+      throw py::value_error("rotation_scale applies to pose demos: pass orientation=");
+    refuse_orientation_columns(demos, "andp.train_demos",
+                               "pass orientation='logmap' (or 'euler') to learn on chart coordinates "
+                               "relative to the attractor orientation, or rename the columns to fit them as "
+                               "plain state");
+    return std::nullopt;
+  }
+  const std::string chart = orientation.cast<std::string>();
+  if (chart != "logmap" && chart != "euler")
+    throw py::value_error("orientation must be 'logmap' or 'euler', not '" + chart + "'");
+  PoseOptions po;
+  po.chart = chart == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
+  po.rotation_scale = rotation_scale;
+  po.attractor = target;
+  PoseDemos pd = prepare_pose_demos(demos, dc, po);
+  demos = std::move(pd.set);
+  dc = pd.controlled_dim;
+  target = pd.attractor;
+  return pd.conversion;
+}
+
 void bind_training(py::module_& m) {
   m.def("methods", [] {
     py::list out;
@@ -504,29 +539,8 @@ void bind_training(py::module_& m) {
         // without a chart are refused as the CLI refuses them.
         DemoSet demos = given;
         int dc = dc_file;
-        std::optional<PoseConversion> pose;
-        if (orientation.is_none()) {
-          if (rotation_scale != 1.0)
-            throw py::value_error("rotation_scale applies to pose demos: pass orientation=");
-          refuse_orientation_columns(
-              demos, "andp.train_demos",
-              "pass orientation='logmap' (or 'euler') to learn on chart coordinates "
-              "relative to the attractor orientation, or rename the columns to fit them as "
-              "plain state");
-        } else {
-          const std::string chart = orientation.cast<std::string>();
-          if (chart != "logmap" && chart != "euler")
-            throw py::value_error("orientation must be 'logmap' or 'euler', not '" + chart + "'");
-          PoseOptions po;
-          po.chart = chart == "logmap" ? OrientationChart::kRotationVector : OrientationChart::kEulerXyz;
-          po.rotation_scale = rotation_scale;
-          po.attractor = target;
-          PoseDemos pd = prepare_pose_demos(demos, dc_file, po);
-          demos = std::move(pd.set);
-          dc = pd.controlled_dim;
-          target = pd.attractor;
-          pose = pd.conversion;
-        }
+        std::optional<PoseConversion> pose =
+            pose_demos_for_training(demos, dc, target, orientation, rotation_scale);
         const PreparedData data = prepare(demos, dc, vc, target);
         for (const auto& w : data.warnings)
           PyErr_WarnEx(PyExc_UserWarning, (demos.source + ": " + w).c_str(), 1);

@@ -332,6 +332,60 @@ int run_rollout(const ModelOptions& o) {
   return 0;
 }
 
+// What `andp check` reports of one model: the JSON record and the exit status (0 PASSED; 4 not certified,
+// no defect found: the matrix part only, or the check over its step budget; 3 FAILED).
+struct CheckOutcome {
+  nlohmann::json json;
+  int status = 3;
+};
+
+CheckOutcome certified(const Certificate& c, const std::string& header) {
+  std::cout << header << to_text(c);
+  return {to_json(c), c.passed ? 0 : c.over_budget ? 4 : 3};
+}
+
+// The picture an image model's network sees fixed during the rollouts (area-averaged to its input size).
+FixedImageField image_field(ImageVelocityField& policy, const std::string& image) {
+  const GreyPicture picture = load_grey_image(image, 0, 0, true, "--image");
+  return FixedImageField(policy, network_pixels(picture.view(), policy.image_height(), policy.image_width()));
+}
+
+// An image ANDP without --image: the matrix part holds for every picture, but part (b) needs one.
+CheckOutcome matrix_part_only(const ModelOptions& o, const AndpModel& andp, const ModelFile& m,
+                              const Mat& data, const StabilityCheckConfig& cfg) {
+  MatrixCertificate mc = certify_matrices(andp);
+  add_guaranteed_time(mc, data.topRows(m.controlled_dim()), m.attractor(), cfg);
+  std::cout << o.model << ": image ANDP: matrix part only, NOT certified (the rollouts need --image): "
+            << "symmetric parts " << (mc.premise ? "positive definite" : "NOT positive definite") << "\n"
+            << to_text(mc);
+  return {{{"matrices", to_json(mc)}, {"passed", false}, {"matrix_part_only", true}}, mc.premise ? 4 : 3};
+}
+
+// A model with no stability structure (BC): the empirical check alone, over a plain horizon.
+CheckOutcome empirical_only(const ModelOptions& o, const ModelFile& m, const Mat& data,
+                            const StabilityCheckConfig& cfg) {
+  StabilityCheck e;
+  if (m.needs_image()) {
+    if (o.image.empty())
+      throw std::runtime_error(o.model + ": an image " + m.kind() + " model: the rollouts need --image");
+    auto policy = m.make_image_policy();
+    FixedImageField field = image_field(*policy, o.image);
+    e = check_stability(field, data, m.attractor(), cfg);
+    std::cout << o.model << " with image " << o.image << ":";
+  } else {
+    auto policy = m.make_policy();
+    e = check_stability(*policy, data, m.attractor(), cfg);
+    std::cout << o.model << ":";
+  }
+  const bool passed = e.converged == e.starts && e.monotone == e.starts;
+  std::cout << " " << m.kind() << " model: no stability structure to certify; empirical check "
+            << (passed ? "passed" : "FAILED") << "\n"
+            << to_text(e);
+  CheckOutcome out{{{"empirical", to_json(e)}, {"passed", passed}}, passed ? 0 : 3};
+  if (m.needs_image()) out.json["image"] = o.image;
+  return out;
+}
+
 int run_check(const ModelOptions& o) {
   require_distinct_output(o.json, "--json", {o.model, o.demos, o.image});
   const LoadedModel loaded = load(o.model);
@@ -344,75 +398,32 @@ int run_check(const ModelOptions& o) {
   cfg.horizon = o.horizon;      // 0: the certificate's default (covers the guaranteed time)
   cfg.dt = o.dt;                // 0: resolves the fastest system
   cfg.max_steps = o.max_steps;  // 0: the step budget (kCheckStepsPerRollout, kCheckStepBudget)
-  nlohmann::json j;
-  bool passed = false, matrix_part_only = false, over_budget = false;
-  const auto andp = m.as<AndpModel>();
   if (!o.image.empty() && !m.needs_image())
     throw std::runtime_error("--image applies to an image model; " + o.model + " is a state " + m.kind() +
                              " model");
-  if (andp && m.needs_image()) {
-    // The matrix part holds for every image; the rollouts need one picture (the network sees it fixed).
-    if (o.image.empty()) {
-      MatrixCertificate mc = certify_matrices(*andp);
-      add_guaranteed_time(mc, data.topRows(m.controlled_dim()), m.attractor(), cfg);
-      // Not a certificate: part (b) checks the implementation on a picture, and none was given.
-      std::cout << o.model << ": image ANDP: matrix part only, NOT certified (the rollouts need --image): "
-                << "symmetric parts " << (mc.premise ? "positive definite" : "NOT positive definite") << "\n"
-                << to_text(mc);
-      j = {{"matrices", to_json(mc)}, {"passed", false}, {"matrix_part_only", true}};
-      matrix_part_only = mc.premise;
-    } else {
-      auto policy = m.make_image_policy();
-      const GreyPicture picture = load_grey_image(o.image, 0, 0, true, "--image");
-      FixedImageField field(*policy,
-                            network_pixels(picture.view(), policy->image_height(), policy->image_width()));
-      const Certificate c = certify(*andp, field, data, cfg);
-      std::cout << o.model << " with image " << o.image << ": " << to_text(c);
-      j = to_json(c);
-      j["image"] = o.image;
-      passed = c.passed;
-      over_budget = c.over_budget;
-    }
+  CheckOutcome out;
+  const auto andp = m.as<AndpModel>();
+  const auto seds = m.as<SedsModel>();
+  if (!andp && !seds && cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain one
+  if (andp && m.needs_image() && o.image.empty()) {
+    out = matrix_part_only(o, *andp, m, data, cfg);
+  } else if (andp && m.needs_image()) {
+    auto policy = m.make_image_policy();
+    FixedImageField field = image_field(*policy, o.image);
+    out = certified(certify(*andp, field, data, cfg), o.model + " with image " + o.image + ": ");
+    out.json["image"] = o.image;
   } else if (andp) {
-    const Certificate c = certify(andp, data, cfg);
-    std::cout << o.model << ": " << to_text(c);
-    j = to_json(c);
-    passed = c.passed;
-    over_budget = c.over_budget;
-  } else if (const auto seds = m.as<SedsModel>()) {
+    out = certified(certify(andp, data, cfg), o.model + ": ");
+  } else if (seds) {
     // SEDS is stable by construction (every A_k + A_k^T negative definite): the same two-part certificate.
-    const Certificate c = certify(seds, data, cfg);
-    std::cout << o.model << ": SEDS (xdot = sum_k h_k(x) A_k (x - x*); the systems below are -A_k, R = I): "
-              << to_text(c);
-    j = to_json(c);
-    passed = c.passed;
-    over_budget = c.over_budget;
+    out =
+        certified(certify(seds, data, cfg),
+                  o.model + ": SEDS (xdot = sum_k h_k(x) A_k (x - x*); the systems below are -A_k, R = I): ");
   } else {
-    if (cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain horizon
-    StabilityCheck e;
-    if (m.needs_image()) {
-      // An image baseline: the empirical check with the network seeing one picture, as for the ANDP.
-      if (o.image.empty())
-        throw std::runtime_error(o.model + ": an image " + m.kind() + " model: the rollouts need --image");
-      auto policy = m.make_image_policy();
-      const GreyPicture picture = load_grey_image(o.image, 0, 0, true, "--image");
-      FixedImageField field(*policy,
-                            network_pixels(picture.view(), policy->image_height(), policy->image_width()));
-      e = check_stability(field, data, m.attractor(), cfg);
-      std::cout << o.model << " with image " << o.image << ":";
-    } else {
-      auto policy = m.make_policy();
-      e = check_stability(*policy, data, m.attractor(), cfg);
-      std::cout << o.model << ":";
-    }
-    passed = e.converged == e.starts && e.monotone == e.starts;
-    std::cout << " " << m.kind() << " model: no stability structure to certify; empirical check "
-              << (passed ? "passed" : "FAILED") << "\n"
-              << to_text(e);
-    j = {{"empirical", to_json(e)}, {"passed", passed}};
-    if (m.needs_image()) j["image"] = o.image;
+    out = empirical_only(o, m, data, cfg);
   }
   if (!o.json.empty()) {
+    nlohmann::json j = out.json;
     j["model"] = o.model;
     j["config"] = {{"starts", cfg.starts},
                    {"box_scale", cfg.box_scale},
@@ -421,8 +432,7 @@ int run_check(const ModelOptions& o) {
                    {"dt", cfg.dt}};
     write_file_atomic(o.json, j.dump(2) + "\n");
   }
-  // 4: not certified, no defect found (the matrix part only, or the check over its step budget); 3: FAILED.
-  return passed ? 0 : (matrix_part_only || over_budget) ? 4 : 3;
+  return out.status;
 }
 
 // A pose policy's errors in their own units: position (the state rows before the orientation, in the

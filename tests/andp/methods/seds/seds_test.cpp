@@ -279,6 +279,17 @@ TEST(Seds, BadInputsThrowClearMessages) {
   expect_throw_with([&] { policy.evaluate(x3, y); }, "expected 2");
 }
 
+// The objective's analytic gradient at p against central finite differences; returns the latter.
+Vec expect_gradient_matches(seds_detail::MseObjective& obj, const Vec& p) {
+  Vec grad(p.size());
+  obj.evaluate(p.data(), grad.data());
+  const Vec fd =
+      test::finite_difference_gradient([&](const Vec& q) { return obj.evaluate(q.data(), nullptr); }, p);
+  EXPECT_LT(test::relative_error(grad, fd), 1e-6)
+      << "analytic " << grad.transpose() << "\nfd " << fd.transpose();
+  return fd;
+}
+
 TEST(Seds, AnalyticGradientMatchesFiniteDifferences) {
   const Fitted& f = fitted();
   const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
@@ -288,12 +299,7 @@ TEST(Seds, AnalyticGradientMatchesFiniteDifferences) {
   std::normal_distribution<double> n(0.0, 0.5);
   Vec p(obj.num_params());
   for (int i = 0; i < p.size(); ++i) p[i] = n(rng);
-  Vec grad(p.size());
-  obj.evaluate(p.data(), grad.data());
-  const Vec fd =
-      test::finite_difference_gradient([&](const Vec& q) { return obj.evaluate(q.data(), nullptr); }, p);
-  EXPECT_LT(test::relative_error(grad, fd), 1e-6)
-      << "analytic " << grad.transpose() << "\nfd " << fd.transpose();
+  const Vec fd = expect_gradient_matches(obj, p);
   // Every parameter block moves the objective (a zero block would hide a missing gradient term).
   for (int i = 0; i < p.size(); ++i) EXPECT_NE(fd[i], 0.0) << "parameter " << i;
   // The parameterisation satisfies the constraint for ANY parameter vector.
@@ -324,12 +330,7 @@ TEST(Seds, BoundedRatesHoldForAnyParametersAndTheGradientMatches) {
                 -1e-3 * (1 - 1e-9));
     }
     if (scale > 1) continue;
-    Vec grad(p.size());
-    obj.evaluate(p.data(), grad.data());
-    const Vec fd =
-        test::finite_difference_gradient([&](const Vec& q) { return obj.evaluate(q.data(), nullptr); }, p);
-    EXPECT_LT(test::relative_error(grad, fd), 1e-6)
-        << "analytic " << grad.transpose() << "\nfd " << fd.transpose();
+    expect_gradient_matches(obj, p);
   }
   // The inverse of the squashing gives back B and C inside the bound.
   Mat b(2, 2), c = Mat::Zero(2, 2);
