@@ -150,13 +150,15 @@ Mat data_box(const LoadedModel& m, const std::string& demos_path) {
 // A warning when a state lies outside three times the model's training data box (about its centre: the box
 // the certificate checks) in some dimension: the fit says nothing there (the proof still holds). Names the
 // first such state, its dimension and how far out it is. Nothing when the model records no box.
-void warn_outside_training_box(const ModelFile& m, const std::string& path, const std::vector<Vec>& states,
+void warn_outside_training_box(const LoadedModel& loaded, const std::vector<Vec>& states,
                                const std::string& what) {
+  const ModelFile& m = loaded.file;
+  const std::string& path = loaded.path;
   const nlohmann::json& t = m.training;
   if (!t.is_object() || !t.contains("data") || !t.at("data").is_object() || !t.at("data").contains("box_lo"))
     return;
-  const Vec lo = read_json_vector(t.at("data"), "box_lo", m.state_dim());
-  const Vec hi = read_json_vector(t.at("data"), "box_hi", m.state_dim());
+  const Mat box = data_box(loaded, "");  // read and validated as check reads it
+  const Vec lo = box.col(0), hi = box.col(1);
   const Vec margin = (hi - lo).cwiseMax(1e-12 * (1 + lo.cwiseAbs().maxCoeff()));
   int outside = 0, first = -1, dim = 0;
   double by = 0;
@@ -297,7 +299,7 @@ int run_rollout(const ModelOptions& o) {
   if (!o.demos.empty())
     for (const auto& demo : load_demos_for(loaded, o.demos).demos) starts.push_back(demo.x.col(0));
   if (starts.empty()) throw std::runtime_error("rollout needs --start or --demos");
-  warn_outside_training_box(m, o.model, starts, "rollout start");
+  warn_outside_training_box(loaded, starts, "rollout start");
   const Integrator integrator = parse_integrator(o.integrator);
   const double dt = rollout_step(o, m, integrator);
   DemoSet out;
@@ -491,7 +493,7 @@ int run_eval(const ModelOptions& o) {
   std::vector<Vec> samples;
   for (const auto& demo : set.demos)
     for (Eigen::Index j = 0; j < demo.x.cols(); ++j) samples.push_back(demo.x.col(j));
-  warn_outside_training_box(m, o.model, samples, "demo sample");
+  warn_outside_training_box(loaded, samples, "demo sample");
   auto policy = m.make_policy();
   EvaluationConfig cfg;
   cfg.integrator = parse_integrator(o.integrator);
