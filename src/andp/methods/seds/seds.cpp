@@ -13,6 +13,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "andp/core/gemm_blocking.hpp"
+#include "andp/core/gmm.hpp"
 #include "andp/core/limits.hpp"
 #include "andp/core/nlopt_minimizer.hpp"
 #include "common/json_file.hpp"
@@ -20,8 +21,6 @@
 namespace andp {
 
 namespace {
-
-constexpr double kLog2Pi = 1.8378770664093453;
 
 std::string str(double v) {
   std::ostringstream os;
@@ -46,204 +45,6 @@ bool first_non_finite(const Mat& m, Eigen::Index* row, Eigen::Index* col) {
         return true;
       }
   return false;
-}
-
-// h_k(x) and f(x) for one state: the shared core of SedsPolicy::evaluate and SedsModel::predict.
-// r, z (d) and s (K) are caller-owned scratch; out (d) receives xdot.
-void evaluate_model(const SedsModel& m, const double* x, double* out, double* r, double* z, double* s) {
-  const int d = m.dim();
-  const int K = m.num_components();
-  const auto& comps = m.components();
-  const auto& chol = m.cholesky_factors();
-  const Vec& c = m.log_constants();
-  const double* xs = m.attractor().data();
-  for (int i = 0; i < d; ++i) r[i] = x[i] - xs[i];
-  double smax = -std::numeric_limits<double>::infinity();
-  for (int k = 0; k < K; ++k) {
-    const Mat& l = chol[k];
-    const double* mu = comps[k].mean.data();
-    double q = 0;
-    for (int i = 0; i < d; ++i) {  // forward substitution L z = r - mu
-      double acc = r[i] - mu[i];
-      for (int j = 0; j < i; ++j) acc -= l(i, j) * z[j];
-      z[i] = acc / l(i, i);
-      q += z[i] * z[i];
-    }
-    s[k] = c[k] - 0.5 * q;
-    smax = std::max(smax, s[k]);
-  }
-  double total = 0;
-  for (int k = 0; k < K; ++k) {
-    s[k] = std::exp(s[k] - smax);  // log-sum-exp: the largest weight is exp(0) = 1, never all zero
-    total += s[k];
-  }
-  for (int i = 0; i < d; ++i) out[i] = 0;
-  for (int k = 0; k < K; ++k) {
-    const double h = s[k] / total;
-    const Mat& a = comps[k].a;
-    for (int j = 0; j < d; ++j) {
-      const double hr = h * r[j];
-      for (int i = 0; i < d; ++i) out[i] += a(i, j) * hr;
-    }
-  }
-}
-
-// ---- GMM over the joint [x; v] (normalised) -------------------------------------------------------------
-
-struct Gmm {
-  Vec priors;             // K
-  Mat means;              // D x K
-  std::vector<Mat> covs;  // D x D
-};
-
-// k-means++ seeding then Lloyd iterations; returns the labels of the final assignment.
-std::vector<int> kmeans(const Mat& z, int K, std::mt19937_64& rng, Mat* centres) {
-  const Eigen::Index n = z.cols();
-  centres->resize(z.rows(), K);
-  std::uniform_int_distribution<Eigen::Index> pick(0, n - 1);
-  centres->col(0) = z.col(pick(rng));
-  Vec d2 = (z.colwise() - centres->col(0)).colwise().squaredNorm().transpose();
-  std::uniform_real_distribution<double> unif(0.0, 1.0);
-  for (int k = 1; k < K; ++k) {
-    const double sum = d2.sum();
-    if (!(sum > 0))
-      throw std::invalid_argument("seds fit: the data have fewer distinct samples than the " +
-                                  std::to_string(K) + " components");
-    double u = unif(rng) * sum;
-    Eigen::Index chosen = n - 1;
-    for (Eigen::Index t = 0; t < n; ++t) {
-      u -= d2[t];
-      if (u <= 0 && d2[t] > 0) {
-        chosen = t;
-        break;
-      }
-    }
-    if (!(d2[chosen] > 0)) {  // round-off at the end of the scan: take the last sample with positive weight
-      for (Eigen::Index t = n - 1; t >= 0; --t)
-        if (d2[t] > 0) {
-          chosen = t;
-          break;
-        }
-    }
-    centres->col(k) = z.col(chosen);
-    d2 = d2.cwiseMin((z.colwise() - centres->col(k)).colwise().squaredNorm().transpose());
-  }
-  std::vector<int> label(n, -1);
-  for (int iter = 0; iter < 50; ++iter) {
-    bool changed = false;
-    for (Eigen::Index t = 0; t < n; ++t) {
-      Eigen::Index best;
-      (centres->colwise() - z.col(t)).colwise().squaredNorm().minCoeff(&best);
-      if (label[t] != best) {
-        label[t] = static_cast<int>(best);
-        changed = true;
-      }
-    }
-    if (!changed) break;
-    Mat sum = Mat::Zero(z.rows(), K);
-    Vec cnt = Vec::Zero(K);
-    for (Eigen::Index t = 0; t < n; ++t) {
-      sum.col(label[t]) += z.col(t);
-      cnt[label[t]] += 1;
-    }
-    for (int k = 0; k < K; ++k)
-      if (cnt[k] > 0) centres->col(k) = sum.col(k) / cnt[k];  // an empty cluster keeps its centre
-  }
-  return label;
-}
-
-// Log-densities log N(z_t | mu_k, Sigma_k) into logp (N x K). Sigma_k must be SPD (regularised).
-void gmm_log_densities(const Gmm& g, const Mat& z, Mat* logp) {
-  const int K = static_cast<int>(g.priors.size());
-  const Eigen::Index D = z.rows();
-  logp->resize(z.cols(), K);
-  for (int k = 0; k < K; ++k) {
-    Eigen::LLT<Mat> llt(g.covs[k]);
-    if (llt.info() != Eigen::Success)
-      throw std::runtime_error("seds fit: EM covariance of component " + std::to_string(k) +
-                               " is not positive definite");
-    const Mat lo = llt.matrixL();
-    const double logdet = 2.0 * lo.diagonal().array().log().sum();
-    Mat r = z.colwise() - g.means.col(k);
-    llt.matrixL().solveInPlace(r);
-    logp->col(k) = (-0.5 * (r.colwise().squaredNorm().array() + logdet + D * kLog2Pi)).matrix().transpose();
-  }
-}
-
-// Responsibilities (N x K, rows sum to 1) from log-densities and priors; returns the mean log-likelihood.
-double responsibilities(const Mat& logp, const Vec& priors, Mat* resp) {
-  *resp = logp;
-  for (Eigen::Index k = 0; k < resp->cols(); ++k) resp->col(k).array() += std::log(priors[k]);
-  double ll = 0;
-  for (Eigen::Index t = 0; t < resp->rows(); ++t) {
-    const double m = resp->row(t).maxCoeff();
-    resp->row(t) = (resp->row(t).array() - m).exp();
-    const double s = resp->row(t).sum();
-    resp->row(t) /= s;
-    ll += m + std::log(s);
-  }
-  return ll / static_cast<double>(resp->rows());
-}
-
-Gmm fit_gmm(const Mat& z, int K, int em_iterations, std::mt19937_64& rng, int* iterations_run) {
-  const Eigen::Index D = z.rows(), n = z.cols();
-  const Vec mean_all = z.rowwise().mean();
-  const Mat centred_all = z.colwise() - mean_all;
-  const Mat cov_all = centred_all * centred_all.transpose() / static_cast<double>(n);
-  // Diagonal regularisation relative to the data scale: keeps every covariance SPD (collapsed components,
-  // samples on a line) without changing well-posed ones.
-  const double reg = 1e-6 * cov_all.trace() / static_cast<double>(D) + 1e-12;
-  const Mat reg_eye = reg * Mat::Identity(D, D);
-
-  Mat centres;
-  const std::vector<int> label = kmeans(z, K, rng, &centres);
-  Gmm g;
-  g.priors = Vec::Zero(K);
-  g.means = centres;
-  g.covs.assign(K, Mat::Zero(D, D));
-  for (Eigen::Index t = 0; t < n; ++t) {
-    const Vec r = z.col(t) - centres.col(label[t]);
-    g.covs[label[t]] += r * r.transpose();
-    g.priors[label[t]] += 1;
-  }
-  for (int k = 0; k < K; ++k) {
-    if (g.priors[k] >= 2)
-      g.covs[k] = g.covs[k] / g.priors[k] + reg_eye;
-    else
-      g.covs[k] = cov_all / K + reg_eye;  // a (near-)empty cluster starts broad, EM moves it
-    g.priors[k] = std::max(g.priors[k], 1.0) / static_cast<double>(n);
-  }
-  g.priors /= g.priors.sum();
-
-  Mat logp, resp;
-  double prev = -std::numeric_limits<double>::infinity();
-  int it = 0;
-  for (; it < em_iterations; ++it) {
-    gmm_log_densities(g, z, &logp);
-    const double ll = responsibilities(logp, g.priors, &resp);
-    if (ll - prev < 1e-9 * std::max(1.0, std::abs(ll))) break;
-    prev = ll;
-    const Vec nk = resp.colwise().sum().transpose();
-    for (int k = 0; k < K; ++k) {
-      if (nk[k] < 1e-8 * static_cast<double>(n)) {
-        // A dead component: restart it at the worst-explained sample rather than divide by ~0.
-        Eigen::Index worst;
-        const Vec best_ll = logp.rowwise().maxCoeff();
-        best_ll.minCoeff(&worst);
-        g.means.col(k) = z.col(worst);
-        g.covs[k] = cov_all / K + reg_eye;
-        g.priors[k] = 1.0 / static_cast<double>(n);
-        continue;
-      }
-      g.means.col(k) = z * resp.col(k) / nk[k];
-      const Mat r = z.colwise() - g.means.col(k);
-      g.covs[k] = (r * resp.col(k).asDiagonal() * r.transpose()) / nk[k] + reg_eye;
-      g.priors[k] = nk[k] / static_cast<double>(n);
-    }
-    g.priors /= g.priors.sum();
-  }
-  *iterations_run = it;
-  return g;
 }
 
 // Packs a normalised starting point for the optimiser from priors, x-means, x-covariances and A_k (projected
@@ -277,10 +78,6 @@ Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& cov
       for (int j = 0; j < i; ++j) *q++ = skew(i, j);
   }
   return p;
-}
-
-double mean_squared_error(const SedsModel& m, const Mat& x, const Mat& v) {
-  return (m.predict(x) - v).colwise().squaredNorm().mean();
 }
 
 }  // namespace
@@ -493,54 +290,18 @@ bool project_to_feasible(double margin, Mat* a) {
 // ---- SedsModel ------------------------------------------------------------------------------------------
 
 SedsModel::SedsModel(const Vec& attractor, std::vector<Component> components)
-    : attractor_(attractor), components_(std::move(components)) {
-  const int d = static_cast<int>(attractor_.size());
-  if (d <= 0) throw std::invalid_argument("seds: the attractor is empty");
-  if (!attractor_.allFinite()) throw std::invalid_argument("seds: the attractor has a non-finite entry");
-  if (components_.empty()) throw std::invalid_argument("seds: a model needs at least one component");
-  double prior_sum = 0;
-  for (size_t k = 0; k < components_.size(); ++k) {
-    const Component& c = components_[k];
-    const std::string name = "seds: component " + std::to_string(k) + ": ";
-    if (!(std::isfinite(c.prior) && c.prior > 0))
-      throw std::invalid_argument(name + "prior " + str(c.prior) + " must be finite and > 0");
-    if (c.mean.size() != d)
-      throw std::invalid_argument(name + "mean has size " + std::to_string(c.mean.size()) + ", expected " +
-                                  std::to_string(d));
-    if (c.covariance.rows() != d || c.covariance.cols() != d || c.a.rows() != d || c.a.cols() != d)
-      throw std::invalid_argument(name + "covariance and a must be " + std::to_string(d) + " x " +
-                                  std::to_string(d));
-    if (!c.mean.allFinite() || !c.covariance.allFinite() || !c.a.allFinite())
-      throw std::invalid_argument(name + "non-finite entry in mean, covariance or a");
-    if ((c.covariance - c.covariance.transpose()).cwiseAbs().maxCoeff() >
-        1e-9 * std::max(1.0, c.covariance.cwiseAbs().maxCoeff()))
-      throw std::invalid_argument(name + "covariance is not symmetric");
-    const double lam = max_sym_eigenvalue(c.a);
+    : mixture_(attractor, std::move(components), "seds") {
+  for (int k = 0; k < num_components(); ++k) {
+    const double lam = max_sym_eigenvalue(mixture_.components()[k].a);
     if (!(lam < 0))
-      throw std::invalid_argument(name + "lambda_max(A + A^T) = " + str(lam) +
-                                  " >= 0: the model would not be stable");
-    prior_sum += c.prior;
-  }
-  if (std::abs(prior_sum - 1.0) > 1e-9)
-    throw std::invalid_argument("seds: priors sum to " + str(prior_sum) + ", expected 1");
-  chol_.reserve(components_.size());
-  log_const_.resize(static_cast<Eigen::Index>(components_.size()));
-  for (size_t k = 0; k < components_.size(); ++k) {
-    Eigen::LLT<Mat> llt(components_[k].covariance);
-    if (llt.info() != Eigen::Success)
-      throw std::invalid_argument("seds: component " + std::to_string(k) +
-                                  ": covariance is not positive definite");
-    chol_.push_back(llt.matrixL());
-    const double sld = chol_.back().diagonal().array().log().sum();
-    if (!std::isfinite(sld))
-      throw std::invalid_argument("seds: component " + std::to_string(k) + ": covariance is singular");
-    log_const_[static_cast<Eigen::Index>(k)] = std::log(components_[k].prior) - sld;
+      throw std::invalid_argument("seds: component " + std::to_string(k) + ": lambda_max(A + A^T) = " +
+                                  str(lam) + " >= 0: the model would not be stable");
   }
 }
 
 Vec SedsModel::max_symmetric_eigenvalues() const {
   Vec lam(num_components());
-  for (int k = 0; k < num_components(); ++k) lam[k] = max_sym_eigenvalue(components_[k].a);
+  for (int k = 0; k < num_components(); ++k) lam[k] = max_sym_eigenvalue(components()[k].a);
   return lam;
 }
 
@@ -548,11 +309,7 @@ Mat SedsModel::predict(const Mat& x) const {
   if (x.rows() != dim())
     throw std::invalid_argument("seds predict: x has " + std::to_string(x.rows()) +
                                 " rows, the model has dim " + std::to_string(dim()));
-  Mat out(dim(), x.cols());
-  Vec r(dim()), z(dim()), s(num_components());
-  for (Eigen::Index t = 0; t < x.cols(); ++t)
-    evaluate_model(*this, x.col(t).data(), out.col(t).data(), r.data(), z.data(), s.data());
-  return out;
+  return mixture_.predict(x);
 }
 
 SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, const SedsConfig& cfg,
@@ -614,8 +371,12 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   std::mt19937_64 rng(cfg.seed);
   Mat zjoint(2 * d, n);
   zjoint << xn, vn;
-  int em_run = 0;
-  const Gmm g = fit_gmm(zjoint, K, cfg.em_iterations, rng, &em_run);
+  EmOptions em;
+  em.iterations = cfg.em_iterations;
+  em.context = "seds fit";
+  const GmmFit joint = fit_gmm(zjoint, K, em, rng);
+  const Gmm& g = joint.gmm;
+  const int em_run = joint.iterations;
 
   // ---- initial A_k: responsibility-weighted least squares through the origin (b_k = 0)
   Vec priors = g.priors;
@@ -627,8 +388,8 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   gx.covs.resize(K);
   for (int k = 0; k < K; ++k) covs[k] = gx.covs[k] = g.covs[k].topLeftCorner(d, d);
   Mat logp, resp;
-  gmm_log_densities(gx, xn, &logp);
-  responsibilities(logp, gx.priors, &resp);
+  gmm_log_densities(gx, xn, &logp, em.context);
+  gmm_responsibilities(logp, gx.priors, &resp);
   for (int k = 0; k < K; ++k) {
     const Mat xw = xn * resp.col(k).asDiagonal();
     Mat sxx = xw * xn.transpose();
@@ -667,7 +428,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
     }
     return SedsModel(attractor, std::move(comps));
   };
-  res.initial_mse = mean_squared_error(to_model(p, nullptr), x, xdot);
+  res.initial_mse = to_model(p, nullptr).mixture().mean_squared_error(x, xdot);
   const Vec p_initial = p;
 
   // ---- constrained SEDS optimisation (constraints hold by construction of the parameterisation)
@@ -702,7 +463,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   std::optional<SedsModel> fitted;
   try {
     fitted.emplace(to_model(p, &projected));
-    if (!std::isfinite(mean_squared_error(*fitted, x, xdot))) fitted.reset();
+    if (!std::isfinite(fitted->mixture().mean_squared_error(x, xdot))) fitted.reset();
   } catch (const std::invalid_argument&) {
     fitted.reset();
   }
@@ -720,7 +481,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   if (!res.feasible)
     throw std::runtime_error("seds fit: the final model violates lambda_max(A + A^T) <= -" +
                              str(cfg.min_eigen_margin) + " after projection");
-  res.final_mse = mean_squared_error(model, x, xdot);
+  res.final_mse = model.mixture().mean_squared_error(x, xdot);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (result) *result = res;
   return model;
@@ -728,86 +489,12 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
 
 // ---- JSON -------------------------------------------------------------------------------------------------
 
-namespace {
-
-nlohmann::json vec_json(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-nlohmann::json mat_json(const Mat& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec_json(m.row(r).transpose()));
-  return rows;
-}
-
-const nlohmann::json& field(const nlohmann::json& j, const std::string& key, const std::string& path) {
-  if (!j.is_object()) throw std::runtime_error("seds json: " + path + " is not an object");
-  const auto it = j.find(key);
-  if (it == j.end()) throw std::runtime_error("seds json: missing field " + path + "." + key);
-  return *it;
-}
-
-double number(const nlohmann::json& j, const std::string& path) {
-  if (!j.is_number()) throw std::runtime_error("seds json: " + path + " is not a number");
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) throw std::runtime_error("seds json: " + path + " is not finite");
-  return v;
-}
-
-Vec read_vec(const nlohmann::json& j, Eigen::Index size, const std::string& path) {
-  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != size)
-    throw std::runtime_error("seds json: " + path + " must be an array of " + std::to_string(size) +
-                             " numbers");
-  Vec v(size);
-  for (Eigen::Index i = 0; i < size; ++i) v[i] = number(j[i], path + "[" + std::to_string(i) + "]");
-  return v;
-}
-
-Mat read_mat(const nlohmann::json& j, Eigen::Index d, const std::string& path) {
-  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != d)
-    throw std::runtime_error("seds json: " + path + " must be " + std::to_string(d) + " rows of " +
-                             std::to_string(d) + " numbers");
-  Mat m(d, d);
-  for (Eigen::Index r = 0; r < d; ++r)
-    m.row(r) = read_vec(j[r], d, path + "[" + std::to_string(r) + "]").transpose();
-  return m;
-}
-
-}  // namespace
-
-nlohmann::json SedsModel::to_json() const {
-  nlohmann::json comps = nlohmann::json::array();
-  for (const Component& c : components_)
-    comps.push_back({{"prior", c.prior},
-                     {"mean", vec_json(c.mean)},
-                     {"covariance", mat_json(c.covariance)},
-                     {"a", mat_json(c.a)}});
-  return {{"kind", "seds"}, {"dim", dim()}, {"attractor", vec_json(attractor_)}, {"components", comps}};
-}
+nlohmann::json SedsModel::to_json() const { return mixture_.to_json("seds"); }
 
 SedsModel SedsModel::from_json(const nlohmann::json& j) {
-  const auto& kind = field(j, "kind", "model");
-  if (!kind.is_string() || kind.get<std::string>() != "seds")
-    throw std::runtime_error("seds json: model.kind must be \"seds\", got " + json_excerpt(kind));
-  const auto& dj = field(j, "dim", "model");
-  if (!dj.is_number_integer() || dj.get<long long>() < 1 || dj.get<long long>() > kMaxStateDim)
-    throw std::runtime_error("seds json: model.dim must be an integer in [1, " +
-                             std::to_string(kMaxStateDim) + "], got " + json_excerpt(dj));
-  const Eigen::Index d = dj.get<Eigen::Index>();
-  const Vec attractor = read_vec(field(j, "attractor", "model"), d, "model.attractor");
-  const auto& cj = field(j, "components", "model");
-  if (!cj.is_array() || cj.empty())
-    throw std::runtime_error("seds json: model.components must be a non-empty array");
-  std::vector<Component> comps;
-  for (size_t k = 0; k < cj.size(); ++k) {
-    const std::string path = "components[" + std::to_string(k) + "]";
-    Component c;
-    c.prior = number(field(cj[k], "prior", path), path + ".prior");
-    c.mean = read_vec(field(cj[k], "mean", path), d, path + ".mean");
-    c.covariance = read_mat(field(cj[k], "covariance", path), d, path + ".covariance");
-    c.a = read_mat(field(cj[k], "a", path), d, path + ".a");
-    comps.push_back(std::move(c));
-  }
+  const LinearMixture m = LinearMixture::from_json(j, "seds");
   try {
-    return SedsModel(attractor, std::move(comps));
+    return SedsModel(m.attractor(), m.components());
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(std::string("seds json: ") + e.what());
   }
@@ -827,7 +514,7 @@ void SedsPolicy::evaluate(const ConstVecRef& x, VecRef xdot_c) {
     throw std::invalid_argument("seds policy: evaluate got x of size " + std::to_string(x.size()) +
                                 " and xdot of size " + std::to_string(xdot_c.size()) + ", expected " +
                                 std::to_string(model_->dim()));
-  evaluate_model(*model_, x.data(), xdot_c.data(), r_.data(), z_.data(), s_.data());
+  model_->mixture().evaluate(x.data(), xdot_c.data(), r_.data(), z_.data(), s_.data());
 }
 
 std::unique_ptr<VelocityField> SedsModel::make_policy() const {

@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/velocity_field.hpp"
+#include "andp/methods/linear_mixture.hpp"
 #include "andp/methods/model.hpp"
 #include "common/config_json.hpp"
 
@@ -71,16 +72,10 @@ struct SedsResult {
 
 class SedsModel final : public Model {
  public:
-  struct Component {
-    double prior = 0;  // pi_k > 0, sum to 1
-    Vec mean;          // mu_k, d, attractor frame (relative to x*)
-    Mat covariance;    // Sigma_k^{xx}, d x d, symmetric positive definite
-    Mat a;             // A_k, d x d, A_k + A_k^T negative definite
-  };
+  using Component = MixtureComponent;  // mean in the attractor frame, A_k + A_k^T negative definite
 
-  // Validates: sizes, finite entries, priors > 0 summing to 1 within 1e-9 (kept as given, so
-  // a JSON round trip is exact), SPD covariances,
-  // lambda_max(A_k + A_k^T) < 0. Throws std::invalid_argument naming the component and the problem.
+  // Validates what LinearMixture does and lambda_max(A_k + A_k^T) < 0. Throws std::invalid_argument naming
+  // the component and the problem.
   SedsModel(const Vec& attractor, std::vector<Component> components);
 
   // Fits a K-component SEDS model to x (d x N) and xdot (d x N); result may be nullptr. Throws
@@ -89,14 +84,14 @@ class SedsModel final : public Model {
   static SedsModel fit(const Mat& x, const Mat& xdot, const Vec& attractor, const SedsConfig& cfg,
                        SedsResult* result);
 
-  int dim() const { return static_cast<int>(attractor_.size()); }
-  int num_components() const { return static_cast<int>(components_.size()); }
+  int dim() const { return mixture_.dim(); }
+  int num_components() const { return mixture_.num_components(); }
 
   // Model: the whole state is controlled, no image.
   std::string kind() const override { return "seds"; }
   int state_dim() const override { return dim(); }
   int controlled_dim() const override { return dim(); }
-  const Vec& attractor() const override { return attractor_; }
+  const Vec& attractor() const override { return mixture_.attractor(); }
   bool needs_image() const override { return false; }
   std::unique_ptr<VelocityField> make_policy() const override;             // SedsPolicy
   std::unique_ptr<ImageVelocityField> make_image_policy() const override;  // throws: SEDS reads no image
@@ -105,7 +100,8 @@ class SedsModel final : public Model {
   static std::shared_ptr<SedsModel> from_fields(const nlohmann::json& file, int state_dim,
                                                 int controlled_dim);
 
-  const std::vector<Component>& components() const { return components_; }
+  const std::vector<Component>& components() const { return mixture_.components(); }
+  const LinearMixture& mixture() const { return mixture_; }
   // lambda_max(A_k + A_k^T) per component (< 0; <= -min_eigen_margin for a fitted model), 1/s.
   Vec max_symmetric_eigenvalues() const;
 
@@ -113,26 +109,15 @@ class SedsModel final : public Model {
   // SedsPolicy.
   Mat predict(const Mat& x) const;
 
-  // {"kind": "seds", "dim", "attractor", "components": [{"prior", "mean", "covariance", "a"}]}; doubles are
-  // written in shortest round-trip form, so from_json(to_json()) reproduces the outputs bit for bit.
+  // LinearMixture::to_json("seds"); from_json(to_json()) reproduces the outputs bit for bit.
   nlohmann::json to_json() const;
   // Throws std::runtime_error naming the field (e.g. "seds json: components[2].a: ...") on bad input.
   static SedsModel from_json(const nlohmann::json& j);
 
-  // Precomputed for evaluation: lower Cholesky factors of the covariances and the log-weight constants
-  // log pi_k - sum_i log L_k,ii (the shared -d/2 log 2 pi cancels in h_k).
-  const std::vector<Mat>& cholesky_factors() const { return chol_; }
-  const Vec& log_constants() const { return log_const_; }
-
  private:
-  Vec attractor_;
-  std::vector<Component> components_;
-  std::vector<Mat> chol_;
-  Vec log_const_;
+  LinearMixture mixture_;
 };
 
-// The control-loop view of a SedsModel. State = controlled state (SEDS has no x_nc). evaluate() does not
-// allocate after construction.
 class SedsPolicy final : public VelocityField {
  public:
   explicit SedsPolicy(std::shared_ptr<const SedsModel> model);
