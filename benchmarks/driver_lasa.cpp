@@ -1,4 +1,4 @@
-// LASA handwriting benchmark: ANDP, SEDS and the behaviour-cloning baseline on the user's copy of the data
+// LASA handwriting benchmark: ANDP, SEDS, LPV-DS and the behaviour-cloning baseline on the user's copy of the data
 // set (it may not be redistributed; lasa.hpp says where to get it), under the two protocols of the
 // literature:
 //  - LPV-DS (Figueroa & Billard 2018): the 26 single-pattern shapes, demos 1-4 train / 5-7 test, positions
@@ -456,7 +456,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     double rmse, edot, dtwd;
   } anchors[] = {{"published: SEDS", 6.34, 0.099, 3954},
                  {"published: LPV-DS QLF", 5.79, 0.097, 2941},
-                 {"published: LPV-DS P-QLF", 5.19, 0.062, 1749}};
+                 {"published: LPV-DS P-QLF", 5.19, 0.062, 1749},
+                 {"published: LPV-DS EM-GMM P-QLF", 6.52, 0.079, 1990}};
   for (const auto& a : anchors)
     overall.add_row({std::string(a.name), std::string("all (26)"), std::string("-"), a.rmse, a.edot, a.dtwd,
                      std::string("-"), std::string("-"), std::string("-")});
@@ -622,7 +623,7 @@ int main(int argc, char** argv) {
                  "ANDP: random starts (3x the data's box) of the time-to-converge statistic (default 10000, "
                  "quick 500; 0 = off)")
       ->check(CLI::Range(0, 1000000));
-  app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,bc)");
+  app.add_option("--methods", methods_arg, "Comma-separated methods (default: andp,seds,lpvds,bc)");
   app.add_option(
       "--recipe", recipe_path,
       "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
@@ -667,7 +668,7 @@ int main(int argc, char** argv) {
       std::stringstream ss(methods_arg);
       for (std::string n; std::getline(ss, n, ',');) {
         if (!std::count(recipe_methods().begin(), recipe_methods().end(), n))
-          throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds or bc)");
+          throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds, lpvds or bc)");
         s.methods.push_back(n);
       }
     }

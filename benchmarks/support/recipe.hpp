@@ -1,6 +1,6 @@
 #pragma once
 // The training recipe the 2-D experiment drivers share (LASA, stability sweep): one place that says how ANDP,
-// the behaviour-cloning baseline and SEDS are trained, so their tables compare the same fits.
+// the behaviour-cloning baseline, SEDS and LPV-DS are trained, so their tables compare the same fits.
 #include <chrono>
 #include <fstream>
 #include <memory>
@@ -18,7 +18,7 @@
 namespace andp::bench {
 
 inline const std::vector<std::string>& recipe_methods() {
-  static const std::vector<std::string> m = {"andp", "seds", "bc"};
+  static const std::vector<std::string> m = {"andp", "seds", "lpvds", "bc"};
   return m;
 }
 
@@ -26,6 +26,7 @@ struct Recipe {
   LearnerConfig learner;  // the learner's defaults (learner.hpp: the suite's one recipe)
   TrainerConfig trainer;  // the trainer's defaults: Adam then L-BFGS, 10 % validation split, early stopping
   SedsConfig seds;        // 6 components, MSE objective
+  LpvdsConfig lpvds;      // the LPV-DS code's EM-GMM + P-QLF settings (lpvds.hpp)
 };
 
 // full: the defaults; quick: CI-sized budgets (seconds per fit).
@@ -44,7 +45,8 @@ inline Recipe standard_recipe(bool quick) {
 inline nlohmann::json to_json(const Recipe& r) {
   return {{"learner", nlohmann::json(r.learner)},
           {"trainer", nlohmann::json(r.trainer)},
-          {"seds", nlohmann::json(r.seds)}};
+          {"seds", nlohmann::json(r.seds)},
+          {"lpvds", nlohmann::json(r.lpvds)}};
 }
 
 // A recipe file overrides fields of `base`: {"learner": {...}, "trainer": {...}}, each read by the same code
@@ -59,9 +61,11 @@ inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::
       base.trainer = read_config(value, source + ": trainer", base.trainer);
     } else if (key == "seds") {
       base.seds = read_config(value, source + ": seds", base.seds);
+    } else if (key == "lpvds") {
+      base.lpvds = read_config(value, source + ": lpvds", base.lpvds);
     } else {
       throw std::runtime_error(source + ": unknown recipe field '" + key +
-                               "' (expected learner, trainer, seds)");
+                               "' (expected learner, trainer, seds, lpvds)");
     }
   }
   return base;
@@ -83,11 +87,12 @@ inline MethodConfig method_config(const Recipe& recipe, uint64_t seed) {
   c.learner = recipe.learner;
   c.trainer = recipe.trainer;
   c.seds = recipe.seds;
-  c.learner.seed = c.trainer.seed = c.seds.seed = seed;
+  c.lpvds = recipe.lpvds;
+  c.learner.seed = c.trainer.seed = c.seds.seed = c.lpvds.seed = seed;
   return c;
 }
 
-// Trains `method` (a name of the method registry: andp, bc, seds) on x (2 x M states) / xdot (velocities)
+// Trains `method` (a name of the method registry: andp, bc, seds, lpvds) on x (2 x M states) / xdot (velocities)
 // towards `attractor`; every seed of the recipe is replaced by `seed`.
 inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
                             const Recipe& recipe, uint64_t seed) {

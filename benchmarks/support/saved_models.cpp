@@ -41,6 +41,8 @@ nlohmann::json method_training(const std::string& method, const MethodConfig& mc
   nlohmann::json j = nlohmann::json::object();
   if (method == "seds") {
     j["seds"] = nlohmann::json(mc.seds);
+  } else if (method == "lpvds") {
+    j["lpvds"] = nlohmann::json(mc.lpvds);
   } else {
     j["learner"] = nlohmann::json(mc.learner);
     j["trainer"] = nlohmann::json(mc.trainer);

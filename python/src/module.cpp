@@ -28,6 +28,7 @@
 #include "andp/io/model_io.hpp"
 #include "andp/lasa/lasa.hpp"
 #include "andp/methods/image_input.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
 #include "arrays.hpp"
 #include "common/config_json.hpp"
@@ -147,8 +148,10 @@ MethodConfig method_config(const nlohmann::json& j) {
       mc.trainer = read_config<TrainerConfig>(item.value(), "config.trainer");
     else if (k == "seds")
       mc.seds = read_config<SedsConfig>(item.value(), "config.seds");
+    else if (k == "lpvds")
+      mc.lpvds = read_config<LpvdsConfig>(item.value(), "config.lpvds");
     else
-      throw std::invalid_argument("config: unknown key '" + k + "' (learner, image, trainer or seds)");
+      throw std::invalid_argument("config: unknown key '" + k + "' (learner, image, trainer, seds or lpvds)");
   }
   return mc;
 }
@@ -176,6 +179,7 @@ ModelFile fit(const std::string& method_name, const MethodData& data, const Meth
                    {"image", nlohmann::json(mc.image)},
                    {"trainer", nlohmann::json(mc.trainer)},
                    {"seds", nlohmann::json(mc.seds)},
+                   {"lpvds", nlohmann::json(mc.lpvds)},
                    {"result", f.training ? summary_json(*f.training) : f.summary}};
   file.provenance = to_json(collect_run_info());
   return file;
@@ -412,6 +416,15 @@ void bind_model(py::module_& m) {
               }
               return from_json_value(to_json(c));
             }
+            if (const auto lpvds = f.as<LpvdsModel>()) {  // stable by construction in the metric P
+              if (!image.is_none()) throw py::value_error("certificate: an LPV-DS model reads no picture");
+              Certificate c;
+              {
+                py::gil_scoped_release release;
+                c = certify(lpvds, states, cfg);
+              }
+              return from_json_value(to_json(c));
+            }
             const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
             Policy p = policy_with_image(f, image, "certificate");
             Certificate c;
@@ -523,7 +536,7 @@ void bind_training(py::module_& m) {
       py::arg("config") = py::none(), py::arg("state_names") = std::vector<std::string>(),
       py::arg("verbose") = false,
       "Trains a registered method on x (M, d), xdot (M, d_c), attractor (d_c,); for an image model x holds "
-      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds} dicts");
+      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds, lpvds} dicts");
   m.def(
       "train_demos",
       [](const DemoSet& given, const std::string& method, int controlled_dim, const py::handle& attractor,

@@ -16,6 +16,7 @@
 #include "andp/io/model_io.hpp"
 #include "andp/methods/bc/bc_model.hpp"
 #include "andp/methods/image_input.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "commands.hpp"
@@ -406,7 +407,8 @@ int run_check(const ModelOptions& o) {
   CheckOutcome out;
   const auto andp = m.as<AndpModel>();
   const auto seds = m.as<SedsModel>();
-  if (!andp && !seds && cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain one
+  const auto lpvds = m.as<LpvdsModel>();
+  if (!andp && !seds && !lpvds && cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain one
   if (andp && m.needs_image() && o.image.empty()) {
     out = matrix_part_only(o, *andp, m, data, cfg);
   } else if (andp && m.needs_image()) {
@@ -421,6 +423,11 @@ int run_check(const ModelOptions& o) {
     out =
         certified(certify(seds, data, cfg),
                   o.model + ": SEDS (xdot = sum_k h_k(x) A_k (x - x*); the systems below are -A_k, R = I): ");
+  } else if (lpvds) {
+    // LPV-DS is stable by construction (every A_k^T P + P A_k negative definite): the proof in the metric R.
+    out = certified(certify(lpvds, data, cfg),
+                    o.model + ": LPV-DS (xdot = sum_k gamma_k(x) A_k (x - x*); the systems below are " +
+                        "-R A_k R^-1 with P = R^T R): ");
   } else {
     out = empirical_only(o, m, data, cfg);
   }
@@ -610,6 +617,9 @@ int run_info(const ModelOptions& o) {
   } else if (const auto seds = m.as<SedsModel>()) {
     std::cout << "  SEDS components: " << seds->num_components()
               << "\n  max lambda_max(A_k + A_k^T): " << seds->max_symmetric_eigenvalues().maxCoeff() << "\n";
+  } else if (const auto lpvds = m.as<LpvdsModel>()) {
+    std::cout << "  LPV-DS components: " << lpvds->num_components()
+              << "\n  max lambda_max(A_k^T P + P A_k): " << lpvds->max_lyapunov_eigenvalue() << "\n";
   } else if (const auto bc = m.as<BcModel>(); bc && bc->needs_image()) {
     std::cout << "  parameters: " << bc->num_params() << "\n  network: cnn " << bc->network().to_json().dump()
               << "\n";

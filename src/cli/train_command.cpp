@@ -223,6 +223,7 @@ int run_train(TrainOptions& o) {
   mc.image = o.image;
   mc.trainer = o.trainer;
   mc.seds.seed = o.trainer.seed;
+  mc.lpvds.seed = o.trainer.seed;
   clear_stop_request();
   const auto previous = std::signal(SIGINT, on_interrupt);
   const MethodFit fit = method->train(md, mc, log);

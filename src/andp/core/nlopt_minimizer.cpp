@@ -28,6 +28,11 @@ double call(unsigned /*n*/, const double* x, double* grad, void* data) {
   return value;
 }
 
+double call_constraint(unsigned /*n*/, const double* x, double* grad, void* data) {
+  const auto& c = *static_cast<const std::function<double(const double*, double*)>*>(data);
+  return c(x, grad);
+}
+
 }  // namespace
 
 NloptOutcome nlopt_minimize(const NloptFunction& f, const Vec& x0, const NloptSettings& settings) {
@@ -50,6 +55,9 @@ NloptOutcome nlopt_minimize(const NloptFunction& f, const Vec& x0, const NloptSe
     opt.set_lower_bounds(std::vector<double>(settings.lower.data(), settings.lower.data() + n));
   if (settings.upper.size() != 0)
     opt.set_upper_bounds(std::vector<double>(settings.upper.data(), settings.upper.data() + n));
+  for (const auto& c : settings.inequalities)
+    opt.add_inequality_constraint(call_constraint, const_cast<void*>(static_cast<const void*>(&c)),
+                                  settings.constraint_tolerance);
   std::vector<double> x(x0.data(), x0.data() + n);
   double value = 0;
   NloptOutcome out;

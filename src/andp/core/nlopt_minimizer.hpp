@@ -1,9 +1,10 @@
 #pragma once
-// The one NLopt wrapper of the learner: gradient-based minimisation of a function of a parameter vector, used
-// by the trainer's L-BFGS stage (learn/) and by the SEDS fit (methods/seds/). It lives in core/ because both
-// folders may include from here. Neither caller sees NLopt itself.
+// The one NLopt wrapper of the learner: minimisation of a function of a parameter vector, used by the
+// trainer's L-BFGS stage (learn/), the SEDS fit (methods/seds/) and the LPV-DS Lyapunov step
+// (methods/lpvds/). It lives in core/ because all of them may include from here. No caller sees NLopt.
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "andp/core/velocity_field.hpp"
 
@@ -16,6 +17,10 @@ struct NloptSettings {
   bool hard_eval_limit = false;       // NLopt may evaluate once more than maxeval; true makes it a hard limit
   double ftol_rel = 0, xtol_rel = 0;  // 0 = off
   Vec lower, upper;                   // box bounds (empty = unbounded), as many entries as x
+  // Inequality constraints c(x) <= 0 (for algorithms that take them, e.g. LN_COBYLA), each with its
+  // tolerance; the gradient argument is nullptr for derivative-free algorithms.
+  std::vector<std::function<double(const double* x, double* grad)>> inequalities;
+  double constraint_tolerance = 0;
 };
 
 // Value at x (n entries); the gradient into grad unless grad is nullptr. Setting *stop ends the run after

@@ -1,5 +1,6 @@
 #include "andp/eval/certificate.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "andp/core/mlp.hpp"
 #include "andp/eval/rollout.hpp"
 #include "andp/eval/statistics.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
 
 namespace andp {
@@ -70,6 +72,14 @@ MatrixCertificate certify_matrices(const SedsModel& model) {
   std::vector<Mat> systems;
   for (const auto& c : model.components()) systems.push_back(-c.a);
   return certify_systems(systems, Mat::Identity(model.dim(), model.dim()));
+}
+
+MatrixCertificate certify_matrices(const LpvdsModel& model) {
+  const Mat r = Eigen::LLT<Mat>(model.lyapunov_matrix()).matrixU();
+  const Mat r_inv = r.inverse();
+  std::vector<Mat> systems;
+  for (const auto& c : model.mixture().components()) systems.push_back(-r * c.a * r_inv);
+  return certify_systems(systems, r);
 }
 
 double guaranteed_time(double mu, double metric_condition, double farthest_start, double radius) {
@@ -595,6 +605,12 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
 }
 
 Certificate certify(const std::shared_ptr<const SedsModel>& model, const Mat& data,
+                    const StabilityCheckConfig& cfg) {
+  auto policy = model->make_policy();
+  return certify_with(certify_matrices(*model), model->attractor(), 0.0, nullptr, *policy, data, cfg);
+}
+
+Certificate certify(const std::shared_ptr<const LpvdsModel>& model, const Mat& data,
                     const StabilityCheckConfig& cfg) {
   auto policy = model->make_policy();
   return certify_with(certify_matrices(*model), model->attractor(), 0.0, nullptr, *policy, data, cfg);

@@ -68,6 +68,11 @@ MatrixCertificate certify_matrices(const AndpModel& model);
 // lambda_min(-(A_k + A_k^T)) / 2, with the same Euler bound and guaranteed time.
 class SedsModel;
 MatrixCertificate certify_matrices(const SedsModel& model);
+// LPV-DS (xdot = sum_k gamma_k(x) A_k (x - x*), A_k^T P + P A_k negative definite): in y = R (x - x*),
+// P = R^T R (R the upper Cholesky factor), the systems are S_k = -R A_k R^-1 with S_k + S_k^T =
+// -R^-T (A_k^T P + P A_k) R^-1 positive definite: the ANDP's proof in the metric R.
+class LpvdsModel;
+MatrixCertificate certify_matrices(const LpvdsModel& model);
 
 // ln(metric_condition * farthest_start / radius) / mu, 0 when the right side is not positive; +inf when
 // mu <= 0 (no guarantee).
@@ -150,6 +155,9 @@ Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& da
                     const StabilityCheckConfig& cfg);
 // The SEDS certificate: part (a) from certify_matrices(SedsModel), part (b) the same RK4 check.
 Certificate certify(const std::shared_ptr<const SedsModel>& model, const Mat& data,
+                    const StabilityCheckConfig& cfg);
+// The LPV-DS certificate: part (a) from certify_matrices(LpvdsModel), part (b) the same RK4 check.
+Certificate certify(const std::shared_ptr<const LpvdsModel>& model, const Mat& data,
                     const StabilityCheckConfig& cfg);
 // Fills farthest_start, radius and guaranteed_time of `c` for starts in cfg's box around `data`.
 void add_guaranteed_time(MatrixCertificate& c, const Mat& data, const Vec& attractor,

@@ -47,6 +47,23 @@ MethodFit train_seds_method(const MethodData& d, const MethodConfig& c, std::ost
   return fit;
 }
 
+MethodFit train_lpvds_method(const MethodData& d, const MethodConfig& c, std::ostream*) {
+  if (d.pixels.size() != 0) throw std::invalid_argument("lpvds: cannot train on images");
+  LpvdsResult r;
+  MethodFit fit;
+  fit.model = std::make_shared<LpvdsModel>(LpvdsModel::fit(d.x, d.xdot, d.attractor, c.lpvds, &r));
+  fit.summary = {{"train_mse", r.final_mse},
+                 {"components", r.components},
+                 {"bic", r.bic},
+                 {"pqlf_objective", r.pqlf_objective},
+                 {"qlf_objective", r.qlf_objective},
+                 {"pqlf_stop", r.pqlf_stop_reason},
+                 {"duality_gap", r.duality_gap},
+                 {"max_lyapunov_eigenvalue", r.max_lyapunov_eigenvalue}};
+  fit.seconds = r.seconds;
+  return fit;
+}
+
 template <typename T>
 std::shared_ptr<Model> read_fields(const nlohmann::json& file, int state_dim, int controlled_dim) {
   return T::from_fields(file, state_dim, controlled_dim);
@@ -65,6 +82,12 @@ const std::vector<Method>& methods() {
        read_fields<BcModel>,
        train_bc_method},
       {"seds", "SEDS (stable GMM dynamical system)", {}, false, read_fields<SedsModel>, train_seds_method},
+      {"lpvds",
+       "LPV-DS (GMM-mixed linear systems with a learned quadratic Lyapunov function, EM-GMM + P-QLF)",
+       {},
+       false,
+       read_fields<LpvdsModel>,
+       train_lpvds_method},
   };
   return registry;
 }

@@ -15,6 +15,7 @@
 #include "andp/learn/image_learner.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/model.hpp"
 #include "andp/methods/seds/seds.hpp"
 
@@ -34,6 +35,7 @@ struct MethodConfig {
   ImageLearnerConfig image;  // andp, bc on images
   TrainerConfig trainer;     // andp, bc
   SedsConfig seds;           // seds
+  LpvdsConfig lpvds;         // lpvds
 };
 
 struct MethodFit {
