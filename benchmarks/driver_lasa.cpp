@@ -9,7 +9,8 @@
 //    (nbfigueroa/ds-opt): the same per-point RMS over dimensions, |1 - cos|, DTW recursion and Euclidean
 //    cost, sample, step and start. One difference: ds-opt ends the three test rollouts together once every
 //    velocity component of the last 4 steps is below 0.1; here each ends within 0.1 of the target. For
-//    converging rollouts the tail this adds or drops costs at most ~0.1 per point (under 1 % of DTWD).
+//    converging rollouts the tail this adds or drops costs at most ~0.1 per point (under 1 % of DTWD); a
+//    rollout that stalls far from the target is another matter, so 'DTWD (ds-opt stop)' is ds-opt's rule.
 //  - Recipe selection (--cv): 4-fold cross-validation inside the training demos 1-4; 5-7 are never read.
 //  - ANDP journal: all 35 ways of choosing 4 training demos of 7 (split 0 = demos 1-4 is the LPV-DS split),
 //    SEDS error on the 3 held-out demos.
@@ -89,7 +90,8 @@ nlohmann::json settings_json(const Settings& s) {
           {"methods", s.methods},
           {"cross_validation", s.cv},
           {"recipe", to_json(s.recipe)},
-          {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}}};
+          {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}},
+          {"dtwd_dsopt", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"velocity_tol", 0.1}, {"still_steps", 4}}}};
 }
 
 // Records hold +inf as the JSON number it is not: the harness's JSON writes null for it (nlohmann), and
@@ -113,6 +115,41 @@ std::map<std::string, DemoSet> load_shapes(const lasa::Folder& folder, const Set
       shapes[name] = lasa::subsample(lasa::load_shape(folder.path(name)).demos, kSubsample);
   }
   return shapes;
+}
+
+// DTWD with the stop rule of ds-opt's Simulation.m: the test demos' Euler rollouts (from sample 20, dt 0.01 s)
+// run together and end together once every velocity component of every rollout has been below 0.1 for the
+// last 4 steps, or after 2998 steps; the mean over the demos of the raw DTW of each path against its demo.
+// A rollout that stalls far from the target ends there (the DTWD column above runs it on).
+double dsopt_dtwd(VelocityField& policy, const DemoSet& test) {
+  constexpr double kDt = 0.01, kTol = 0.1;
+  constexpr int kMaxSteps = 3000;
+  const int n = static_cast<int>(test.demos.size());
+  const int d = policy.state_dim();
+  std::vector<Mat> path(n, Mat(d, kMaxSteps));
+  std::vector<double> slow_steps;  // per step: the largest |velocity component| over the rollouts
+  Vec x(d), v(d);
+  for (int k = 0; k < n; ++k) path[k].col(0) = test.demos[k].x.col(std::min(19, test.demos[k].samples() - 1));
+  int points = 1;
+  for (int i = 1;; ++i) {  // i as in the MATLAB loop: velocity i at point i, then point i + 1
+    double fastest = 0;
+    for (int k = 0; k < n; ++k) {
+      x = path[k].col(i - 1);
+      policy.evaluate(x, v);
+      if (!v.allFinite()) return std::numeric_limits<double>::infinity();
+      fastest = std::max(fastest, v.cwiseAbs().maxCoeff());
+      if (i < kMaxSteps) path[k].col(i) = x + kDt * v;
+    }
+    slow_steps.push_back(fastest);
+    const bool still = i > 3 && *std::max_element(slow_steps.end() - 4, slow_steps.end()) < kTol;
+    if (still || i > kMaxSteps - 2) {
+      points = i;  // the point after the last velocity is dropped
+      break;
+    }
+  }
+  double dtwd = 0;
+  for (int k = 0; k < n; ++k) dtwd += metrics::dtw(path[k].leftCols(points), test.demos[k].x) / n;
+  return dtwd;
 }
 
 // One (shape, split, method, training seed) job: train on the split's 4 demos, score on the other 3.
@@ -168,6 +205,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, D
             {"rmse", inf},
             {"edot", inf},
             {"dtwd", inf},
+            {"dtwd_dsopt", inf},
             {"dtw_per_point", inf},
             {"final_distance", inf},
             {"converged", 0},
@@ -248,6 +286,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, D
       blew_up = true;
     }
   }
+  const double dtwd_ds = blew_up ? std::numeric_limits<double>::infinity() : dsopt_dtwd(policy, test);
   if (verbose > 1)
     std::cerr << "  " << name << " split " << split << " " << method_names[method] << ": RMSE "
               << m.at("velocity_rmse") << ", DTWD " << dtwd << ", " << train_seconds << " s\n";
@@ -262,6 +301,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, D
           {"rmse", m.at("velocity_rmse")},
           {"edot", m.at("cosine_error")},
           {"dtwd", dtwd},
+          {"dtwd_dsopt", dtwd_ds},
           {"dtw_per_point", m.at("dtw_per_point")},
           {"final_distance", m.at("final_distance")},
           {"converged", converged},
@@ -276,9 +316,9 @@ double mean_of(const std::vector<double>& v) {
 }
 
 const std::vector<std::string> kMetricKeys = {"seds_error",    "rmse",           "edot",         "dtwd",
-                                              "dtw_per_point", "final_distance", "train_seconds"};
+                                              "dtwd_dsopt",    "dtw_per_point",  "final_distance", "train_seconds"};
 const std::vector<std::string> kMetricColumns = {"SEDS error", "RMSE",       "e-dot",    "DTWD",
-                                                 "DTW/N",      "final dist", "train [s]"};
+                                                 "DTWD (ds-opt stop)", "DTW/N", "final dist", "train [s]"};
 
 std::vector<Cell> metric_cells(const std::vector<const nlohmann::json*>& recs) {
   std::vector<Cell> row;
@@ -414,11 +454,12 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
   const double nan = std::nan("");
   // The spread over training seeds: each seed's mean over the shapes (split 0), and the worst seed.
   Table per_seed("LPV-DS protocol per training seed: mean over all shapes of the test-set metrics",
-                 {"method", "seed", "train seed", "RMSE", "e-dot", "DTWD", "converged", "max train [s]"});
+                 {"method", "seed", "train seed", "RMSE", "e-dot", "DTWD", "DTWD (ds-opt stop)", "converged",
+                  "max train [s]"});
   for (const auto& method : method_names) {
-    std::vector<double> rmse_s, edot_s, dtwd_s;
+    std::vector<double> rmse_s, edot_s, dtwd_s, dsopt_s;
     for (int r = 0; r < s.seeds; ++r) {
-      std::vector<double> rmse, edot, dtwd;
+      std::vector<double> rmse, edot, dtwd, dsopt;
       double max_train = 0;
       int converged = 0, scored = 0;
       long long train_seed = -1;
@@ -428,6 +469,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
         rmse.push_back(number_of(rec.at("rmse")));
         edot.push_back(number_of(rec.at("edot")));
         dtwd.push_back(number_of(rec.at("dtwd")));
+        dsopt.push_back(number_of(rec.at("dtwd_dsopt")));
         max_train = std::max(max_train, number_of(rec.at("train_seconds")));
         converged += rec.at("converged").get<int>();
         scored += rec.at("test_demos").get<int>();
@@ -437,14 +479,16 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       rmse_s.push_back(mean_of(rmse));
       edot_s.push_back(mean_of(edot));
       dtwd_s.push_back(mean_of(dtwd));
+      dsopt_s.push_back(mean_of(dsopt));
       per_seed.add_row({method, static_cast<long long>(r), train_seed, rmse_s.back(), edot_s.back(),
-                        dtwd_s.back(), CountOf{converged, scored}, max_train});
+                        dtwd_s.back(), dsopt_s.back(), CountOf{converged, scored}, max_train});
     }
     if (rmse_s.size() > 1)
       per_seed.add_row({method, std::string("worst seed"), std::string("-"),
                         *std::max_element(rmse_s.begin(), rmse_s.end()),
                         *std::max_element(edot_s.begin(), edot_s.end()),
-                        *std::max_element(dtwd_s.begin(), dtwd_s.end()), std::string("-"), std::string("-")});
+                        *std::max_element(dtwd_s.begin(), dtwd_s.end()),
+                        *std::max_element(dsopt_s.begin(), dsopt_s.end()), std::string("-"), std::string("-")});
     if (!rmse_s.empty() && full_set) {
       report.add_metric(method + ".lpvds_rmse_worst_seed", *std::max_element(rmse_s.begin(), rmse_s.end()));
       report.add_metric(method + ".lpvds_edot_worst_seed", *std::max_element(edot_s.begin(), edot_s.end()));
@@ -460,7 +504,7 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                  {"published: LPV-DS EM-GMM P-QLF", 6.52, 0.079, 1990}};
   for (const auto& a : anchors)
     overall.add_row({std::string(a.name), std::string("all (26)"), std::string("-"), a.rmse, a.edot, a.dtwd,
-                     std::string("-"), std::string("-"), std::string("-")});
+                     a.dtwd, std::string("-"), std::string("-"), std::string("-")});
   report.add_table(overall);
   report.add_table(per_seed);
   report.add_note(
@@ -479,7 +523,8 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       "its duration); DTWD from the LPV-DS rollout described in the driver's header. RMSE, e-dot and DTWD "
       "follow the LPV-DS evaluation scripts (ds-opt) except the DTWD stop rule: ds-opt stops the 3 test "
       "rollouts together on velocity < 0.1, this driver each within 0.1 of the target (< 1 % of DTWD for "
-      "converging rollouts).");
+      "converging rollouts). 'DTWD (ds-opt stop)' applies ds-opt's rule, which ends a rollout that stalls "
+      "far from the target where it stalls; the published DTWD anchors were computed that way.");
 
   // 2. LPV-DS protocol, per shape.
   std::vector<std::string> pcols = {"shape", "method"};
@@ -603,7 +648,7 @@ int main(int argc, char** argv) {
     }
   }
   CLI::App app{
-      "LASA handwriting benchmark: ANDP, SEDS and behaviour cloning under the LPV-DS and ANDP-journal "
+      "LASA handwriting benchmark: ANDP, SEDS, LPV-DS and behaviour cloning under the LPV-DS and ANDP-journal "
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
   std::string data, write_dir, shapes_arg, methods_arg, recipe_path;

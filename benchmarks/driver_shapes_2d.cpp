@@ -10,6 +10,7 @@
 #include "andp/eval/evaluation.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/learn/learner.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/driver.hpp"
@@ -34,14 +35,15 @@ struct Settings {
   std::vector<std::string> shapes;
   // "andp_eps0.01": the same ANDP with a 10x lower floor on its convergence rate, to measure what the
   // default eps_fraction (0.1) buys far from the data and costs on it.
-  std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds"};
+  std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds", "lpvds"};
   int seeds = 5;  // training seeds per shape (and method): a result must hold on each
   int far_starts = 500;
   double far_horizon = 40.0;  // s: 10x a demo's duration
   LearnerConfig learner;
   TrainerConfig trainer;
   SedsConfig seds;
-  int seds_subsample = 2;  // as in the LPV-DS protocol
+  LpvdsConfig lpvds;
+  int seds_subsample = 2;  // SEDS and LPV-DS fit every 2nd sample, as in the LPV-DS protocol
 };
 
 nlohmann::json settings_json(const Settings& s) {
@@ -55,6 +57,7 @@ nlohmann::json settings_json(const Settings& s) {
       {"trainer", nlohmann::json(s.trainer)},
       {"seds",
        {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
+      {"lpvds", nlohmann::json(s.lpvds)},
       {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};
 }
 
@@ -70,7 +73,7 @@ double get(const nlohmann::json& j, const char* a, const char* b) { return j.at(
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"2-D benchmark on synthetic shapes: ANDP vs behaviour cloning vs SEDS"};
+  CLI::App app{"2-D benchmark on synthetic shapes: ANDP vs behaviour cloning vs SEDS vs LPV-DS"};
   bench::DriverOptions options;
   return bench::run_driver(argc, argv, app, options, [&](const bench::DriverOptions& o) {
     auto s = std::make_shared<Settings>();
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
     s->learner = recipe.learner;
     s->trainer = recipe.trainer;
     s->seds = recipe.seds;
+    s->lpvds = recipe.lpvds;
     if (o.quick) {
       s->shapes = {"angle", "sine"};
       s->seeds = 1;
@@ -92,7 +96,7 @@ int main(int argc, char** argv) {
 
     bench::DriverSpec spec;
     spec.name = "shapes_2d";
-    spec.title = "2-D synthetic shapes: ANDP vs behaviour cloning vs SEDS";
+    spec.title = "2-D synthetic shapes: ANDP vs behaviour cloning vs SEDS vs LPV-DS";
     spec.config = settings_json(*s);
     spec.num_jobs = static_cast<int>(jobs->size());
     spec.may_shard = true;
@@ -115,15 +119,15 @@ int main(int argc, char** argv) {
       double seconds = 0;
       nlohmann::json extra = nlohmann::json::object();
       Mat lyapunov_factor;  // ANDP: V = |R (x - x*)|^2 with the model's metric R; empty: |x - x*|^2
-      // "andp_eps0.01" is the registry's andp with another eps_fraction; SEDS fits every
+      // "andp_eps0.01" is the registry's andp with another eps_fraction; SEDS and LPV-DS fit every
       // seds_subsample-th sample, as in the LPV-DS protocol.
       const bool eps_variant = job.method == "andp_eps0.01";
       const Method& method = find_method(eps_variant ? "andp" : job.method);
-      bench::Recipe recipe{s->learner, s->trainer, s->seds};
+      bench::Recipe recipe{s->learner, s->trainer, s->seds, s->lpvds};
       MethodConfig mc = bench::method_config(recipe, seed);
       if (eps_variant) mc.learner.eps_fraction = 0.01;
       MethodData md{data.x, data.xdot, attractor, Mat()};
-      if (method.name == "seds") {
+      if (method.name == "seds" || method.name == "lpvds") {
         const int m = static_cast<int>((data.x.cols() + s->seds_subsample - 1) / s->seds_subsample);
         md.x.resize(2, m);
         md.xdot.resize(2, m);
@@ -155,6 +159,13 @@ int main(int argc, char** argv) {
                  {"mu", mc_cert.mu},
                  {"euler_step_bound", mc_cert.euler_step_bound}};
         lyapunov_factor = andp->metric();
+      } else if (const auto lpvds = std::dynamic_pointer_cast<LpvdsModel>(fit.model)) {
+        const MatrixCertificate mc_cert = certify_matrices(*lpvds);
+        extra = {{"positive_definite", mc_cert.positive_definite},
+                 {"mu", mc_cert.mu},
+                 {"euler_step_bound", mc_cert.euler_step_bound},
+                 {"components", fit.summary.at("components")}};
+        lyapunov_factor = mc_cert.metric;  // V = |R (x - x*)|^2, P = R^T R
       } else if (fit.summary.contains("feasible")) {
         extra = {{"feasible", fit.summary.at("feasible")}};
       }
@@ -285,7 +296,7 @@ int main(int argc, char** argv) {
       report.add_table(overall);
       report.add_table(per_shape);
       report.add_table(per_seed);
-      for (const auto& method : {"andp", "bc", "seds"})
+      for (const auto& method : {"andp", "bc", "seds", "lpvds"})
         report.add_figure("field_" + s->shapes.front() + "_" + method + ".png",
                           s->shapes.front() + ", " + std::string(method) +
                               ": streamlines, held-out demos (blue), rollouts (red)");

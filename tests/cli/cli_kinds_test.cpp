@@ -201,6 +201,7 @@ TEST_F(CliKinds, BadImageOptionsAreRefusedByName) {
       {"--hidden 8", "--hidden sets the state model's network"},
       {"--activation tanh", "--activation sets the state model's network"},
       {"--kind seds", "--kind seds cannot train on images"},
+      {"--kind lpvds", "--kind lpvds cannot train on images"},
   };
   for (const Case& c : cases) {
     const CliRun r = andp_cli(base + c.args);

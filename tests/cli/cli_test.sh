@@ -212,6 +212,16 @@ grep -q "SEDS (xdot = sum_k h_k(x) A_k (x - x\*)" "$dir/seds_check.txt" && grep 
   { { [ $status -eq 0 ] && grep -q "stability certificate: PASSED" "$dir/seds_check.txt"; } ||
     { [ $status -eq 4 ] && grep -q "NOT CHECKED" "$dir/seds_check.txt"; }; } && ok ||
   bad "SEDS certificate: exit $status, $(head -12 "$dir/seds_check.txt")"
+# LPV-DS likewise, in the metric of its learned P; andp info reports its Lyapunov constraint.
+expect_ok "train lpvds" "$andp" train --kind lpvds --demos "$dir/demos.csv" -o "$dir/lpvds.json" -q
+"$andp" check -m "$dir/lpvds.json" --starts 200 >"$dir/lpvds_check.txt" 2>&1; status=$?
+grep -q "LPV-DS (xdot = sum_k gamma_k(x) A_k (x - x\*)" "$dir/lpvds_check.txt" &&
+  grep -q "all symmetric parts positive definite: yes" "$dir/lpvds_check.txt" &&
+  { { [ $status -eq 0 ] && grep -q "stability certificate: PASSED" "$dir/lpvds_check.txt"; } ||
+    { [ $status -eq 4 ] && grep -q "NOT CHECKED" "$dir/lpvds_check.txt"; }; } && ok ||
+  bad "LPV-DS certificate: exit $status, $(head -12 "$dir/lpvds_check.txt")"
+"$andp" info -m "$dir/lpvds.json" 2>&1 | grep -q "max lambda_max(A_k^T P + P A_k): -" && ok ||
+  bad "andp info on an LPV-DS model: $("$andp" info -m "$dir/lpvds.json" 2>&1 | head -5)"
 # A loss curve beside the model: one row per Adam epoch (40 here) after the header.
 rows=$(grep -c '^adam,' "$dir/model.loss.csv" 2>/dev/null || echo 0)
 [ "$rows" -eq 40 ] && head -1 "$dir/model.loss.csv" | grep -q '^stage,step,train_loss,validation_loss$' && ok ||

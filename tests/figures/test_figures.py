@@ -202,9 +202,9 @@ def test_quick_driver_output(tmp_path, monkeypatch):
     problems = [p for stem, fig in figures for p in unlabelled_axes(stem, fig)]
     assert not problems, "\n".join(problems)
     names = {os.path.relpath(p, str(tmp_path / "quick")) for p in written}
-    # driver_shapes_2d --quick: 2 shapes x 4 methods, each field figure, and the overview.
+    # driver_shapes_2d --quick: 2 shapes x 5 methods, each field figure, and the overview.
     for shape in ("angle", "sine"):
-        for method in ("andp", "andp_eps0.01", "bc", "seds"):
+        for method in ("andp", "andp_eps0.01", "bc", "seds", "lpvds"):
             for ext in ("pdf", "svg"):
                 assert f"shapes_2d/field_{shape}_{method}.{ext}" in names
     assert "shapes_2d/shapes_2d_fields.pdf" in names

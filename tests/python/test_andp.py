@@ -29,7 +29,7 @@ def stacked(demos):
 
 def test_methods_come_from_the_registry():
     names = [m["name"] for m in andp.methods()]
-    assert {"andp", "bc", "seds"} <= set(names)
+    assert {"andp", "bc", "seds", "lpvds"} <= set(names)
     assert all(isinstance(m["trains_on_images"], bool) for m in andp.methods())
 
 
@@ -129,10 +129,10 @@ def arrays_of(demos):
     return np.vstack(xs), np.vstack(vs), ends.mean(axis=0)
 
 
-@pytest.mark.parametrize("method", ["andp", "bc", "seds"])
+@pytest.mark.parametrize("method", ["andp", "bc", "seds", "lpvds"])
 def test_every_state_method_trains_from_numpy(method, demos):
     x, xdot, attractor = arrays_of(demos)
-    config = dict(QUICK, seds={"components": 3, "max_evals": 100})
+    config = dict(QUICK, seds={"components": 3, "max_evals": 100}, lpvds={"max_components": 4, "replicates": 2})
     model = andp.train(method, x, xdot, attractor, config=config, state_names=["x", "y"])
     assert model.kind == method and model.state_names == ["x", "y"]
     pred = model.policy().evaluate_batch(x)
@@ -142,8 +142,8 @@ def test_every_state_method_trains_from_numpy(method, demos):
     assert check["starts"] == 20
     if method == "andp":
         assert model.certificate(config={"starts": 50})["passed"] is True
-    elif method == "seds":
-        # Stable by construction: the same two-part certificate, its proof from the A_k.
+    elif method in ("seds", "lpvds"):
+        # Stable by construction: the same two-part certificate, its proof from the A_k (and P).
         cert = model.certificate(config={"starts": 50})
         assert cert["matrices"]["positive_definite"] is True and cert["matrices"]["mu"] > 0
         assert cert["passed"] or cert["over_budget"], cert["reason"]

@@ -41,6 +41,7 @@ MethodFit train_seds_method(const MethodData& d, const MethodConfig& c, std::ost
   fit.model = std::make_shared<SedsModel>(SedsModel::fit(d.x, d.xdot, d.attractor, c.seds, &r));
   fit.summary = {{"train_mse", r.final_mse},
                  {"feasible", r.feasible},
+                 {"components", r.components},
                  {"stop", r.stop_reason},
                  {"evaluations", r.evaluations}};
   fit.seconds = r.seconds;

@@ -317,9 +317,11 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   const auto t0 = std::chrono::steady_clock::now();
   fix_gemm_blocking();  // the EM and likelihood products over all samples: the same sums on every CPU
   // ---- validation
-  if (cfg.components < 1)
+  if (cfg.components < 0)
     throw std::invalid_argument("seds fit: config.components = " + std::to_string(cfg.components) +
-                                " must be >= 1");
+                                " must be >= 1 (or 0: chosen by BIC)");
+  if (cfg.components == 0 && (cfg.max_components < 1 || cfg.replicates < 1))
+    throw std::invalid_argument("seds fit: config.max_components and config.replicates must be >= 1");
   if (cfg.em_iterations < 0 || cfg.max_evals < 0)
     throw std::invalid_argument("seds fit: config.em_iterations and config.max_evals must be >= 0");
   if (!(std::isfinite(cfg.min_eigen_margin) && cfg.min_eigen_margin > 0))
@@ -350,12 +352,14 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
     throw std::invalid_argument("seds fit: xdot(" + std::to_string(br) + ", " + std::to_string(bc) +
                                 ") is not finite");
   if (!attractor.allFinite()) throw std::invalid_argument("seds fit: attractor has a non-finite entry");
-  const int K = cfg.components;
-  const Eigen::Index need = static_cast<Eigen::Index>(K) * (2 * d + 1);
-  if (n < need)
-    throw std::invalid_argument("seds fit: " + std::to_string(n) + " samples are too few for " +
-                                std::to_string(K) + " components in " + std::to_string(d) +
-                                "-D (need at least K (2d + 1) = " + std::to_string(need) + ")");
+  auto check_samples = [&](int K) {
+    const Eigen::Index need = static_cast<Eigen::Index>(K) * (2 * d + 1);
+    if (n < need)
+      throw std::invalid_argument("seds fit: " + std::to_string(n) + " samples are too few for " +
+                                  std::to_string(K) + " components in " + std::to_string(d) +
+                                  "-D (need at least K (2d + 1) = " + std::to_string(need) + ")");
+  };
+  check_samples(std::max(cfg.components, 1));
 
   // ---- normalisation by two scalars (keeps the constraint family: A_raw = (s_v / s_x) A_n)
   const Mat xr = x.colwise() - attractor;
@@ -374,8 +378,19 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   EmOptions em;
   em.iterations = cfg.em_iterations;
   em.context = "seds fit";
-  const GmmFit joint = fit_gmm(zjoint, K, em, rng);
+  SedsResult res;
+  GmmFit joint;
+  if (cfg.components > 0) {
+    joint = fit_gmm(zjoint, cfg.components, em, rng);
+  } else {
+    GmmSelection sel = select_gmm(zjoint, cfg.max_components, cfg.replicates, em, rng);
+    res.bic = std::move(sel.bic);
+    joint = std::move(sel.best);
+  }
   const Gmm& g = joint.gmm;
+  const int K = g.num_components();
+  check_samples(K);
+  res.components = K;
   const int em_run = joint.iterations;
 
   // ---- initial A_k: responsibility-weighted least squares through the origin (b_k = 0)
@@ -402,7 +417,6 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   seds_detail::MseObjective objective(xn, vn, K, delta_n, cfg.max_rate_factor);
   Vec p = pack_params(priors, means, covs, as, delta_n, objective);
 
-  SedsResult res;
   res.em_iterations = em_run;
   auto to_model = [&](const Vec& params, int* projected) {
     std::vector<Component> comps(K);

@@ -45,7 +45,11 @@
 namespace andp {
 
 struct SedsConfig {
+  // K; 0: chosen by BIC over 1..max_components with `replicates` EM fits per K, on the joint [x; xdot], as
+  // the LPV-DS code's SEDS evaluation does (core/gmm.hpp, select_gmm).
   int components = 6;
+  int max_components = 15;
+  int replicates = 10;
   int em_iterations = 100;  // EM iterations (stops earlier when the log-likelihood stalls)
   int max_evals = 1000;     // objective+gradient evaluations of the SEDS optimisation (0 = EM init only)
   double min_eigen_margin = 1e-3;  // delta: lambda_max(A_k + A_k^T) <= -delta, 1/s
@@ -56,8 +60,8 @@ struct SedsConfig {
   // fits of LASA CShape reached |A_k| = 1915 1/s, which no Euler step of the protocol (0.01 s) resolves.
   double max_rate_factor = 0;
 };
-ANDP_CONFIG_JSON(SedsConfig, components, em_iterations, max_evals, min_eigen_margin, seed, objective,
-                 max_rate_factor)
+ANDP_CONFIG_JSON(SedsConfig, components, max_components, replicates, em_iterations, max_evals, min_eigen_margin,
+                 seed, objective, max_rate_factor)
 
 struct SedsResult {
   double seconds = 0;     // wall clock of the whole fit
@@ -68,6 +72,8 @@ struct SedsResult {
   int em_iterations = 0;         // EM iterations actually run
   int projected_components = 0;  // components shifted to feasibility after the optimiser
   double initial_mse = 0;  // as final_mse, for the EM initialisation (after projection onto the constraints)
+  int components = 0;       // K fitted (chosen by BIC when config.components is 0)
+  std::vector<double> bic;  // K = 1.. when chosen by BIC
 };
 
 class SedsModel final : public Model {

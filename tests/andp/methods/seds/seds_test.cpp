@@ -269,8 +269,8 @@ TEST(Seds, BadInputsThrowClearMessages) {
   expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); },
                     "'likelihood' is not implemented");
   bad_cfg = SedsConfig();
-  bad_cfg.components = 0;
-  expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); }, "config.components = 0");
+  bad_cfg.components = -1;  // 0 is valid: K chosen by BIC
+  expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); }, "config.components = -1");
   bad_cfg = SedsConfig();
   bad_cfg.min_eigen_margin = 0;
   expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); }, "min_eigen_margin");
@@ -397,6 +397,30 @@ TEST(Seds, PolicyMatchesPredictAndDoesNotAllocate) {
     for (int i = 0; i < 100; ++i) policy.evaluate(x, y);
   });
   EXPECT_EQ(allocs, 0u);
+}
+
+}  // namespace
+}  // namespace andp
+
+namespace andp {
+namespace {
+
+TEST(Seds, ComponentsChosenByBicWhenZero) {
+  const Fitted& f = fitted();
+  SedsConfig cfg;
+  cfg.components = 0;  // BIC over K = 1..6 on the joint [x; xdot], as the LPV-DS code's SEDS evaluation
+  cfg.max_components = 6;
+  cfg.replicates = 2;
+  cfg.max_evals = 200;
+  SedsResult r;
+  const SedsModel m = SedsModel::fit(f.x, f.v, demos().attractor, cfg, &r);
+  ASSERT_EQ(r.bic.size(), 6u);
+  EXPECT_EQ(r.components, m.num_components());
+  EXPECT_GE(r.components, 2);  // one linear system cannot follow the curved demos
+  EXPECT_TRUE(r.feasible);
+  EXPECT_LT(r.bic[static_cast<size_t>(r.components) - 1], r.bic[0]);
+  cfg.replicates = 0;
+  EXPECT_THROW(SedsModel::fit(f.x, f.v, demos().attractor, cfg, nullptr), std::invalid_argument);
 }
 
 }  // namespace
