@@ -1,5 +1,5 @@
-// LASA handwriting benchmark: ANDP, SEDS, LPV-DS and the behaviour-cloning baseline on the user's copy of the data
-// set (it may not be redistributed; lasa.hpp says where to get it), under the two protocols of the
+// LASA handwriting benchmark: ANDP, SEDS, LPV-DS and the behaviour-cloning baseline on the user's copy of the
+// data set (it may not be redistributed; lasa.hpp says where to get it), under the two protocols of the
 // literature:
 //  - LPV-DS (Figueroa & Billard 2018): the 26 single-pattern shapes, demos 1-4 train / 5-7 test, positions
 //    and stored velocities subsampled x2; mean RMSE / e-dot / DTWD on the test demos beside the published
@@ -82,16 +82,18 @@ struct Settings {
 };
 
 nlohmann::json settings_json(const Settings& s) {
-  return {{"shapes", s.shapes},
-          {"splits", s.splits},
-          {"seeds", s.seeds},
-          {"convergence_starts", s.convergence_starts},
-          {"subsample", kSubsample},
-          {"methods", s.methods},
-          {"cross_validation", s.cv},
-          {"recipe", to_json(s.recipe)},
-          {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}},
-          {"dtwd_dsopt", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"velocity_tol", 0.1}, {"still_steps", 4}}}};
+  return {
+      {"shapes", s.shapes},
+      {"splits", s.splits},
+      {"seeds", s.seeds},
+      {"convergence_starts", s.convergence_starts},
+      {"subsample", kSubsample},
+      {"methods", s.methods},
+      {"cross_validation", s.cv},
+      {"recipe", to_json(s.recipe)},
+      {"dtwd", {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"stop_radius", 0.1}}},
+      {"dtwd_dsopt",
+       {{"start_sample", 20}, {"dt", 0.01}, {"max_steps", 3000}, {"velocity_tol", 0.1}, {"still_steps", 4}}}};
 }
 
 // Records hold +inf as the JSON number it is not: the harness's JSON writes null for it (nlohmann), and
@@ -117,8 +119,8 @@ std::map<std::string, DemoSet> load_shapes(const lasa::Folder& folder, const Set
   return shapes;
 }
 
-// DTWD with the stop rule of ds-opt's Simulation.m: the test demos' Euler rollouts (from sample 20, dt 0.01 s)
-// run together and end together once every velocity component of every rollout has been below 0.1 for the
+// DTWD with the stop rule of ds-opt's Simulation.m: the test demos' Euler rollouts (from sample 20, dt 0.01
+// s) run together and end together once every velocity component of every rollout has been below 0.1 for the
 // last 4 steps, or after 2998 steps; the mean over the demos of the raw DTW of each path against its demo.
 // A rollout that stalls far from the target ends there (the DTWD column above runs it on).
 double dsopt_dtwd(VelocityField& policy, const DemoSet& test) {
@@ -315,9 +317,9 @@ double mean_of(const std::vector<double>& v) {
   return v.empty() ? std::nan("") : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
 }
 
-const std::vector<std::string> kMetricKeys = {"seds_error",    "rmse",           "edot",         "dtwd",
-                                              "dtwd_dsopt",    "dtw_per_point",  "final_distance", "train_seconds"};
-const std::vector<std::string> kMetricColumns = {"SEDS error", "RMSE",       "e-dot",    "DTWD",
+const std::vector<std::string> kMetricKeys = {
+    "seds_error", "rmse", "edot", "dtwd", "dtwd_dsopt", "dtw_per_point", "final_distance", "train_seconds"};
+const std::vector<std::string> kMetricColumns = {"SEDS error",         "RMSE",  "e-dot",      "DTWD",
                                                  "DTWD (ds-opt stop)", "DTW/N", "final dist", "train [s]"};
 
 std::vector<Cell> metric_cells(const std::vector<const nlohmann::json*>& recs) {
@@ -484,11 +486,11 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                         dtwd_s.back(), dsopt_s.back(), CountOf{converged, scored}, max_train});
     }
     if (rmse_s.size() > 1)
-      per_seed.add_row({method, std::string("worst seed"), std::string("-"),
-                        *std::max_element(rmse_s.begin(), rmse_s.end()),
-                        *std::max_element(edot_s.begin(), edot_s.end()),
-                        *std::max_element(dtwd_s.begin(), dtwd_s.end()),
-                        *std::max_element(dsopt_s.begin(), dsopt_s.end()), std::string("-"), std::string("-")});
+      per_seed.add_row(
+          {method, std::string("worst seed"), std::string("-"),
+           *std::max_element(rmse_s.begin(), rmse_s.end()), *std::max_element(edot_s.begin(), edot_s.end()),
+           *std::max_element(dtwd_s.begin(), dtwd_s.end()), *std::max_element(dsopt_s.begin(), dsopt_s.end()),
+           std::string("-"), std::string("-")});
     if (!rmse_s.empty() && full_set) {
       report.add_metric(method + ".lpvds_rmse_worst_seed", *std::max_element(rmse_s.begin(), rmse_s.end()));
       report.add_metric(method + ".lpvds_edot_worst_seed", *std::max_element(edot_s.begin(), edot_s.end()));
@@ -648,7 +650,8 @@ int main(int argc, char** argv) {
     }
   }
   CLI::App app{
-      "LASA handwriting benchmark: ANDP, SEDS, LPV-DS and behaviour cloning under the LPV-DS and ANDP-journal "
+      "LASA handwriting benchmark: ANDP, SEDS, LPV-DS and behaviour cloning under the LPV-DS and "
+      "ANDP-journal "
       "protocols (needs the user's copy of the data set)"};
   DriverOptions options;
   std::string data, write_dir, shapes_arg, methods_arg, recipe_path;
@@ -713,7 +716,8 @@ int main(int argc, char** argv) {
       std::stringstream ss(methods_arg);
       for (std::string n; std::getline(ss, n, ',');) {
         if (!std::count(recipe_methods().begin(), recipe_methods().end(), n))
-          throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds, lpvds or bc)");
+          throw std::runtime_error("--methods: unknown method '" + n +
+                                   "' (expected andp, seds, lpvds or bc)");
         s.methods.push_back(n);
       }
     }

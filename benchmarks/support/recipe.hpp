@@ -92,8 +92,8 @@ inline MethodConfig method_config(const Recipe& recipe, uint64_t seed) {
   return c;
 }
 
-// Trains `method` (a name of the method registry: andp, bc, seds, lpvds) on x (2 x M states) / xdot (velocities)
-// towards `attractor`; every seed of the recipe is replaced by `seed`.
+// Trains `method` (a name of the method registry: andp, bc, seds, lpvds) on x (2 x M states) / xdot
+// (velocities) towards `attractor`; every seed of the recipe is replaced by `seed`.
 inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
                             const Recipe& recipe, uint64_t seed) {
   const Method& m = find_method(method);

@@ -408,7 +408,8 @@ int run_check(const ModelOptions& o) {
   const auto andp = m.as<AndpModel>();
   const auto seds = m.as<SedsModel>();
   const auto lpvds = m.as<LpvdsModel>();
-  if (!andp && !seds && !lpvds && cfg.horizon <= 0) cfg.horizon = 10.0;  // no guaranteed time to cover: a plain one
+  if (!andp && !seds && !lpvds && cfg.horizon <= 0)
+    cfg.horizon = 10.0;  // no guaranteed time to cover: a plain one
   if (andp && m.needs_image() && o.image.empty()) {
     out = matrix_part_only(o, *andp, m, data, cfg);
   } else if (andp && m.needs_image()) {

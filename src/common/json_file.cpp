@@ -1,5 +1,6 @@
 #include "common/json_file.hpp"
 
+#include <sstream>
 #include <stdexcept>
 
 #include "common/input_file.hpp"
@@ -43,6 +44,13 @@ std::string excerpt(const std::string& text, std::size_t max_chars) {
 
 std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars) {
   return excerpt(value.dump(), max_chars);
+}
+
+std::string number_excerpt(double value) {
+  std::ostringstream os;
+  os.precision(6);
+  os << value;
+  return os.str();
 }
 
 long long read_json_integer(const nlohmann::json& value, const std::string& field, long long lo,

@@ -27,6 +27,8 @@ nlohmann::json read_json_file(const std::string& path, const std::string& hint =
 // first `max_chars` characters and its length otherwise, so that a 5 MB field does not make a 5 MB message.
 std::string excerpt(const std::string& text, std::size_t max_chars = 80);
 std::string json_excerpt(const nlohmann::json& value, std::size_t max_chars = 80);
+// A number as error messages quote it: 6 significant digits.
+std::string number_excerpt(double value);
 
 // The integer `value` holds, which must lie in [lo, hi]. Throws std::runtime_error "field '<field>' must be
 // an integer in [lo, hi], got <value>" for anything else: a fraction (32.5), a string, a number beyond the

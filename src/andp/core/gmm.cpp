@@ -213,7 +213,8 @@ int bic_elbow(const std::vector<double>& bic) {
 GmmSelection select_gmm(const Mat& z, int max_components, int replicates, const EmOptions& options,
                         std::mt19937_64& rng) {
   if (max_components < 1 || replicates < 1)
-    throw std::invalid_argument(options.context + ": GMM selection needs max_components >= 1 and replicates >= 1");
+    throw std::invalid_argument(options.context +
+                                ": GMM selection needs max_components >= 1 and replicates >= 1");
   std::vector<GmmFit> best_at;
   GmmSelection out;
   for (int K = 1; K <= max_components; ++K) {

@@ -51,9 +51,9 @@ double gmm_responsibilities(const Mat& logp, const Vec& priors, Mat* resp);
 double gmm_bic(double mean_log_likelihood, int K, int D, Eigen::Index n);
 
 struct GmmSelection {
-  GmmFit best;             // the best-likelihood fit at the chosen K
-  int components = 0;      // the chosen K
-  std::vector<double> bic; // BIC for K = 1..max_components tried (fewer if the data ran out of samples)
+  GmmFit best;              // the best-likelihood fit at the chosen K
+  int components = 0;       // the chosen K
+  std::vector<double> bic;  // BIC for K = 1..max_components tried (fewer if the data ran out of samples)
 };
 
 // Model-order selection (see the header comment). K stops below max_components where the data have too few

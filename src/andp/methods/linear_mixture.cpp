@@ -15,16 +15,9 @@ namespace andp {
 
 namespace {
 
-std::string str(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
 void validate_component(const MixtureComponent& c, int d, const std::string& name) {
   if (!(std::isfinite(c.prior) && c.prior > 0))
-    throw std::invalid_argument(name + "prior " + str(c.prior) + " must be finite and > 0");
+    throw std::invalid_argument(name + "prior " + number_excerpt(c.prior) + " must be finite and > 0");
   if (c.mean.size() != d)
     throw std::invalid_argument(name + "mean has size " + std::to_string(c.mean.size()) + ", expected " +
                                 std::to_string(d));
@@ -63,7 +56,8 @@ LinearMixture::LinearMixture(const Vec& attractor, std::vector<MixtureComponent>
     : attractor_(attractor), components_(std::move(components)) {
   const int d = static_cast<int>(attractor_.size());
   if (d <= 0) throw std::invalid_argument(context + ": the attractor is empty");
-  if (!attractor_.allFinite()) throw std::invalid_argument(context + ": the attractor has a non-finite entry");
+  if (!attractor_.allFinite())
+    throw std::invalid_argument(context + ": the attractor has a non-finite entry");
   if (components_.empty()) throw std::invalid_argument(context + ": a model needs at least one component");
   double prior_sum = 0;
   for (size_t k = 0; k < components_.size(); ++k) {
@@ -71,7 +65,7 @@ LinearMixture::LinearMixture(const Vec& attractor, std::vector<MixtureComponent>
     prior_sum += components_[k].prior;
   }
   if (std::abs(prior_sum - 1.0) > 1e-9)
-    throw std::invalid_argument(context + ": priors sum to " + str(prior_sum) + ", expected 1");
+    throw std::invalid_argument(context + ": priors sum to " + number_excerpt(prior_sum) + ", expected 1");
   chol_.reserve(components_.size());
   log_const_.resize(static_cast<Eigen::Index>(components_.size()));
   for (size_t k = 0; k < components_.size(); ++k) {
@@ -192,7 +186,8 @@ LinearMixture LinearMixture::from_json(const nlohmann::json& j, const std::strin
     MixtureComponent c;
     c.prior = number(field(cj[k], "prior", path, kind), path + ".prior", kind);
     c.mean = read_vec(field(cj[k], "mean", path, kind), d, path + ".mean", kind);
-    c.covariance = mixture_json::read_square(field(cj[k], "covariance", path, kind), d, path + ".covariance", kind);
+    c.covariance =
+        mixture_json::read_square(field(cj[k], "covariance", path, kind), d, path + ".covariance", kind);
     c.a = mixture_json::read_square(field(cj[k], "a", path, kind), d, path + ".a", kind);
     comps.push_back(std::move(c));
   }

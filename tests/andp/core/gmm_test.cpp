@@ -78,7 +78,8 @@ TEST(Gmm, TooFewDistinctSamplesIsAClearError) {
     fit_gmm(z, 2, o, rng);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("test fit: the data have fewer distinct samples"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("test fit: the data have fewer distinct samples"),
+              std::string::npos);
   }
   // The selection stops where the data run out instead of failing.
   Mat two(2, 40);

@@ -100,14 +100,15 @@ std::vector<Mat> fit_lpv_systems(const Mat& x_rel, const Mat& xdot, const Mat& g
   const Eigen::Index N = x_rel.cols();
   if (d < 1 || K < 1 || xdot.rows() != d || xdot.cols() != N || gamma.cols() != N || p.rows() != d ||
       p.cols() != d)
-    throw std::invalid_argument("lpvds fit: the regression's x, xdot, responsibilities and P disagree in size");
+    throw std::invalid_argument(
+        "lpvds fit: the regression's x, xdot, responsibilities and P disagree in size");
   if (!(epsilon > 0) || !std::isfinite(epsilon))
     throw std::invalid_argument("lpvds fit: epsilon must be finite and > 0");
   Mat phi(K * d, N);
   for (int k = 0; k < K; ++k) phi.middleRows(k * d, d) = x_rel * gamma.row(k).transpose().asDiagonal();
   const double c0 = std::max(xdot.squaredNorm(), std::numeric_limits<double>::min());
-  BarrierProblem pb{d, K, p.inverse(), Mat(), phi * phi.transpose() / c0, xdot * phi.transpose() / c0,
-                    0.5 * epsilon};
+  BarrierProblem pb{
+      d, K, p.inverse(), Mat(), phi * phi.transpose() / c0, xdot * phi.transpose() / c0, 0.5 * epsilon};
   pb.q = 0.5 * (pb.q + pb.q.transpose());
   pb.q2 = pb.q * pb.q;
   // Start at A_k = -I - epsilon P^-1 (M_k = -P - epsilon I): strictly feasible for any SPD P.
@@ -125,11 +126,13 @@ std::vector<Mat> fit_lpv_systems(const Mat& x_rel, const Mat& xdot, const Mat& g
   for (int k = 0; k < K; ++k) {
     a[k] = pb.q * m.middleCols(k * d, d);
     const Mat c = a[k].transpose() * p + p * a[k];
-    worst = std::max(worst, Eigen::SelfAdjointEigenSolver<Mat>(0.5 * (c + c.transpose())).eigenvalues().maxCoeff());
+    worst = std::max(worst,
+                     Eigen::SelfAdjointEigenSolver<Mat>(0.5 * (c + c.transpose())).eigenvalues().maxCoeff());
   }
   if (!(worst <= -epsilon * (1 - 1e-9)))
-    throw std::runtime_error("lpvds fit: the solved systems violate A_k^T P + P A_k <= -epsilon I (max eigenvalue " +
-                             std::to_string(worst) + ")");
+    throw std::runtime_error(
+        "lpvds fit: the solved systems violate A_k^T P + P A_k <= -epsilon I (max eigenvalue " +
+        std::to_string(worst) + ")");
   if (result) {
     Mat pred = Mat::Zero(d, N);
     for (int k = 0; k < K; ++k) pred += a[k] * x_rel * gamma.row(k).transpose().asDiagonal();

@@ -14,10 +14,10 @@
 namespace andp {
 
 struct LpvRegressionResult {
-  double mse = 0;            // mean_t |residual|^2 at the solution
-  double duality_gap = 0;    // bound on (objective - optimum) / sum_t |xdot_t|^2
+  double mse = 0;          // mean_t |residual|^2 at the solution
+  double duality_gap = 0;  // bound on (objective - optimum) / sum_t |xdot_t|^2
   int newton_steps = 0;
-  double max_constraint = 0; // max_k lambda_max(A_k^T P + P A_k) (<= -epsilon)
+  double max_constraint = 0;  // max_k lambda_max(A_k^T P + P A_k) (<= -epsilon)
 };
 
 // x_rel, xdot: d x N; gamma: K x N responsibilities; p: d x d SPD. Returns A_1..A_K. Throws

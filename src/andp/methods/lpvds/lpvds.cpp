@@ -41,7 +41,8 @@ void validate_data(const Mat& x, const Mat& xdot, const Vec& attractor) {
   if (d == 0 || x.cols() == 0) throw std::invalid_argument("lpvds fit: x is empty");
   if (xdot.rows() != d || xdot.cols() != x.cols())
     throw std::invalid_argument("lpvds fit: x is " + std::to_string(d) + " x " + std::to_string(x.cols()) +
-                                ", xdot " + std::to_string(xdot.rows()) + " x " + std::to_string(xdot.cols()));
+                                ", xdot " + std::to_string(xdot.rows()) + " x " +
+                                std::to_string(xdot.cols()));
   if (attractor.size() != d)
     throw std::invalid_argument("lpvds fit: the attractor has " + std::to_string(attractor.size()) +
                                 " entries, x has " + std::to_string(d) + " rows");
@@ -156,7 +157,8 @@ nlohmann::json LpvdsModel::to_json() const {
 
 LpvdsModel LpvdsModel::from_json(const nlohmann::json& j) {
   LinearMixture m = LinearMixture::from_json(j, "lpvds");
-  const Mat p = mixture_json::read_square(mixture_json::field(j, "p", "model", "lpvds"), m.dim(), "model.p", "lpvds");
+  const Mat p =
+      mixture_json::read_square(mixture_json::field(j, "p", "model", "lpvds"), m.dim(), "model.p", "lpvds");
   try {
     return LpvdsModel(p, std::move(m));
   } catch (const std::invalid_argument& e) {

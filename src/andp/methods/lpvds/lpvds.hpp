@@ -12,9 +12,10 @@
 //  2. P from the P-QLF fit (pqlf.hpp) on all training samples.
 //  3. A_k from the convex problem with P given (lpv_regression.hpp), b_k = -A_k x*.
 // Differences from the published code, none of them in the algorithm: BIC counts K D (D + 1) / 2 covariance
-// parameters (the code K D (D - 1) / 2), the covariances are regularised relative to the data's scale (the
-// code adds 1e-6 in the data's units), gamma is a log-domain softmax (the code adds 2.2e-16 to every density)
-// and no component is forced to a symmetric A_k.
+// parameters (the code K D (D - 1) / 2; the elbow rule's choice is the same, a penalty linear in K does not
+// move it), the covariances are regularised relative to the data's scale (the code adds 1e-6 in the data's
+// units), gamma is a log-domain softmax (the code adds 2.2e-16 to every density) and no component is forced
+// to a symmetric A_k.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -34,8 +35,8 @@ struct LpvdsConfig {
   int components = 0;       // > 0: this K, no selection
   int replicates = 10;      // EM runs per K (the best likelihood is kept)
   int em_iterations = 100;
-  int gmm_subsample = 2;    // the GMM sees every n-th training sample (ds-opt: 2)
-  double epsilon = 1e-3;    // A_k^T P + P A_k <= -epsilon I [1/s in P's units]
+  int gmm_subsample = 2;  // the GMM sees every n-th training sample (ds-opt: 2)
+  double epsilon = 1e-3;  // A_k^T P + P A_k <= -epsilon I [1/s in P's units]
   double pqlf_eigen_floor = 0.1;
   double pqlf_weight = 1e-4;
   int pqlf_max_evals = 2000;
@@ -47,13 +48,13 @@ ANDP_CONFIG_JSON(LpvdsConfig, max_components, components, replicates, em_iterati
 struct LpvdsResult {
   double seconds = 0;
   int components = 0;
-  std::vector<double> bic;        // K = 1.. (empty with a fixed K)
-  double pqlf_objective = 0;      // J(P) and J(I) of the P-QLF step
+  std::vector<double> bic;    // K = 1.. (empty with a fixed K)
+  double pqlf_objective = 0;  // J(P) and J(I) of the P-QLF step
   double qlf_objective = 0;
   double pqlf_violating_fraction = 0;
   std::string pqlf_stop_reason;
-  double final_mse = 0;           // mean_t |f(x_t) - xdot_t|^2 on the training data
-  double duality_gap = 0;         // of the A_k problem, relative to sum |xdot|^2
+  double final_mse = 0;    // mean_t |f(x_t) - xdot_t|^2 on the training data
+  double duality_gap = 0;  // of the A_k problem, relative to sum |xdot|^2
   int newton_steps = 0;
   double max_lyapunov_eigenvalue = 0;  // max_k lambda_max(A_k^T P + P A_k), checked <= -epsilon
 };

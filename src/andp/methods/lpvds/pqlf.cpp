@@ -26,7 +26,8 @@ double lambda_min(const Mat& p) {
 
 }  // namespace
 
-double pqlf_objective(const Mat& p, const Mat& x_rel, const Mat& xdot, double weight, double* violating_fraction) {
+double pqlf_objective(const Mat& p, const Mat& x_rel, const Mat& xdot, double weight,
+                      double* violating_fraction) {
   const Mat grad = p * x_rel;  // dV/dx up to the factor 2, which the cosine drops
   double j = 0;
   long counted = 0, violating = 0;

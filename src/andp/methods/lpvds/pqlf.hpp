@@ -19,9 +19,9 @@ struct PqlfOptions {
 };
 
 struct PqlfResult {
-  double objective = 0;          // J at the returned P
-  double initial_objective = 0;  // J at P = I
-  double violating_fraction = 0; // of the samples with a velocity: psi_t > 0 (V increases along the demo)
+  double objective = 0;           // J at the returned P
+  double initial_objective = 0;   // J at P = I
+  double violating_fraction = 0;  // of the samples with a velocity: psi_t > 0 (V increases along the demo)
   int evaluations = 0;
   std::string stop_reason;
 };

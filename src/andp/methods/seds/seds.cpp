@@ -22,13 +22,6 @@ namespace andp {
 
 namespace {
 
-std::string str(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
 double max_sym_eigenvalue(const Mat& a) {
   const Mat s = a + a.transpose();
   Eigen::SelfAdjointEigenSolver<Mat> eig(s, Eigen::EigenvaluesOnly);
@@ -295,7 +288,7 @@ SedsModel::SedsModel(const Vec& attractor, std::vector<Component> components)
     const double lam = max_sym_eigenvalue(mixture_.components()[k].a);
     if (!(lam < 0))
       throw std::invalid_argument("seds: component " + std::to_string(k) + ": lambda_max(A + A^T) = " +
-                                  str(lam) + " >= 0: the model would not be stable");
+                                  number_excerpt(lam) + " >= 0: the model would not be stable");
   }
 }
 
@@ -325,10 +318,10 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   if (cfg.em_iterations < 0 || cfg.max_evals < 0)
     throw std::invalid_argument("seds fit: config.em_iterations and config.max_evals must be >= 0");
   if (!(std::isfinite(cfg.min_eigen_margin) && cfg.min_eigen_margin > 0))
-    throw std::invalid_argument("seds fit: config.min_eigen_margin = " + str(cfg.min_eigen_margin) +
+    throw std::invalid_argument("seds fit: config.min_eigen_margin = " + number_excerpt(cfg.min_eigen_margin) +
                                 " must be finite and > 0");
   if (!(std::isfinite(cfg.max_rate_factor) && cfg.max_rate_factor >= 0))
-    throw std::invalid_argument("seds fit: config.max_rate_factor = " + str(cfg.max_rate_factor) +
+    throw std::invalid_argument("seds fit: config.max_rate_factor = " + number_excerpt(cfg.max_rate_factor) +
                                 " must be finite and >= 0 (0 = unbounded)");
   if (cfg.objective != "mse")
     throw std::invalid_argument("seds fit: config.objective '" + cfg.objective +
@@ -494,7 +487,7 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   res.feasible = (model.max_symmetric_eigenvalues().array() <= -cfg.min_eigen_margin).all();
   if (!res.feasible)
     throw std::runtime_error("seds fit: the final model violates lambda_max(A + A^T) <= -" +
-                             str(cfg.min_eigen_margin) + " after projection");
+                             number_excerpt(cfg.min_eigen_margin) + " after projection");
   res.final_mse = model.mixture().mean_squared_error(x, xdot);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (result) *result = res;

@@ -60,8 +60,8 @@ struct SedsConfig {
   // fits of LASA CShape reached |A_k| = 1915 1/s, which no Euler step of the protocol (0.01 s) resolves.
   double max_rate_factor = 0;
 };
-ANDP_CONFIG_JSON(SedsConfig, components, max_components, replicates, em_iterations, max_evals, min_eigen_margin,
-                 seed, objective, max_rate_factor)
+ANDP_CONFIG_JSON(SedsConfig, components, max_components, replicates, em_iterations, max_evals,
+                 min_eigen_margin, seed, objective, max_rate_factor)
 
 struct SedsResult {
   double seconds = 0;     // wall clock of the whole fit
@@ -71,7 +71,7 @@ struct SedsResult {
   std::string stop_reason;
   int em_iterations = 0;         // EM iterations actually run
   int projected_components = 0;  // components shifted to feasibility after the optimiser
-  double initial_mse = 0;  // as final_mse, for the EM initialisation (after projection onto the constraints)
+  double initial_mse = 0;   // as final_mse, for the EM initialisation (after projection onto the constraints)
   int components = 0;       // K fitted (chosen by BIC when config.components is 0)
   std::vector<double> bic;  // K = 1.. when chosen by BIC
 };

@@ -62,8 +62,8 @@ const Fitted& fitted() {
     LpvdsConfig cfg;
     cfg.max_components = 6;
     cfg.replicates = 3;
-    out.model = std::make_shared<LpvdsModel>(LpvdsModel::fit(demos().x, demos().v, demos().attractor, cfg,
-                                                             &out.result));
+    out.model = std::make_shared<LpvdsModel>(
+        LpvdsModel::fit(demos().x, demos().v, demos().attractor, cfg, &out.result));
     return out;
   }();
   return f;
@@ -78,7 +78,8 @@ TEST(Lpvds, EverySystemSatisfiesTheLyapunovConstraintInTheLearnedMetric) {
   EXPECT_GE(Eigen::SelfAdjointEigenSolver<Mat>(p).eigenvalues().minCoeff(), 0.1 - 1e-6);
   for (const auto& c : f.model->mixture().components()) {
     const Mat q = c.a.transpose() * p + p * c.a;
-    EXPECT_LE(Eigen::SelfAdjointEigenSolver<Mat>(q).eigenvalues().maxCoeff(), -LpvdsConfig().epsilon * (1 - 1e-9));
+    EXPECT_LE(Eigen::SelfAdjointEigenSolver<Mat>(q).eigenvalues().maxCoeff(),
+              -LpvdsConfig().epsilon * (1 - 1e-9));
   }
   EXPECT_LE(f.result.max_lyapunov_eigenvalue, -LpvdsConfig().epsilon * (1 - 1e-9));
   EXPECT_GE(f.result.components, 1);
@@ -187,8 +188,10 @@ TEST(Lpvds, BadInputsAndFilesGiveClearErrors) {
   };
   LpvdsConfig bad;
   bad.epsilon = 0;
-  expect_error([&] { LpvdsModel::fit(demos().x, demos().v, demos().attractor, bad, nullptr); }, "config.epsilon");
-  expect_error([&] { LpvdsModel::fit(demos().x, demos().v.leftCols(3), demos().attractor, {}, nullptr); }, "xdot");
+  expect_error([&] { LpvdsModel::fit(demos().x, demos().v, demos().attractor, bad, nullptr); },
+               "config.epsilon");
+  expect_error([&] { LpvdsModel::fit(demos().x, demos().v.leftCols(3), demos().attractor, {}, nullptr); },
+               "xdot");
   nlohmann::json j = fitted().model->to_json();
   j.erase("p");
   expect_error([&] { LpvdsModel::from_json(j); }, "missing field model.p");
