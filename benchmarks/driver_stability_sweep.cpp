@@ -1,13 +1,14 @@
 // Stability sweep: how often do trained policies of the suite actually reach the target from anywhere
-// near the task? ANDP, SEDS and behaviour cloning are trained (support/recipe.hpp) on every synthetic 2-D
-// shape (synthetic_shapes.hpp) with several seeds; each model is rolled out from random starts in a box
-// three times the demos' extent. SEDS and BC get the empirical check (check_stability, the same horizon and
-// step for both); ANDP models get andp::certify, the same certificate as `andp check`: the proof
-// (lambda_min(A_i + A_i^T) > 0, mu, sigma, the guaranteed time to the radius) and its numerical check (RK4
-// at dt = 0.25 / sigma over a horizon covering the guaranteed time, V increase tolerance from RK4's error).
-// Per model: fraction converged, fraction with V never increasing beyond the tolerance, worst final
-// distance, worst V increase; per method: the summary a CI regression check reads from
-// results/stability_sweep/stability_sweep.json (table "per method": ANDP must stay at 1.0 converged).
+// near the task? ANDP, SEDS, LPV-DS and behaviour cloning are trained (support/recipe.hpp) on every synthetic
+// 2-D shape (synthetic_shapes.hpp) with several seeds; each model is rolled out from random starts in a box
+// three times the demos' extent. SEDS, LPV-DS (V in its learned metric) and BC get the empirical check
+// (check_stability, the same horizon and step for all three); ANDP models get andp::certify, the same
+// certificate as `andp check`: the proof (lambda_min(A_i + A_i^T) > 0, mu, sigma, the guaranteed time to the
+// radius) and its numerical check (RK4 at dt = 0.25 / sigma over a horizon covering the guaranteed time, V
+// increase tolerance from RK4's error). Per model: fraction converged, fraction with V never increasing
+// beyond the tolerance, worst final distance, worst V increase; per method: the summary a CI regression check
+// reads from results/stability_sweep/stability_sweep.json (table "per method": ANDP must stay at 1.0
+// converged).
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -17,6 +18,7 @@
 #include "andp/data/prepare.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "andp/eval/certificate.hpp"
+#include "andp/methods/lpvds/lpvds.hpp"
 #include "support/convergence.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
@@ -96,6 +98,10 @@ nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_
     // same box, relative to the longest demo.
     rec["convergence"] =
         convergence_record(t.andp, data.x, data.demos, s.convergence_starts, s.check.box_scale, seed);
+  } else if (const auto lpvds = std::dynamic_pointer_cast<const LpvdsModel>(t.model)) {
+    // Monotone in its own Lyapunov function V = |R (x - x*)|^2, P = R^T R.
+    check = check_stability(*t.policy, data.x, attractor, cfg, certify_matrices(*lpvds).metric);
+    rec["lpvds_max_lyapunov_eigenvalue"] = lpvds->max_lyapunov_eigenvalue();
   } else {
     check = check_stability(*t.policy, data.x, attractor, cfg);
     if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
@@ -248,7 +254,8 @@ int main(int argc, char** argv) {
   using namespace andp;
   using namespace andp::bench;
   CLI::App app{
-      "Stability sweep: certificate and rollouts from random starts for ANDP, SEDS and behaviour cloning"};
+      "Stability sweep: certificate and rollouts from random starts for ANDP, SEDS, LPV-DS and behaviour "
+      "cloning"};
   DriverOptions options;
   int starts = 0, seeds = 0;
   app.add_option("--starts", starts, "Random starts per model (default 2000; quick 200)")

@@ -59,7 +59,7 @@ passed=$((passed + 1))
 
 # 2. The array never exceeds the driver's jobs (6 in quick mode); --mem/--time/--cpus-per-task override.
 out=$(plan --only stability_sweep --quick --shards 100 --mem 300M --time 10 --cpus-per-task 2) || fail "$out"
-grep -q -- "--array=0-5 " <<<"$out" || fail "--shards 100 not capped at the 6 jobs: $out"
+grep -q -- "--array=0-7 " <<<"$out" || fail "--shards 100 not capped at the 8 jobs: $out"
 grep -q -- "--cpus-per-task=2 --mem=300M --time=10 " <<<"$out" || fail "overrides not applied: $out"
 passed=$((passed + 1))
 

@@ -154,7 +154,7 @@ sub=(--only stability_sweep --quick --shards 3 --cpus-per-task 1 --mem 200M --ti
 t0=$(date +%s)
 "$submit" "${sub[@]}" --out "$tmp/results" --run-dir "$tmp/sweep" >"$tmp/submit.out" ||
   { cat "$tmp/submit.out"; fail "submit.sh"; }
-grep -q "stability_sweep: 3 shard(s) of 6 jobs" "$tmp/submit.out" || fail "submit.sh plan: $(cat "$tmp/submit.out")"
+grep -q "stability_sweep: 3 shard(s) of 8 jobs" "$tmp/submit.out" || fail "submit.sh plan: $(cat "$tmp/submit.out")"
 "$status" "$tmp/sweep" --wait --timeout 300 --poll 1 >"$tmp/status.out" ||
   { cat "$tmp/status.out"; fail "status.sh --wait: the sweep did not succeed"; }
 sweep_s=$(($(date +%s) - t0))

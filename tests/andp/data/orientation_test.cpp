@@ -185,7 +185,9 @@ TEST(Orientation, CoordinatesNearThePreviousOnesStayContinuousAcrossTheChartsCut
     const Vec3 e(2.9 + 0.01 * k, 0.3 + 0.015 * k, -0.4 + 0.004 * k);  // a to 3.9, b to 1.8 > pi / 2
     const Mat3 R = R_star * euler_xyz_to_matrix(e);
     const Vec3 r = orientation_coordinates_near(R, R_star, OrientationChart::kEulerXyz, previous);
-    if (std::abs(e[1] - kPi / 2) > 0.05) EXPECT_LT((r - e).norm(), 1e-7) << "step " << k;
+    if (std::abs(e[1] - kPi / 2) > 0.05) {
+      EXPECT_LT((r - e).norm(), 1e-7) << "step " << k;
+    }
     EXPECT_LT((orientation_from_coordinates(r, R_star, OrientationChart::kEulerXyz) - R).norm(), 1e-12);
     previous = r;
   }

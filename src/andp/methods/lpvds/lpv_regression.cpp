@@ -62,7 +62,6 @@ struct BarrierProblem {
 
 // Minimises t f + barrier from a strictly feasible m (Newton with backtracking); returns the steps taken.
 int centre(const BarrierProblem& pb, double t, Mat* m) {
-  const int n = pb.K * pb.d * pb.d;
   std::vector<Mat> s_inv(pb.K);
   double phi = t * pb.objective(*m) + pb.barrier(*m, &s_inv);
   Vec grad;

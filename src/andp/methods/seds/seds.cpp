@@ -318,8 +318,8 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   if (cfg.em_iterations < 0 || cfg.max_evals < 0)
     throw std::invalid_argument("seds fit: config.em_iterations and config.max_evals must be >= 0");
   if (!(std::isfinite(cfg.min_eigen_margin) && cfg.min_eigen_margin > 0))
-    throw std::invalid_argument("seds fit: config.min_eigen_margin = " + number_excerpt(cfg.min_eigen_margin) +
-                                " must be finite and > 0");
+    throw std::invalid_argument("seds fit: config.min_eigen_margin = " +
+                                number_excerpt(cfg.min_eigen_margin) + " must be finite and > 0");
   if (!(std::isfinite(cfg.max_rate_factor) && cfg.max_rate_factor >= 0))
     throw std::invalid_argument("seds fit: config.max_rate_factor = " + number_excerpt(cfg.max_rate_factor) +
                                 " must be finite and >= 0 (0 = unbounded)");
