@@ -76,6 +76,11 @@ endif()
 # -fno-semantic-interposition keeps GCC's inlining (and so the floating-point results) as without -fPIC.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_compile_options(-Wall -Wextra -Wpedantic -fno-semantic-interposition)
+# CI builds with warnings as errors (the dev preset, .ci/run); a user's newer compiler only warns.
+option(ANDP_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (-Werror)" OFF)
+if(ANDP_WARNINGS_AS_ERRORS)
+  add_compile_options(-Werror)
+endif()
 if(ANDP_ARCH STREQUAL "x86-64-v3")
   include(cmake/arch_check.cmake)
   andp_check_x86_64_v3()

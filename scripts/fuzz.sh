@@ -25,10 +25,8 @@ launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
 t0=$(date +%s)
-cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" -DANDP_SANITIZE=address,undefined -DANDP_BUILD_FUZZERS=ON \
-  -DANDP_BUILD_TESTS=OFF -DANDP_BUILD_SIM=OFF -DANDP_BUILD_BENCHMARKS=OFF -DANDP_BUILD_PYTHON=OFF \
-  -DANDP_ARCH=generic "${launcher[@]}" >/dev/null
+# The configuration is the fuzz preset of CMakePresets.json.
+(cd "$root" && cmake --preset fuzz -B "$build" "${launcher[@]}" >/dev/null)
 cmake --build "$build" -j "$jobs" --target fuzzers
 echo "fuzz: build in $(($(date +%s) - t0)) s"
 

@@ -14,9 +14,8 @@ launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 t0=$(date +%s)
 # float-cast-overflow: a JSON or CSV number too large for the int it is read into; GCC's "undefined" omits it.
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
-  -DANDP_SANITIZE=address,undefined,float-cast-overflow -DANDP_BUILD_SIM=OFF -DANDP_BUILD_BENCHMARKS=OFF \
-  -DANDP_BUILD_PYTHON=OFF -DANDP_ARCH=generic "${launcher[@]}" >/dev/null
+# The configuration is the asan preset of CMakePresets.json.
+(cd "$root" && cmake --preset asan -B "$build" "${launcher[@]}" >/dev/null)
 cmake --build "$build" -j "$jobs"
 t1=$(date +%s)
 echo "sanitize: build in $((t1 - t0)) s"

@@ -7,8 +7,26 @@
 #   ANDP_SKIP_QUICK_SUITE=1 scripts/test.sh   # no quick suite, no reproduction check
 #   ANDP_SKIP_SANITIZERS=1 scripts/test.sh    # no sanitizer build, no fuzzing (CI runs both)
 #   ANDP_FUZZ_SECONDS=300 scripts/test.sh     # fuzz each target longer
+#   scripts/test.sh --fast                    # the fast loop: format check, incremental build, unit tests only
+# ANDP_PRESET=dev (what .ci/run sets) builds with warnings as errors.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+fast=0
+case "${1:-}" in
+  "") ;;
+  --fast) fast=1 ;;
+  -h | --help) sed -n '2,13p' "$0"; exit 0 ;;
+  *) echo "test.sh: unknown option '$1' (--fast, or none)" >&2; exit 2 ;;
+esac
+if [ $fast -eq 1 ]; then
+  # No package installs: a warm build/ from an earlier scripts/test.sh or build.sh is assumed.
+  "$root/scripts/check_format.sh"
+  "$root/scripts/build.sh"
+  # As the unit preset of CMakePresets.json, in whichever folder ANDP_BUILD_DIR names.
+  export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless} LP_NUM_THREADS=${LP_NUM_THREADS:-1}
+  (cd "${ANDP_BUILD_DIR:-$root/build}" && ctest -L '^unit$' --output-on-failure -j "${ANDP_TEST_JOBS:-2}" --timeout 900)
+  exit 0
+fi
 "$root/scripts/install_deps.sh"
 "$root/scripts/check_format.sh"
 "$root/scripts/build.sh"

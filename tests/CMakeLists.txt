@@ -11,7 +11,7 @@ if(ANDP_SANITIZE)
   # two processes (GoogleTest shards, for ctest -j2) instead of one per test (the ctest took 384 s, now 122 s).
   foreach(shard 0 1)
     add_test(NAME andp_tests_shard_${shard} COMMAND andp_tests)
-    set_tests_properties(andp_tests_shard_${shard} PROPERTIES LABELS andp
+    set_tests_properties(andp_tests_shard_${shard} PROPERTIES LABELS "andp;unit"
                          ENVIRONMENT "GTEST_TOTAL_SHARDS=2;GTEST_SHARD_INDEX=${shard}")
   endforeach()
 else()
@@ -83,6 +83,9 @@ add_dependencies(cli_kinds_tests andp_cli)
 gtest_discover_tests(cli_kinds_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 # The architecture: the learner's folders, the world and common include only what they may.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layering_test.sh)
+# The formatter's pre-commit hook (scripts/hooks).
+add_test(NAME pre_commit_hook COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/pre_commit_hook_test.sh
+                                         ${PROJECT_SOURCE_DIR})
 add_test(NAME collect_results_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/collect_results_test.sh
                                           ${PROJECT_SOURCE_DIR} $<TARGET_FILE:collect_results>)
 add_test(NAME check_regression_tool COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_regression_test.sh
@@ -163,3 +166,27 @@ add_test(NAME install_and_control_loop
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} "${Python3_EXECUTABLE}")
 set_tests_properties(install_and_control_loop PROPERTIES LABELS install TIMEOUT 900)
+
+# Labels by kind, beside those by area: unit (GoogleTest in one process, labelled by
+# label_discovered_tests.cmake), e2e (a program or script run as a user runs it), slurm (also e2e) and slow
+# (20 s or more). `ctest -L unit` is the fast loop (scripts/test.sh --fast); `ctest -LE slow` leaves out the
+# long ones.
+set(ANDP_E2E_TESTS
+    driver_lasa_shard_merge driver_lasa_end_to_end driver_stability_sweep_end_to_end cli_end_to_end
+    readme_commands layering pre_commit_hook collect_results_tool check_regression_tool compare_results_tool reproduce_script
+    driver_shard_merge bench_may_shard shapes_2d_quick_output driver_saved_models figures_module slurm_submit_plan
+    slurm_sweep pouring_quick pouring_sweep_table pouring_demos_option python_package install_and_control_loop)
+# Measured at 20-45 s each on 2 cores (ctest -j2, 2026-12-25); the whole suite took 167 s there.
+set(ANDP_SLOW_TESTS slurm_sweep slurm_submit_plan driver_shard_merge cli_end_to_end reproduce_script figures_module
+                    install_and_control_loop)
+foreach(t IN LISTS ANDP_E2E_TESTS)
+  if(TEST ${t})
+    set_property(TEST ${t} APPEND PROPERTY LABELS e2e)
+  endif()
+endforeach()
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/label_discovered_tests.cmake)
+foreach(t IN LISTS ANDP_SLOW_TESTS)
+  if(TEST ${t})
+    set_property(TEST ${t} APPEND PROPERTY LABELS slow)
+  endif()
+endforeach()
