@@ -182,6 +182,16 @@ GmmFit fit_gmm(const Mat& z, int K, const EmOptions& options, std::mt19937_64& r
   return out;
 }
 
+GmmFit fit_gmm_best(const Mat& z, int K, int replicates, const EmOptions& options, std::mt19937_64& rng) {
+  GmmFit best;
+  best.mean_log_likelihood = -std::numeric_limits<double>::infinity();
+  for (int r = 0; r < replicates; ++r) {
+    GmmFit f = fit_gmm(z, K, options, rng);
+    if (f.mean_log_likelihood > best.mean_log_likelihood) best = std::move(f);
+  }
+  return best;
+}
+
 double gmm_bic(double mean_log_likelihood, int K, int D, Eigen::Index n) {
   const double p = (K - 1) + K * D + K * D * (D + 1) / 2.0;
   return -2.0 * mean_log_likelihood * static_cast<double>(n) + p * std::log(static_cast<double>(n));
@@ -219,12 +229,8 @@ GmmSelection select_gmm(const Mat& z, int max_components, int replicates, const 
   GmmSelection out;
   for (int K = 1; K <= max_components; ++K) {
     GmmFit best;
-    best.mean_log_likelihood = -std::numeric_limits<double>::infinity();
     try {
-      for (int r = 0; r < replicates; ++r) {
-        GmmFit f = fit_gmm(z, K, options, rng);
-        if (f.mean_log_likelihood > best.mean_log_likelihood) best = std::move(f);
-      }
+      best = fit_gmm_best(z, K, replicates, options, rng);
     } catch (const std::invalid_argument&) {
       if (K == 1) throw;
       break;  // fewer distinct samples than K: the curve ends here

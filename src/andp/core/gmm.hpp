@@ -42,6 +42,9 @@ struct GmmFit {
 // K, std::runtime_error when a covariance stops being positive definite.
 GmmFit fit_gmm(const Mat& z, int K, const EmOptions& options, std::mt19937_64& rng);
 
+// The best of `replicates` fit_gmm runs by likelihood (the first on ties).
+GmmFit fit_gmm_best(const Mat& z, int K, int replicates, const EmOptions& options, std::mt19937_64& rng);
+
 // log N(z_t | mu_k, Sigma_k) into logp (N x K).
 void gmm_log_densities(const Gmm& g, const Mat& z, Mat* logp, const std::string& context = "gmm");
 // Responsibilities (N x K, rows sum to 1) from log-densities and priors; returns the mean log-likelihood.

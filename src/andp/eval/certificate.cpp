@@ -604,16 +604,23 @@ Certificate certify(const std::shared_ptr<const AndpModel>& model, const Mat& da
                       policy, data, cfg);
 }
 
+namespace {
+// SEDS and LPV-DS: the matrix part from the model, the rollouts on its own policy (no input normalisation).
+template <class MixtureModel>
+Certificate certify_mixture(const MixtureModel& model, const Mat& data, const StabilityCheckConfig& cfg) {
+  auto policy = model.make_policy();
+  return certify_with(certify_matrices(model), model.attractor(), 0.0, nullptr, *policy, data, cfg);
+}
+}  // namespace
+
 Certificate certify(const std::shared_ptr<const SedsModel>& model, const Mat& data,
                     const StabilityCheckConfig& cfg) {
-  auto policy = model->make_policy();
-  return certify_with(certify_matrices(*model), model->attractor(), 0.0, nullptr, *policy, data, cfg);
+  return certify_mixture(*model, data, cfg);
 }
 
 Certificate certify(const std::shared_ptr<const LpvdsModel>& model, const Mat& data,
                     const StabilityCheckConfig& cfg) {
-  auto policy = model->make_policy();
-  return certify_with(certify_matrices(*model), model->attractor(), 0.0, nullptr, *policy, data, cfg);
+  return certify_mixture(*model, data, cfg);
 }
 
 Certificate certify(const AndpModel& model, VelocityField& policy, const Mat& data,

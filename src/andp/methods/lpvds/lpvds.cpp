@@ -2,10 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "andp/core/gemm_blocking.hpp"
@@ -64,8 +64,7 @@ LpvdsModel::LpvdsModel(const Mat& p, LinearMixture mixture) : p_(p), mixture_(st
     throw std::invalid_argument("lpvds: P must be " + std::to_string(d) + " x " + std::to_string(d));
   if (!p_.allFinite() || (p_ - p_.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(1.0, p_.norm()))
     throw std::invalid_argument("lpvds: P must be finite and symmetric");
-  if (Eigen::LLT<Mat>(p_).info() != Eigen::Success ||
-      !(Eigen::SelfAdjointEigenSolver<Mat>(p_).eigenvalues().minCoeff() > 0))
+  if (!(Eigen::SelfAdjointEigenSolver<Mat>(p_, Eigen::EigenvaluesOnly).eigenvalues().minCoeff() > 0))
     throw std::invalid_argument("lpvds: P is not positive definite");
   for (int k = 0; k < num_components(); ++k) {
     const double lam = lyapunov_eigenvalue(mixture_.components()[k].a, p_);
@@ -98,13 +97,7 @@ LpvdsModel LpvdsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, 
   const Mat z = every_nth_column(x_rel, cfg.gmm_subsample);
   Gmm gmm;
   if (cfg.components > 0) {
-    GmmFit best;
-    best.mean_log_likelihood = -std::numeric_limits<double>::infinity();
-    for (int r = 0; r < cfg.replicates; ++r) {
-      GmmFit f = fit_gmm(z, cfg.components, em, rng);
-      if (f.mean_log_likelihood > best.mean_log_likelihood) best = std::move(f);
-    }
-    gmm = std::move(best.gmm);
+    gmm = fit_gmm_best(z, cfg.components, cfg.replicates, em, rng).gmm;
   } else {
     GmmSelection sel = select_gmm(z, cfg.max_components, cfg.replicates, em, rng);
     res.bic = sel.bic;
