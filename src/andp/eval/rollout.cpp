@@ -27,25 +27,8 @@ void integrate_step(VelocityField& field, Integrator integrator, double dt, VecR
     throw std::invalid_argument(
         "integrate_step: workspace not sized for this field (construct it with "
         "RolloutWorkspace(field))");
-  switch (integrator) {
-    case Integrator::kEuler:
-      field.evaluate(x, ws.k1);
-      x.head(dc).noalias() += dt * ws.k1;
-      return;
-    case Integrator::kRk4:
-      // The stage state carries x_nc unchanged: the field sees the same non-controlled context each stage.
-      ws.stage = x;
-      field.evaluate(x, ws.k1);
-      ws.stage.head(dc) = x.head(dc) + (0.5 * dt) * ws.k1;
-      field.evaluate(ws.stage, ws.k2);
-      ws.stage.head(dc) = x.head(dc) + (0.5 * dt) * ws.k2;
-      field.evaluate(ws.stage, ws.k3);
-      ws.stage.head(dc) = x.head(dc) + dt * ws.k3;
-      field.evaluate(ws.stage, ws.k4);
-      x.head(dc).noalias() += (dt / 6.0) * (ws.k1 + 2.0 * ws.k2 + 2.0 * ws.k3 + ws.k4);
-      return;
-  }
-  throw std::invalid_argument("integrate_step: unknown integrator");
+  const auto velocity = [&field](const auto& state, Vec& k) { field.evaluate(state, k); };
+  integrator_update(integrator, dt, velocity, x, ws.stage, ws.k1, ws.k2, ws.k3, ws.k4);
 }
 
 Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {

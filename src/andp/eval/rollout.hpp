@@ -4,6 +4,7 @@
 // x_c (the first controlled_dim() entries) is integrated; the non-controlled part x_nc is held at its start
 // value, since a rollout has no simulator to tell it how x_nc evolves.
 #include <cstdint>
+#include <stdexcept>
 
 #include "andp/core/velocity_field.hpp"
 #include "common/config_json.hpp"
@@ -45,6 +46,35 @@ struct RolloutWorkspace {
 // Integrates the whole trajectory from x0. Throws std::invalid_argument naming the offending field for a bad
 // x0 (dimension, NaN/Inf) or config, std::runtime_error with the step number if the state turns non-finite.
 Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg);
+
+// The one Euler / classical RK4 update, on the controlled rows of x: one state (a vector) or one state per
+// column (a block of a batch). velocity(s, k) writes the controlled velocity of each column of s into k
+// (d_c rows). The stage states carry x_nc unchanged: the field sees the same non-controlled context at every
+// stage. Every rollout of the suite, single or batched, integrates through this function, so that a batched
+// integrator cannot drift from the single-state one.
+template <class Velocity, class X, class Stage, class K>
+void integrator_update(Integrator integrator, double dt, Velocity&& velocity, X&& x, Stage&& stage, K&& k1,
+                       K&& k2, K&& k3, K&& k4) {
+  const Eigen::Index dc = k1.rows();
+  switch (integrator) {
+    case Integrator::kEuler:
+      velocity(x, k1);
+      x.topRows(dc).noalias() += dt * k1;
+      return;
+    case Integrator::kRk4:
+      stage = x;
+      velocity(x, k1);
+      stage.topRows(dc) = x.topRows(dc) + (0.5 * dt) * k1;
+      velocity(stage, k2);
+      stage.topRows(dc) = x.topRows(dc) + (0.5 * dt) * k2;
+      velocity(stage, k3);
+      stage.topRows(dc) = x.topRows(dc) + dt * k3;
+      velocity(stage, k4);
+      x.topRows(dc).noalias() += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      return;
+  }
+  throw std::invalid_argument("integrate_step: unknown integrator");
+}
 
 // One integration step in place, x <- x + dt f(x) (Euler) or the classical RK4 update, on x_c only.
 // The allocation-free core for control loops: `ws` must be sized for the field (std::invalid_argument if
