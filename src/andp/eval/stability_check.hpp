@@ -47,7 +47,7 @@ ANDP_CONFIG_JSON(StabilityCheckConfig, starts, box_scale, horizon, dt, converge_
                  integrator, v_tolerance, stop_inside_radius, seed)
 
 // Per-step bound on V_{k+1} / V_k - 1 from the integrator's local error at resolution c = dt sigma (see
-// the derivation in certificate.cpp).
+// the derivation in stability_check.cpp).
 double v_increase_tolerance(Integrator integrator, double c);
 
 struct StabilityCheck {
