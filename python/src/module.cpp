@@ -32,6 +32,7 @@
 #include "andp/methods/seds/seds.hpp"
 #include "arrays.hpp"
 #include "common/config_json.hpp"
+#include "common/eigen_json.hpp"
 #include "common/run_info.hpp"
 
 namespace andp::python {
@@ -170,8 +171,8 @@ ModelFile fit(const std::string& method_name, const MethodData& data, const Meth
   file.state_names = std::move(state_names);
   const Vec lo = data.x.rowwise().minCoeff(), hi = data.x.rowwise().maxCoeff();
   source["samples"] = data.x.cols();
-  source["box_lo"] = to_std_vector(lo);
-  source["box_hi"] = to_std_vector(hi);
+  source["box_lo"] = nlohmann::json(lo);
+  source["box_hi"] = nlohmann::json(hi);
   // Each method reads the parts of the config that concern it; all of them are recorded.
   file.training = {{"method", method.name},
                    {"data", source},

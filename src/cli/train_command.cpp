@@ -13,6 +13,7 @@
 #include "andp/io/model_io.hpp"
 #include "andp/learn/learner.hpp"
 #include "commands.hpp"
+#include "common/eigen_json.hpp"
 #include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
@@ -237,8 +238,8 @@ int run_train(TrainOptions& o) {
   nlohmann::json source = {{"source", o.demos},
                            {"demos", set.demos.size()},
                            {"samples", md.x.cols()},
-                           {"box_lo", to_std_vector(lo)},
-                           {"box_hi", to_std_vector(hi)}};
+                           {"box_lo", nlohmann::json(lo)},
+                           {"box_hi", nlohmann::json(hi)}};
   if (image_model) source["images"] = o.images;
   file.training = {{"method", method->name},
                    {"options", options},

@@ -1,8 +1,13 @@
 #pragma once
-// JSON of the Eigen matrices configs hold (include this where a config with an Eigen field declares its
-// ANDP_CONFIG_JSON): a vector (one row or one column at compile time) is an array of its coefficients, any
-// other matrix an array of its rows. A fixed size must match exactly: a wrong length is an error, which
-// read_config reports with the source and the field.
+// The project's one JSON form of Eigen vectors and matrices: a vector (one row or one column at compile time)
+// is an array of its coefficients, any other matrix an array of its rows. Writing is always `json(m)` (the
+// serializer below). Reading has two doors onto the same form:
+//   - `j.get<Matrix>()` for configs (include this where a config with an Eigen field declares its
+//     ANDP_CONFIG_JSON): a fixed size must match exactly, a wrong length throws std::invalid_argument, which
+//     read_config reports with the source and the field;
+//   - andp::json_vector / json_matrix for files the project writes (model files): sizes given at run time,
+//     every entry a finite number, std::runtime_error naming the entry ('path[r][c]').
+#include <cmath>
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -10,6 +15,8 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+
+#include "common/json_file.hpp"
 
 namespace nlohmann {
 
@@ -76,3 +83,36 @@ struct adl_serializer<Eigen::Matrix<Scalar, Rows, Cols, Options, MaxRows, MaxCol
 };
 
 }  // namespace nlohmann
+
+namespace andp {
+
+// j as a vector of `size` finite numbers (size < 0: any number of them). Errors name `path`, e.g.
+// "'attractor' must be an array of 2 numbers, got [1]" or "'params[7]' is not a finite number".
+inline Eigen::VectorXd json_vector(const nlohmann::json& j, const std::string& path, Eigen::Index size = -1) {
+  if (!j.is_array() || (size >= 0 && static_cast<Eigen::Index>(j.size()) != size)) {
+    const std::string count = size >= 0 ? std::to_string(size) + " numbers" : "numbers";
+    throw std::runtime_error("'" + path + "' must be an array of " + count + ", got " + json_excerpt(j));
+  }
+  Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t k = 0; k < j.size(); ++k) {
+    if (!j[k].is_number() || !std::isfinite(j[k].get<double>()))
+      throw std::runtime_error("'" + path + "[" + std::to_string(k) + "]' is not a finite number");
+    v[static_cast<Eigen::Index>(k)] = j[k].get<double>();
+  }
+  return v;
+}
+
+// j as `rows` rows of `cols` finite numbers each (< 0: any, the rows of equal length).
+inline Eigen::MatrixXd json_matrix(const nlohmann::json& j, const std::string& path, Eigen::Index rows = -1,
+                                   Eigen::Index cols = -1) {
+  if (!j.is_array() || (rows >= 0 && static_cast<Eigen::Index>(j.size()) != rows))
+    throw std::runtime_error("'" + path + "' must be an array of " +
+                             (rows >= 0 ? std::to_string(rows) + " rows" : std::string("rows")));
+  if (cols < 0) cols = j.empty() || !j[0].is_array() ? 0 : static_cast<Eigen::Index>(j[0].size());
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(j.size()), cols);
+  for (std::size_t r = 0; r < j.size(); ++r)
+    m.row(static_cast<Eigen::Index>(r)) = json_vector(j[r], path + "[" + std::to_string(r) + "]", cols);
+  return m;
+}
+
+}  // namespace andp

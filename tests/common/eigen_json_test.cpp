@@ -74,5 +74,36 @@ TEST(EigenJson, ReadConfigNamesTheFieldOfAWrongLength) {
   EXPECT_THROW(read_config<WithVectors>(json{{"goal", {1, "2", 3}}}, "vec.json"), std::invalid_argument);
 }
 
+// The file readers take what the serializer writes, and name the entry that is wrong.
+TEST(EigenJson, FileReadersTakeTheSerializersFormAndNameTheBadEntry) {
+  const Eigen::MatrixXd m = (Eigen::MatrixXd(2, 3) << 1, 2, 3, 4, 5, 6.5).finished();
+  EXPECT_EQ(json_matrix(json(m), "a", 2, 3), m);
+  EXPECT_EQ(json_matrix(json(m), "a"), m);
+  const Eigen::VectorXd v = (Eigen::VectorXd(3) << 0.1, -2.0 / 3.0, 1e-300).finished();
+  EXPECT_EQ(json_vector(json(v), "mean", 3), v);
+  const auto error = [](const auto& read) {
+    try {
+      read();
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error([] {
+              json_vector(json({1.0, 2.0}), "mean", 3);
+            }),
+            "'mean' must be an array of 3 numbers, got [1.0,2.0]");
+  EXPECT_EQ(error([] { json_vector(json({1.0, nullptr}), "mean"); }), "'mean[1]' is not a finite number");
+  EXPECT_EQ(error([] {
+              json_matrix(json({{1.0, 2.0}, {3.0}}), "a");
+            }),
+            "'a[1]' must be an array of 2 numbers, got [3.0]");
+  EXPECT_EQ(error([] {
+              json_matrix(json({{1.0, 2.0}, {3.0, "x"}}), "a", 2, 2);
+            }),
+            "'a[1][1]' is not a finite number");
+  EXPECT_EQ(error([] { json_matrix(json({{1.0}}), "a", 2, 2); }), "'a' must be an array of 2 rows");
+}
+
 }  // namespace
 }  // namespace andp

@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "andp/core/limits.hpp"
+#include "common/eigen_json.hpp"
 #include "common/json_file.hpp"
 
 namespace andp {
@@ -560,8 +561,8 @@ nlohmann::json Cnn::to_json() const {
           {"activation", "relu"},
           {"pixel_mean", pixel_mean_},
           {"pixel_std", pixel_std_},
-          {"xc_mean", std::vector<double>(xc_mean_.data(), xc_mean_.data() + xc_mean_.size())},
-          {"xc_std", std::vector<double>(xc_std_.data(), xc_std_.data() + xc_std_.size())}};
+          {"xc_mean", nlohmann::json(xc_mean_)},
+          {"xc_std", nlohmann::json(xc_std_)}};
 }
 
 Cnn Cnn::from_json(const nlohmann::json& j) {

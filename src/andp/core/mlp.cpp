@@ -7,6 +7,7 @@
 
 #include "andp/core/gemm_blocking.hpp"
 #include "andp/core/limits.hpp"
+#include "common/eigen_json.hpp"
 #include "common/json_file.hpp"
 
 namespace andp {
@@ -291,8 +292,8 @@ nlohmann::json Mlp::to_json() const {
           {"layers", cfg_.layers},
           {"activation", to_string(cfg_.activation)},
           {"input_radius", cfg_.input_radius},
-          {"input_shift", std::vector<double>(shift_.data(), shift_.data() + shift_.size())},
-          {"input_scale", std::vector<double>(scale_.data(), scale_.data() + scale_.size())}};
+          {"input_shift", nlohmann::json(shift_)},
+          {"input_scale", nlohmann::json(scale_)}};
 }
 
 Mlp Mlp::from_json(const nlohmann::json& j) {
@@ -309,10 +310,8 @@ Mlp Mlp::from_json(const nlohmann::json& j) {
   if (j.contains("input_radius"))
     cfg.input_radius = j.at("input_radius").get<double>();  // absent: 0 (older files)
   Mlp mlp(cfg);
-  const auto shift = j.at("input_shift").get<std::vector<double>>();
-  const auto scale = j.at("input_scale").get<std::vector<double>>();
-  mlp.set_input_normalization(Eigen::Map<const Vec>(shift.data(), shift.size()),
-                              Eigen::Map<const Vec>(scale.data(), scale.size()));
+  mlp.set_input_normalization(json_vector(j.at("input_shift"), "input_shift"),
+                              json_vector(j.at("input_scale"), "input_scale"));
   return mlp;
 }
 

@@ -9,6 +9,7 @@
 #include <Eigen/Cholesky>
 
 #include "andp/core/limits.hpp"
+#include "common/eigen_json.hpp"
 #include "common/json_file.hpp"
 
 namespace andp {
@@ -31,8 +32,6 @@ void validate_component(const MixtureComponent& c, int d, const std::string& nam
     throw std::invalid_argument(name + "covariance is not symmetric");
 }
 
-nlohmann::json vec_json(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
 double number(const nlohmann::json& j, const std::string& path, const std::string& kind) {
   if (!j.is_number()) throw std::runtime_error(kind + " json: " + path + " is not a number");
   const double v = j.get<double>();
@@ -40,13 +39,18 @@ double number(const nlohmann::json& j, const std::string& path, const std::strin
   return v;
 }
 
+// The project's one Eigen form (common/eigen_json.hpp); its errors carry the prefix of this file's others.
+template <class Read>
+auto with_kind(const std::string& kind, const Read& read) {
+  try {
+    return read();
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(kind + " json: " + e.what());
+  }
+}
+
 Vec read_vec(const nlohmann::json& j, Eigen::Index size, const std::string& path, const std::string& kind) {
-  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != size)
-    throw std::runtime_error(kind + " json: " + path + " must be an array of " + std::to_string(size) +
-                             " numbers");
-  Vec v(size);
-  for (Eigen::Index i = 0; i < size; ++i) v[i] = number(j[i], path + "[" + std::to_string(i) + "]", kind);
-  return v;
+  return with_kind(kind, [&] { return json_vector(j, path, size); });
 }
 
 }  // namespace
@@ -139,19 +143,7 @@ const nlohmann::json& field(const nlohmann::json& j, const std::string& key, con
 }
 
 Mat read_square(const nlohmann::json& j, Eigen::Index d, const std::string& path, const std::string& kind) {
-  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != d)
-    throw std::runtime_error(kind + " json: " + path + " must be " + std::to_string(d) + " rows of " +
-                             std::to_string(d) + " numbers");
-  Mat m(d, d);
-  for (Eigen::Index r = 0; r < d; ++r)
-    m.row(r) = read_vec(j[r], d, path + "[" + std::to_string(r) + "]", kind).transpose();
-  return m;
-}
-
-nlohmann::json rows(const Mat& m) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) out.push_back(vec_json(m.row(r).transpose()));
-  return out;
+  return with_kind(kind, [&] { return json_matrix(j, path, d, d); });
 }
 
 }  // namespace mixture_json
@@ -160,10 +152,10 @@ nlohmann::json LinearMixture::to_json(const std::string& kind) const {
   nlohmann::json comps = nlohmann::json::array();
   for (const MixtureComponent& c : components_)
     comps.push_back({{"prior", c.prior},
-                     {"mean", vec_json(c.mean)},
-                     {"covariance", mixture_json::rows(c.covariance)},
-                     {"a", mixture_json::rows(c.a)}});
-  return {{"kind", kind}, {"dim", dim()}, {"attractor", vec_json(attractor_)}, {"components", comps}};
+                     {"mean", nlohmann::json(c.mean)},
+                     {"covariance", nlohmann::json(c.covariance)},
+                     {"a", nlohmann::json(c.a)}});
+  return {{"kind", kind}, {"dim", dim()}, {"attractor", nlohmann::json(attractor_)}, {"components", comps}};
 }
 
 LinearMixture LinearMixture::from_json(const nlohmann::json& j, const std::string& kind) {

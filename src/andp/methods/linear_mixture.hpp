@@ -57,7 +57,6 @@ namespace mixture_json {
 const nlohmann::json& field(const nlohmann::json& j, const std::string& key, const std::string& path,
                             const std::string& kind);
 Mat read_square(const nlohmann::json& j, Eigen::Index d, const std::string& path, const std::string& kind);
-nlohmann::json rows(const Mat& m);
 }  // namespace mixture_json
 
 }  // namespace andp

@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/eigen_json.hpp"
 #include "common/json_file.hpp"
 
 namespace andp {
@@ -20,22 +21,13 @@ void Model::require_image_model() const {
     throw std::runtime_error("model kind '" + kind() + "' has no image network: use make_policy");
 }
 
-std::vector<double> to_std_vector(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
 Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size) {
   if (!j.contains(field)) throw std::runtime_error("missing field '" + field + "'");
-  const auto& a = j.at(field);
-  if (!a.is_array()) throw std::runtime_error("field '" + field + "' must be an array of numbers");
-  if (expected_size >= 0 && static_cast<int>(a.size()) != expected_size)
-    throw std::runtime_error("field '" + field + "': expected " + std::to_string(expected_size) +
-                             " numbers, found " + std::to_string(a.size()));
-  Vec v(a.size());
-  for (size_t k = 0; k < a.size(); ++k) {
-    if (!a[k].is_number() || !std::isfinite(a[k].get<double>()))
-      throw std::runtime_error("field '" + field + "[" + std::to_string(k) + "]' is not a finite number");
-    v[k] = a[k].get<double>();
+  try {
+    return json_vector(j.at(field), field, expected_size);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("field ") + e.what());
   }
-  return v;
 }
 
 int read_json_int(const nlohmann::json& j, const std::string& field, int lo, int hi) {

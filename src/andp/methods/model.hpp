@@ -70,8 +70,8 @@ class RegressionModel {
 
 namespace andp {
 
-// Helpers for the methods' model-file fields: errors name the field.
-std::vector<double> to_std_vector(const Vec& v);
+// Helpers for the methods' model-file fields: errors name the field. Vectors and matrices are written as
+// json(v) and read in the form of common/eigen_json.hpp.
 Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size);  // -1: any size
 // The integer field, in [lo, hi]: a fraction, a string or a value out of range is an error naming the field.
 int read_json_int(const nlohmann::json& j, const std::string& field, int lo = std::numeric_limits<int>::min(),

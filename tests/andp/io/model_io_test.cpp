@@ -121,7 +121,8 @@ TEST_F(ModelIo, BadFilesGiveErrorsNamingFileAndField) {
   EXPECT_NE(variant("nan.json", [](auto& k) { k["params"][7] = nullptr; })
                 .find("params[7]' is not a finite number"),
             std::string::npos);
-  EXPECT_NE(variant("short.json", [](auto& k) { k["params"].erase(0); }).find("field 'params': expected"),
+  EXPECT_NE(variant("short.json", [](auto& k) { k["params"].erase(0); })
+                .find("field 'params' must be an array of "),
             std::string::npos);
   EXPECT_NE(variant("dims.json", [](auto& k) { k["controlled_dim"] = 4; })
                 .find("'controlled_dim' must be an integer in [1, "),

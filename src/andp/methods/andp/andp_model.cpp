@@ -6,6 +6,7 @@
 
 #include "andp/core/limits.hpp"
 #include "andp/methods/andp/image_policy.hpp"
+#include "common/eigen_json.hpp"
 
 namespace andp {
 
@@ -260,10 +261,10 @@ void AndpModel::write_fields(nlohmann::json& j) const {
   j["andp"] = {{"num_systems", cfg_.num_systems},
                {"eps", cfg_.eps},
                {"learned_metric", cfg_.learned_metric},
-               {"attractor", to_std_vector(attractor_)}};
+               {"attractor", nlohmann::json(attractor_)}};
   j["network"] = network_->to_json();
   j["num_params"] = num_params();
-  j["params"] = to_std_vector(params_);
+  j["params"] = nlohmann::json(params_);
 }
 
 std::shared_ptr<AndpModel> AndpModel::from_fields(const nlohmann::json& j, int d, int dc) {

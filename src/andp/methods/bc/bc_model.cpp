@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "andp/core/limits.hpp"
+#include "common/eigen_json.hpp"
 
 namespace andp {
 namespace {
@@ -77,10 +78,10 @@ std::unique_ptr<ImageVelocityField> BcModel::make_image_policy() const {
 }
 
 void BcModel::write_fields(nlohmann::json& j) const {
-  j["bc"] = {{"output_scale", to_std_vector(output_scale_)}, {"attractor", to_std_vector(attractor_)}};
+  j["bc"] = {{"output_scale", nlohmann::json(output_scale_)}, {"attractor", nlohmann::json(attractor_)}};
   j["network"] = network_->to_json();
   j["num_params"] = num_params();
-  j["params"] = to_std_vector(params_);
+  j["params"] = nlohmann::json(params_);
 }
 
 std::shared_ptr<BcModel> BcModel::from_fields(const nlohmann::json& j, int d, int dc) {

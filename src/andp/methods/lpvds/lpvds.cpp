@@ -12,6 +12,7 @@
 #include "andp/core/gmm.hpp"
 #include "andp/methods/lpvds/lpv_regression.hpp"
 #include "andp/methods/lpvds/pqlf.hpp"
+#include "common/eigen_json.hpp"
 
 namespace andp {
 
@@ -144,7 +145,7 @@ LpvdsModel LpvdsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, 
 
 nlohmann::json LpvdsModel::to_json() const {
   nlohmann::json j = mixture_.to_json("lpvds");
-  j["p"] = mixture_json::rows(p_);
+  j["p"] = p_;
   return j;
 }
 
