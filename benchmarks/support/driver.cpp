@@ -53,10 +53,6 @@ std::vector<std::string> experiment_options(int argc, char** argv) {
   return out;
 }
 
-}  // namespace
-
-namespace {
-
 // The jobs' costs and groups (group index = order of first appearance), validated.
 struct CostTable {
   std::vector<double> seconds;  // per job
@@ -170,9 +166,14 @@ std::vector<int> shard_jobs(const DriverSpec& spec, int shard_index, int shard_c
   return mine;
 }
 
-int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
-               const std::function<DriverSpec(const DriverOptions&)>& make_spec) {
-  std::string shard;
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The options every driver has; --shard's text is parsed after the command line (parse_shard).
+void add_common_options(CLI::App& app, DriverOptions& o, std::string& shard) {
   app.add_flag("--quick", o.quick, "Reduced configuration (CI and scripts/bench.sh --quick)");
   app.add_option("--out", o.out_dir, "Results folder (default: results/<driver>)");
   app.add_option("--seed", o.seed, "Base seed")->capture_default_str();
@@ -186,6 +187,127 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
                  "Also write every trained model as DIR/<job>.json (andp check/plot/eval read them)");
   app.add_option("--verbose", o.verbose, "0 = quiet, 1 = progress per job, 2 = details")
       ->capture_default_str();
+}
+
+// What --describe prints: what scripts/bench.sh and the job-array scripts need to plan a run.
+nlohmann::json describe_spec(const DriverSpec& spec) {
+  return {{"name", spec.name},
+          {"title", spec.title},
+          {"num_jobs", spec.num_jobs},
+          {"may_shard", spec.may_shard},
+          {"config", spec.config}};
+}
+
+// Sets the default results folder and creates the folders a run writes into.
+void prepare_folders(const DriverSpec& spec, DriverOptions& o) {
+  if (o.out_dir.empty()) o.out_dir = std::string(ANDP_SOURCE_DIR) + "/results/" + spec.name;
+  std::filesystem::create_directories(o.out_dir);
+  // Up front, so an unusable --save-models folder stops the run before any training.
+  if (!o.save_models_dir.empty() && !o.merge) std::filesystem::create_directories(o.save_models_dir);
+  if (o.verbose)
+    std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
+              << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";
+}
+
+// The records of a run (in job order, null for a job this process did not run) and what goes with them.
+struct Records {
+  std::vector<nlohmann::json> records;
+  nlohmann::json setup;
+  nlohmann::json mine = nlohmann::json::array();  // this shard's {"job", "record"} (not at --merge)
+  double job_seconds = 0, longest_shard = 0;      // of the shards (only at --merge)
+};
+
+// --merge: the records of every shard file of spec in <out>/shards.
+Records merge_shards(const DriverSpec& spec, const DriverOptions& o) {
+  // Every shard file must be present and agree on the config: a partial merge would be a silent hole.
+  Records m;
+  m.records.assign(spec.num_jobs, nullptr);
+  int n = -1, setup_shard = -1;
+  for (const auto& entry : std::filesystem::directory_iterator(o.out_dir + "/shards")) {
+    const std::string file = entry.path().string();
+    if (file.find("/" + spec.name + ".shard-") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = read_json_file(file);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("not a valid shard file: ") + e.what());
+    }
+    if (j.at("config") != spec.config) throw std::runtime_error(file + ": written with a different config");
+    if (n >= 0 && j.at("shard_count").get<int>() != n)
+      throw std::runtime_error(file + ": shard count differs");
+    n = j.at("shard_count").get<int>();
+    // A shard without jobs ran no setup; the others' agree (setup depends only on config and seed).
+    const int index = j.at("shard_index").get<int>();
+    if (!j.value("setup", nlohmann::json()).is_null() && (setup_shard < 0 || index < setup_shard)) {
+      m.setup = j.at("setup");
+      setup_shard = index;
+    }
+    m.job_seconds += j.value("wall_seconds", 0.0);
+    m.longest_shard = std::max(m.longest_shard, j.value("wall_seconds", 0.0));
+    for (const auto& r : j.at("records")) m.records.at(r.at("job").get<int>()) = r.at("record");
+  }
+  for (int k = 0; k < spec.num_jobs; ++k)
+    if (m.records[k].is_null())
+      throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir +
+                               "/shards");
+  return m;
+}
+
+// Runs setup and the jobs of this shard.
+Records run_own_jobs(const DriverSpec& spec, const DriverOptions& o) {
+  Records m;
+  m.records.resize(spec.num_jobs);
+  const std::vector<int> jobs = shard_jobs(spec, o.shard_index, o.shard_count);
+  if (spec.setup && (!jobs.empty() || o.shard_count == 1)) m.setup = spec.setup(jobs);
+  for (const int k : jobs) {
+    const auto tj = std::chrono::steady_clock::now();
+    m.records[k] = spec.run_job(k);
+    const double s = seconds_since(tj);
+    if (o.verbose)
+      std::cerr << "[" << spec.name << "] job " << k + 1 << "/" << spec.num_jobs << " done in " << s
+                << " s\n";
+    m.mine.push_back({{"job", k}, {"record", m.records[k]}});
+  }
+  return m;
+}
+
+// A shard of n > 1 writes its records for --merge instead of a report.
+void write_shard_file(const DriverSpec& spec, const DriverOptions& o, const Records& m, double wall) {
+  const nlohmann::json j = {{"config", spec.config},
+                            {"shard_index", o.shard_index},
+                            {"shard_count", o.shard_count},
+                            {"wall_seconds", wall},
+                            {"provenance", to_json(collect_run_info())},
+                            {"setup", m.setup},
+                            {"records", m.mine}};
+  const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
+  write_file_atomic(file, j.dump() + "\n");
+  std::cout << "wrote " << file << " (" << m.mine.size() << " jobs); run --merge once every shard is done\n";
+}
+
+// The summary of every record, with the run's provenance, into <out>/<name>.md and .json.
+void write_report(int argc, char** argv, const DriverSpec& spec, const DriverOptions& o, const Records& m,
+                  std::chrono::steady_clock::time_point t0) {
+  Report report(o.out_dir, spec.name, spec.title, spec.config);
+  report.set_seed(o.seed);
+  report.set_command(std::filesystem::path(argv[0]).filename().string(), experiment_options(argc, argv));
+  spec.summarize(m.records, m.setup, report);
+  const double wall = seconds_since(t0);
+  // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.
+  report.set_wall_seconds(o.merge ? m.longest_shard : wall);
+  if (o.merge)
+    report.add_note("Merged from shards: longest shard " + format_number(m.longest_shard) +
+                    " s, all shards together " + format_number(m.job_seconds) + " s.");
+  report.write();
+  std::cout << "wrote " << o.out_dir << "/" << spec.name << ".md (" << wall << " s)\n";
+}
+
+}  // namespace
+
+int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
+               const std::function<DriverSpec(const DriverOptions&)>& make_spec) {
+  std::string shard;
+  add_common_options(app, o, shard);
   try {
     app.parse(argc, argv);
     if (!shard.empty()) parse_shard(shard, o);
@@ -196,97 +318,19 @@ int run_driver(int argc, char** argv, CLI::App& app, DriverOptions& o,
     const auto t0 = std::chrono::steady_clock::now();
     DriverSpec spec = make_spec(o);
     if (o.describe) {
-      const nlohmann::json j = {{"name", spec.name},
-                                {"title", spec.title},
-                                {"num_jobs", spec.num_jobs},
-                                {"may_shard", spec.may_shard},
-                                {"config", spec.config}};
-      std::cout << j.dump() << "\n";
+      std::cout << describe_spec(spec).dump() << "\n";
       return 0;
     }
-    if (o.out_dir.empty()) o.out_dir = std::string(ANDP_SOURCE_DIR) + "/results/" + spec.name;
-    std::filesystem::create_directories(o.out_dir);
-    // Up front, so an unusable --save-models folder stops the run before any training.
-    if (!o.save_models_dir.empty() && !o.merge) std::filesystem::create_directories(o.save_models_dir);
-    if (o.verbose)
-      std::cerr << "[" << spec.name << "] " << spec.num_jobs << " jobs" << (o.quick ? " (quick)" : "")
-                << ", seed " << o.seed << ", config " << spec.config.dump() << "\n";
-    std::vector<nlohmann::json> records(spec.num_jobs);
-    nlohmann::json setup;
-    double job_seconds = 0, longest_shard = 0;
+    prepare_folders(spec, o);
     if (o.merge) {
-      // Every shard file must be present and agree on the config: a partial merge would be a silent hole.
-      for (int k = 0; k < spec.num_jobs; ++k) records[k] = nullptr;
-      int n = -1, setup_shard = -1;
-      for (const auto& entry : std::filesystem::directory_iterator(o.out_dir + "/shards")) {
-        const std::string file = entry.path().string();
-        if (file.find("/" + spec.name + ".shard-") == std::string::npos) continue;
-        nlohmann::json j;
-        try {
-          j = read_json_file(file);
-        } catch (const std::exception& e) {
-          throw std::runtime_error(std::string("not a valid shard file: ") + e.what());
-        }
-        if (j.at("config") != spec.config)
-          throw std::runtime_error(file + ": written with a different config");
-        if (n >= 0 && j.at("shard_count").get<int>() != n)
-          throw std::runtime_error(file + ": shard count differs");
-        n = j.at("shard_count").get<int>();
-        // A shard without jobs ran no setup; the others' agree (setup depends only on config and seed).
-        const int index = j.at("shard_index").get<int>();
-        if (!j.value("setup", nlohmann::json()).is_null() && (setup_shard < 0 || index < setup_shard)) {
-          setup = j.at("setup");
-          setup_shard = index;
-        }
-        job_seconds += j.value("wall_seconds", 0.0);
-        longest_shard = std::max(longest_shard, j.value("wall_seconds", 0.0));
-        for (const auto& r : j.at("records")) records.at(r.at("job").get<int>()) = r.at("record");
-      }
-      for (int k = 0; k < spec.num_jobs; ++k)
-        if (records[k].is_null())
-          throw std::runtime_error("merge: job " + std::to_string(k) + " is missing from " + o.out_dir +
-                                   "/shards");
-    } else {
-      const std::vector<int> jobs = shard_jobs(spec, o.shard_index, o.shard_count);
-      if (spec.setup && (!jobs.empty() || o.shard_count == 1)) setup = spec.setup(jobs);
-      nlohmann::json mine = nlohmann::json::array();
-      for (const int k : jobs) {
-        const auto tj = std::chrono::steady_clock::now();
-        records[k] = spec.run_job(k);
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tj).count();
-        if (o.verbose)
-          std::cerr << "[" << spec.name << "] job " << k + 1 << "/" << spec.num_jobs << " done in " << s
-                    << " s\n";
-        mine.push_back({{"job", k}, {"record", records[k]}});
-      }
-      if (o.shard_count > 1) {
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const nlohmann::json j = {{"config", spec.config},
-                                  {"shard_index", o.shard_index},
-                                  {"shard_count", o.shard_count},
-                                  {"wall_seconds", wall},
-                                  {"provenance", to_json(collect_run_info())},
-                                  {"setup", setup},
-                                  {"records", mine}};
-        const std::string file = shard_file(o.out_dir, spec.name, o.shard_index, o.shard_count);
-        write_file_atomic(file, j.dump() + "\n");
-        std::cout << "wrote " << file << " (" << mine.size()
-                  << " jobs); run --merge once every shard is done\n";
-        return 0;
-      }
+      write_report(argc, argv, spec, o, merge_shards(spec, o), t0);
+      return 0;
     }
-    Report report(o.out_dir, spec.name, spec.title, spec.config);
-    report.set_seed(o.seed);
-    report.set_command(std::filesystem::path(argv[0]).filename().string(), experiment_options(argc, argv));
-    spec.summarize(records, setup, report);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // Merged: shards ran side by side (a job array), so the elapsed time is the longest shard's.
-    report.set_wall_seconds(o.merge ? longest_shard : wall);
-    if (o.merge)
-      report.add_note("Merged from shards: longest shard " + format_number(longest_shard) +
-                      " s, all shards together " + format_number(job_seconds) + " s.");
-    report.write();
-    std::cout << "wrote " << o.out_dir << "/" << spec.name << ".md (" << wall << " s)\n";
+    const Records mine = run_own_jobs(spec, o);
+    if (o.shard_count > 1)
+      write_shard_file(spec, o, mine, seconds_since(t0));
+    else
+      write_report(argc, argv, spec, o, mine, t0);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << argv[0] << ": error: " << e.what() << "\n";
