@@ -53,6 +53,51 @@ sim::PosePolicy make_policy(Shared& sh, andp::VelocityField& field) {
 
 double angle_deg(const Mat3& a, const Mat3& b) { return andp::so3_log(a.transpose() * b).norm() * 180 / kPi; }
 
+struct Convergence {
+  bool converged = true;  // the end is within the tolerance
+  double time = 0;        // s, from the last sample outside the tolerance
+};
+
+// Time to converge: from the last sample outside the tolerance (not converged if the end is outside it).
+Convergence convergence(const Shared& sh, const sim::PoseTrajectory& tr) {
+  Convergence c;
+  for (int k = tr.size() - 1; k >= 0; --k) {
+    const double e_p = (tr.position[k] - sh.p_star).norm();
+    const double e_r = angle_deg(tr.rotation[k], sh.R_star);
+    if (e_p > sh.s.converge_position || e_r > sh.s.converge_angle || !std::isfinite(e_p + e_r)) {
+      if (k == tr.size() - 1) c.converged = false;
+      c.time = tr.time[k] + 0.01;
+      break;
+    }
+  }
+  return c;
+}
+
+// The same field integrated open loop (no robot) from the replicate's first pose: separates what the policy
+// does from what the arm and contacts do to it.
+void add_open_loop_errors(const Shared& sh, andp::VelocityField& field, const sim::PoseTrajectory& tr,
+                          json& rec) {
+  andp::RolloutConfig rc;
+  rc.dt = 0.01;
+  rc.max_steps = static_cast<int>(std::lround(sh.s.duration / rc.dt));
+  const Mat x0 = pose_matrix(tr, sh.R_star, sh.chart, sh.s.rotation_scale);
+  const andp::Rollout ro = andp::rollout(field, x0.col(0), rc);
+  const Vec e = ro.x.col(ro.x.cols() - 1) - sh.attractor;
+  rec["open_loop_final_position_error_mm"] = 1000 * e.head<3>().norm();
+  rec["open_loop_final_orientation_error_deg"] = e.tail<3>().norm() / sh.s.rotation_scale * 180 / kPi;
+}
+
+// Every 5th state of the run (for the figure).
+json trajectory_record(const Shared& sh, const sim::PoseTrajectory& tr) {
+  const Mat x = pose_matrix(tr, sh.R_star, sh.chart, sh.s.rotation_scale);
+  json t = json::array(), xs = json::array();
+  for (int k = 0; k < x.cols(); k += 5) {
+    t.push_back(tr.time[k]);
+    xs.push_back(std::vector<double>(x.col(k).data(), x.col(k).data() + 6));
+  }
+  return {{"t", t}, {"x", xs}};
+}
+
 }  // namespace
 
 json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool keep_trajectory,
@@ -70,18 +115,9 @@ json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool 
   epc.duration = sh.s.duration;
   const sim::PouringEpisode ep =
       sim::run_pouring_episode(*sh.scene, *sh.sim, make_policy(sh, *field), epc, observer);
-  // Time to converge: from the last sample outside the tolerance (inf if the end is outside it).
-  double t_conv = 0;
-  bool converged = true;
-  for (int k = ep.trajectory.size() - 1; k >= 0; --k) {
-    const double e_p = (ep.trajectory.position[k] - sh.p_star).norm();
-    const double e_r = angle_deg(ep.trajectory.rotation[k], sh.R_star);
-    if (e_p > sh.s.converge_position || e_r > sh.s.converge_angle || !std::isfinite(e_p + e_r)) {
-      if (k == ep.trajectory.size() - 1) converged = false;
-      t_conv = ep.trajectory.time[k] + 0.01;
-      break;
-    }
-  }
+  const Convergence conv = convergence(sh, ep.trajectory);
+  const bool converged = conv.converged;
+  const double t_conv = conv.time;
   json rec = {{"method", andp_policy ? "ANDP" : "BC"},
               {"set", sweep ? "sweep" : "protocol"},
               {"train_seed", models.seed},
@@ -108,32 +144,13 @@ json run_replicate(Shared& sh, int t, bool andp_policy, bool sweep, int j, bool 
               {"first_arm_world_contact",
                ep.first_arm_world_contact.empty() ? std::string("-") : ep.first_arm_world_contact},
               {"wall_seconds", ep.wall_seconds}};
-  {
-    // The same field integrated open loop (no robot) from the replicate's first pose: separates what the
-    // policy does from what the arm and contacts do to it.
-    andp::RolloutConfig rc;
-    rc.dt = 0.01;
-    rc.max_steps = static_cast<int>(std::lround(sh.s.duration / rc.dt));
-    const Mat x0 = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
-    const andp::Rollout ro = andp::rollout(*field, x0.col(0), rc);
-    const Vec e = ro.x.col(ro.x.cols() - 1) - sh.attractor;
-    rec["open_loop_final_position_error_mm"] = 1000 * e.head<3>().norm();
-    rec["open_loop_final_orientation_error_deg"] = e.tail<3>().norm() / sh.s.rotation_scale * 180 / kPi;
-  }
+  add_open_loop_errors(sh, *field, ep.trajectory, rec);
   if (j == 0)
     rec["training"] =
         andp_policy
             ? training_record(static_cast<long long>(models.andp_model->num_params()), models.andp_result)
             : training_record(static_cast<long long>(models.bc_model->num_params()), models.bc_result);
-  if (keep_trajectory) {
-    const Mat x = pose_matrix(ep.trajectory, sh.R_star, sh.chart, sh.s.rotation_scale);
-    json t = json::array(), xs = json::array();
-    for (int k = 0; k < x.cols(); k += 5) {
-      t.push_back(ep.trajectory.time[k]);
-      xs.push_back(std::vector<double>(x.col(k).data(), x.col(k).data() + 6));
-    }
-    rec["trajectory"] = {{"t", t}, {"x", xs}};
-  }
+  if (keep_trajectory) rec["trajectory"] = trajectory_record(sh, ep.trajectory);
   return rec;
 }
 

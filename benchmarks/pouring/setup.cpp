@@ -56,17 +56,11 @@ Mat pose_matrix(const sim::PoseTrajectory& tr, const Mat3& R_star, andp::Orienta
   return andp::pose_states(tr.position, tr.rotation, andp::PoseChart{chart, R_star, scale});
 }
 
-std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir,
-                                     const std::vector<int>& seed_indices) {
-  auto sh = std::make_unique<Shared>();
-  sh->s = s;
-  sh->chart = andp::orientation_chart_from_string(s.chart);
-  sim::PouringSceneConfig sc;
-  sc.num_particles = s.particles;
-  sh->scene = std::make_unique<sim::PouringScene>(sc);
-  sh->sim = std::make_unique<sim::PandaSim>(sh->scene->scene(), sim::pouring_sim_config());
+namespace {
 
-  // Demonstrations: the expert with per-demo variation, recorded at the control rate.
+// The demonstrations: the expert with per-demo variation from the first s.demos starts, recorded at the
+// control rate.
+void record_demos(Shared& sh, const Settings& s) {
   std::mt19937_64 rng(s.seed * 7919 + 17);
   sim::PouringExpertConfig base;
   if (s.demos < 1 || s.demos > static_cast<int>(kDemoStarts.size()))
@@ -77,33 +71,40 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
     sim::PouringEpisodeConfig epc;
     epc.start = kDemoStarts[d];
     epc.duration = sim::expert_duration(ec) + ec.hold_time;
-    sh->sim->reset(epc.start);
+    sh.sim->reset(epc.start);
     const sim::PosePolicy expert =
-        sim::make_expert_policy(ec, sh->sim->tcp_position(), sh->sim->tcp_rotation());
-    const sim::PouringEpisode ep = sim::run_pouring_episode(*sh->scene, *sh->sim, expert, epc);
-    sh->demo_poses.push_back(ep.trajectory);
-    sh->demo_fraction.push_back(ep.fraction_in_bowl);
+        sim::make_expert_policy(ec, sh.sim->tcp_position(), sh.sim->tcp_rotation());
+    const sim::PouringEpisode ep = sim::run_pouring_episode(*sh.scene, *sh.sim, expert, epc);
+    sh.demo_poses.push_back(ep.trajectory);
+    sh.demo_fraction.push_back(ep.fraction_in_bowl);
   }
-  // Attractor: mean final position and chordal mean final orientation of the recorded (untrimmed) demos.
-  std::vector<Mat3> final_rotations;
-  sh->p_star.setZero();
-  for (const auto& tr : sh->demo_poses) {
-    final_rotations.push_back(tr.rotation.back());
-    sh->p_star += tr.position.back();
-  }
-  sh->p_star /= sh->demo_poses.size();
-  sh->R_star = andp::chordal_mean(final_rotations);
-  sh->attractor = Vec::Zero(6);
-  sh->attractor.head<3>() = sh->p_star;
+}
 
+// Attractor: mean final position and chordal mean final orientation of the recorded (untrimmed) demos.
+void set_attractor(Shared& sh) {
+  std::vector<Mat3> final_rotations;
+  sh.p_star.setZero();
+  for (const auto& tr : sh.demo_poses) {
+    final_rotations.push_back(tr.rotation.back());
+    sh.p_star += tr.position.back();
+  }
+  sh.p_star /= sh.demo_poses.size();
+  sh.R_star = andp::chordal_mean(final_rotations);
+  sh.attractor = Vec::Zero(6);
+  sh.attractor.head<3>() = sh.p_star;
+}
+
+// The demos as pose states, saved to the demo CSV (s.demo_csv, default out_dir/demos.csv) and read back for
+// training, as a user of the CSV would.
+andp::PreparedData save_and_prepare_demos(Shared& sh, const Settings& s, const std::string& out_dir) {
   andp::DemoSet set;
   set.state_names = {"x", "y", "z", "r_x", "r_y", "r_z"};
   set.source = "pouring expert";
-  for (size_t d = 0; d < sh->demo_poses.size(); ++d) {
+  for (size_t d = 0; d < sh.demo_poses.size(); ++d) {
     andp::Demonstration demo;
     demo.id = static_cast<int>(d) + 1;
-    demo.t = Eigen::Map<const Vec>(sh->demo_poses[d].time.data(), sh->demo_poses[d].size());
-    demo.x = pose_matrix(sh->demo_poses[d], sh->R_star, sh->chart, s.rotation_scale);
+    demo.t = Eigen::Map<const Vec>(sh.demo_poses[d].time.data(), sh.demo_poses[d].size());
+    demo.x = pose_matrix(sh.demo_poses[d], sh.R_star, sh.chart, s.rotation_scale);
     set.demos.push_back(demo);
   }
   // Trim the motionless head/tail before saving, so the file holds no stationary samples.
@@ -113,19 +114,25 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   const std::string csv = s.demo_csv.empty() ? out_dir + "/demos.csv" : s.demo_csv;
   std::filesystem::create_directories(std::filesystem::path(csv).parent_path());
   andp::save_demo_csv(csv, set);
-  // Train from the file, as a user of the CSV would (already trimmed; the attractor is the pose above).
+  // Already trimmed; the attractor is the pose above.
   vc.trim_motionless = false;
-  const andp::PreparedData data = andp::prepare(andp::load_demo_csv(csv), 6, vc, sh->attractor);
-  sh->demos = data.demos;
+  andp::PreparedData data = andp::prepare(andp::load_demo_csv(csv), 6, vc, sh.attractor);
+  sh.demos = data.demos;
+  sh.velocity = vc;
+  sh.train_x = data.x;
+  return data;
+}
 
-  andp::LearnerConfig lc;
+// How ANDP and BC are trained (training seed index 0's seed; each seed's models set their own).
+void set_training_configs(Shared& sh, const Settings& s) {
+  andp::LearnerConfig& lc = sh.learner;
   lc.hidden = s.hidden;
   lc.num_systems = s.num_systems;
   lc.seed = train_seed(s, 0);
   lc.eps_fraction = s.eps_fraction;
   lc.corrective_copies = s.corrective_copies;
   lc.corrective_noise = s.corrective_noise;
-  andp::TrainerConfig tc;
+  andp::TrainerConfig& tc = sh.trainer;
   tc.optimizer = "adam";
   tc.epochs = s.epochs;
   tc.batch_size = s.batch;
@@ -135,23 +142,43 @@ std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_d
   tc.validation_fraction = 0.1;
   tc.seed = lc.seed;
   tc.checkpoint_every = 0;
-  sh->learner = lc;
-  sh->trainer = tc;
-  sh->velocity = vc;
-  sh->train_x = data.x;
-  sh->models.resize(s.train_seeds);
+}
+
+// ANDP and BC of each training seed index in `seed_indices` not trained yet.
+void train_models(Shared& sh, const andp::PreparedData& data, const std::vector<int>& seed_indices) {
+  andp::LearnerConfig lc = sh.learner;
+  andp::TrainerConfig tc = sh.trainer;
+  sh.models.resize(sh.s.train_seeds);
   for (const int t : seed_indices) {
-    SeedModels& m = sh->models.at(t);
+    SeedModels& m = sh.models.at(t);
     if (m.andp_model) continue;
-    m.seed = train_seed(s, t);
+    m.seed = train_seed(sh.s, t);
     lc.seed = tc.seed = m.seed;
-    auto a = andp::train_andp(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+    auto a = andp::train_andp(data.x, data.xdot, sh.attractor, lc, tc, nullptr);
     m.andp_model = a.model;
     m.andp_result = a.result;
-    auto b = andp::train_bc(data.x, data.xdot, sh->attractor, lc, tc, nullptr);
+    auto b = andp::train_bc(data.x, data.xdot, sh.attractor, lc, tc, nullptr);
     m.bc_model = b.model;
     m.bc_result = b.result;
   }
+}
+
+}  // namespace
+
+std::unique_ptr<Shared> build_shared(const Settings& s, const std::string& out_dir,
+                                     const std::vector<int>& seed_indices) {
+  auto sh = std::make_unique<Shared>();
+  sh->s = s;
+  sh->chart = andp::orientation_chart_from_string(s.chart);
+  sim::PouringSceneConfig sc;
+  sc.num_particles = s.particles;
+  sh->scene = std::make_unique<sim::PouringScene>(sc);
+  sh->sim = std::make_unique<sim::PandaSim>(sh->scene->scene(), sim::pouring_sim_config());
+  record_demos(*sh, s);
+  set_attractor(*sh);
+  const andp::PreparedData data = save_and_prepare_demos(*sh, s, out_dir);
+  set_training_configs(*sh, s);
+  train_models(*sh, data, seed_indices);
   return sh;
 }
 

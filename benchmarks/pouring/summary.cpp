@@ -67,17 +67,26 @@ void save_replicate_figure(const std::string& path, const std::vector<json>& rec
   andp::plot::save_png(path, canvas);
 }
 
-}  // namespace
+using andp::bench::Cell;
 
-bool summarize_pouring(const Settings& s, const json& setup, const std::vector<json>& recs, const json& video,
-                       double require_fraction, bool require_converged, andp::bench::Report& report) {
-  if (setup.is_null()) throw std::runtime_error("pouring: no setup record (no process ran a job)");
-  const int R = s.replicates;
-  std::vector<uint64_t> seeds;
-  for (int t = 0; t < s.train_seeds; ++t) seeds.push_back(train_seed(s, t));
-  const uint64_t first_seed = seeds.front();
-  const json& setup_demos = setup.at("demos");
-  // Demonstrations and training.
+// How many of the records of one method (and set; empty: any) and training seed converged, and of how many.
+CountOf converged_of(const std::vector<json>& recs, const std::string& method, const std::string& set,
+                     uint64_t seed) {
+  CountOf c{0, 0};
+  for (const auto& r : recs)
+    if (r.at("method") == method && (set.empty() || r.at("set") == set) && of_seed(r, seed)) {
+      ++c.of;
+      c.count += r.at("converged").get<bool>();
+    }
+  return c;
+}
+
+// The paper's value of protocol replicate j, "-" beyond its ten.
+Cell paper_cell(int j) {
+  return j < static_cast<int>(kPaperReplicates.size()) ? Cell(kPaperReplicates[j]) : Cell(std::string("-"));
+}
+
+Table demos_table(const json& setup_demos) {
   Table demos("Demonstrations (scripted expert, recorded at 100 Hz, motionless head/tail trimmed)",
               {"demo", "start", "duration_s", "samples", "percent_in_bowl"});
   for (size_t d = 0; d < setup_demos.size(); ++d) {
@@ -86,7 +95,11 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
                    t.back() - t.front(), static_cast<long long>(t.size()),
                    100 * setup_demos[d].at("fraction_in_bowl").get<double>()});
   }
-  report.add_table(demos);
+  return demos;
+}
+
+// Each method's training per seed, from the replicate 0 record that carries it.
+Table training_table(const std::vector<json>& recs, const std::vector<uint64_t>& seeds) {
   Table train("Training (AdamW, paper sizes 6-128-64-32, N = 4 for ANDP), per training seed",
               {"method", "seed", "params", "epochs", "train_loss", "validation_loss", "seconds"});
   for (const std::string method : {"ANDP", "BC"})
@@ -100,9 +113,11 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
                      r.at("epochs").get<long long>(), number(r.at("train_loss")),
                      number(r.at("validation_loss")), number(r.at("seconds"))});
     }
-  report.add_table(train);
+  return train;
+}
 
-  // Per-replicate protocol table of the first training seed beside the paper's.
+// Per-replicate protocol table of the first training seed beside the paper's.
+Table first_seed_table(const std::vector<json>& recs, uint64_t first_seed, int R) {
   Table per("Protocol replicates, training seed " + std::to_string(first_seed) +
                 ": % of spheres in the bowl (paper: real robot, plastic objects)",
             {"replicate", "paper_percent", "andp_percent", "bc_percent", "andp_pos_err_mm",
@@ -120,52 +135,44 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   const auto andp_tc = of_first_seed("ANDP", "time_to_converge_s");
   const auto bc_pe = of_first_seed("BC", "final_position_error_mm");
   const auto bc_re = of_first_seed("BC", "final_orientation_error_deg");
-  auto paper_cell = [](int j) {
-    return j < static_cast<int>(kPaperReplicates.size()) ? andp::bench::Cell(kPaperReplicates[j])
-                                                         : andp::bench::Cell(std::string("-"));
-  };
   for (int j = 0; j < R; ++j)
     per.add_row({static_cast<long long>(j + 1), paper_cell(j), andp_p[j], bc_p[j], andp_pe[j], andp_re[j],
                  andp_tc[j], andp_ope[j], andp_ore[j], bc_pe[j], bc_re[j]});
-  report.add_table(per);
+  return per;
+}
 
-  // Every training seed's protocol replicates side by side (the same starts for every seed).
-  std::vector<std::string> by_seed_columns = {"method", "seed"};
-  for (int j = 0; j < R; ++j) by_seed_columns.push_back("r" + std::to_string(j + 1));
-  for (const char* c : {"p25", "median", "min", "converged"}) by_seed_columns.push_back(c);
+// Every training seed's protocol replicates side by side (the same starts for every seed), below the paper's.
+Table protocol_by_seed_table(const std::vector<json>& recs, const std::vector<uint64_t>& seeds, int R) {
+  std::vector<std::string> columns = {"method", "seed"};
+  for (int j = 0; j < R; ++j) columns.push_back("r" + std::to_string(j + 1));
+  for (const char* c : {"p25", "median", "min", "converged"}) columns.push_back(c);
   Table by_seed(
       "Protocol replicates: % of spheres in the bowl per training seed (same starts for every seed)",
-      by_seed_columns);
-  if (R > 0) {
-    std::vector<andp::bench::Cell> paper_row = {std::string("paper (real robot)"), std::string("-")};
-    for (int j = 0; j < R; ++j) paper_row.push_back(paper_cell(j));
-    const andp::Summary ps = andp::summarize(kPaperReplicates);
-    for (const andp::bench::Cell& c :
-         std::vector<andp::bench::Cell>{ps.p25, ps.median, ps.min, std::string("-")})
-      paper_row.push_back(c);
-    by_seed.add_row(paper_row);
-    for (const std::string method : {"ANDP", "BC"})
-      for (const uint64_t seed : seeds) {
-        const auto v = column(recs, method, "protocol", "percent_in_bowl", seed);
-        if (v.empty()) continue;
-        long long conv = 0;
-        for (const auto& r : recs)
-          if (r.at("method") == method && r.at("set") == "protocol" && of_seed(r, seed))
-            conv += r.at("converged").get<bool>();
-        std::vector<andp::bench::Cell> row = {method, static_cast<long long>(seed)};
-        for (double x : v) row.push_back(x);
-        const andp::Summary sm = andp::summarize(v);
-        row.push_back(sm.p25);
-        row.push_back(sm.median);
-        row.push_back(sm.min);
-        row.push_back(CountOf{conv, static_cast<long long>(v.size())});
-        by_seed.add_row(row);
-      }
-    report.add_table(by_seed);
-  }
+      columns);
+  std::vector<Cell> paper_row = {std::string("paper (real robot)"), std::string("-")};
+  for (int j = 0; j < R; ++j) paper_row.push_back(paper_cell(j));
+  const andp::Summary ps = andp::summarize(kPaperReplicates);
+  for (const Cell& c : std::vector<Cell>{ps.p25, ps.median, ps.min, std::string("-")}) paper_row.push_back(c);
+  by_seed.add_row(paper_row);
+  for (const std::string method : {"ANDP", "BC"})
+    for (const uint64_t seed : seeds) {
+      const auto v = column(recs, method, "protocol", "percent_in_bowl", seed);
+      if (v.empty()) continue;
+      const CountOf conv = converged_of(recs, method, "protocol", seed);
+      std::vector<Cell> row = {method, static_cast<long long>(seed)};
+      for (double x : v) row.push_back(x);
+      const andp::Summary sm = andp::summarize(v);
+      row.push_back(sm.p25);
+      row.push_back(sm.median);
+      row.push_back(sm.min);
+      row.push_back(CountOf{conv.count, static_cast<long long>(v.size())});
+      by_seed.add_row(row);
+    }
+  return by_seed;
+}
 
-  // Does the arm do what the policy commands? Commanded twist of each control period against the achieved
-  // one.
+// Does the arm do what the policy commands? Commanded twist of each control period against the achieved one.
+Table tracking_table(const std::vector<json>& recs) {
   Table tracking("Tracking (ANDP protocol replicates): commanded vs achieved TCP twist, closest joint limit",
                  {"seed", "replicate", "linear_rms_mm_s", "linear_max_mm_s", "angular_rms_deg_s",
                   "angular_max_deg_s", "min_joint_limit_margin_rad", "joint", "min_slowdown",
@@ -181,10 +188,40 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
            static_cast<long long>(r.at("min_joint_limit_joint").get<int>()),
            r.at("min_slowdown").get<double>(), r.at("arm_world_contact_s").get<double>(),
            r.at("first_arm_world_contact").get<std::string>()});
-  report.add_table(tracking);
+  return tracking;
+}
 
-  // The headline (pooled over the training seeds; the first percentile table is what the README shows),
-  // then the same per training seed.
+// One row of a percentile table: the % in the bowl `v` of a method and set, of one seed or all (kAllSeeds);
+// not `measured` (the paper's): no convergence or pose errors.
+void add_percentile_row(Table& table, const std::vector<json>& recs, const std::vector<uint64_t>& seeds,
+                        const std::string& method, const std::string& set, uint64_t seed,
+                        const std::vector<double>& v, bool measured) {
+  if (v.empty()) return;
+  const andp::Summary sm = andp::summarize(v);
+  const long long n = static_cast<long long>(v.size());
+  long long below = 0;
+  for (double x : v) below += x < 50;
+  Cell seed_cell = static_cast<long long>(seed);
+  if (seed == kAllSeeds)
+    seed_cell = !measured          ? std::string("-")
+                : seeds.size() > 1 ? std::string("all")
+                                   : std::to_string(seeds[0]);
+  if (!measured) {
+    table.add_row({method, set, seed_cell, n, percentiles_of(v), sm.mean, sm.min, below, std::string("-"),
+                   std::string("-"), std::string("-"), std::string("-")});
+    return;
+  }
+  table.add_row({method, set, seed_cell, n, percentiles_of(v), sm.mean, sm.min, below,
+                 CountOf{converged_of(recs, method, set, seed).count, n},
+                 andp::percentile(column(recs, method, set, "final_position_error_mm", seed), 50),
+                 andp::percentile(column(recs, method, set, "final_orientation_error_deg", seed), 50),
+                 andp::percentile(column(recs, method, set, "time_to_converge_s", seed), 50)});
+}
+
+// The headline (pooled over the training seeds; the first percentile table is what the README shows), then
+// the same per training seed.
+void add_percentile_tables(const std::vector<json>& recs, const std::vector<uint64_t>& seeds,
+                           andp::bench::Report& report) {
   const std::vector<std::string> pct_columns = {"method",
                                                 "set",
                                                 "seed",
@@ -203,53 +240,32 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   Table pct_by_seed(
       "Per training seed: % in the bowl (p25 / median / p75), final pose error, time to converge",
       pct_columns);
-  auto add = [&](Table& table, const std::string& method, const std::string& set, uint64_t seed,
-                 const std::vector<double>& v, bool measured) {
-    if (v.empty()) return;
-    const andp::Summary sm = andp::summarize(v);
-    const long long n = static_cast<long long>(v.size());
-    long long below = 0;
-    for (double x : v) below += x < 50;
-    andp::bench::Cell seed_cell = static_cast<long long>(seed);
-    if (seed == kAllSeeds)
-      seed_cell = !measured          ? std::string("-")
-                  : seeds.size() > 1 ? std::string("all")
-                                     : std::to_string(seeds[0]);
-    if (!measured) {
-      table.add_row({method, set, seed_cell, n, percentiles_of(v), sm.mean, sm.min, below, std::string("-"),
-                     std::string("-"), std::string("-"), std::string("-")});
-      return;
-    }
-    long long conv = 0;
-    for (const auto& r : recs)
-      if (r.at("method") == method && r.at("set") == set && of_seed(r, seed))
-        conv += r.at("converged").get<bool>();
-    table.add_row({method, set, seed_cell, n, percentiles_of(v), sm.mean, sm.min, below, CountOf{conv, n},
-                   andp::percentile(column(recs, method, set, "final_position_error_mm", seed), 50),
-                   andp::percentile(column(recs, method, set, "final_orientation_error_deg", seed), 50),
-                   andp::percentile(column(recs, method, set, "time_to_converge_s", seed), 50)});
-  };
-  add(pct, "paper (real robot)", "protocol", kAllSeeds, kPaperReplicates, false);
+  add_percentile_row(pct, recs, seeds, "paper (real robot)", "protocol", kAllSeeds, kPaperReplicates, false);
   for (const std::string set : {"protocol", "sweep"})
     for (const std::string method : {"ANDP", "BC"}) {
-      add(pct, method, set, kAllSeeds, column(recs, method, set, "percent_in_bowl"), true);
+      add_percentile_row(pct, recs, seeds, method, set, kAllSeeds,
+                         column(recs, method, set, "percent_in_bowl"), true);
       for (const uint64_t seed : seeds)
-        add(pct_by_seed, method, set, seed, column(recs, method, set, "percent_in_bowl", seed), true);
+        add_percentile_row(pct_by_seed, recs, seeds, method, set, seed,
+                           column(recs, method, set, "percent_in_bowl", seed), true);
     }
   report.add_table(pct);
   if (seeds.size() > 1) report.add_table(pct_by_seed);
+}
 
-  // Every ANDP run of the sweep, with the open-loop rollout of the same field from the run's first pose: a
-  // run that does not converge although its open-loop rollout does is the arm's (tracking, limits, contacts);
-  // one whose open-loop rollout does not converge either is the field's (too slow or wrong within the
-  // duration).
+// The sweep runs not converged, per training seed: (by the field, by the arm).
+using SweepMisses = std::map<uint64_t, std::pair<long long, long long>>;
+
+// Every ANDP run of the sweep, with the open-loop rollout of the same field from the run's first pose: a run
+// that does not converge although its open-loop rollout does is the arm's (tracking, limits, contacts); one
+// whose open-loop rollout does not converge either is the field's (too slow or wrong within the duration).
+Table sweep_runs_table(const Settings& s, const std::vector<json>& recs, SweepMisses& misses) {
   Table sweep_runs("Sweep runs (ANDP): closed loop on the arm vs the field integrated open loop",
                    {"seed", "run", "percent_in_bowl", "pos_err_mm", "rot_err_deg", "t_converge_s",
                     "converged", "open_loop_pos_err_mm", "open_loop_rot_err_deg", "open_loop_converged",
                     "not_converged_by", "min_singular_value", "tracking_linear_rms_mm_s",
                     "tracking_angular_rms_deg_s", "min_joint_limit_margin_rad", "joint", "min_slowdown",
                     "arm_world_contact_s", "first_arm_world_contact"});
-  std::map<uint64_t, std::pair<long long, long long>> misses;  // seed -> (by the field, by the arm)
   for (const auto& r : recs) {
     if (r.at("method") != "ANDP" || r.at("set") != "sweep") continue;
     const uint64_t seed = r.at("train_seed").get<uint64_t>();
@@ -275,26 +291,35 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
          static_cast<long long>(r.at("min_joint_limit_joint").get<int>()), r.at("min_slowdown").get<double>(),
          r.at("arm_world_contact_s").get<double>(), r.at("first_arm_world_contact").get<std::string>()});
   }
-  if (!sweep_runs.rows().empty()) {
-    report.add_table(sweep_runs);
-    std::ostringstream why;
-    long long field_total = 0, arm_total = 0;
-    for (const auto& [seed, m] : misses) {
-      field_total += m.first;
-      arm_total += m.second;
-    }
-    why << "Sweep runs not converged (ANDP): " << field_total + arm_total << " of "
-        << sweep_runs.rows().size() << "; by the field (its open-loop rollout misses the tolerance too) "
-        << field_total << ", by the arm (the open-loop rollout converges) " << arm_total << ".";
-    if (misses.size() > 1) {
-      why << " Per training seed (field / arm):";
-      for (const auto& [seed, m] : misses) why << " " << seed << ": " << m.first << " / " << m.second << ";";
-    }
-    report.add_note(why.str());
-  }
+  return sweep_runs;
+}
 
-  // Goals (not loosened), on every training seed: median 100 %, p25 >= 90 %, no replicate below 50 %, every
-  // ANDP rollout converges.
+// The sweep runs' table and a note of who missed: the field or the arm (nothing without sweep runs).
+void add_sweep_runs(const Settings& s, const std::vector<json>& recs, andp::bench::Report& report) {
+  SweepMisses misses;
+  const Table sweep_runs = sweep_runs_table(s, recs, misses);
+  if (sweep_runs.rows().empty()) return;
+  report.add_table(sweep_runs);
+  std::ostringstream why;
+  long long field_total = 0, arm_total = 0;
+  for (const auto& [seed, m] : misses) {
+    field_total += m.first;
+    arm_total += m.second;
+  }
+  why << "Sweep runs not converged (ANDP): " << field_total + arm_total << " of " << sweep_runs.rows().size()
+      << "; by the field (its open-loop rollout misses the tolerance too) " << field_total
+      << ", by the arm (the open-loop rollout converges) " << arm_total << ".";
+  if (misses.size() > 1) {
+    why << " Per training seed (field / arm):";
+    for (const auto& [seed, m] : misses) why << " " << seed << ": " << m.first << " / " << m.second << ";";
+  }
+  report.add_note(why.str());
+}
+
+// Goals (not loosened), on every training seed: median 100 %, p25 >= 90 %, no replicate below 50 %, every
+// ANDP rollout converges. Returns whether every ANDP rollout converged.
+bool add_goals(const std::vector<json>& recs, const std::vector<uint64_t>& seeds,
+               andp::bench::Report& report) {
   std::vector<std::string> goal_columns = {"goal"};
   for (const uint64_t seed : seeds) goal_columns.push_back("seed " + std::to_string(seed));
   goal_columns.push_back("met on every seed");
@@ -302,7 +327,7 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
               goal_columns);
   struct Goal {
     std::string name;
-    std::vector<andp::bench::Cell> measured;
+    std::vector<Cell> measured;
     bool met = true;
   };
   std::vector<Goal> goal_rows;
@@ -312,14 +337,9 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   long long all_conv = 0, n_andp = 0;
   for (const uint64_t seed : seeds) {
     const auto v = column(recs, "ANDP", "protocol", "percent_in_bowl", seed);
-    long long conv = 0, n = 0;
-    for (const auto& r : recs)
-      if (r.at("method") == "ANDP" && of_seed(r, seed)) {
-        ++n;
-        conv += r.at("converged").get<bool>();
-      }
-    all_conv += conv;
-    n_andp += n;
+    const CountOf conv = converged_of(recs, "ANDP", "", seed);
+    all_conv += conv.count;
+    n_andp += conv.of;
     if (v.empty()) {
       for (int g = 0; g < 3; ++g) goal_rows[g].measured.push_back(std::string("-"));
     } else {
@@ -331,16 +351,21 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
       goal_rows[2].measured.push_back(sa.min);
       goal_rows[2].met = goal_rows[2].met && sa.min >= 50;
     }
-    goal_rows[3].measured.push_back(CountOf{conv, n});
-    goal_rows[3].met = goal_rows[3].met && conv == n;
+    goal_rows[3].measured.push_back(conv);
+    goal_rows[3].met = goal_rows[3].met && conv.count == conv.of;
   }
   for (const Goal& g : goal_rows) {
-    std::vector<andp::bench::Cell> row = {g.name};
+    std::vector<Cell> row = {g.name};
     row.insert(row.end(), g.measured.begin(), g.measured.end());
     row.push_back(std::string(g.met ? "yes" : "no"));
     goals.add_row(row);
   }
   report.add_table(goals);
+  return all_conv == n_andp;
+}
+
+// What "converged" means, where the starts come from, the scene and the training seeds.
+std::string conditions_note(const Settings& s, const std::vector<uint64_t>& seeds) {
   std::ostringstream note;
   note << "Converged: final TCP within " << 1000 * s.converge_position << " mm and " << s.converge_angle
        << " deg of the attractor pose after " << s.duration
@@ -355,43 +380,44 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
          << ": the same demonstrations, different initial weights and mini-batch orders.";
   else
     note << "Training seed " << seeds.front() << ".";
-  report.add_note(note.str());
+  return note.str();
+}
 
-  if (R > 0) {
-    save_replicate_figure(report.path("pouring_replicates.png"), recs, seeds, R);
-    report.add_figure(
-        "pouring_replicates.png",
-        "% of the spheres in the bowl per protocol replicate: the paper's real robot and ANDP per "
-        "training seed");
+// A time series of 6-D states: "t" (samples) and "x" (rows of 6), the demos' from `t0` on (t - t0).
+andp::plot::Series pose_series(const json& t_json, const json& xs, double t0) {
+  const int n = static_cast<int>(t_json.size());
+  andp::plot::Series series;
+  series.t.resize(n);
+  series.x.resize(6, n);
+  for (int k = 0; k < n; ++k) {
+    series.t[k] = t_json[k].get<double>() - t0;
+    for (int i = 0; i < 6; ++i) series.x(i, k) = xs[k][i].get<double>();
   }
+  return series;
+}
 
-  // Figure: demos and protocol rollouts over time.
+// Figure: demos and protocol rollouts over time (PNG, and its data for the vector figure).
+void add_time_series_figure(const json& setup_demos, const std::vector<json>& recs,
+                            andp::bench::Report& report) {
   std::vector<andp::plot::Series> series;
   for (size_t d = 0; d < setup_demos.size(); ++d) {
-    const std::vector<double> t = setup_demos[d].at("t").get<std::vector<double>>();
-    const json& xs = setup_demos[d].at("x");
-    Vec t0(t.size());
-    Mat x(6, t.size());
-    for (size_t k = 0; k < t.size(); ++k) {
-      t0[k] = t[k] - t.front();
-      for (int i = 0; i < 6; ++i) x(i, k) = xs[k][i].get<double>();
-    }
-    series.push_back({t0, x, d == 0 ? "demos" : "", andp::plot::kDemoColour, false});
+    const json& t = setup_demos[d].at("t");
+    andp::plot::Series demo = pose_series(t, setup_demos[d].at("x"), t.front().get<double>());
+    demo.label = d == 0 ? "demos" : "";
+    demo.colour = andp::plot::kDemoColour;
+    demo.dashed = false;
+    series.push_back(demo);
   }
   for (const auto& r : recs) {
     if (!r.contains("trajectory")) continue;
     const auto& tr = r.at("trajectory");
-    const int n = static_cast<int>(tr.at("t").size());
-    Vec t(n);
-    Mat x(6, n);
-    for (int k = 0; k < n; ++k) {
-      t[k] = tr.at("t")[k].get<double>();
-      for (int i = 0; i < 6; ++i) x(i, k) = tr.at("x")[k][i].get<double>();
-    }
     const bool is_andp = r.at("method") == "ANDP";
     const bool first = r.at("replicate").get<int>() == 0;
-    series.push_back({t, x, first ? (is_andp ? "ANDP rollouts" : "BC rollouts") : "",
-                      is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), !is_andp});
+    andp::plot::Series rollout = pose_series(tr.at("t"), tr.at("x"), 0.0);
+    rollout.label = first ? (is_andp ? "ANDP rollouts" : "BC rollouts") : "";
+    rollout.colour = is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44);
+    rollout.dashed = !is_andp;
+    series.push_back(rollout);
   }
   andp::plot::TimeSeriesPlotConfig pc;
   pc.dim_names = {"x [m]", "y [m]", "z [m]", "s r_x [m]", "s r_y [m]", "s r_z [m]"};
@@ -405,7 +431,10 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   andp::bench::write_time_series_csv(andp::bench::figure_data_path(report.dir(), "pouring_time_series"),
                                      series, groups, pc.dim_names, 150);
   report.add_figure("pouring_time_series.png", "TCP position and orientation coordinates over time");
+}
 
+// The video of the worst ANDP protocol replicate (record_video's record), or why there is none.
+void add_video(const json& video, andp::bench::Report& report) {
   if (video.contains("video"))
     report.add_figure(video.at("video").get<std::string>(),
                       "The worst ANDP protocol replicate: training seed " + video.at("train_seed").dump() +
@@ -417,6 +446,35 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   else if (video.contains("video_skipped"))
     report.add_note("Video skipped: " + video.at("video_skipped").get<std::string>());
   if (video.contains("note")) report.add_note(video.at("note").get<std::string>());
+}
+
+}  // namespace
+
+bool summarize_pouring(const Settings& s, const json& setup, const std::vector<json>& recs, const json& video,
+                       double require_fraction, bool require_converged, andp::bench::Report& report) {
+  if (setup.is_null()) throw std::runtime_error("pouring: no setup record (no process ran a job)");
+  const int R = s.replicates;
+  std::vector<uint64_t> seeds;
+  for (int t = 0; t < s.train_seeds; ++t) seeds.push_back(train_seed(s, t));
+  const json& setup_demos = setup.at("demos");
+  report.add_table(demos_table(setup_demos));
+  report.add_table(training_table(recs, seeds));
+  report.add_table(first_seed_table(recs, seeds.front(), R));
+  if (R > 0) report.add_table(protocol_by_seed_table(recs, seeds, R));
+  report.add_table(tracking_table(recs));
+  add_percentile_tables(recs, seeds, report);
+  add_sweep_runs(s, recs, report);
+  const bool all_converged = add_goals(recs, seeds, report);
+  report.add_note(conditions_note(s, seeds));
+  if (R > 0) {
+    save_replicate_figure(report.path("pouring_replicates.png"), recs, seeds, R);
+    report.add_figure(
+        "pouring_replicates.png",
+        "% of the spheres in the bowl per protocol replicate: the paper's real robot and ANDP per "
+        "training seed");
+  }
+  add_time_series_figure(setup_demos, recs, report);
+  add_video(video, report);
   report.add_figure("demos.csv",
                     "The demonstrations (andp demo CSV: x y z [m], r_x r_y r_z [rad] rel. to the attractor)");
 
@@ -424,7 +482,7 @@ bool summarize_pouring(const Settings& s, const json& setup, const std::vector<j
   if (require_fraction >= 0)
     for (double v : column(recs, "ANDP", "protocol", "percent_in_bowl"))
       if (v < 100 * require_fraction) ok = false;
-  if (require_converged && all_conv != n_andp) ok = false;
+  if (require_converged && !all_converged) ok = false;
   return ok;
 }
 
