@@ -61,21 +61,17 @@ Config make_config(bool quick) {
   c.trainer.patience = 0;
   c.trainer.checkpoint_every = 10;
   // Images are area-averaged from the data set's 64x64 to 16x16 (16 -> 14 -> 7 -> 5 -> 2: 8 x 2 x 2 = 32
-  // features): 500 epochs in ~30 s. The paper's 64x64 network (1.04 M parameters, --paper-cnn) needs a
-  // 6x smaller learning rate and ~0.37 s per epoch of 2 x 968 samples (float32, both cores); in 150 epochs
-  // (55 s) it reaches a validation loss of ~0.08, about this network's ~0.07, but on 6x fewer samples
-  // per epoch (no corrective copies, one x_c-noise copy instead of three).
+  // features), a network small enough to train on every copy of the samples. How it compares with the
+  // paper's 64x64 network (--paper-cnn) in time and loss: results/multitask/recipe_selection.md.
   c.image_size = 16;
   c.cnn = andp::CnnConfig{};
   c.cnn.height = c.cnn.width = 16;
   c.cnn.channels = {4, 8};
   c.cnn.kernel = 3;
-  // Four copies of every sample, each with its own draw of noise on the network's x_c (2 cm per axis).
-  // Measured (full run, 2 seeds, starts jittered by 0.05 rad): multi-task identification 10/12 with it,
-  // 9/12 without (switch 4/4 both) -- a small effect, kept because it costs only training time. Warping
-  // the copies' pictures as well (6 px, 4 deg) made things worse (switch 0/4, identification 9/12, one
-  // push not recovered): the sign's place in the picture is a useful cue of where the hand is, so the
-  // pictures stay as recorded (max_shift 0).
+  // Four copies of every sample, each with its own draw of noise on the network's x_c (2 cm per axis): a
+  // small gain in task identification, kept because it costs only training time. The copies' pictures stay
+  // as recorded (max_shift 0): the sign's place in the picture is a useful cue of where the hand is, and
+  // warping them made things worse. The measurements: results/multitask/recipe_selection.md.
   c.augment.copies = 3;
   c.augment.max_shift = 0.0;
   c.augment.max_rotation_deg = 0.0;
@@ -84,7 +80,7 @@ Config make_config(bool quick) {
   c.bc_fc = {128, 64, 32};
   c.trainer.epochs = 500;  // of 4 x 968 samples (the copies); quick mode trains the same models
   // No wall-clock budget: a budget made a busy or slow machine train fewer epochs and so another model
-  // (measured: 405 instead of 500 epochs under load). The epoch count alone fixes the model.
+  // (results/multitask/recipe_selection.md). The epoch count alone fixes the model.
   c.trainer.max_seconds = 0;
   if (quick) {  // the CI regression run: the same ANDP recipe on one seed; fewer runs, a smaller baseline
     c.seeds = 1;

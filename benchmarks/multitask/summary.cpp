@@ -87,15 +87,18 @@ constexpr double kMotionDtwGoal = 0.003;  // m, DTW/N over the demo's motion
 constexpr double kDipGoal = 0.015;        // m, |run's dip - demo's dip|
 constexpr double kExcursionGoal = 0.02;   // m, after the switch, back against the new demo's heading
 
-struct ShapeCount {
+// An ANDP goal's count (runs that meet it, of how many): the CI regression reads their fractions.
+struct GoalCount {
   int hit = 0, n = 0;
+  void add(bool ok) { hit += ok, ++n; }
+  bool all() const { return hit == n; }
   double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
 };
 
 // The motion's shape, per experiment (multitask, switch), model and sign: DTW/N over the demo's motion and
 // the dips of the sine (the sign with dips), for the switch the dips whose stretch lies ahead at the switch.
-andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& motion_goal,
-                               ShapeCount& dip_goal, ShapeCount& excursion_goal) {
+andp::bench::Table shape_table(const std::vector<json>& records, GoalCount& motion_goal, GoalCount& dip_goal,
+                               GoalCount& excursion_goal) {
   struct Shape {
     std::vector<double> motion_dtw, dips, excursions;
     int dtw_hit = 0, dip_hit = 0, dip_n = 0, excursion_hit = 0, runs = 0;
@@ -113,20 +116,20 @@ andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& mot
       const double d = m["motion_dtw_per_point"].get<double>();
       sh.motion_dtw.push_back(d);
       sh.dtw_hit += d <= kMotionDtwGoal;
-      if (andp_model) motion_goal.hit += d <= kMotionDtwGoal, ++motion_goal.n;
+      if (andp_model) motion_goal.add(d <= kMotionDtwGoal);
     }
     for (const auto& e : m.value("dip_errors", json::array())) {
       const bool ok = e.is_number() && std::abs(e.get<double>()) <= kDipGoal;
       sh.dips.push_back(e.is_number() ? e.get<double>() : std::numeric_limits<double>::infinity());
       sh.dip_hit += ok;
       ++sh.dip_n;
-      if (andp_model) dip_goal.hit += ok, ++dip_goal.n;
+      if (andp_model) dip_goal.add(ok);
     }
     if (m.contains("after_switch_excursion")) {
       const double e = m["after_switch_excursion"].get<double>();
       sh.excursions.push_back(e);
       sh.excursion_hit += e <= kExcursionGoal;
-      if (andp_model) excursion_goal.hit += e <= kExcursionGoal, ++excursion_goal.n;
+      if (andp_model) excursion_goal.add(e <= kExcursionGoal);
     }
   }
   andp::bench::Table t(
@@ -160,50 +163,39 @@ andp::bench::Table shape_table(const std::vector<json>& records, ShapeCount& mot
   return t;
 }
 
-}  // namespace
+using andp::bench::Table;
 
-void summarize_multitask(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
-  using andp::bench::Table;
-  const double goal = cfg.goal_radius;
-  // Demos for the figures (positions only: cheap).
+// The ANDP's goal counts over every run (ANDP only).
+struct Goals {
+  GoalCount within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident, cert_passed;
+  // Multitask runs' DTW/N over the motion; dips of both experiments; the switch's excursions.
+  GoalCount mt_motion_dtw, dips_within, excursion_within;
+};
+
+// The recorded demos' positions by sign, for the figures (positions only: cheap).
+struct DemoPaths {
+  std::map<std::string, Mat> x;
+  std::map<std::string, Vec> t;
+};
+
+DemoPaths load_demo_paths(const Config& cfg) {
   const andp::DemoSet demos = andp::load_demo_csv(cfg.data_dir + "/demos.csv");
-  std::map<std::string, Mat> demo_of;
-  std::map<std::string, Vec> demo_t;
+  DemoPaths paths;
   const std::vector<std::string> order = {"sine", "line", "curve"};
   for (size_t i = 0; i < demos.demos.size() && i < order.size(); ++i) {
-    demo_of[order[i]] = demos.demos[i].x;
-    demo_t[order[i]] = demos.demos[i].t;
+    paths.x[order[i]] = demos.demos[i].x;
+    paths.t[order[i]] = demos.demos[i].t;
   }
+  return paths;
+}
 
-  Table main("Closed-loop runs: percentiles (25th / median / 75th) over seeds, starts and signs",
-             {"experiment", "model", "runs", "final distance [mm]", "within 5 mm", "time to converge [s]",
-              "DTW/N to shown sign's demo [mm]", "task identified [%]"});
-  Table push("Pushes: deviation from the unpushed run's path, recovery = back within 1 cm of it and staying",
-             {"push", "model", "pushes", "peak deviation [mm]", "recovery time [s]", "recovered",
-              "final within 5 mm"});
-  std::map<std::string, std::map<std::string, Collected>> by;  // experiment -> model -> runs
-  struct PushStats {
-    std::vector<double> peak, rec;
-    int recovered = 0, n = 0, within = 0, runs = 0;
-  };
-  std::map<std::string, std::map<std::string, PushStats>> pushes;
-  // ANDP goal counters (numerator, denominator): the CI regression reads their fractions.
-  struct Count {
-    int hit = 0, n = 0;
-    void add(bool ok) { hit += ok, ++n; }
-    bool all() const { return hit == n; }
-    double fraction() const { return n ? static_cast<double>(hit) / n : 0.0; }
-  };
-  Count within, ident, recovered, follows, stress_within, stress_ident, mt_within, mt_ident;
-  // ANDP: multitask runs' DTW/N over the motion; dips of both experiments; the switch's excursions.
-  ShapeCount mt_motion_dtw, dips_within, excursion_within;
-  andp::bench::Table cert(
+Table certificate_table(const std::vector<json>& records, GoalCount& passed) {
+  Table cert(
       "Stability certificate of each trained ANDP: lambda_min(A_i + A_i^T) > 0 for every "
       "i, and DS rollouts from random starts (3x the data box) with the network seeing "
       "each sign from the start pose",
       {"seed", "sign", "min lambda_min(A+A^T) [1/s]", "Euler bound [s]", "converged", "V monotone",
        "worst final distance [mm]", "passed"});
-  Count cert_passed;
   for (const auto& r : records) {
     if (r["experiment"] != "certificate") continue;
     for (const auto& c : r["certificate"]["per_sign"]) {
@@ -215,72 +207,113 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
                     CountOf{e["converged"].get<int>(), e["starts"].get<int>()},
                     CountOf{e["monotone"].get<int>(), e["starts"].get<int>()},
                     1000 * e["worst_final_distance"].get<double>(), c["passed"].get<bool>() ? "yes" : "NO"});
-      cert_passed.add(c["passed"].get<bool>());
+      passed.add(c["passed"].get<bool>());
     }
   }
+  return cert;
+}
+
+// The row of the closed-loop table a run belongs to (noise runs by their level; a push record's own run is
+// the unpushed reference).
+std::string closed_loop_key(const json& r) {
+  const std::string exp = r["experiment"];
+  if (exp == "noise")
+    return "noise " + andp::bench::format_number(r["noise_percent"].get<double>(), 2) + " %";
+  if (exp == "push") return "push: unpushed reference";
+  return exp;
+}
+
+// Percentiles per experiment and model over seeds, starts and signs.
+Table closed_loop_table(const std::vector<json>& records, double goal) {
+  Table main("Closed-loop runs: percentiles (25th / median / 75th) over seeds, starts and signs",
+             {"experiment", "model", "runs", "final distance [mm]", "within 5 mm", "time to converge [s]",
+              "DTW/N to shown sign's demo [mm]", "task identified [%]"});
+  std::map<std::string, std::map<std::string, Collected>> by;  // experiment -> model -> runs
   for (const auto& r : records) {
     if (!r.contains("metrics")) continue;
-    const std::string model = r["model"], exp = r["experiment"];
-    std::string key = exp;
-    if (exp == "noise")
-      key = "noise " + andp::bench::format_number(r["noise_percent"].get<double>(), 2) + " %";
-    if (exp == "push") key = "push: unpushed reference";
-    by[key][model].add(r["metrics"], goal);
-    if (model == "andp" && exp == "stress") {
-      stress_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
-      stress_ident.add(r["metrics"]["identified"].get<bool>());
-    } else if (model == "andp") {
-      within.add(r["metrics"]["final_distance"].get<double>() <= goal);
-      ident.add(r["metrics"]["identified"].get<bool>());
-      if (exp == "switch") follows.add(r["metrics"]["identified"].get<bool>());
-      if (exp == "multitask") {  // every sign from every start: what the CI regression holds to
-        mt_within.add(r["metrics"]["final_distance"].get<double>() <= goal);
-        mt_ident.add(r["metrics"]["identified"].get<bool>());
-      }
-    }
-    if (exp == "push")
-      for (const auto& run : r["pushed_runs"]) {
-        const std::string kind = run["kind"];
-        auto& m = run["metrics"];
-        if (model == "andp") {
-          within.add(m["final_distance"].get<double>() <= goal);
-          ident.add(m["identified"].get<bool>());
-        }
-        int idx = 0;
-        for (const auto& p : run["pushes"]) {
-          const std::string name =
-              kind == "paper" ? (idx == 0 ? "paper t = 0 s" : "paper t = 5 s") : "random";
-          auto& st = pushes[name][model];
-          st.peak.push_back(p["peak_deviation"].get<double>());
-          const auto& rt = p["recovery_time"];
-          st.rec.push_back(rt.is_number() ? rt.get<double>() : std::numeric_limits<double>::infinity());
-          st.recovered += p["recovered"].get<bool>();
-          ++st.n;
-          ++st.runs;  // the run this push belongs to
-          st.within += m["final_distance"].get<double>() <= goal;
-          if (model == "andp") recovered.add(p["recovered"].get<bool>());
-          ++idx;
-        }
-        by["push: pushed runs"][model].add(m, goal);
-      }
+    const std::string model = r["model"];
+    by[closed_loop_key(r)][model].add(r["metrics"], goal);
+    if (r["experiment"] == "push")
+      for (const auto& run : r["pushed_runs"]) by["push: pushed runs"][model].add(run["metrics"], goal);
   }
   for (const auto& [exp, models] : by)
     for (const auto& [model, c] : models)
       main.add_row({exp, model, static_cast<long long>(c.n), percentiles_of(c.final_d, 1000),
                     CountOf{c.within, c.n}, percentiles_of(c.ttc, 1), percentiles_of(c.dtw, 1000),
                     100.0 * c.ident / std::max(1, c.n)});
+  return main;
+}
+
+// Each push: the paper's pair by time, the random ones together.
+Table push_table(const std::vector<json>& records, double goal) {
+  Table push("Pushes: deviation from the unpushed run's path, recovery = back within 1 cm of it and staying",
+             {"push", "model", "pushes", "peak deviation [mm]", "recovery time [s]", "recovered",
+              "final within 5 mm"});
+  struct PushStats {
+    std::vector<double> peak, rec;
+    int recovered = 0, n = 0, within = 0, runs = 0;
+  };
+  std::map<std::string, std::map<std::string, PushStats>> pushes;
+  for (const auto& r : records) {
+    if (!r.contains("metrics") || r["experiment"] != "push") continue;
+    const std::string model = r["model"];
+    for (const auto& run : r["pushed_runs"]) {
+      const std::string kind = run["kind"];
+      int idx = 0;
+      for (const auto& p : run["pushes"]) {
+        const std::string name = kind == "paper" ? (idx == 0 ? "paper t = 0 s" : "paper t = 5 s") : "random";
+        auto& st = pushes[name][model];
+        st.peak.push_back(p["peak_deviation"].get<double>());
+        const auto& rt = p["recovery_time"];
+        st.rec.push_back(rt.is_number() ? rt.get<double>() : std::numeric_limits<double>::infinity());
+        st.recovered += p["recovered"].get<bool>();
+        ++st.n;
+        ++st.runs;  // the run this push belongs to
+        st.within += run["metrics"]["final_distance"].get<double>() <= goal;
+        ++idx;
+      }
+    }
+  }
   for (const auto& [name, models] : pushes)
     for (const auto& [model, st] : models)
       push.add_row({name, model, static_cast<long long>(st.n), percentiles_of(st.peak, 1000),
                     percentiles_of(st.rec, 1), CountOf{st.recovered, st.n}, CountOf{st.within, st.runs}});
-  report.add_table(main);
-  report.add_table(shape_table(records, mt_motion_dtw, dips_within, excursion_within));
-  report.add_table(push);
-  report.add_table(cert);
-  report.add_table(per_run_table(records));
-  // The spread over training seeds: a goal holds only if it holds for each seed's model.
+  return push;
+}
+
+// The ANDP's runs against the goals: every run (pushed ones too) within the goal radius and identified, the
+// switch followed, every push recovered; the multitask runs and the stress runs (outside the goals) apart.
+void count_run_goals(const std::vector<json>& records, double goal, Goals& g) {
+  for (const auto& r : records) {
+    if (!r.contains("metrics") || r["model"] != "andp") continue;
+    const std::string exp = r["experiment"];
+    const bool within = r["metrics"]["final_distance"].get<double>() <= goal;
+    const bool identified = r["metrics"]["identified"].get<bool>();
+    if (exp == "stress") {
+      g.stress_within.add(within);
+      g.stress_ident.add(identified);
+    } else {
+      g.within.add(within);
+      g.ident.add(identified);
+      if (exp == "switch") g.follows.add(identified);
+      if (exp == "multitask") {  // every sign from every start: what the CI regression holds to
+        g.mt_within.add(within);
+        g.mt_ident.add(identified);
+      }
+    }
+    if (exp == "push")
+      for (const auto& run : r["pushed_runs"]) {
+        g.within.add(run["metrics"]["final_distance"].get<double>() <= goal);
+        g.ident.add(run["metrics"]["identified"].get<bool>());
+        for (const auto& p : run["pushes"]) g.recovered.add(p["recovered"].get<bool>());
+      }
+  }
+}
+
+// The spread over training seeds: a goal holds only if it holds for each seed's model.
+Table per_seed_table(const std::vector<json>& records, double goal) {
   struct SeedCounts {
-    Count mt_ident, mt_within, follows, recovered, noise_ident, stress_ident;
+    GoalCount mt_ident, mt_within, follows, recovered, noise_ident, stress_ident;
   };
   std::map<std::string, std::map<int, SeedCounts>> per_seed;  // model -> seed -> counts
   for (const auto& r : records) {
@@ -302,113 +335,141 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
   Table seeds("Per training seed: the goals' counts for each seed's model",
               {"model", "seed", "multitask identified", "multitask within 5 mm", "switch followed",
                "pushes recovered", "noise identified", "stress identified"});
-  auto count = [](const Count& c) { return CountOf{c.hit, c.n}; };
+  auto count = [](const GoalCount& c) { return CountOf{c.hit, c.n}; };
   for (const auto& [model, by_seed] : per_seed)
     for (const auto& [seed, sc] : by_seed)
       seeds.add_row({model, static_cast<long long>(seed), count(sc.mt_ident), count(sc.mt_within),
                      count(sc.follows), count(sc.recovered), count(sc.noise_ident), count(sc.stress_ident)});
-  report.add_table(seeds);
-  report.add_metric("andp.certificate_passed_fraction", cert_passed.fraction());
-  report.add_metric("andp.within_goal_fraction", within.fraction());
-  report.add_metric("andp.task_identified_fraction", ident.fraction());
-  report.add_metric("andp.switch_follows_fraction", follows.fraction());
-  report.add_metric("andp.pushes_recovered_fraction", recovered.fraction());
-  report.add_metric("andp.multitask_within_goal_fraction", mt_within.fraction());
-  report.add_metric("andp.multitask_identified_fraction", mt_ident.fraction());
-  report.add_metric("andp.motion_dtw_within_3mm_fraction", mt_motion_dtw.fraction());
-  report.add_metric("andp.dips_within_15mm_fraction", dips_within.fraction());
-  report.add_metric("andp.switch_excursion_within_2cm_fraction", excursion_within.fraction());
+  return seeds;
+}
 
-  auto verdict = [](const Count& c) {
+void add_ci_metrics(const Goals& g, andp::bench::Report& report) {
+  report.add_metric("andp.certificate_passed_fraction", g.cert_passed.fraction());
+  report.add_metric("andp.within_goal_fraction", g.within.fraction());
+  report.add_metric("andp.task_identified_fraction", g.ident.fraction());
+  report.add_metric("andp.switch_follows_fraction", g.follows.fraction());
+  report.add_metric("andp.pushes_recovered_fraction", g.recovered.fraction());
+  report.add_metric("andp.multitask_within_goal_fraction", g.mt_within.fraction());
+  report.add_metric("andp.multitask_identified_fraction", g.mt_ident.fraction());
+  report.add_metric("andp.motion_dtw_within_3mm_fraction", g.mt_motion_dtw.fraction());
+  report.add_metric("andp.dips_within_15mm_fraction", g.dips_within.fraction());
+  report.add_metric("andp.switch_excursion_within_2cm_fraction", g.excursion_within.fraction());
+}
+
+std::string goals_note(const Config& cfg, const Goals& g) {
+  auto verdict = [](const GoalCount& c) {
     return std::string(c.all() ? "met" : "NOT met") + " (" + std::to_string(c.hit) + "/" +
            std::to_string(c.n) + ")";
   };
   std::ostringstream goals;
-  goals << "**Goals (ANDP)**: stability certificate for every model and sign: " << verdict(cert_passed)
-        << "; every run ends within 5 mm of the attractor: " << verdict(within)
-        << "; task identification 100 %: " << verdict(ident)
+  goals << "**Goals (ANDP)**: stability certificate for every model and sign: " << verdict(g.cert_passed)
+        << "; every run ends within 5 mm of the attractor: " << verdict(g.within)
+        << "; task identification 100 %: " << verdict(g.ident)
         << "; after the switch the motion follows the sine (closest demo by open-begin DTW/N is the sine's): "
-        << verdict(follows) << "; every push recovered: " << verdict(recovered)
+        << verdict(g.follows) << "; every push recovered: " << verdict(g.recovered)
         << (cfg.paper_cnn ? ". ANDP only (--paper-cnn runs no baseline)."
                           : ". The baseline's numbers are in the same tables (model `cnn_bc`).");
-  if (stress_within.n > 0)
+  if (g.stress_within.n > 0)
     goals << " Outside the goals, the stress starts (" << andp::bench::format_number(cfg.stress_jitter, 2)
-          << " rad per joint, 6-9 cm off): within 5 mm " << stress_within.hit << "/" << stress_within.n
-          << ", task identified " << stress_ident.hit << "/" << stress_ident.n << ".";
-  report.add_note(goals.str());
-  report.add_note(
-      "Definitions: final distance = |p(15 s) - x*| (true TCP position, x* = mean of the demos' recorded end "
-      "points); "
-      "time to converge = first time after which the TCP stays within 5 mm of x* (inf: never); DTW/N = "
-      "dynamic time "
-      "warping distance / warping-path length between the run and the shown sign's recorded demo (both at 50 "
-      "Hz); "
-      "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two; switch: "
-      "the part of the run from t = " +
-      andp::bench::format_number(cfg.switch_time, 3) +
-      " s on is closer to the sine's demo by open-begin DTW/N (it may join each demo anywhere; the DTW/N "
-      "column is this distance). "
-      "Starts: 0 = the paper's pose, others add N(0, " +
-      andp::bench::format_number(cfg.start_jitter, 2) +
-      " rad) to each joint (stress: the same directions at " +
-      andp::bench::format_number(cfg.stress_jitter, 2) +
-      " rad); the hand turns back to the demos' orientation. Noise: N(0, s^2) per axis on the observed "
-      "position, s = percent x " +
-      "the largest side of the demos' bounding box. Pushes act on the hand body (world frame). Camera " +
-      andp::bench::format_number(cfg.camera_hz, 3) + " Hz, control 100 Hz.");
+          << " rad per joint, 6-9 cm off): within 5 mm " << g.stress_within.hit << "/" << g.stress_within.n
+          << ", task identified " << g.stress_ident.hit << "/" << g.stress_ident.n << ".";
+  return goals.str();
+}
 
-  // Figures: first seed, start 0, ANDP vs CNN vs the demo.
+std::string definitions_note(const Config& cfg) {
+  return "Definitions: final distance = |p(15 s) - x*| (true TCP position, x* = mean of the demos' recorded "
+         "end "
+         "points); "
+         "time to converge = first time after which the TCP stays within 5 mm of x* (inf: never); DTW/N = "
+         "dynamic time "
+         "warping distance / warping-path length between the run and the shown sign's recorded demo (both at "
+         "50 "
+         "Hz); "
+         "task identified = the run is closer by DTW/N to the shown sign's demo than to the other two; "
+         "switch: "
+         "the part of the run from t = " +
+         andp::bench::format_number(cfg.switch_time, 3) +
+         " s on is closer to the sine's demo by open-begin DTW/N (it may join each demo anywhere; the DTW/N "
+         "column is this distance). "
+         "Starts: 0 = the paper's pose, others add N(0, " +
+         andp::bench::format_number(cfg.start_jitter, 2) +
+         " rad) to each joint (stress: the same directions at " +
+         andp::bench::format_number(cfg.stress_jitter, 2) +
+         " rad); the hand turns back to the demos' orientation. Noise: N(0, s^2) per axis on the observed "
+         "position, s = percent x " +
+         "the largest side of the demos' bounding box. Pushes act on the hand body (world frame). Camera " +
+         andp::bench::format_number(cfg.camera_hz, 3) + " Hz, control 100 Hz.";
+}
+
+// What a figure shows: the runs of one experiment and sign (and noise level, if >= 0) of the first seed from
+// start 0, ANDP vs CNN vs the demo of demo_sign.
+struct RunFigure {
+  std::string experiment, sign, demo_sign, file, caption;
+  double noise = -1;
+};
+
+void add_run_figure(const RunFigure& f, const std::vector<json>& records, const DemoPaths& demos,
+                    andp::bench::Report& report) {
   const int first_seed = records.empty() ? 0 : records.front()["seed"].get<int>();
-  auto figure = [&](const std::string& exp, const std::string& sign, const std::string& demo_sign,
-                    const std::string& file, const std::string& caption, double noise = -1) {
-    std::vector<andp::plot::Series> ss;
-    if (demo_of.count(demo_sign)) {
-      andp::plot::Series s;
-      s.t = demo_t[demo_sign];
-      s.x = demo_of[demo_sign];
-      s.label = "demo (" + demo_sign + ")";
-      s.colour = andp::plot::kDemoColour;
-      s.dashed = true;
-      ss.push_back(s);
-    }
-    for (const auto& r : records) {
-      if (r["seed"].get<int>() != first_seed || r["experiment"] != exp || r["start"].get<int>() != 0 ||
-          r["sign"] != sign)
-        continue;
-      if (noise >= 0 && r.value("noise_percent", 0.0) != noise) continue;
-      const json* tr = exp == "push" ? &r["pushed_runs"][0]["trajectory"] : &r["trajectory"];
-      if (tr->is_null()) continue;
-      const bool is_andp = r["model"] == "andp";
-      ss.push_back(series_of(*tr, is_andp ? "ANDP" : "plain CNN",
-                             is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), false));
-    }
-    if (ss.size() < 2) return;
-    andp::plot::TimeSeriesPlotConfig pc;
-    pc.width = 900;
-    pc.height = 600;
-    pc.dim_names = {"x [m]", "y [m]", "z [m]"};
-    pc.title = caption;
-    andp::plot::save_png(report.path(file), andp::plot::plot_time_series(ss, pc));
-    // The same series for the vector figure (python/andp_figures), one group per legend entry.
-    std::vector<std::string> groups;
-    for (const auto& se : ss) groups.push_back(se.label);
-    andp::bench::write_time_series_csv(
-        andp::bench::figure_data_path(report.dir(), file.substr(0, file.size() - 4)), ss, groups,
-        pc.dim_names);
-    report.add_figure(file, caption);
-  };
+  std::vector<andp::plot::Series> ss;
+  if (demos.x.count(f.demo_sign)) {
+    andp::plot::Series s;
+    s.t = demos.t.at(f.demo_sign);
+    s.x = demos.x.at(f.demo_sign);
+    s.label = "demo (" + f.demo_sign + ")";
+    s.colour = andp::plot::kDemoColour;
+    s.dashed = true;
+    ss.push_back(s);
+  }
+  for (const auto& r : records) {
+    if (r["seed"].get<int>() != first_seed || r["experiment"] != f.experiment || r["start"].get<int>() != 0 ||
+        r["sign"] != f.sign)
+      continue;
+    if (f.noise >= 0 && r.value("noise_percent", 0.0) != f.noise) continue;
+    const json* tr = f.experiment == "push" ? &r["pushed_runs"][0]["trajectory"] : &r["trajectory"];
+    if (tr->is_null()) continue;
+    const bool is_andp = r["model"] == "andp";
+    ss.push_back(series_of(*tr, is_andp ? "ANDP" : "plain CNN",
+                           is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), false));
+  }
+  if (ss.size() < 2) return;
+  andp::plot::TimeSeriesPlotConfig pc;
+  pc.width = 900;
+  pc.height = 600;
+  pc.dim_names = {"x [m]", "y [m]", "z [m]"};
+  pc.title = f.caption;
+  andp::plot::save_png(report.path(f.file), andp::plot::plot_time_series(ss, pc));
+  // The same series for the vector figure (python/andp_figures), one group per legend entry.
+  std::vector<std::string> groups;
+  for (const auto& se : ss) groups.push_back(se.label);
+  andp::bench::write_time_series_csv(
+      andp::bench::figure_data_path(report.dir(), f.file.substr(0, f.file.size() - 4)), ss, groups,
+      pc.dim_names);
+  report.add_figure(f.file, f.caption);
+}
+
+// Figures: first seed, start 0, ANDP vs CNN vs the demo; then the videos' links.
+void add_figures(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
+  const DemoPaths demos = load_demo_paths(cfg);
+  std::vector<RunFigure> figures;
   for (const std::string s : {"sine", "line", "curve"})
-    figure("multitask", s, s, "multitask_" + s + ".png", "Multi-task: " + s + " sign shown");
-  figure("switch", "line->sine", "sine", "switch.png", "Image switch: line sign, sine sign from t = 1 s");
-  figure("push", "curve", "curve", "push.png", "Pushes at t = 0 and 5 s (curve sign)");
-  figure("noise", "curve", "curve", "noise.png",
-         "Position noise " + andp::bench::format_number(cfg.noise_percent.back(), 2) + " % (curve sign)",
-         cfg.noise_percent.back());
+    figures.push_back({"multitask", s, s, "multitask_" + s + ".png", "Multi-task: " + s + " sign shown"});
+  figures.push_back(
+      {"switch", "line->sine", "sine", "switch.png", "Image switch: line sign, sine sign from t = 1 s"});
+  figures.push_back({"push", "curve", "curve", "push.png", "Pushes at t = 0 and 5 s (curve sign)"});
+  figures.push_back(
+      {"noise", "curve", "curve", "noise.png",
+       "Position noise " + andp::bench::format_number(cfg.noise_percent.back(), 2) + " % (curve sign)",
+       cfg.noise_percent.back()});
+  for (const RunFigure& f : figures) add_run_figure(f, records, demos, report);
   for (const auto& r : records)
     if (r.contains("video"))
       report.add_note("Video (" + r["experiment"].get<std::string>() + ", ANDP): [" +
                       r["video"].get<std::string>() + "](" + r["video"].get<std::string>() + ")");
-  // Training summary of the cached models.
+}
+
+// Training summary of the cached models, one row per model and seed.
+Table training_table(const std::vector<json>& records) {
   Table train("Training (cached per seed in build/multitask_cache)",
               {"model", "seed", "samples", "epochs", "seconds", "train loss", "validation loss"});
   std::set<std::string> seen;
@@ -423,7 +484,27 @@ void summarize_multitask(const Config& cfg, const std::vector<json>& records, an
                    t["result"]["seconds"].get<double>(), t["result"]["train_loss"].get<double>(),
                    t["result"]["validation_loss"].get<double>()});
   }
-  report.add_table(train);
+  return train;
+}
+
+}  // namespace
+
+void summarize_multitask(const Config& cfg, const std::vector<json>& records, andp::bench::Report& report) {
+  const double goal = cfg.goal_radius;
+  Goals g;
+  const Table cert = certificate_table(records, g.cert_passed);
+  count_run_goals(records, goal, g);
+  report.add_table(closed_loop_table(records, goal));
+  report.add_table(shape_table(records, g.mt_motion_dtw, g.dips_within, g.excursion_within));
+  report.add_table(push_table(records, goal));
+  report.add_table(cert);
+  report.add_table(per_run_table(records));
+  report.add_table(per_seed_table(records, goal));
+  add_ci_metrics(g, report);
+  report.add_note(goals_note(cfg, g));
+  report.add_note(definitions_note(cfg));
+  add_figures(cfg, records, report);
+  report.add_table(training_table(records));
 }
 
 }  // namespace andp::bench::multitask
