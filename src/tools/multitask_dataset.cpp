@@ -179,96 +179,123 @@ MultitaskRecordSummary record_multitask_dataset(const std::string& out_dir,
 
 namespace {
 
-MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
-                                   const MultitaskRecorderConfig& config) {
-  const auto t_start = std::chrono::steady_clock::now();
-  const RunInfo run_info = collect_run_info();
-
-  setenv("EGL_PLATFORM", "surfaceless", 0);
-  sim::Scene scene(config.scene);
-  if (config.offsamples >= 0) scene.model()->vis.quality.offsamples = config.offsamples;
-  sim::PandaSim sim(scene);
-  sim::SignBoard board(scene);
-  const int cam = scene.camera_id(config.camera);
-  const mjModel* m = scene.model();
-  const int S = config.image_size, T = config.steps, nq = m->nq;
+// The image size must fit the scene's offscreen buffer, which the hand camera renders into.
+void check_image_size(const MultitaskRecorderConfig& config, const mjModel* m) {
+  const int S = config.image_size;
   if (S > m->vis.global.offwidth || S > m->vis.global.offheight)
     throw std::invalid_argument("MultitaskRecorderConfig.image_size " + std::to_string(S) +
                                 " exceeds the offscreen buffer of " + config.scene + " (" +
                                 std::to_string(m->vis.global.offwidth) + "x" +
                                 std::to_string(m->vis.global.offheight) + ")");
-  sim::OffscreenRenderer camera(m, S, S);
+}
 
-  std::unique_ptr<sim::OffscreenRenderer> video_cam;
-  std::unique_ptr<sim::VideoWriter> video;
-  cv::Mat video_frame;
-  if (!config.video_path.empty()) {
-    video_cam = std::make_unique<sim::OffscreenRenderer>(m, config.video_width, config.video_height);
-    sim::FreeCamera fc;  // behind and to the right of the robot, looking at it and the sign
-    fc.lookat[0] = 1.5;
-    fc.lookat[1] = 0.3;
-    fc.lookat[2] = 0.6;
-    fc.distance = 4.3;
-    fc.azimuth = 30;
-    fc.elevation = -20;
-    video_cam->set_free_camera(fc);
-    sim::VideoWriterConfig vc;
-    vc.fps = 1.0 / (sim.config().control_dt * config.video_stride);
-    video =
-        std::make_unique<sim::VideoWriter>(config.video_path, config.video_width, config.video_height, vc);
+// The third-person video of all demos (nothing without config.video_path).
+struct DemoVideo {
+  std::unique_ptr<sim::OffscreenRenderer> cam;
+  std::unique_ptr<sim::VideoWriter> writer;
+  cv::Mat frame;
+};
+
+DemoVideo open_video(const MultitaskRecorderConfig& config, const mjModel* m, double control_dt) {
+  DemoVideo video;
+  if (config.video_path.empty()) return video;
+  video.cam = std::make_unique<sim::OffscreenRenderer>(m, config.video_width, config.video_height);
+  sim::FreeCamera fc;  // behind and to the right of the robot, looking at it and the sign
+  fc.lookat[0] = 1.5;
+  fc.lookat[1] = 0.3;
+  fc.lookat[2] = 0.6;
+  fc.distance = 4.3;
+  fc.azimuth = 30;
+  fc.elevation = -20;
+  video.cam->set_free_camera(fc);
+  sim::VideoWriterConfig vc;
+  vc.fps = 1.0 / (control_dt * config.video_stride);
+  video.writer =
+      std::make_unique<sim::VideoWriter>(config.video_path, config.video_width, config.video_height, vc);
+  return video;
+}
+
+// Runs the demos one after the other in the scene's world and keeps what the data set holds of them: the
+// states (demos.csv), the joint states (joint_states.csv), the images (written into tmp as they are done)
+// and the demos' entries of dataset.json.
+class DemoRecorder {
+ public:
+  DemoRecorder(const MultitaskRecorderConfig& config, const fs::path& tmp, sim::PandaSim& sim,
+               sim::SignBoard& board, sim::OffscreenRenderer& camera, int cam, DemoVideo& video, int nq)
+      : config_(config),
+        tmp_(tmp),
+        sim_(sim),
+        board_(board),
+        camera_(camera),
+        cam_(cam),
+        video_(video),
+        nq_(nq) {
+    // Per-demo buffers, allocated once: the callback only renders into them.
+    const int S = config.image_size, T = config.steps;
+    frames_.create(T * S, S, CV_8UC1);
+    frame_.resize(static_cast<size_t>(T));
+    for (int k = 0; k < T; ++k) frame_[static_cast<size_t>(k)] = frames_.rowRange(k * S, (k + 1) * S);
+    qpos_.resize(nq, T);
+    demos.state_names = {"x", "y", "z"};
+    demos.has_image_column = true;
+    demos.source = (tmp / "demos.csv").string();
+    for (int i = 0; i < nq; ++i) joints.state_names.push_back("qpos" + std::to_string(i));
+    joints.source = (tmp / "joint_states.csv").string();
+    demonstrator.steps = T;
   }
 
-  // Per-demo buffers, allocated once: the callback only renders into them.
-  cv::Mat frames(T * S, S, CV_8UC1);
-  std::vector<cv::Mat> frame(static_cast<size_t>(T));
-  for (int k = 0; k < T; ++k) frame[static_cast<size_t>(k)] = frames.rowRange(k * S, (k + 1) * S);
-  Mat qpos(nq, T);
-  std::vector<cv::Mat> first_images;
+  // Every task of the config, each with its sign shown, from the start pose (jittered: config.seed).
+  void record_all() {
+    std::mt19937_64 rng(config_.seed);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (size_t di = 0; di < config_.tasks.size(); ++di) {
+      const std::string& task = config_.tasks[di];
+      const int id = static_cast<int>(di) + 1;
+      const sim::DemoMotion motion = sim::motion_from_name(task);
+      board_.set_sign(sign_index(task));
+      demonstrator.start_pose = sim::kStartPose;
+      if (config_.start_jitter > 0)
+        for (auto& q : demonstrator.start_pose) q += config_.start_jitter * normal(rng);
+      keep(id, task, motion, run(id, task, motion));
+    }
+  }
 
   DemoSet demos, joints;
-  demos.state_names = {"x", "y", "z"};
-  demos.has_image_column = true;
-  demos.source = (tmp / "demos.csv").string();
-  for (int i = 0; i < nq; ++i) joints.state_names.push_back("qpos" + std::to_string(i));
-  joints.source = (tmp / "joint_states.csv").string();
-
-  std::mt19937_64 rng(config.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<cv::Mat> first_images;  // of each demo
   nlohmann::json demos_json = nlohmann::json::array();
+  sim::DemonstratorConfig demonstrator;  // the last demo's
   double render_ms_sum = 0;
   long renders = 0;
-  sim::DemonstratorConfig dcfg;
-  dcfg.steps = T;
-  for (size_t di = 0; di < config.tasks.size(); ++di) {
-    const std::string& task = config.tasks[di];
-    const int id = static_cast<int>(di) + 1;
-    const sim::DemoMotion motion = sim::motion_from_name(task);
-    board.set_sign(sign_index(task));
-    dcfg.start_pose = sim::kStartPose;
-    if (config.start_jitter > 0)
-      for (auto& q : dcfg.start_pose) q += config.start_jitter * normal(rng);
 
+ private:
+  // One demo; every step renders the hand camera (and the video's frame) at the step's state.
+  sim::Demonstration run(int id, const std::string& task, sim::DemoMotion motion) {
     const auto callback = [&](int k, const mjModel*, const mjData* d) {
-      camera.render_grey(d, cam, frame[static_cast<size_t>(k)]);
-      render_ms_sum += camera.last_render_ms();
+      camera_.render_grey(d, cam_, frame_[static_cast<size_t>(k)]);
+      render_ms_sum += camera_.last_render_ms();
       ++renders;
-      for (int i = 0; i < nq; ++i) qpos(i, k) = d->qpos[i];
-      if (video && k % config.video_stride == 0) {
-        video_cam->render_rgb(d, -1, video_frame);
+      for (int i = 0; i < nq_; ++i) qpos_(i, k) = d->qpos[i];
+      if (video_.writer && k % config_.video_stride == 0) {
+        video_.cam->render_rgb(d, -1, video_.frame);
         char label[64];
         std::snprintf(label, sizeof(label), "demo %d: %s   t = %5.2f s", id, task.c_str(), d->time);
-        cv::putText(video_frame, label, cv::Point(12, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8,
+        cv::putText(video_.frame, label, cv::Point(12, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8,
                     cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
-        video->write(video_frame);
+        video_.writer->write(video_.frame);
       }
     };
-    const sim::Demonstration run = sim::run_demonstration(sim, motion, dcfg, callback);
+    const sim::Demonstration run = sim::run_demonstration(sim_, motion, demonstrator, callback);
     if (!run.position.allFinite())
       throw std::runtime_error("demo " + std::to_string(id) + " (" + task +
                                "): "
                                "the simulation produced non-finite positions");
+    return run;
+  }
 
-    const fs::path image_dir = tmp / "images" / std::to_string(id);
+  // Writes the demo's images and keeps its states, joint states and entry.
+  void keep(int id, const std::string& task, sim::DemoMotion motion, const sim::Demonstration& run) {
+    const int T = config_.steps;
+    const fs::path image_dir = tmp_ / "images" / std::to_string(id);
     fs::create_directories(image_dir);
     Demonstration demo;
     demo.id = id;
@@ -278,50 +305,61 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
     const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 6};
     for (int k = 0; k < T; ++k) {
       demo.images[static_cast<size_t>(k)] = image_relative_path(id, k);
-      const std::string path = (tmp / demo.images[static_cast<size_t>(k)]).string();
-      if (!cv::imwrite(path, frame[static_cast<size_t>(k)], png))
+      const std::string path = (tmp_ / demo.images[static_cast<size_t>(k)]).string();
+      if (!cv::imwrite(path, frame_[static_cast<size_t>(k)], png))
         throw std::runtime_error(path + ": cannot write");
     }
-    first_images.push_back(frame[0].clone());
+    first_images.push_back(frame_[0].clone());
     demos.demos.push_back(demo);
     Demonstration jd;
     jd.id = id;
     jd.t = demo.t;
-    jd.x = qpos;
+    jd.x = qpos_;
     joints.demos.push_back(std::move(jd));
-
     demos_json.push_back(
         {{"id", id},
          {"task", task},
          {"sign", task},
          {"motion", sim::motion_name(motion)},
          {"samples", T},
-         {"start_pose", std::vector<double>(dcfg.start_pose.begin(), dcfg.start_pose.end())},
+         {"start_pose", std::vector<double>(demonstrator.start_pose.begin(), demonstrator.start_pose.end())},
          {"final_position", {run.position(0, T - 1), run.position(1, T - 1), run.position(2, T - 1)}}});
   }
 
-  MultitaskRecordSummary summary;
-  if (video) {
-    video->close();
-    summary.video_path = video->path();
-  }
-  for (size_t a = 0; a < first_images.size(); ++a)
-    for (size_t b = a + 1; b < first_images.size(); ++b)
-      summary.first_image_mean_abs_diff.push_back(mean_abs_diff(first_images[a], first_images[b]));
+  const MultitaskRecorderConfig& config_;
+  const fs::path& tmp_;
+  sim::PandaSim& sim_;
+  sim::SignBoard& board_;
+  sim::OffscreenRenderer& camera_;
+  int cam_;
+  DemoVideo& video_;
+  int nq_;
+  cv::Mat frames_;
+  std::vector<cv::Mat> frame_;  // views of frames_, one per step
+  Mat qpos_;
+};
 
-  save_demo_csv(demos.source, demos);
-  save_demo_csv(joints.source, joints);
-  std::vector<std::string> qpos_names(static_cast<size_t>(nq));
+// The name of each qpos entry: its joint's (with [i] for the entries of a free or ball joint).
+std::vector<std::string> qpos_names(const mjModel* m) {
+  std::vector<std::string> names(static_cast<size_t>(m->nq));
   for (int j = 0; j < m->njnt; ++j) {
     const char* name = mj_id2name(m, mjOBJ_JOINT, j);
     const int adr = m->jnt_qposadr[j];
     const int width = m->jnt_type[j] == mjJNT_FREE ? 7 : m->jnt_type[j] == mjJNT_BALL ? 4 : 1;
     for (int w = 0; w < width; ++w)
-      qpos_names[static_cast<size_t>(adr + w)] = std::string(name ? name : "joint" + std::to_string(j)) +
-                                                 (width > 1 ? "[" + std::to_string(w) + "]" : "");
+      names[static_cast<size_t>(adr + w)] = std::string(name ? name : "joint" + std::to_string(j)) +
+                                            (width > 1 ? "[" + std::to_string(w) + "]" : "");
   }
-  summary.render_ms_mean = renders ? render_ms_sum / renders : 0.0;
-  nlohmann::json info = {
+  return names;
+}
+
+// What and how the recording is (dataset.json, without its wall time).
+nlohmann::json dataset_info(const MultitaskRecorderConfig& config, const mjModel* m, int cam,
+                            const sim::PandaSim& sim, const sim::OffscreenRenderer& camera,
+                            const DemoRecorder& recorder, const MultitaskRecordSummary& summary,
+                            const RunInfo& run_info) {
+  const int S = config.image_size;
+  return {
       {"format", kMultitaskFormat},
       {"version", kMultitaskFormatVersion},
       {"description",
@@ -344,14 +382,14 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
       {"units", {{"t", "s"}, {"x,y,z", "m, world frame, TCP site"}}},
       {"control_dt", sim.config().control_dt},
       {"physics_dt", m->opt.timestep},
-      {"steps", T},
+      {"steps", config.steps},
       {"seed", config.seed},
-      {"demos", demos_json},
-      {"qpos_names", qpos_names},
+      {"demos", recorder.demos_json},
+      {"qpos_names", qpos_names(m)},
       {"first_image_mean_abs_diff_grey_levels", summary.first_image_mean_abs_diff},
       {"config",
        {{"recorder", nlohmann::json(config)},
-        {"demonstrator", nlohmann::json(dcfg)},
+        {"demonstrator", nlohmann::json(recorder.demonstrator)},
         {"sim", nlohmann::json(sim.config())},
         {"scene", config.scene}}},
       {"renderer",
@@ -361,11 +399,13 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
       {"video", summary.video_path},
       {"run_info", to_json(run_info)},
   };
-  info["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  write_file_atomic((tmp / "dataset.json").string(), info.dump(2) + "\n");
+}
 
-  // Read back through the learner's reader before it may replace anything: a data set we cannot load is not
-  // a data set. The pixels must be exactly what was rendered.
+// Reads the data set in tmp back through the learner's reader before it may replace anything: a data set we
+// cannot load is not a data set. The pixels must be exactly what was rendered. Returns the samples read.
+long check_read_back(const fs::path& tmp, const MultitaskRecorderConfig& config,
+                     const std::vector<cv::Mat>& first_images) {
+  const int S = config.image_size, T = config.steps;
   const MultitaskDataset check = load_multitask_dataset(tmp.string());
   long col = 0;
   for (size_t di = 0; di < check.demos.demos.size(); ++di) col += check.demos.demos[di].samples();
@@ -380,7 +420,46 @@ MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
           throw std::runtime_error(tmp.string() + ": image of demo " + std::to_string(di + 1) +
                                    " step 0 reads back different pixels");
   }
+  return col;
+}
 
+MultitaskRecordSummary record_into(const fs::path& tmp, const fs::path& out,
+                                   const MultitaskRecorderConfig& config) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const RunInfo run_info = collect_run_info();
+
+  setenv("EGL_PLATFORM", "surfaceless", 0);
+  sim::Scene scene(config.scene);
+  if (config.offsamples >= 0) scene.model()->vis.quality.offsamples = config.offsamples;
+  sim::PandaSim sim(scene);
+  sim::SignBoard board(scene);
+  const int cam = scene.camera_id(config.camera);
+  const mjModel* m = scene.model();
+  check_image_size(config, m);
+  sim::OffscreenRenderer camera(m, config.image_size, config.image_size);
+  DemoVideo video = open_video(config, m, sim.config().control_dt);
+
+  DemoRecorder recorder(config, tmp, sim, board, camera, cam, video, m->nq);
+  recorder.record_all();
+
+  MultitaskRecordSummary summary;
+  if (video.writer) {
+    video.writer->close();
+    summary.video_path = video.writer->path();
+  }
+  const std::vector<cv::Mat>& first_images = recorder.first_images;
+  for (size_t a = 0; a < first_images.size(); ++a)
+    for (size_t b = a + 1; b < first_images.size(); ++b)
+      summary.first_image_mean_abs_diff.push_back(mean_abs_diff(first_images[a], first_images[b]));
+
+  save_demo_csv(recorder.demos.source, recorder.demos);
+  save_demo_csv(recorder.joints.source, recorder.joints);
+  summary.render_ms_mean = recorder.renders ? recorder.render_ms_sum / recorder.renders : 0.0;
+  nlohmann::json info = dataset_info(config, m, cam, sim, camera, recorder, summary, run_info);
+  info["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  write_file_atomic((tmp / "dataset.json").string(), info.dump(2) + "\n");
+
+  const long col = check_read_back(tmp, config, first_images);
   replace_folder(tmp, out);
   summary.dir = out.string();
   summary.demos = static_cast<int>(config.tasks.size());
