@@ -37,90 +37,152 @@ struct Settings {
   Recipe recipe;
 };
 
-nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_seed, int job) {
+// The sweep's settings: --starts and --seeds where given (> 0), else the defaults of the full or quick run.
+Settings make_settings(bool quick, int starts, int seeds) {
+  Settings s;
+  s.shapes = synthetic_shape_names();
+  if (quick) s.shapes = {"angle", "s_shape"};  // one monotone, one that a quadratic V cannot follow
+  s.seeds = seeds > 0 ? seeds : (quick ? 1 : 5);
+  s.samples = quick ? 150 : 250;
+  s.recipe = standard_recipe(quick);
+  s.check.starts = starts > 0 ? starts : (quick ? 200 : 2000);
+  s.check.box_scale = 3.0;
+  // The same horizon and step for every method: 5x the nominal 4 s demo, RK4 at 10 ms (it follows the
+  // continuous flow, so a V increase is the field's, not the integrator's).
+  s.check.horizon = 20.0;
+  s.check.dt = 0.01;
+  s.check.max_steps = 2000;
+  // ANDP: the certificate's own step (0.25 / sigma) and horizon (covering the guaranteed time).
+  s.certificate = s.check;
+  s.certificate.horizon = 0;
+  s.certificate.dt = 0;
+  s.certificate.max_steps = 0;
+  s.convergence_starts = quick ? 1000 : 10000;
+  return s;
+}
+
+// Job k: method fastest, then seed, then shape.
+struct JobKey {
+  std::string shape, method;
+  uint64_t seed = 0;  // base seed + seed index: the demos vary with it too
+};
+
+JobKey job_key(const Settings& s, uint64_t base_seed, int job) {
   const auto& methods = recipe_methods();
   const int nm = static_cast<int>(methods.size());
-  const std::string& method = methods[job % nm];
   const int seed_index = (job / nm) % s.seeds;
-  const std::string& shape = s.shapes[job / (nm * s.seeds)];
-  const uint64_t seed = base_seed + static_cast<uint64_t>(seed_index);
+  return {s.shapes[job / (nm * s.seeds)], methods[job % nm], base_seed + static_cast<uint64_t>(seed_index)};
+}
+
+PreparedData make_demos(const Settings& s, const JobKey& key) {
   ShapeConfig sc;
-  sc.name = shape;
+  sc.name = key.shape;
   sc.demos = s.demos;
   sc.samples = s.samples;
-  sc.seed = seed;  // the demos vary with the seed too
-  const PreparedData data = prepare(make_synthetic_shape(sc), 2, VelocityConfig{});
-  const Vec& attractor = data.attractor;
-  Trained t;
-  try {
-    t = train_method(method, data.x, data.xdot, attractor, s.recipe, seed);
-  } catch (const std::exception& e) {
-    // A fit that fails is a result of the sweep, not a reason to lose the other models.
-    std::cerr << "[stability_sweep] " << shape << " seed " << seed << " " << method
-              << ": fit failed: " << e.what() << "\n";
-    return {{"shape", shape}, {"seed", seed}, {"method", method}, {"fit_error", e.what()}};
-  }
-  if (saving_models(o)) {
-    // <shape>_seed<seed>_<method>.json beside the demos it was trained on.
-    const std::string stem = shape + "_seed" + std::to_string(seed);
-    save_trained_model(o, stem + "_" + method, t, s.recipe, seed, data.x, data.demos.state_names,
-                       {{"source", stem + "_demos.csv"}, {"demos", data.demos.demos.size()}},
-                       nlohmann::json(VelocityConfig{}));
-    save_driver_demos(o, stem + "_demos", data.demos);
-  }
+  sc.seed = key.seed;
+  return prepare(make_synthetic_shape(sc), 2, VelocityConfig{});
+}
+
+// --save-models: <shape>_seed<seed>_<method>.json beside the demos it was trained on.
+void save_fit(const DriverOptions& o, const Settings& s, const JobKey& key, const Trained& t,
+              const PreparedData& data) {
+  const std::string stem = key.shape + "_seed" + std::to_string(key.seed);
+  save_trained_model(o, stem + "_" + key.method, t, s.recipe, key.seed, data.x, data.demos.state_names,
+                     {{"source", stem + "_demos.csv"}, {"demos", data.demos.demos.size()}},
+                     nlohmann::json(VelocityConfig{}));
+  save_driver_demos(o, stem + "_demos", data.demos);
+}
+
+// The fields of the ANDP certificate the record keeps.
+void record_certificate(const Certificate& c, nlohmann::json& rec) {
+  rec["certificate"] = {{"passed", c.passed},
+                        {"reason", c.reason},
+                        {"positive_definite", c.matrices.positive_definite},
+                        {"premise", c.matrices.premise},
+                        {"mu", c.matrices.mu},
+                        {"sigma", c.matrices.sigma},
+                        {"metric_condition", c.matrices.metric_condition},
+                        {"euler_step_bound", c.matrices.euler_step_bound},
+                        {"farthest_start", c.matrices.farthest_start},
+                        {"guaranteed_time", c.matrices.guaranteed_time},
+                        {"dt", c.empirical.dt},
+                        {"horizon", c.empirical.horizon},
+                        {"v_tolerance", c.empirical.v_tolerance},
+                        {"dt_resolves", c.empirical.dt_resolves},
+                        {"refined_steps", c.empirical.refined_steps},
+                        {"step_within_bound", c.empirical.step_within_bound}};
+}
+
+// ANDP: andp::certify (as `andp check`), its rollouts the check; and the time to converge from
+// convergence_starts random starts in the same box, relative to the longest demo.
+StabilityCheck certify_andp(const Settings& s, const Trained& t, const PreparedData& data, uint64_t seed,
+                            nlohmann::json& rec) {
+  StabilityCheckConfig ccfg = s.certificate;
+  ccfg.seed = seed;
+  const Certificate c = certify(t.andp, data.x, ccfg);
+  record_certificate(c, rec);
+  rec["convergence"] =
+      convergence_record(t.andp, data.x, data.demos, s.convergence_starts, s.check.box_scale, seed);
+  return c.empirical;
+}
+
+// SEDS, LPV-DS and BC: the empirical check, with the same horizon and step for all three.
+StabilityCheck check_empirically(const Settings& s, const Trained& t, const PreparedData& data, uint64_t seed,
+                                 nlohmann::json& rec) {
   StabilityCheckConfig cfg = s.check;
   cfg.seed = seed;
-  nlohmann::json rec = {
-      {"shape", shape}, {"seed", seed}, {"method", method}, {"train_seconds", t.seconds}, {"fit", t.fit}};
-  StabilityCheck check;
-  if (t.andp) {
-    StabilityCheckConfig ccfg = s.certificate;
-    ccfg.seed = seed;
-    const Certificate c = certify(t.andp, data.x, ccfg);
-    check = c.empirical;
-    rec["certificate"] = {{"passed", c.passed},
-                          {"reason", c.reason},
-                          {"positive_definite", c.matrices.positive_definite},
-                          {"premise", c.matrices.premise},
-                          {"mu", c.matrices.mu},
-                          {"sigma", c.matrices.sigma},
-                          {"metric_condition", c.matrices.metric_condition},
-                          {"euler_step_bound", c.matrices.euler_step_bound},
-                          {"farthest_start", c.matrices.farthest_start},
-                          {"guaranteed_time", c.matrices.guaranteed_time},
-                          {"dt", c.empirical.dt},
-                          {"horizon", c.empirical.horizon},
-                          {"v_tolerance", c.empirical.v_tolerance},
-                          {"dt_resolves", c.empirical.dt_resolves},
-                          {"refined_steps", c.empirical.refined_steps},
-                          {"step_within_bound", c.empirical.step_within_bound}};
-    // Convergence in useful time: p50 / p99 time to converge from convergence_starts random starts in the
-    // same box, relative to the longest demo.
-    rec["convergence"] =
-        convergence_record(t.andp, data.x, data.demos, s.convergence_starts, s.check.box_scale, seed);
-  } else if (const auto lpvds = std::dynamic_pointer_cast<const LpvdsModel>(t.model)) {
+  if (const auto lpvds = std::dynamic_pointer_cast<const LpvdsModel>(t.model)) {
     // Monotone in its own Lyapunov function V = |R (x - x*)|^2, P = R^T R.
-    check = check_stability(*t.policy, data.x, attractor, cfg, certify_matrices(*lpvds).metric);
+    const StabilityCheck check =
+        check_stability(*t.policy, data.x, data.attractor, cfg, certify_matrices(*lpvds).metric);
     rec["lpvds_max_lyapunov_eigenvalue"] = lpvds->max_lyapunov_eigenvalue();
-  } else {
-    check = check_stability(*t.policy, data.x, attractor, cfg);
-    if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
+    return check;
   }
+  const StabilityCheck check = check_stability(*t.policy, data.x, data.attractor, cfg);
+  if (t.seds) rec["seds_max_symmetric_eigenvalue"] = t.seds->max_symmetric_eigenvalues().maxCoeff();
+  return check;
+}
+
+nlohmann::json check_record(const StabilityCheck& check) {
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json("inf"); };
-  rec["check"] = {{"starts", check.starts},
-                  {"converged", check.converged},
-                  {"monotone", check.monotone},
-                  {"diverged", check.diverged},
-                  {"converged_fraction", static_cast<double>(check.converged) / check.starts},
-                  {"monotone_fraction", static_cast<double>(check.monotone) / check.starts},
-                  {"worst_final_distance", num(check.worst_final_distance)},
-                  {"worst_v_increase", num(check.worst_v_increase)},
-                  {"radius", check.radius},
-                  {"dt", check.dt},
-                  {"horizon", check.horizon},
-                  {"v_tolerance", check.v_tolerance},
-                  {"refined_steps", check.refined_steps},
-                  {"seconds", check.seconds}};
+  return {{"starts", check.starts},
+          {"converged", check.converged},
+          {"monotone", check.monotone},
+          {"diverged", check.diverged},
+          {"converged_fraction", static_cast<double>(check.converged) / check.starts},
+          {"monotone_fraction", static_cast<double>(check.monotone) / check.starts},
+          {"worst_final_distance", num(check.worst_final_distance)},
+          {"worst_v_increase", num(check.worst_v_increase)},
+          {"radius", check.radius},
+          {"dt", check.dt},
+          {"horizon", check.horizon},
+          {"v_tolerance", check.v_tolerance},
+          {"refined_steps", check.refined_steps},
+          {"seconds", check.seconds}};
+}
+
+// One (shape, seed, method) model: trained, then certified (ANDP) or checked from random starts.
+nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_seed, int job) {
+  const JobKey key = job_key(s, base_seed, job);
+  const PreparedData data = make_demos(s, key);
+  Trained t;
+  try {
+    t = train_method(key.method, data.x, data.xdot, data.attractor, s.recipe, key.seed);
+  } catch (const std::exception& e) {
+    // A fit that fails is a result of the sweep, not a reason to lose the other models.
+    std::cerr << "[stability_sweep] " << key.shape << " seed " << key.seed << " " << key.method
+              << ": fit failed: " << e.what() << "\n";
+    return {{"shape", key.shape}, {"seed", key.seed}, {"method", key.method}, {"fit_error", e.what()}};
+  }
+  if (saving_models(o)) save_fit(o, s, key, t, data);
+  nlohmann::json rec = {{"shape", key.shape},
+                        {"seed", key.seed},
+                        {"method", key.method},
+                        {"train_seconds", t.seconds},
+                        {"fit", t.fit}};
+  const StabilityCheck check =
+      t.andp ? certify_andp(s, t, data, key.seed, rec) : check_empirically(s, t, data, key.seed, rec);
+  rec["check"] = check_record(check);
   return rec;
 }
 
@@ -133,7 +195,8 @@ double as_double_or_inf(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
 }
 
-void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
+// Every model's check: what its rollouts did and, for ANDP, what its certificate says.
+Table per_model_table(const Settings& s, const std::vector<nlohmann::json>& records) {
   Table per_model("Per model: rollouts from " + std::to_string(s.check.starts) + " random starts in " +
                       format_number(s.check.box_scale, 3) + "x the demos' bounding box",
                   {"shape", "method", "seed", "converged", "monotone V", "diverged", "worst final dist",
@@ -158,49 +221,70 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                        c.at("dt").get<double>(), c.at("horizon").get<double>(), mu, t_guaranteed, cert,
                        r.at("train_seconds").get<double>()});
   }
+  return per_model;
+}
+
+// What the models of one method did over shapes and seeds.
+struct MethodStats {
+  int models = 0, all_conv = 0, diverged = 0, certs = 0, cert_models = 0, failed = 0;
+  double min_conv = 1, sum_conv = 0, min_mono = 1, worst_ratio = 0,
+         worst_v = -std::numeric_limits<double>::infinity();
+};
+
+MethodStats method_stats(const std::vector<nlohmann::json>& records, const std::string& method) {
+  MethodStats m;
+  for (const auto& r : records) {
+    if (r.at("method") != method) continue;
+    if (r.contains("fit_error")) {
+      ++m.failed;
+      continue;
+    }
+    const auto& c = r.at("check");
+    ++m.models;
+    const double conv = c.at("converged_fraction").get<double>();
+    m.all_conv += conv == 1.0;
+    m.min_conv = std::min(m.min_conv, conv);
+    m.sum_conv += conv;
+    m.min_mono = std::min(m.min_mono, c.at("monotone_fraction").get<double>());
+    m.diverged += c.at("diverged").get<int>();
+    m.worst_ratio =
+        std::max(m.worst_ratio, as_double(c.at("worst_final_distance")) / c.at("radius").get<double>());
+    m.worst_v = std::max(m.worst_v, as_double(c.at("worst_v_increase")));
+    if (r.contains("certificate")) {
+      ++m.cert_models;
+      m.certs += r.at("certificate").at("passed").get<bool>();
+    }
+  }
+  if (!m.models) m.min_conv = m.min_mono = 0;
+  return m;
+}
+
+// The summary a CI regression check reads: a row and its metrics per method.
+void add_per_method(const std::vector<nlohmann::json>& records, Report& report) {
   Table per_method("Per method (over shapes and seeds)",
                    {"method", "models", "failed fits", "all starts converged", "min converged fraction",
                     "mean converged fraction", "min monotone fraction", "diverged rollouts",
                     "worst final dist / radius", "worst V increase", "certificates passed"});
   for (const auto& method : recipe_methods()) {
-    int models = 0, all_conv = 0, diverged = 0, certs = 0, cert_models = 0, failed = 0;
-    double min_conv = 1, sum_conv = 0, min_mono = 1, worst_ratio = 0,
-           worst_v = -std::numeric_limits<double>::infinity();
-    for (const auto& r : records) {
-      if (r.at("method") != method) continue;
-      if (r.contains("fit_error")) {
-        ++failed;
-        continue;
-      }
-      const auto& c = r.at("check");
-      ++models;
-      const double conv = c.at("converged_fraction").get<double>();
-      all_conv += conv == 1.0;
-      min_conv = std::min(min_conv, conv);
-      sum_conv += conv;
-      min_mono = std::min(min_mono, c.at("monotone_fraction").get<double>());
-      diverged += c.at("diverged").get<int>();
-      worst_ratio =
-          std::max(worst_ratio, as_double(c.at("worst_final_distance")) / c.at("radius").get<double>());
-      worst_v = std::max(worst_v, as_double(c.at("worst_v_increase")));
-      if (r.contains("certificate")) {
-        ++cert_models;
-        certs += r.at("certificate").at("passed").get<bool>();
-      }
-    }
-    if (!models && !failed) continue;
-    if (!models) min_conv = min_mono = 0;
+    const MethodStats m = method_stats(records, method);
+    if (!m.models && !m.failed) continue;
     // What CI guards (benchmarks/regression_thresholds.json).
-    report.add_metric(method + ".min_converged_fraction", min_conv);
-    report.add_metric(method + ".min_monotone_fraction", min_mono);
-    report.add_metric(method + ".failed_fits", failed);
-    if (cert_models) report.add_metric(method + ".certificates_passed_fraction", double(certs) / cert_models);
-    per_method.add_row({method, static_cast<long long>(models), static_cast<long long>(failed),
-                        static_cast<long long>(all_conv), min_conv, models ? sum_conv / models : 0.0,
-                        min_mono, static_cast<long long>(diverged), worst_ratio, worst_v,
-                        cert_models ? Cell(CountOf{certs, cert_models}) : Cell(std::string("-"))});
+    report.add_metric(method + ".min_converged_fraction", m.min_conv);
+    report.add_metric(method + ".min_monotone_fraction", m.min_mono);
+    report.add_metric(method + ".failed_fits", m.failed);
+    if (m.cert_models)
+      report.add_metric(method + ".certificates_passed_fraction", double(m.certs) / m.cert_models);
+    per_method.add_row({method, static_cast<long long>(m.models), static_cast<long long>(m.failed),
+                        static_cast<long long>(m.all_conv), m.min_conv,
+                        m.models ? m.sum_conv / m.models : 0.0, m.min_mono,
+                        static_cast<long long>(m.diverged), m.worst_ratio, m.worst_v,
+                        m.cert_models ? Cell(CountOf{m.certs, m.cert_models}) : Cell(std::string("-"))});
   }
   report.add_table(per_method);
+}
+
+// ANDP: the time to converge from random starts, relative to the longest demo.
+void add_convergence(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
   Table conv("ANDP time to converge from " + std::to_string(s.convergence_starts) +
                  " random starts in 3x the demos' box (to the radius), relative to the longest demo (goal: "
                  "p99 <= 3)",
@@ -220,7 +304,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
     report.add_table(conv);
     report.add_metric("andp.convergence_p99_over_longest_demo_worst", worst_p99);
   }
-  report.add_table(per_model);
+}
+
+// A note per failed certificate and per failed fit.
+void add_failure_notes(const std::vector<nlohmann::json>& records, Report& report) {
   for (const auto& r : records)
     if (r.contains("certificate") && !r.at("certificate").at("passed").get<bool>())
       report.add_note("Certificate FAILED: " + r.at("shape").get<std::string>() + ", seed " +
@@ -232,6 +319,10 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
                       r.at("method").get<std::string>() + ", seed " +
                       std::to_string(r.at("seed").get<long long>()) + ": " +
                       r.at("fit_error").get<std::string>());
+}
+
+// What the columns mean and how each method is checked.
+void add_method_note(const Settings& s, Report& report) {
   report.add_note(
       "Converged: |x_c - x*| < " + format_number(s.check.converge_fraction, 3) +
       " x the demos' extent at the end of the rollout. Monotone V: no RK4 step increased V by more than the "
@@ -245,6 +336,15 @@ void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Re
       "(R0 the farthest start-box corner, r the radius), each rollout ending once its V sublevel set lies "
       "inside the radius; the certificate passes when every A_i + A_i^T is positive definite and every "
       "rollout converged without a V increase beyond the tolerance.");
+}
+
+void summarize(const Settings& s, const std::vector<nlohmann::json>& records, Report& report) {
+  const Table per_model = per_model_table(s, records);
+  add_per_method(records, report);
+  add_convergence(s, records, report);
+  report.add_table(per_model);
+  add_failure_notes(records, report);
+  add_method_note(s, report);
 }
 
 }  // namespace
@@ -263,25 +363,7 @@ int main(int argc, char** argv) {
   app.add_option("--seeds", seeds, "Seeds per shape and method (default 5; quick 1)")
       ->check(CLI::PositiveNumber);
   return run_driver(argc, argv, app, options, [&](const DriverOptions& o) {
-    Settings s;
-    s.shapes = synthetic_shape_names();
-    if (o.quick) s.shapes = {"angle", "s_shape"};  // one monotone, one that a quadratic V cannot follow
-    s.seeds = seeds > 0 ? seeds : (o.quick ? 1 : 5);
-    s.samples = o.quick ? 150 : 250;
-    s.recipe = standard_recipe(o.quick);
-    s.check.starts = starts > 0 ? starts : (o.quick ? 200 : 2000);
-    s.check.box_scale = 3.0;
-    // The same horizon and step for every method: 5x the nominal 4 s demo, RK4 at 10 ms (it follows the
-    // continuous flow, so a V increase is the field's, not the integrator's).
-    s.check.horizon = 20.0;
-    s.check.dt = 0.01;
-    s.check.max_steps = 2000;
-    // ANDP: the certificate's own step (0.25 / sigma) and horizon (covering the guaranteed time).
-    s.certificate = s.check;
-    s.certificate.horizon = 0;
-    s.certificate.dt = 0;
-    s.certificate.max_steps = 0;
-    s.convergence_starts = o.quick ? 1000 : 10000;
+    const Settings s = make_settings(o.quick, starts, seeds);
     // The check as run: its seed is each job's, its V tolerance (< 0 in the config) the derived one.
     nlohmann::json check_json = s.check;
     check_json.erase("seed");
