@@ -3,50 +3,21 @@
 #include <memory>
 
 #include "andp/core/cnn.hpp"
-#include "andp/core/limits.hpp"
 #include "andp/data/demonstrations.hpp"
-#include "andp/data/image_dataset.hpp"
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/io/method_data.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"
-#include "andp/learn/learner.hpp"
 #include "commands.hpp"
 #include "common/input_file.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
 #include "demo_columns.hpp"
-#include "option_checks.hpp"
+#include "train_options.hpp"
 
 namespace andp::cli {
 namespace {
-
-struct TrainOptions {
-  std::string demos, out, kind = "andp", attractor, activation = "relu", precision = "float64";
-  int controlled_dim = 0;
-  std::vector<int> hidden;
-  LearnerConfig learner;
-  TrainerConfig trainer;
-  VelocityConfig velocity;
-  bool no_trim = false, quiet = false, verbose = false;
-  // Image models (a demo file with an `image` column).
-  bool ignore_images = false;
-  ImageLearnerConfig image;  // cnn size and layers, x_c scaling and noise; N, eps, weighting from above
-  ImageLoadConfig images = default_image_load();
-  // Pose demos: "logmap" or "euler" (empty: no orientation chart).
-  std::string orientation;
-  double rotation_scale = 1.0;
-  // Options that only one kind of model reads: given for the other, they are refused.
-  std::vector<CLI::Option*> image_only, state_only, pose_only, andp_only;
-  std::string metric = "learned";  // --metric: "learned" or "euclidean"
-
-  static ImageLoadConfig default_image_load() {
-    ImageLoadConfig c;
-    c.width = c.height = 0;  // every picture the size of the first (the network resizes them)
-    return c;
-  }
-};
 
 // Ctrl-C during training: the trainer stops at its next epoch or evaluation and the best model so far is
 // saved (stop_reason "interrupted"); a second Ctrl-C ends the program at once.
@@ -96,44 +67,57 @@ int convert_pose_demos(const TrainOptions& o, DemoSet& set, int dc_file, PoseCon
   return pose.controlled_dim;
 }
 
-int run_train(TrainOptions& o) {
-  require_distinct_output(o.out, "--out", {o.demos});
-  const Method* method = nullptr;
+// The method --kind names.
+const Method& train_method(const std::string& kind) {
   try {
-    method = &find_method(o.kind);
+    return find_method(kind);
   } catch (const std::invalid_argument&) {
-    throw std::runtime_error("--kind must be " + method_names_text() + ", not '" + excerpt(o.kind) + "'");
+    throw std::runtime_error("--kind must be " + method_names_text() + ", not '" + excerpt(kind) + "'");
   }
-  DemoSet set = load_demo_csv(o.demos);
-  const int dc_file = o.controlled_dim > 0 ? o.controlled_dim : set.state_dim();
-  if (dc_file > set.state_dim())
-    throw std::runtime_error("--controlled-dim " + std::to_string(dc_file) + " exceeds the " +
-                             std::to_string(set.state_dim()) + " state columns of " + o.demos);
+}
 
-  // Orientation columns are never read as Euclidean coordinates.
-  std::optional<PoseConversion> pose;
-  std::optional<Vec> attractor;
-  int dc = dc_file;
+// The demos as the learner reads them, and the model they train.
+struct TrainInput {
+  DemoSet set;                         // pose demos: with the orientation as chart rows
+  int dc_file = 0;                     // controlled columns of the demo file
+  int dc = 0;                          // the learner's controlled rows (a quaternion's 4 columns are 3 rows)
+  std::optional<PoseConversion> pose;  // set for pose demos
+  std::optional<Vec> attractor;        // given, or R*'s for pose demos; else the mean demo end point
+  bool image_model = false;            // an `image` column trains an image model unless --ignore-images
+};
+
+// Loads --demos and, for pose demos, turns the orientation into chart rows; orientation columns are never
+// read as Euclidean coordinates.
+TrainInput load_train_demos(const TrainOptions& o) {
+  TrainInput in;
+  in.set = load_demo_csv(o.demos);
+  in.dc_file = o.controlled_dim > 0 ? o.controlled_dim : in.set.state_dim();
+  if (in.dc_file > in.set.state_dim())
+    throw std::runtime_error("--controlled-dim " + std::to_string(in.dc_file) + " exceeds the " +
+                             std::to_string(in.set.state_dim()) + " state columns of " + o.demos);
+  in.dc = in.dc_file;
   if (o.orientation.empty()) {
     refuse_given(o.pose_only, "applies to pose demos: it needs --orientation logmap|euler");
     refuse_orientation_columns(
-        set, "andp train",
+        in.set, "andp train",
         "pass --orientation logmap (or euler) to learn on chart coordinates relative to "
         "the attractor orientation, or rename the columns to fit them as plain state");
-    if (!o.attractor.empty()) attractor = parse_vector(o.attractor, "--attractor", dc_file);
+    if (!o.attractor.empty()) in.attractor = parse_vector(o.attractor, "--attractor", in.dc_file);
   } else {
-    pose.emplace();
-    dc = convert_pose_demos(o, set, dc_file, *pose, attractor);
+    in.pose.emplace();
+    in.dc = convert_pose_demos(o, in.set, in.dc_file, *in.pose, in.attractor);
   }
-  const int d = set.state_dim();
+  return in;
+}
 
-  // An `image` column trains an image model unless --ignore-images.
+// Whether `set` trains an image model; refuses the options that the model and the method do not read.
+bool trains_image_model(const TrainOptions& o, const DemoSet& set, const Method& method) {
   if (o.ignore_images && !set.has_image_column)
     throw std::runtime_error("--ignore-images: " + o.demos + " has no column named 'image'");
   const bool image_model = set.has_image_column && !o.ignore_images;
-  if (image_model && !method->trains_on_images)
-    throw std::runtime_error("--kind " + method->name + " cannot train on images, but " + o.demos +
-                             " has an image column: pass --ignore-images to fit " + method->name +
+  if (image_model && !method.trains_on_images)
+    throw std::runtime_error("--kind " + method.name + " cannot train on images, but " + o.demos +
+                             " has an image column: pass --ignore-images to fit " + method.name +
                              " on its state columns");
   if (image_model)
     refuse_given(o.state_only,
@@ -144,8 +128,25 @@ int run_train(TrainOptions& o) {
     refuse_given(o.image_only, "applies to an image model, but " +
                                    (set.has_image_column ? std::string("--ignore-images fits a state model")
                                                          : o.demos + " has no column named 'image'"));
+  if (method.name != "andp") refuse_given(o.andp_only, "applies to --kind andp only");
+  return image_model;
+}
 
-  if (method->name != "andp") refuse_given(o.andp_only, "applies to --kind andp only");
+// Builds the image network once so that a size it cannot take is refused, naming the options, before any
+// data is read.
+void check_image_network(const CnnConfig& cc) {
+  try {
+    const Cnn probe(cc);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("--image-width " + std::to_string(cc.width) + " --image-height " +
+                             std::to_string(cc.height) + " --cnn-kernel " + std::to_string(cc.kernel) +
+                             " --cnn-pool " + std::to_string(cc.pool) +
+                             " --cnn-channels/--cnn-hidden: " + e.what());
+  }
+}
+
+// Fills the learners' and the trainer's configurations from the options that set them.
+void configure_fit(TrainOptions& o, const Method& method, const TrainInput& in) {
   // The Lyapunov metric and the corrective copies: one recipe for state and image ANDPs.
   o.learner.learned_metric = o.metric == "learned";
   o.image.learned_metric = o.learner.learned_metric;
@@ -157,67 +158,72 @@ int run_train(TrainOptions& o) {
   o.image.eps_fraction = o.learner.eps_fraction;
   o.image.loss_weighting = o.learner.loss_weighting;
   o.image.seed = o.trainer.seed;
-  if (image_model) {
+  if (in.image_model) {
     // The learner sets these two; set here, the start-up line and the record show the network as trained.
-    o.image.cnn.controlled_dim = dc;
-    o.image.cnn.outputs = method->name == "bc" ? dc : o.image.num_systems;
-    const CnnConfig& cc = o.image.cnn;
-    try {
-      const Cnn probe(cc);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("--image-width " + std::to_string(cc.width) + " --image-height " +
-                               std::to_string(cc.height) + " --cnn-kernel " + std::to_string(cc.kernel) +
-                               " --cnn-pool " + std::to_string(cc.pool) +
-                               " --cnn-channels/--cnn-hidden: " + e.what());
-    }
+    o.image.cnn.controlled_dim = in.dc;
+    o.image.cnn.outputs = method.name == "bc" ? in.dc : o.image.num_systems;
+    check_image_network(o.image.cnn);
   }
   // Verbosity sets only what is printed (print_every is not a training setting): -q, the default and -v
   // train the same model, bit for bit.
   if (o.verbose) o.trainer.print_every = 1;
   o.velocity.trim_motionless = !o.no_trim;
-  std::ostream* log = o.quiet ? nullptr : &std::cerr;
+}
 
+// The options as the model file records them and the start-up line prints them.
+nlohmann::json options_record(const TrainOptions& o, const Method& method, const TrainInput& in) {
   nlohmann::json options = {{"demos", o.demos},
                             {"out", o.out},
-                            {"kind", method->name},
-                            {"model", image_model ? "image" : "state"},
-                            {"controlled_dim", dc},  // the learner's (a quaternion's 4 columns are 3 rows)
-                            {"controlled_columns", dc_file},
+                            {"kind", method.name},
+                            {"model", in.image_model ? "image" : "state"},
+                            {"controlled_dim", in.dc},  // the learner's (a quaternion's 4 columns are 3 rows)
+                            {"controlled_columns", in.dc_file},
                             {"attractor", o.attractor.empty() ? "mean demo end point" : o.attractor},
                             {"ignore_images", o.ignore_images},
                             {"orientation", o.orientation.empty() ? "none" : o.orientation},
                             {"rotation_scale", o.rotation_scale},
                             {"velocity", o.velocity}};
-  if (image_model) options["images"] = o.images;
-  if (log) *log << "[options] " << describe_json(options) << "\n";
+  if (in.image_model) options["images"] = o.images;
+  return options;
+}
 
+// The method's training data, and on the log what a user should know of it: the columns not read, the
+// orientation chart, the data's size, the prepare() warnings (those always, on std::cerr).
+MethodData training_data(const TrainOptions& o, const TrainInput& in, std::ostream* log) {
   // The attractor (default: the mean recorded end point) is taken before trimming; see prepare().
-  const PreparedData data = prepare(set, dc, o.velocity, attractor);
+  const PreparedData data = prepare(in.set, in.dc, o.velocity, in.attractor);
+  const int d = in.set.state_dim();
   std::vector<UnusedColumn> unused =
-      unused_image_columns(set, image_model, "ignored: --ignore-images fits a state model");
-  if (image_model)
-    for (int k = dc; k < d; ++k)
-      unused.push_back({set.state_names[k], "not controlled: an image model sees the picture and x_c only"});
+      unused_image_columns(in.set, in.image_model, "ignored: --ignore-images fits a state model");
+  if (in.image_model)
+    for (int k = in.dc; k < d; ++k)
+      unused.push_back(
+          {in.set.state_names[k], "not controlled: an image model sees the picture and x_c only"});
   report_unused_columns(o.demos, unused);
-  if (pose && log) {
+  if (in.pose && log) {
     const Eigen::IOFormat row(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]");
-    *log << "[data] " << o.demos << ": orientation " << pose->columns.kind_name() << " -> chart "
-         << to_string(pose->chart.chart) << " x " << pose->chart.rotation_scale << " (state rows "
-         << pose->columns.first << ".." << pose->columns.first + 2
-         << "), R* = " << pose->chart.R_star.format(row) << "\n";
+    *log << "[data] " << o.demos << ": orientation " << in.pose->columns.kind_name() << " -> chart "
+         << to_string(in.pose->chart.chart) << " x " << in.pose->chart.rotation_scale << " (state rows "
+         << in.pose->columns.first << ".." << in.pose->columns.first + 2
+         << "), R* = " << in.pose->chart.R_star.format(row) << "\n";
   }
   std::optional<ImageLoadConfig> images;
-  if (image_model) images = o.images;
-  const MethodData md = method_data_for(data, images, o.image);
+  if (in.image_model) images = o.images;
+  MethodData md = method_data_for(data, images, o.image);
   if (log)
-    *log << "[data] " << o.demos << ": " << set.demos.size() << " demos, " << md.x.cols()
-         << " samples, d=" << d << ", d_c=" << dc
-         << (image_model ? ", images " + std::to_string(o.image.cnn.width) + "x" +
-                               std::to_string(o.image.cnn.height) + " (network input)"
-                         : std::string())
+    *log << "[data] " << o.demos << ": " << in.set.demos.size() << " demos, " << md.x.cols()
+         << " samples, d=" << d << ", d_c=" << in.dc
+         << (in.image_model ? ", images " + std::to_string(o.image.cnn.width) + "x" +
+                                  std::to_string(o.image.cnn.height) + " (network input)"
+                            : std::string())
          << "\n";
   for (const auto& w : data.warnings) std::cerr << "[data] warning: " << o.demos << ": " << w << "\n";
+  return md;
+}
 
+// Fits `method`, Ctrl-C asking it to stop (on_interrupt); `interrupted` says whether it did.
+MethodFit fit_interruptibly(const Method& method, const MethodData& md, const TrainOptions& o,
+                            std::ostream* log, bool& interrupted) {
   MethodConfig mc;
   mc.learner = o.learner;
   mc.image = o.image;
@@ -226,34 +232,43 @@ int run_train(TrainOptions& o) {
   mc.lpvds.seed = o.trainer.seed;
   clear_stop_request();
   const auto previous = std::signal(SIGINT, on_interrupt);
-  const MethodFit fit = method->train(md, mc, log);
+  MethodFit fit = method.train(md, mc, log);
   std::signal(SIGINT, previous);
-  const bool interrupted = stop_requested();
+  interrupted = stop_requested();
+  return fit;
+}
+
+// The model file: the fitted model, and how it was trained, on what data, by which build.
+ModelFile model_file(const TrainOptions& o, const Method& method, const TrainInput& in, const MethodData& md,
+                     const MethodFit& fit, const nlohmann::json& options) {
   ModelFile file;
   file.model = fit.model;
-  file.state_names = set.state_names;
-  if (image_model) file.state_names.resize(dc);  // the image model's state is x_c
+  file.state_names = in.set.state_names;
+  if (in.image_model) file.state_names.resize(in.dc);  // the image model's state is x_c
   const Vec lo = md.x.rowwise().minCoeff(), hi = md.x.rowwise().maxCoeff();
   nlohmann::json source = {{"source", o.demos},
-                           {"demos", set.demos.size()},
+                           {"demos", in.set.demos.size()},
                            {"samples", md.x.cols()},
                            {"box_lo", to_std_vector(lo)},
                            {"box_hi", to_std_vector(hi)}};
-  if (image_model) source["images"] = o.images;
-  file.training = {{"method", method->name},
+  if (in.image_model) source["images"] = o.images;
+  file.training = {{"method", method.name},
                    {"options", options},
                    {"trainer", nlohmann::json(o.trainer)},
                    {"velocity", nlohmann::json(o.velocity)},
                    {"data", source},
                    {"result", fit.training ? summary_json(*fit.training) : fit.summary}};
-  if (image_model)
+  if (in.image_model)
     file.training["image"] = o.image;
   else
     file.training["learner"] = o.learner;
-  if (pose) file.training["orientation"] = to_json(*pose);
+  if (in.pose) file.training["orientation"] = to_json(*in.pose);
   file.provenance = to_json(collect_run_info());
-  save_model(o.out, file);
-  if (fit.training) write_file_atomic(loss_curve_path(o.out), loss_curve_csv(*fit.training));
+  return file;
+}
+
+// The closing line on std::cout; returns the exit status.
+int report_written(const TrainOptions& o, const MethodFit& fit, bool interrupted) {
   if (interrupted) {
     std::cout << "interrupted: wrote the best model so far to " << o.out << "\n";
     return 130;  // the shell's code for a SIGINT
@@ -268,163 +283,31 @@ int run_train(TrainOptions& o) {
   return 0;
 }
 
+int run_train(TrainOptions& o) {
+  require_distinct_output(o.out, "--out", {o.demos});
+  const Method& method = train_method(o.kind);
+  TrainInput in = load_train_demos(o);
+  in.image_model = trains_image_model(o, in.set, method);
+  configure_fit(o, method, in);
+  std::ostream* log = o.quiet ? nullptr : &std::cerr;
+  const nlohmann::json options = options_record(o, method, in);
+  if (log) *log << "[options] " << describe_json(options) << "\n";
+
+  const MethodData md = training_data(o, in, log);
+  bool interrupted = false;
+  const MethodFit fit = fit_interruptibly(method, md, o, log, interrupted);
+  save_model(o.out, model_file(o, method, in, md, fit, options));
+  if (fit.training) write_file_atomic(loss_curve_path(o.out), loss_curve_csv(*fit.training));
+  return report_written(o, fit, interrupted);
+}
+
 }  // namespace
 
 void register_train(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<TrainOptions>();
   auto* cmd =
       app.add_subcommand("train", "Train an ANDP, or the BC or SEDS baseline (--kind), from a demo CSV");
-  cmd->add_option("--demos", o->demos, "Demonstration CSV (docs/demo_format.md)")->required();
-  cmd->add_option("-o,--out", o->out, "Model file to write (JSON)")->required();
-  std::string model_help;
-  for (const auto& m : methods())
-    model_help += (model_help.empty() ? "" : "; ") + m.name + ": " + m.description;
-  cmd->add_option("--kind", o->kind, model_help)->capture_default_str();
-  // -m/--model names a model file in every other command; here it used to be the kind.
-  auto* old_kind = cmd->add_option("--model", o->kind)->group("");
-  cmd->add_option("--controlled-dim", o->controlled_dim,
-                  "Number of leading state columns that are controlled (default: all)")
-      ->check(CLI::Range(1, kMaxStateDim));
-  cmd->add_option("--attractor", o->attractor,
-                  "Attractor x* as comma-separated values of the controlled columns (default: mean demo end "
-                  "point; pose demos: its orientation is R*)");
-  cmd->add_option("--systems", o->learner.num_systems, "Number N of linear systems")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxSystems));
-  o->state_only.push_back(cmd->add_option("--hidden", o->hidden, "Hidden layer sizes, e.g. --hidden 32 32")
-                              ->delimiter(',')
-                              ->check(CLI::Range(1, kMaxLayerWidth)));
-  cmd->add_option("--eps-fraction", o->learner.eps_fraction,
-                  "Floor of the symmetric parts, fraction of the data's rate")
-      ->capture_default_str()
-      ->check(positive_finite());
-  o->andp_only.push_back(
-      cmd->add_option(
-             "--metric", o->metric,
-             "Lyapunov function of the ANDP: learned (V = e^T P e, P learned with the systems) or "
-             "euclidean (V = |e|^2, the paper's; it cannot follow a demo whose distance to x* grows)")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"learned", "euclidean"})));
-  o->andp_only.push_back(
-      cmd->add_option(
-             "--corrective-copies", o->learner.corrective_copies,
-             "Copies of the data displaced off the demos, their velocity pulled back onto them (0 = off)")
-          ->capture_default_str()
-          ->check(CLI::Range(0, 16)));
-  o->state_only.push_back(cmd->add_option("--activation", o->activation, "relu, tanh, elu or softplus")
-                              ->capture_default_str()
-                              ->check(CLI::IsMember({"relu", "tanh", "elu", "softplus"})));
-  cmd->add_option("--loss-weighting", o->learner.loss_weighting, "inverse_variance or uniform")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"inverse_variance", "uniform"}));
-  cmd->add_option("--optimizer", o->trainer.optimizer, "adam, lbfgs or adam+lbfgs")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"adam", "lbfgs", "adam+lbfgs"}));
-  constexpr int kMaxCount = 10'000'000;
-  cmd->add_option("--epochs", o->trainer.epochs, "Adam epochs")
-      ->capture_default_str()
-      ->check(CLI::Range(0, kMaxCount));
-  cmd->add_option("--batch", o->trainer.batch_size, "Mini-batch size")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxCount));
-  cmd->add_option("--batch-parts", o->trainer.batch_parts,
-                  "Split every batch into this many parts, one per core (the model depends on it, not on the "
-                  "cores)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxBatchParts));
-  cmd->add_option("--precision", o->precision,
-                  "The networks' arithmetic in training: float64 (the reference) or float32 (faster)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"float64", "float32"}));
-  cmd->add_option("--lr", o->trainer.learning_rate, "Adam learning rate")
-      ->capture_default_str()
-      ->check(positive_finite());
-  cmd->add_option("--weight-decay", o->trainer.weight_decay, "Decoupled weight decay")
-      ->capture_default_str()
-      ->check(non_negative_finite());
-  cmd->add_option("--lbfgs-evals", o->trainer.lbfgs_max_evals, "L-BFGS evaluations")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxCount));
-  cmd->add_option("--validation", o->trainer.validation_fraction, "Validation fraction, in [0, 0.9]")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.9));
-  cmd->add_option("--patience", o->trainer.patience, "Early-stopping patience in epochs (0 = off)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, kMaxCount));
-  cmd->add_option("--max-seconds", o->trainer.max_seconds, "Wall-clock budget (0 = none)")
-      ->capture_default_str()
-      ->check(non_negative_finite());
-  cmd->add_option("--seed", o->trainer.seed, "Seed of the split, shuffling and initialisation")
-      ->capture_default_str();
-  cmd->add_option("--smoothing", o->velocity.smoothing_window,
-                  "Moving-average window before differencing (odd)")
-      ->capture_default_str()
-      ->check(odd_positive());
-  cmd->add_flag("--no-trim", o->no_trim, "Keep motionless head/tail samples");
-  // Image models: a demo file with an `image` column (one picture per sample).
-  const std::string image_group = "Image models (an 'image' column)";
-  cmd->add_flag("--ignore-images", o->ignore_images, "Fit a state model despite an image column")
-      ->group(image_group);
-  auto image_option = [&](CLI::Option* opt) { o->image_only.push_back(opt->group(image_group)); };
-  image_option(cmd->add_option("--image-width", o->image.cnn.width,
-                               "Network input width [pixels]: every picture is area-averaged to it")
-                   ->capture_default_str()
-                   ->check(CLI::Range(1, 1024)));
-  image_option(cmd->add_option("--image-height", o->image.cnn.height, "Network input height [pixels]")
-                   ->capture_default_str()
-                   ->check(CLI::Range(1, 1024)));
-  image_option(cmd->add_option("--image-file-width", o->images.width,
-                               "Width every image file must have (0: the first picture's)")
-                   ->capture_default_str()
-                   ->check(CLI::Range(0, 4096)));
-  image_option(cmd->add_option("--image-file-height", o->images.height,
-                               "Height every image file must have (0: the first picture's)")
-                   ->capture_default_str()
-                   ->check(CLI::Range(0, 4096)));
-  image_option(cmd->add_option("--image-dir", o->images.base_dir,
-                               "Folder the image paths are relative to (default: the demo file's)"));
-  image_option(cmd->add_flag("--grey-only", "Refuse colour pictures instead of converting them to grey")
-                   ->each([o](const std::string&) { o->images.accept_colour = false; }));
-  image_option(
-      cmd->add_option("--cnn-channels", o->image.cnn.channels, "Channels of each conv layer, e.g. 5,10")
-          ->capture_default_str()
-          ->delimiter(',')
-          ->check(CLI::Range(1, 1024)));
-  image_option(cmd->add_option("--cnn-kernel", o->image.cnn.kernel, "Square conv kernel size")
-                   ->capture_default_str()
-                   ->check(CLI::Range(1, 64)));
-  image_option(cmd->add_option("--cnn-pool", o->image.cnn.pool, "Max-pool window and stride")
-                   ->capture_default_str()
-                   ->check(CLI::Range(1, 1024)));
-  image_option(cmd->add_option("--cnn-hidden", o->image.cnn.fc_hidden,
-                               "Fully connected head after the conv layers, e.g. 512,256,128,64")
-                   ->capture_default_str()
-                   ->delimiter(',')
-                   ->check(CLI::Range(1, kMaxLayerWidth)));
-  image_option(
-      cmd->add_option("--xc-scaling", o->image.xc_scaling, "Network's x_c input: isotropic or per_dimension")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"isotropic", "per_dimension"})));
-  image_option(cmd->add_option("--xc-noise", o->image.network_xc_noise,
-                               "Std of the noise on the network's copy of x_c (0 = off)")
-                   ->capture_default_str()
-                   ->check(non_negative_finite()));
-  // Pose demos: position columns and an orientation (rx,ry,rz or qw,qx,qy,qz; docs/demo_format.md).
-  const std::string pose_group = "Pose demos (orientation columns)";
-  cmd->add_option(
-         "--orientation", o->orientation,
-         "Orientation chart relative to the attractor orientation R*: logmap (rotation vector) or euler "
-         "(XYZ angles)")
-      ->group(pose_group)
-      ->check(CLI::IsMember({"logmap", "euler"}));
-  o->pose_only.push_back(
-      cmd->add_option("--rotation-scale", o->rotation_scale, "State units per radian of the orientation rows")
-          ->group(pose_group)
-          ->capture_default_str()
-          ->check(positive_finite()));
-  auto* quiet = cmd->add_flag("-q,--quiet", o->quiet, "No progress output (the model is the same)");
-  cmd->add_flag("-v,--verbose", o->verbose, "A progress line every Adam epoch (the model is the same)")
-      ->excludes(quiet);
+  CLI::Option* old_kind = add_train_options(*cmd, o);
   cmd->callback([o, old_kind, &commands] {
     if (old_kind->count() > 0)
       throw CLI::ValidationError("--model",
