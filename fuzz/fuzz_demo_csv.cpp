@@ -9,6 +9,7 @@
 #include <new>
 #include <string>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

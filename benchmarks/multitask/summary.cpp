@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/eval/statistics.hpp"
 #include "andp/plot/plot.hpp"

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/io/model_io.hpp"

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "andp/data/demo_csv.hpp"
 #include "common/run_info.hpp"
 
 namespace andp::bench {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
 #include "andp/data/pose_demos.hpp"

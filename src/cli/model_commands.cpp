@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
 #include "andp/data/pose_demos.hpp"

@@ -1,6 +1,7 @@
 #include <iostream>
 #include <memory>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "commands.hpp"

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "andp/core/cnn.hpp"
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"

@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/data/image_dataset.hpp"
 #include "common/json_file.hpp"

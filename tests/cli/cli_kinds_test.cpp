@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/data/orientation.hpp"
 #include "andp/data/pose_demos.hpp"
 #include "andp/io/model_io.hpp"

@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "andp/data/demo_csv.hpp"
 #include "andp/methods/image_input.hpp"
 #include "common/input_file.hpp"
 #include "common/json_file.hpp"

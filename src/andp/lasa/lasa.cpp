@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "andp/data/demo_csv.hpp"
 #include "common/input_file.hpp"
 
 namespace andp::lasa {

@@ -13,6 +13,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "andp/data/demo_csv.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "andp/data/demo_csv.hpp"
+
 namespace {
 
 using andp::DemoSet;
