@@ -3,12 +3,98 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "andp/eval/metrics.hpp"
 #include "andp/eval/statistics.hpp"
 
 namespace andp {
+
+namespace {
+
+// The converged radius: `fraction` of the diagonal of the demos' box (x_c).
+double convergence_radius(const DemoSet& set, int dc, double fraction) {
+  Vec lo = Vec::Constant(dc, std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& demo : set.demos) {
+    lo = lo.cwiseMin(demo.x.topRows(dc).rowwise().minCoeff());
+    hi = hi.cwiseMax(demo.x.topRows(dc).rowwise().maxCoeff());
+  }
+  return fraction * (hi - lo).norm();
+}
+
+// The velocity-field errors at the demo's samples whose velocity is non-zero (none: they stay 0).
+void score_velocities(VelocityField& field, const Demonstration& demo, int dc, DemoScore& s) {
+  std::vector<int> moving;
+  for (int k = 0; k < demo.samples(); ++k)
+    if (demo.xdot.col(k).norm() > 0) moving.push_back(k);
+  if (moving.empty()) return;
+  Vec out(dc);
+  Mat v(dc, moving.size()), p(dc, moving.size());
+  for (size_t k = 0; k < moving.size(); ++k) {
+    field.evaluate(demo.x.col(moving[k]), out);
+    v.col(k) = demo.xdot.col(moving[k]);
+    p.col(k) = out;
+  }
+  s.seds_error = metrics::seds_error(v, p);
+  s.velocity_rmse = metrics::velocity_rmse(v, p);
+  s.cosine_error = metrics::cosine_error(v, p);
+}
+
+// The rollout from the demo's first state and its errors against the demo.
+void score_rollout(VelocityField& field, const Demonstration& demo, const Vec& attractor, double radius,
+                   const EvaluationConfig& cfg, DemoScore& s) {
+  const int dc = field.controlled_dim();
+  std::vector<double> dts(demo.samples() - 1);
+  for (int k = 0; k + 1 < demo.samples(); ++k) dts[k] = demo.t[k + 1] - demo.t[k];
+  RolloutConfig rc;
+  rc.dt = cfg.dt > 0 ? cfg.dt : percentile(dts, 50);
+  const double duration = demo.t[demo.samples() - 1] - demo.t[0];
+  rc.max_steps = std::max(demo.samples(), static_cast<int>(std::ceil(cfg.horizon_factor * duration / rc.dt)));
+  rc.integrator = cfg.integrator;
+  Rollout r = rollout(field, demo.x.col(0), rc);
+  const Mat path = r.x.topRows(dc);
+  const Mat demo_path = demo.x.topRows(dc);
+  // Path metrics compare the rollout up to where it first enters the radius (the LPV-DS protocol stops
+  // there), so a converged rollout is not charged for sitting at the attractor.
+  int end = static_cast<int>(path.cols());
+  for (int k = 0; k < path.cols(); ++k)
+    if ((path.col(k) - attractor).norm() < radius) {
+      end = k + 1;
+      break;
+    }
+  end = std::max(end, 2);
+  s.dtw_per_point = metrics::dtw_per_point(path.leftCols(end), demo_path);
+  s.frechet =
+      metrics::frechet_discrete(metrics::resample_by_arc_length(path.leftCols(end), cfg.frechet_points),
+                                metrics::resample_by_arc_length(demo_path, cfg.frechet_points));
+  s.swept_area = dc == 2 ? metrics::swept_error_area_resampled(path.leftCols(end), demo_path, demo.samples())
+                         : std::numeric_limits<double>::quiet_NaN();
+  s.final_distance = metrics::final_distance(path, attractor);
+  s.time_to_converge = metrics::time_to_converge(r.t, path, attractor, radius);
+  s.converged = s.final_distance < radius;
+  s.rollout = r.x;
+}
+
+// The report's summary over its demos: means, and the median time to converge (it may be infinite).
+void summarize(EvaluationReport& report) {
+  const double n = static_cast<double>(report.demos.size());
+  std::vector<double> times;
+  for (const auto& s : report.demos) {
+    report.seds_error += s.seds_error / n;
+    report.velocity_rmse += s.velocity_rmse / n;
+    report.cosine_error += s.cosine_error / n;
+    report.dtw_per_point += s.dtw_per_point / n;
+    report.frechet += s.frechet / n;
+    report.swept_area += s.swept_area / n;
+    report.final_distance += s.final_distance / n;
+    report.converged += s.converged;
+    times.push_back(s.time_to_converge);
+  }
+  report.time_to_converge = percentile(times, 50);
+}
+
+}  // namespace
 
 EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, const Vec& attractor,
                                    const EvaluationConfig& cfg) {
@@ -18,80 +104,18 @@ EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, con
                                 " state columns but the model expects " + std::to_string(d));
   if (set.demos.empty()) throw std::invalid_argument(set.source + ": no demonstrations");
   EvaluationReport report;
-  Vec lo = Vec::Constant(dc, std::numeric_limits<double>::infinity()), hi = -lo;
-  for (const auto& demo : set.demos) {
-    lo = lo.cwiseMin(demo.x.topRows(dc).rowwise().minCoeff());
-    hi = hi.cwiseMax(demo.x.topRows(dc).rowwise().maxCoeff());
-  }
-  report.radius = cfg.converge_fraction * (hi - lo).norm();
-  Vec out(dc);
-  std::vector<double> times;
+  report.radius = convergence_radius(set, dc, cfg.converge_fraction);
   for (const auto& demo : set.demos) {
     if (demo.xdot.rows() != dc || demo.xdot.cols() != demo.samples())
       throw std::invalid_argument(set.source + ": velocities of demo " + std::to_string(demo.id) +
                                   " were not estimated for " + std::to_string(dc) + " controlled dimensions");
     DemoScore s;
     s.demo_id = demo.id;
-    std::vector<int> moving;
-    for (int k = 0; k < demo.samples(); ++k)
-      if (demo.xdot.col(k).norm() > 0) moving.push_back(k);
-    if (!moving.empty()) {
-      Mat v(dc, moving.size()), p(dc, moving.size());
-      for (size_t k = 0; k < moving.size(); ++k) {
-        field.evaluate(demo.x.col(moving[k]), out);
-        v.col(k) = demo.xdot.col(moving[k]);
-        p.col(k) = out;
-      }
-      s.seds_error = metrics::seds_error(v, p);
-      s.velocity_rmse = metrics::velocity_rmse(v, p);
-      s.cosine_error = metrics::cosine_error(v, p);
-    }
-    std::vector<double> dts(demo.samples() - 1);
-    for (int k = 0; k + 1 < demo.samples(); ++k) dts[k] = demo.t[k + 1] - demo.t[k];
-    RolloutConfig rc;
-    rc.dt = cfg.dt > 0 ? cfg.dt : percentile(dts, 50);
-    const double duration = demo.t[demo.samples() - 1] - demo.t[0];
-    rc.max_steps =
-        std::max(demo.samples(), static_cast<int>(std::ceil(cfg.horizon_factor * duration / rc.dt)));
-    rc.integrator = cfg.integrator;
-    Rollout r = rollout(field, demo.x.col(0), rc);
-    const Mat path = r.x.topRows(dc);
-    const Mat demo_path = demo.x.topRows(dc);
-    // Path metrics compare the rollout up to where it first enters the radius (the LPV-DS protocol stops
-    // there), so a converged rollout is not charged for sitting at the attractor.
-    int end = static_cast<int>(path.cols());
-    for (int k = 0; k < path.cols(); ++k)
-      if ((path.col(k) - attractor).norm() < report.radius) {
-        end = k + 1;
-        break;
-      }
-    end = std::max(end, 2);
-    s.dtw_per_point = metrics::dtw_per_point(path.leftCols(end), demo_path);
-    s.frechet =
-        metrics::frechet_discrete(metrics::resample_by_arc_length(path.leftCols(end), cfg.frechet_points),
-                                  metrics::resample_by_arc_length(demo_path, cfg.frechet_points));
-    s.swept_area = dc == 2
-                       ? metrics::swept_error_area_resampled(path.leftCols(end), demo_path, demo.samples())
-                       : std::numeric_limits<double>::quiet_NaN();
-    s.final_distance = metrics::final_distance(path, attractor);
-    s.time_to_converge = metrics::time_to_converge(r.t, path, attractor, report.radius);
-    s.converged = s.final_distance < report.radius;
-    s.rollout = r.x;
-    report.converged += s.converged;
-    times.push_back(s.time_to_converge);
+    score_velocities(field, demo, dc, s);
+    score_rollout(field, demo, attractor, report.radius, cfg, s);
     report.demos.push_back(std::move(s));
   }
-  const double n = static_cast<double>(report.demos.size());
-  for (const auto& s : report.demos) {
-    report.seds_error += s.seds_error / n;
-    report.velocity_rmse += s.velocity_rmse / n;
-    report.cosine_error += s.cosine_error / n;
-    report.dtw_per_point += s.dtw_per_point / n;
-    report.frechet += s.frechet / n;
-    report.swept_area += s.swept_area / n;
-    report.final_distance += s.final_distance / n;
-  }
-  report.time_to_converge = percentile(times, 50);
+  summarize(report);
   return report;
 }
 
