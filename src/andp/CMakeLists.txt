@@ -37,7 +37,7 @@ target_link_libraries(andp_images PUBLIC andp PRIVATE ${ANDP_OPENCV_PICTURE_LIBS
 target_include_directories(andp_images SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Figures: vector fields, demonstrations and rollouts drawn with OpenCV.
-add_library(andp_plot STATIC plot/plot.cpp)
+add_library(andp_plot STATIC plot/canvas.cpp plot/figures.cpp)
 target_link_libraries(andp_plot PUBLIC andp ${ANDP_OPENCV_PICTURE_LIBS})
 target_include_directories(andp_plot SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 

@@ -1,4 +1,4 @@
-#include "andp/plot/plot.hpp"
+#include "andp/plot/canvas.hpp"
 
 #include <algorithm>
 #include <array>
@@ -23,7 +23,6 @@ constexpr double kLegendFontScale = 0.5;
 constexpr int kShift = 4;  // sub-pixel bits for cv drawing: coordinates are multiplied by 16
 constexpr double kSubPixel = 1 << kShift;
 const cv::Scalar kFrameColour{90, 90, 90};
-const cv::Scalar kWhite{255, 255, 255};
 
 cv::Point fixed_point(cv::Point2d p) {
   return {static_cast<int>(std::lround(p.x * kSubPixel)), static_cast<int>(std::lround(p.y * kSubPixel))};
@@ -169,7 +168,8 @@ void check_range(const char* what, double lo, double hi) {
                                 std::to_string(hi) + "] must be finite with lo < hi");
 }
 
-// Pads [lo, hi] by `fraction` of its length on each side; a degenerate range gets a unit-ish width.
+}  // namespace
+
 void pad_range(double& lo, double& hi, double fraction) {
   double span = hi - lo;
   if (!(span > 1e-12 * std::max(1.0, std::abs(lo)))) {
@@ -188,22 +188,6 @@ void check_image_size(const char* who, int width, int height) {
     throw std::invalid_argument(std::string(who) + ": width x height = " + std::to_string(width) + " x " +
                                 std::to_string(height) + " must be within [200, 16384] px");
 }
-
-void check_trajectories(const std::vector<Mat>& trajs, const char* name, int rows, int dim_x, int dim_y) {
-  for (size_t i = 0; i < trajs.size(); ++i) {
-    const Mat& m = trajs[i];
-    const std::string id = std::string("plot_field: ") + name + "[" + std::to_string(i) + "]";
-    if (m.rows() != rows)
-      throw std::invalid_argument(id + " has " + std::to_string(m.rows()) +
-                                  " rows, field.state_dim() = " + std::to_string(rows));
-    if (m.cols() < 1) throw std::invalid_argument(id + " has no samples");
-    for (int c = 0; c < m.cols(); ++c)
-      if (!std::isfinite(m(dim_x, c)) || !std::isfinite(m(dim_y, c)))
-        throw std::invalid_argument(id + " column " + std::to_string(c) + " is not finite");
-  }
-}
-
-}  // namespace
 
 double nice_step(double lo, double hi, int max_ticks) {
   check_range("tick", lo, hi);
@@ -345,6 +329,16 @@ void Axes::draw_marker(cv::Mat& canvas, cv::Point2d data, Marker kind, const cv:
   draw_marker_px(roi, to_pixel(data.x, data.y) - cv::Point2d(area_.x, area_.y), kind, colour, size);
 }
 
+void Axes::draw_arrowhead(cv::Mat& canvas, cv::Point2d data, cv::Point2d direction,
+                          const cv::Scalar& colour) const {
+  const cv::Point2d tip = to_pixel(data.x, data.y) - cv::Point2d(area_.x, area_.y);
+  const cv::Point2d back = -direction * 5.0, side(-direction.y * 2.6, direction.x * 2.6);
+  std::vector<cv::Point> head = {fixed_point(tip + direction * 1.5), fixed_point(tip + back + side),
+                                 fixed_point(tip + back - side)};
+  cv::Mat roi = canvas(area_);
+  cv::fillConvexPoly(roi, head, colour, cv::LINE_AA, kShift);
+}
+
 void Axes::draw_legend(cv::Mat& canvas, const std::vector<LegendEntry>& entries) const {
   if (entries.empty()) return;
   constexpr int kPad = 10;
@@ -389,257 +383,7 @@ void draw_title(cv::Mat& canvas, const std::string& title) {
   put_text(canvas, title, {canvas.cols / 2.0, 22.0}, kTitleFontScale, 2, kTextColour, 0, -1);
 }
 
-// ---------------------------------------------------------------------------------------------------------
-// Field plot.
-
-namespace {
-
-struct FieldLayout {
-  cv::Rect area;
-};
-
-FieldLayout field_layout(const FieldPlotConfig& cfg) {
-  const int top = cfg.title.empty() ? 25 : 60;
-  return {cv::Rect(95, top, cfg.width - 95 - 30, cfg.height - top - 75)};
-}
-
-void check_field_config(const VelocityField& field, const FieldPlotConfig& cfg) {
-  check_image_size("plot_field", cfg.width, cfg.height);
-  const int dc = field.controlled_dim();
-  for (auto [name, dim] : {std::pair<const char*, int>{"dim_x", cfg.dim_x}, {"dim_y", cfg.dim_y}})
-    if (dim < 0 || dim >= dc)
-      throw std::invalid_argument(std::string("plot_field: FieldPlotConfig.") + name + " = " +
-                                  std::to_string(dim) + " must be a controlled dimension in [0, " +
-                                  std::to_string(dc) + ")");
-  if (cfg.dim_x == cfg.dim_y) throw std::invalid_argument("plot_field: FieldPlotConfig.dim_x == dim_y");
-  if (cfg.grid < 0 || cfg.grid > 500)
-    throw std::invalid_argument("plot_field: FieldPlotConfig.grid = " + std::to_string(cfg.grid) +
-                                " must be in [0, 500]");
-  if (!(cfg.margin_fraction >= 0.0) || !(cfg.margin_fraction <= 10.0))
-    throw std::invalid_argument("plot_field: FieldPlotConfig.margin_fraction = " +
-                                std::to_string(cfg.margin_fraction) + " must be in [0, 10]");
-}
-
-std::vector<cv::Point2d> project(const Mat& m, int dim_x, int dim_y) {
-  std::vector<cv::Point2d> pts(m.cols());
-  for (int c = 0; c < m.cols(); ++c) pts[c] = {m(dim_x, c), m(dim_y, c)};
-  return pts;
-}
-
-}  // namespace
-
-Axes field_plot_axes(const VelocityField& field, const std::vector<Mat>& demos,
-                     const std::vector<Mat>& rollouts, const FieldPlotConfig& cfg) {
-  check_field_config(field, cfg);
-  const int d = field.state_dim();
-  check_trajectories(demos, "demos", d, cfg.dim_x, cfg.dim_y);
-  check_trajectories(rollouts, "rollouts", d, cfg.dim_x, cfg.dim_y);
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  double x_lo = kInf, x_hi = -kInf, y_lo = kInf, y_hi = -kInf;
-  const auto include = [&](double x, double y) {
-    x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x), y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
-  };
-  for (const auto* set : {&demos, &rollouts})
-    for (const Mat& m : *set) {
-      include(m.row(cfg.dim_x).minCoeff(), m.row(cfg.dim_y).minCoeff());
-      include(m.row(cfg.dim_x).maxCoeff(), m.row(cfg.dim_y).maxCoeff());
-    }
-  const Vec a = field.attractor();
-  if (a.size() > std::max(cfg.dim_x, cfg.dim_y) && std::isfinite(a(cfg.dim_x)) && std::isfinite(a(cfg.dim_y)))
-    include(a(cfg.dim_x), a(cfg.dim_y));
-  if (!std::isfinite(x_lo)) x_lo = -1, x_hi = 1, y_lo = -1, y_hi = 1;  // nothing to show: the unit square
-  pad_range(x_lo, x_hi, cfg.margin_fraction);
-  pad_range(y_lo, y_hi, cfg.margin_fraction);
-  const cv::Rect area = field_layout(cfg).area;
-  if (cfg.equal_aspect) {
-    // Widen the tighter axis so one data unit is the same number of pixels on both.
-    const double upp = std::max((x_hi - x_lo) / area.width, (y_hi - y_lo) / area.height);
-    const double xm = 0.5 * (x_lo + x_hi), ym = 0.5 * (y_lo + y_hi);
-    x_lo = xm - 0.5 * upp * area.width, x_hi = xm + 0.5 * upp * area.width;
-    y_lo = ym - 0.5 * upp * area.height, y_hi = ym + 0.5 * upp * area.height;
-  }
-  return Axes(area, x_lo, x_hi, y_lo, y_hi, 9, 9);
-}
-
-cv::Mat plot_field(VelocityField& field, const std::vector<Mat>& demos, const std::vector<Mat>& rollouts,
-                   const FieldPlotConfig& cfg, const Vec* slice_state) {
-  const Axes axes = field_plot_axes(field, demos, rollouts, cfg);
-  const int d = field.state_dim(), dc = field.controlled_dim();
-  Vec state = Vec::Zero(d);
-  if (slice_state) {
-    if (slice_state->size() != d)
-      throw std::invalid_argument("plot_field: slice_state has " + std::to_string(slice_state->size()) +
-                                  " entries, field.state_dim() = " + std::to_string(d));
-    if (!slice_state->allFinite()) throw std::invalid_argument("plot_field: slice_state is not finite");
-    state = *slice_state;
-  }
-
-  cv::Mat canvas(cfg.height, cfg.width, CV_8UC3, kWhite);
-  axes.draw_grid(canvas);
-
-  // Streamlines: from each seed, follow the field's direction for a fixed length in pixels, so that every
-  // streamline is equally visible whatever the local speed; an arrowhead shows the direction.
-  if (cfg.grid > 0) {
-    Vec v = Vec::Zero(dc);
-    const double sx = axes.pixels_per_x(), sy = axes.pixels_per_y();
-    const double cell_px = std::min(axes.area().width, axes.area().height) / static_cast<double>(cfg.grid);
-    const double length_px = 0.8 * cell_px, h = 1.0;  // h: step in pixels
-    const int steps = std::max(2, static_cast<int>(length_px / h));
-    // Direction in pixel space at data point p; false where the field vanishes.
-    const auto direction = [&](cv::Point2d p, cv::Point2d& dir) {
-      state(cfg.dim_x) = p.x;
-      state(cfg.dim_y) = p.y;
-      field.evaluate(state, v);
-      if (!std::isfinite(v(cfg.dim_x)) || !std::isfinite(v(cfg.dim_y)))
-        throw std::runtime_error("plot_field: field velocity is not finite at (" + std::to_string(p.x) +
-                                 ", " + std::to_string(p.y) + ")");
-      const cv::Point2d q(v(cfg.dim_x) * sx, -v(cfg.dim_y) * sy);
-      const double n = std::hypot(q.x, q.y);
-      if (!(n > 1e-300)) return false;
-      dir = q * (1.0 / n);
-      return true;
-    };
-    const double cx = (axes.x_hi() - axes.x_lo()) / cfg.grid, cy = (axes.y_hi() - axes.y_lo()) / cfg.grid;
-    std::vector<cv::Point2d> line;
-    for (int i = 0; i < cfg.grid; ++i)
-      for (int j = 0; j < cfg.grid; ++j) {
-        cv::Point2d p(axes.x_lo() + (i + 0.5) * cx, axes.y_lo() + (j + 0.5) * cy);
-        line.assign(1, p);
-        cv::Point2d prev_dir(0, 0), d1, d2;
-        for (int k = 0; k < steps; ++k) {
-          if (!direction(p, d1)) break;
-          // Midpoint (RK2) step of h pixels, mapped back to data units.
-          const cv::Point2d mid(p.x + 0.5 * h * d1.x / sx, p.y - 0.5 * h * d1.y / sy);
-          if (!direction(mid, d2)) break;
-          // The direction flips when a step crosses the attractor: stop there rather than jitter.
-          if (k > 0 && d2.dot(prev_dir) < 0.0) break;
-          prev_dir = d2;
-          p = {p.x + h * d2.x / sx, p.y - h * d2.y / sy};
-          line.push_back(p);
-        }
-        if (line.size() < 3) continue;
-        axes.draw_polyline(canvas, line, kStreamColour, 1);
-        // Arrowhead at the tip, along the last direction.
-        const cv::Point2d tip =
-            axes.to_pixel(line.back().x, line.back().y) - cv::Point2d(axes.area().x, axes.area().y);
-        const cv::Point2d back = -prev_dir * 5.0, side(-prev_dir.y * 2.6, prev_dir.x * 2.6);
-        std::vector<cv::Point> head = {fixed_point(tip + prev_dir * 1.5), fixed_point(tip + back + side),
-                                       fixed_point(tip + back - side)};
-        cv::Mat roi = canvas(axes.area());
-        cv::fillConvexPoly(roi, head, kStreamColour, cv::LINE_AA, kShift);
-      }
-  }
-
-  for (const Mat& m : demos) axes.draw_polyline(canvas, project(m, cfg.dim_x, cfg.dim_y), kDemoColour, 2);
-  for (const Mat& m : rollouts)
-    axes.draw_polyline(canvas, project(m, cfg.dim_x, cfg.dim_y), kRolloutColour, 3);
-  // Demo starts last: a rollout started from a demo's start then shows the demo's marker, as in the legend.
-  for (const Mat& m : rollouts)
-    axes.draw_marker(canvas, {m(cfg.dim_x, 0), m(cfg.dim_y, 0)}, Marker::kOpenCircle, kRolloutColour, 5);
-  for (const Mat& m : demos)
-    axes.draw_marker(canvas, {m(cfg.dim_x, 0), m(cfg.dim_y, 0)}, Marker::kOpenCircle, kDemoColour, 5);
-  const Vec a = field.attractor();
-  const bool has_attractor = a.size() > std::max(cfg.dim_x, cfg.dim_y);
-  if (has_attractor)
-    axes.draw_marker(canvas, {a(cfg.dim_x), a(cfg.dim_y)}, Marker::kStar, kAttractorColour, 12);
-
-  axes.draw_frame(canvas);
-  axes.draw_x_label(canvas, cfg.x_label.empty() ? "x[" + std::to_string(cfg.dim_x) + "]" : cfg.x_label);
-  axes.draw_y_label(canvas, cfg.y_label.empty() ? "x[" + std::to_string(cfg.dim_y) + "]" : cfg.y_label);
-
-  std::vector<LegendEntry> legend;
-  if (cfg.grid > 0) legend.push_back({"streamlines", kStreamColour, Marker::kLine, 1});
-  if (!demos.empty()) legend.push_back({"demonstrations", kDemoColour, Marker::kLine, 2});
-  if (!rollouts.empty()) legend.push_back({"rollouts", kRolloutColour, Marker::kLine, 3});
-  if (!demos.empty() || !rollouts.empty())
-    legend.push_back({"start", !demos.empty() ? kDemoColour : kRolloutColour, Marker::kOpenCircle});
-  if (has_attractor) legend.push_back({"attractor", kAttractorColour, Marker::kStar});
-  axes.draw_legend(canvas, legend);
-  draw_title(canvas, cfg.title);
-  return canvas;
-}
-
-// ---------------------------------------------------------------------------------------------------------
-// Time series.
-
-cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlotConfig& cfg) {
-  check_image_size("plot_time_series", cfg.width, cfg.height);
-  if (series.empty()) throw std::invalid_argument("plot_time_series: no series");
-  const int dims = static_cast<int>(series[0].x.rows());
-  if (dims < 1) throw std::invalid_argument("plot_time_series: series[0] has no rows");
-  for (size_t i = 0; i < series.size(); ++i) {
-    const Series& s = series[i];
-    const std::string id = "plot_time_series: series[" + std::to_string(i) + "] '" + s.label + "'";
-    if (s.x.rows() != dims)
-      throw std::invalid_argument(id + " has " + std::to_string(s.x.rows()) + " rows, series[0] has " +
-                                  std::to_string(dims));
-    if (s.t.size() != s.x.cols() || s.t.size() < 1)
-      throw std::invalid_argument(id + ": t has " + std::to_string(s.t.size()) + " entries, x has " +
-                                  std::to_string(s.x.cols()) + " columns (need equal and >= 1)");
-    for (int c = 0; c < s.x.cols(); ++c)
-      if (!std::isfinite(s.t(c)) || !s.x.col(c).allFinite())
-        throw std::invalid_argument(id + " column " + std::to_string(c) + " is not finite");
-  }
-  if (!cfg.dim_names.empty() && static_cast<int>(cfg.dim_names.size()) != dims)
-    throw std::invalid_argument("plot_time_series: TimeSeriesPlotConfig.dim_names has " +
-                                std::to_string(cfg.dim_names.size()) + " names for " + std::to_string(dims) +
-                                " dimensions");
-
-  double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
-  for (const Series& s : series) t_lo = std::min(t_lo, s.t.minCoeff()), t_hi = std::max(t_hi, s.t.maxCoeff());
-  if (!(t_hi > t_lo)) pad_range(t_lo, t_hi, 0.0);
-
-  std::vector<LegendEntry> legend;
-  for (const Series& s : series)
-    if (!s.label.empty()) legend.push_back({s.label, s.colour, Marker::kLine, 2, s.dashed});
-  // The legend sits in the header, right-aligned, so that it never hides data in the short panels; on the
-  // title's row if both fit, else on a row of its own below it.
-  const int bottom = 70, left = 110, right = 30, gap = 16;
-  int top = cfg.title.empty() ? 20 : 55;
-  double legend_y = 30.0;
-  if (!legend.empty()) {
-    const int title_w = text_size(cfg.title, kTitleFontScale, 2).width;
-    const bool share_row =
-        cfg.title.empty() || cfg.width / 2 + title_w / 2 + 30 < cfg.width - right - legend_row_width(legend);
-    if (cfg.title.empty()) {
-      top = 45;
-      legend_y = 22.0;
-    } else if (!share_row) {
-      legend_y = top + 2.0;
-      top += 26;
-    }
-  }
-  const int panel_h = (cfg.height - top - bottom - gap * (dims - 1)) / dims;
-  if (panel_h < 40)
-    throw std::invalid_argument("plot_time_series: " + std::to_string(dims) +
-                                " panels do not fit in height " + std::to_string(cfg.height) + " px");
-  const int y_ticks = panel_h >= 160 ? 6 : (panel_h >= 90 ? 4 : 3);
-
-  cv::Mat canvas(cfg.height, cfg.width, CV_8UC3, kWhite);
-
-  std::vector<cv::Point2d> pts;
-  for (int dim = 0; dim < dims; ++dim) {
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const Series& s : series)
-      lo = std::min(lo, s.x.row(dim).minCoeff()), hi = std::max(hi, s.x.row(dim).maxCoeff());
-    pad_range(lo, hi, 0.08);
-    const cv::Rect area(left, top + dim * (panel_h + gap), cfg.width - left - right, panel_h);
-    const Axes axes(area, t_lo, t_hi, lo, hi, 11, y_ticks);
-    axes.draw_grid(canvas);
-    for (const Series& s : series) {
-      pts.resize(s.t.size());
-      for (int c = 0; c < s.t.size(); ++c) pts[c] = {s.t(c), s.x(dim, c)};
-      axes.draw_polyline(canvas, pts, s.colour, 2, s.dashed);
-    }
-    const bool last = dim == dims - 1;
-    axes.draw_frame(canvas, last, true);
-    axes.draw_y_label(canvas, cfg.dim_names.empty() ? "x[" + std::to_string(dim) + "]" : cfg.dim_names[dim]);
-    if (last) axes.draw_x_label(canvas, cfg.time_label);
-  }
-  draw_legend_row(canvas, legend, {double(cfg.width - right), legend_y});
-  draw_title(canvas, cfg.title);
-  return canvas;
-}
+int title_width(const std::string& title) { return text_size(title, kTitleFontScale, 2).width; }
 
 void save_png(const std::string& path, const cv::Mat& image) {
   if (image.empty()) throw std::invalid_argument("save_png: " + path + ": image is empty");
