@@ -59,43 +59,6 @@ std::vector<cv::Point2d> project(const Mat& m, int dim_x, int dim_y) {
   return pts;
 }
 
-}  // namespace
-
-Axes field_plot_axes(const VelocityField& field, const std::vector<Mat>& demos,
-                     const std::vector<Mat>& rollouts, const FieldPlotConfig& cfg) {
-  check_field_config(field, cfg);
-  const int d = field.state_dim();
-  check_trajectories(demos, "demos", d, cfg.dim_x, cfg.dim_y);
-  check_trajectories(rollouts, "rollouts", d, cfg.dim_x, cfg.dim_y);
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  double x_lo = kInf, x_hi = -kInf, y_lo = kInf, y_hi = -kInf;
-  const auto include = [&](double x, double y) {
-    x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x), y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
-  };
-  for (const auto* set : {&demos, &rollouts})
-    for (const Mat& m : *set) {
-      include(m.row(cfg.dim_x).minCoeff(), m.row(cfg.dim_y).minCoeff());
-      include(m.row(cfg.dim_x).maxCoeff(), m.row(cfg.dim_y).maxCoeff());
-    }
-  const Vec a = field.attractor();
-  if (a.size() > std::max(cfg.dim_x, cfg.dim_y) && std::isfinite(a(cfg.dim_x)) && std::isfinite(a(cfg.dim_y)))
-    include(a(cfg.dim_x), a(cfg.dim_y));
-  if (!std::isfinite(x_lo)) x_lo = -1, x_hi = 1, y_lo = -1, y_hi = 1;  // nothing to show: the unit square
-  pad_range(x_lo, x_hi, cfg.margin_fraction);
-  pad_range(y_lo, y_hi, cfg.margin_fraction);
-  const cv::Rect area = field_layout(cfg).area;
-  if (cfg.equal_aspect) {
-    // Widen the tighter axis so one data unit is the same number of pixels on both.
-    const double upp = std::max((x_hi - x_lo) / area.width, (y_hi - y_lo) / area.height);
-    const double xm = 0.5 * (x_lo + x_hi), ym = 0.5 * (y_lo + y_hi);
-    x_lo = xm - 0.5 * upp * area.width, x_hi = xm + 0.5 * upp * area.width;
-    y_lo = ym - 0.5 * upp * area.height, y_hi = ym + 0.5 * upp * area.height;
-  }
-  return Axes(area, x_lo, x_hi, y_lo, y_hi, 9, 9);
-}
-
-namespace {
-
 // The state the slice passes through: zeros, or `slice_state` checked against the field.
 Vec slice_through(const VelocityField& field, const Vec* slice_state) {
   const int d = field.state_dim();
@@ -188,6 +151,39 @@ std::vector<LegendEntry> field_legend(const FieldPlotConfig& cfg, bool has_demos
 
 }  // namespace
 
+Axes field_plot_axes(const VelocityField& field, const std::vector<Mat>& demos,
+                     const std::vector<Mat>& rollouts, const FieldPlotConfig& cfg) {
+  check_field_config(field, cfg);
+  const int d = field.state_dim();
+  check_trajectories(demos, "demos", d, cfg.dim_x, cfg.dim_y);
+  check_trajectories(rollouts, "rollouts", d, cfg.dim_x, cfg.dim_y);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double x_lo = kInf, x_hi = -kInf, y_lo = kInf, y_hi = -kInf;
+  const auto include = [&](double x, double y) {
+    x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x), y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
+  };
+  for (const auto* set : {&demos, &rollouts})
+    for (const Mat& m : *set) {
+      include(m.row(cfg.dim_x).minCoeff(), m.row(cfg.dim_y).minCoeff());
+      include(m.row(cfg.dim_x).maxCoeff(), m.row(cfg.dim_y).maxCoeff());
+    }
+  const Vec a = field.attractor();
+  if (a.size() > std::max(cfg.dim_x, cfg.dim_y) && std::isfinite(a(cfg.dim_x)) && std::isfinite(a(cfg.dim_y)))
+    include(a(cfg.dim_x), a(cfg.dim_y));
+  if (!std::isfinite(x_lo)) x_lo = -1, x_hi = 1, y_lo = -1, y_hi = 1;  // nothing to show: the unit square
+  pad_range(x_lo, x_hi, cfg.margin_fraction);
+  pad_range(y_lo, y_hi, cfg.margin_fraction);
+  const cv::Rect area = field_layout(cfg).area;
+  if (cfg.equal_aspect) {
+    // Widen the tighter axis so one data unit is the same number of pixels on both.
+    const double upp = std::max((x_hi - x_lo) / area.width, (y_hi - y_lo) / area.height);
+    const double xm = 0.5 * (x_lo + x_hi), ym = 0.5 * (y_lo + y_hi);
+    x_lo = xm - 0.5 * upp * area.width, x_hi = xm + 0.5 * upp * area.width;
+    y_lo = ym - 0.5 * upp * area.height, y_hi = ym + 0.5 * upp * area.height;
+  }
+  return Axes(area, x_lo, x_hi, y_lo, y_hi, 9, 9);
+}
+
 cv::Mat plot_field(VelocityField& field, const std::vector<Mat>& demos, const std::vector<Mat>& rollouts,
                    const FieldPlotConfig& cfg, const Vec* slice_state) {
   const Axes axes = field_plot_axes(field, demos, rollouts, cfg);
@@ -207,7 +203,10 @@ cv::Mat plot_field(VelocityField& field, const std::vector<Mat>& demos, const st
 // ---------------------------------------------------------------------------------------------------------
 // Time series.
 
-cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlotConfig& cfg) {
+namespace {
+
+// Checks the series against each other and the config; returns their number of rows (one panel each).
+int check_series(const std::vector<Series>& series, const TimeSeriesPlotConfig& cfg) {
   check_image_size("plot_time_series", cfg.width, cfg.height);
   if (series.empty()) throw std::invalid_argument("plot_time_series: no series");
   const int dims = static_cast<int>(series[0].x.rows());
@@ -229,7 +228,13 @@ cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlot
     throw std::invalid_argument("plot_time_series: TimeSeriesPlotConfig.dim_names has " +
                                 std::to_string(cfg.dim_names.size()) + " names for " + std::to_string(dims) +
                                 " dimensions");
+  return dims;
+}
 
+}  // namespace
+
+cv::Mat plot_time_series(const std::vector<Series>& series, const TimeSeriesPlotConfig& cfg) {
+  const int dims = check_series(series, cfg);
   double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
   for (const Series& s : series) t_lo = std::min(t_lo, s.t.minCoeff()), t_hi = std::max(t_hi, s.t.maxCoeff());
   if (!(t_hi > t_lo)) pad_range(t_lo, t_hi, 0.0);
