@@ -133,8 +133,8 @@ bool trains_image_model(const TrainOptions& o, const DemoSet& set, const Method&
   return image_model;
 }
 
-// Builds the image network once so that a size it cannot take is refused, naming the options, before any
-// data is read.
+// Builds the image network once so that a size it cannot take is refused, naming the options, before the
+// pictures are read.
 void check_image_network(const CnnConfig& cc) {
   try {
     const Cnn probe(cc);
