@@ -94,25 +94,6 @@ void save_fit(const DriverOptions& o, const Settings& s, const JobKey& key, cons
 }
 
 // The fields of the ANDP certificate the record keeps.
-void record_certificate(const Certificate& c, nlohmann::json& rec) {
-  rec["certificate"] = {{"passed", c.passed},
-                        {"reason", c.reason},
-                        {"positive_definite", c.matrices.positive_definite},
-                        {"premise", c.matrices.premise},
-                        {"mu", c.matrices.mu},
-                        {"sigma", c.matrices.sigma},
-                        {"metric_condition", c.matrices.metric_condition},
-                        {"euler_step_bound", c.matrices.euler_step_bound},
-                        {"farthest_start", c.matrices.farthest_start},
-                        {"guaranteed_time", c.matrices.guaranteed_time},
-                        {"dt", c.empirical.dt},
-                        {"horizon", c.empirical.horizon},
-                        {"v_tolerance", c.empirical.v_tolerance},
-                        {"dt_resolves", c.empirical.dt_resolves},
-                        {"refined_steps", c.empirical.refined_steps},
-                        {"step_within_bound", c.empirical.step_within_bound}};
-}
-
 // ANDP: andp::certify (as `andp check`), its rollouts the check; and the time to converge from
 // convergence_starts random starts in the same box, relative to the longest demo.
 StabilityCheck certify_andp(const Settings& s, const Trained& t, const PreparedData& data, uint64_t seed,
@@ -120,7 +101,7 @@ StabilityCheck certify_andp(const Settings& s, const Trained& t, const PreparedD
   StabilityCheckConfig ccfg = s.certificate;
   ccfg.seed = seed;
   const Certificate c = certify(t.andp, data.x, ccfg);
-  record_certificate(c, rec);
+  rec["certificate"] = to_json(c);  // the certificate's own record, as `andp check --json` writes it
   rec["convergence"] =
       convergence_record(t.andp, data.x, data.demos, s.convergence_starts, s.check.box_scale, seed);
   return c.empirical;
@@ -143,22 +124,12 @@ StabilityCheck check_empirically(const Settings& s, const Trained& t, const Prep
   return check;
 }
 
+// The check's own record, with the fractions the tables show.
 nlohmann::json check_record(const StabilityCheck& check) {
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json("inf"); };
-  return {{"starts", check.starts},
-          {"converged", check.converged},
-          {"monotone", check.monotone},
-          {"diverged", check.diverged},
-          {"converged_fraction", static_cast<double>(check.converged) / check.starts},
-          {"monotone_fraction", static_cast<double>(check.monotone) / check.starts},
-          {"worst_final_distance", num(check.worst_final_distance)},
-          {"worst_v_increase", num(check.worst_v_increase)},
-          {"radius", check.radius},
-          {"dt", check.dt},
-          {"horizon", check.horizon},
-          {"v_tolerance", check.v_tolerance},
-          {"refined_steps", check.refined_steps},
-          {"seconds", check.seconds}};
+  nlohmann::json j = to_json(check);
+  j["converged_fraction"] = static_cast<double>(check.converged) / check.starts;
+  j["monotone_fraction"] = static_cast<double>(check.monotone) / check.starts;
+  return j;
 }
 
 // One (shape, seed, method) model: trained, then certified (ANDP) or checked from random starts.
@@ -186,11 +157,7 @@ nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_
   return rec;
 }
 
-double as_double(const nlohmann::json& j) {
-  return j.is_string() ? std::numeric_limits<double>::infinity() : j.get<double>();
-}
-
-// Results JSON writes +inf as null.
+// JSON has no infinity: a record written to a shard file and read back holds null for +inf.
 double as_double_or_inf(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
 }
@@ -210,14 +177,14 @@ Table per_model_table(const Settings& s, const std::vector<nlohmann::json>& reco
     if (r.contains("certificate")) {
       const auto& cj = r.at("certificate");
       cert = cj.at("passed").get<bool>() ? "passed" : "FAILED";
-      mu = cj.at("mu").get<double>();
-      t_guaranteed = as_double(cj.at("guaranteed_time"));
+      mu = cj.at("matrices").at("mu").get<double>();
+      t_guaranteed = as_double_or_inf(cj.at("matrices").at("guaranteed_time"));
     }
     per_model.add_row({r.at("shape").get<std::string>(), r.at("method").get<std::string>(),
                        r.at("seed").get<long long>(), c.at("converged_fraction").get<double>(),
                        c.at("monotone_fraction").get<double>(), c.at("diverged").get<long long>(),
-                       as_double(c.at("worst_final_distance")), c.at("radius").get<double>(),
-                       as_double(c.at("worst_v_increase")), c.at("v_tolerance").get<double>(),
+                       as_double_or_inf(c.at("worst_final_distance")), c.at("radius").get<double>(),
+                       as_double_or_inf(c.at("worst_v_increase")), c.at("v_tolerance").get<double>(),
                        c.at("dt").get<double>(), c.at("horizon").get<double>(), mu, t_guaranteed, cert,
                        r.at("train_seconds").get<double>()});
   }
@@ -247,9 +214,9 @@ MethodStats method_stats(const std::vector<nlohmann::json>& records, const std::
     m.sum_conv += conv;
     m.min_mono = std::min(m.min_mono, c.at("monotone_fraction").get<double>());
     m.diverged += c.at("diverged").get<int>();
-    m.worst_ratio =
-        std::max(m.worst_ratio, as_double(c.at("worst_final_distance")) / c.at("radius").get<double>());
-    m.worst_v = std::max(m.worst_v, as_double(c.at("worst_v_increase")));
+    m.worst_ratio = std::max(m.worst_ratio,
+                             as_double_or_inf(c.at("worst_final_distance")) / c.at("radius").get<double>());
+    m.worst_v = std::max(m.worst_v, as_double_or_inf(c.at("worst_v_increase")));
     if (r.contains("certificate")) {
       ++m.cert_models;
       m.certs += r.at("certificate").at("passed").get<bool>();
