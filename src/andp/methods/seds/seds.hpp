@@ -15,8 +15,8 @@
 //  1. Data normalised by two scalars (s_x = RMS |x - x*|, s_v = RMS |xdot|); isotropic scaling keeps the
 //     constraint family, and the model is mapped back to the caller's units at the end.
 //  2. k-means++ seeding (std::mt19937_64, seed) + Lloyd iterations, then EM for a full-covariance GMM over
-//  the
-//     joint [x; xdot] (covariances regularised with 1e-6 * trace(data covariance) / (2d) on the diagonal).
+//     the joint [x; xdot] (covariances regularised with 1e-6 * trace(data covariance) / (2d) on the
+//     diagonal).
 //  3. Initial A_k: responsibility-weighted least squares through the origin (the b_k = 0 regression
 //     matrix), projected onto the feasible set.
 //  4. The SEDS MSE objective J = 1/(2N) sum_t |f(x_t) - xdot_t|^2 (normalised units) minimised over all
@@ -40,6 +40,7 @@
 #include "andp/core/velocity_field.hpp"
 #include "andp/methods/linear_mixture.hpp"
 #include "andp/methods/model.hpp"
+#include "andp/methods/seds/seds_objective.hpp"  // seds_detail: the objective, which the tests check
 #include "common/config_json.hpp"
 
 namespace andp {
@@ -137,53 +138,5 @@ class SedsPolicy final : public VelocityField {
   std::shared_ptr<const SedsModel> model_;
   Vec r_, z_, s_;  // workspace: x - x*, whitened residual, log-weights
 };
-
-namespace seds_detail {
-
-// The SEDS MSE objective J(p) = 1/(2N) sum_t |f_p(x_t) - v_t|^2 over the unconstrained parameter vector p of
-// fit() step 4, with x in the attractor frame. Per component k, in this order: logit a_k (1), mean (d),
-// Cholesky factor of Sigma_k row-major lower triangle with log diagonal (d(d+1)/2), B_k lower triangle
-// (d(d+1)/2), C_k strict lower triangle (d(d-1)/2). Exposed so tests can check the analytic gradient.
-class MseObjective {
- public:
-  // max_rate > 0 bounds |A_k|_2 < max_rate (normalised units): the symmetric part's norm below max_rate / 2
-  // and the skew part's below max_rate / 2, each through a smooth squashing of its raw parameters.
-  MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate = 0);
-  int num_params() const { return components_ * per_component_; }
-  int per_component() const { return per_component_; }
-  // J, and dJ/dp into grad (num_params() entries) unless grad is nullptr.
-  double evaluate(const double* p, double* grad);
-  // A_k of a parameter vector (d x d).
-  Mat a_matrix(const double* p, int k) const;
-  // The raw parameters of B_k (lower triangular) and C_k (strictly lower) that give b and c: the inverse of
-  // the squashing (b and c first shrunk inside the bound if they exceed it). Identity when unbounded.
-  Mat raw_b(const Mat& b) const;
-  Mat raw_c(const Mat& c) const;
-
- private:
-  void unpack(const double* p);
-  const Mat& x_;
-  const Mat& v_;
-  int d_, components_, per_component_;
-  double delta_;
-  // Squashing scales (0: unbounded): B = b_scale u / sqrt(1 + |u|^2), C = c_scale w / sqrt(1 + |w|^2) for the
-  // raw lower-triangular parameters u (of B) and w (of C).
-  double b_scale_ = 0, c_scale_ = 0;
-  std::vector<Mat> l_, a_, b_;      // per component: Cholesky factor, A_k, B_k
-  std::vector<Mat> b_raw_, c_raw_;  // per component: the raw parameters u and w (bounded case)
-  Vec b_norm_, c_norm_;             // per component: sqrt(1 + |u|^2), sqrt(1 + |w|^2)
-  Vec sum_log_diag_, logits_;
-  Mat means_;
-  // Per-sample scratch and per-component gradient accumulators.
-  Mat z_, w_, y_, grad_m_;  // d x K
-  std::vector<Mat> grad_l_, grad_a_;
-  Vec s_, h_, e_, f_, grad_logit_;
-};
-
-// If lambda_max(A + A^T) > -margin, shifts A by -s I (s = half the excess, plus round-off slack) so that
-// lambda_max(A + A^T) <= -margin, leaving A - A^T unchanged; returns whether it shifted.
-bool project_to_feasible(double margin, Mat* a);
-
-}  // namespace seds_detail
 
 }  // namespace andp
