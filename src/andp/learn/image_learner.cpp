@@ -2,7 +2,6 @@
 
 #include "andp/methods/image_input.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <ostream>
 #include <random>
@@ -88,9 +87,7 @@ Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdo
   const Mat net_in = network_input(pixels, xc, lc);
   auto cnn = std::make_unique<Cnn>(cc);
   cnn->fit_normalization(net_in, xc_scaling_of(lc.xc_scaling));
-  Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
-  scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
-  auto model = std::make_shared<BcModel>(dc, dc, std::move(cnn), scale, attractor);
+  auto model = std::make_shared<BcModel>(dc, dc, std::move(cnn), bc_output_scale(xdot), attractor);
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
   if (log)

@@ -100,10 +100,7 @@ Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, c
   mc.activation = lc.activation;
   auto mlp = std::make_unique<Mlp>(mc);
   mlp->fit_input_normalization(x);
-  // Outputs are in units of the velocity's RMS per dimension, so the network works on O(1) numbers.
-  Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
-  scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
-  auto model = std::make_shared<BcModel>(d, dc, std::move(mlp), scale, attractor);
+  auto model = std::make_shared<BcModel>(d, dc, std::move(mlp), bc_output_scale(xdot), attractor);
   std::mt19937_64 rng(lc.seed);
   model->initialize(rng);
   if (log)

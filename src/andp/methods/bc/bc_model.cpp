@@ -1,5 +1,6 @@
 #include "andp/methods/bc/bc_model.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "andp/core/limits.hpp"
@@ -13,6 +14,12 @@ struct BcWorkspace final : TrainWorkspace {
 };
 
 }  // namespace
+
+Vec bc_output_scale(const Mat& xdot) {
+  Vec scale = xdot.array().square().rowwise().mean().sqrt().matrix();
+  scale = scale.cwiseMax(1e-6 * std::max(1e-12, scale.maxCoeff()));
+  return scale;
+}
 
 BcModel::BcModel(int state_dim, int controlled_dim, std::unique_ptr<WeightNetwork> network,
                  const Vec& output_scale, const Vec& attractor)

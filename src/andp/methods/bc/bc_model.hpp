@@ -13,6 +13,11 @@
 
 namespace andp {
 
+// The output scale s of a BC model trained on the velocities xdot (d_c x N): their RMS per dimension, so the
+// network works on O(1) numbers, floored at 1e-6 of the largest so that a dimension that never moves keeps
+// a positive scale.
+Vec bc_output_scale(const Mat& xdot);
+
 class BcModel final : public Model, public RegressionModel {
  public:
   // A state network maps the state (state_dim) to the controlled velocity; a Cnn reads [picture; x_c] and
