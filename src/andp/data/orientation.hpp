@@ -17,34 +17,13 @@
 
 #include <Eigen/Core>
 
-namespace andp {
+#include "common/so3.hpp"  // exp, log, their Jacobians and the Euler XYZ chart
 
-using Vec3 = Eigen::Vector3d;
-using Mat3 = Eigen::Matrix3d;
+namespace andp {
 
 enum class OrientationChart { kRotationVector, kEulerXyz };
 std::string to_string(OrientationChart chart);                         // "rotation_vector", "euler_xyz"
 OrientationChart orientation_chart_from_string(const std::string& s);  // throws std::invalid_argument
-
-// [w]x, the cross-product matrix.
-Mat3 skew(const Vec3& w);
-// SO(3) exponential and logarithm. log returns |r| <= pi; near pi the axis is recovered from the symmetric
-// part. `R` must be a rotation (orthonormal, det 1) to about 1e-9.
-Mat3 so3_exp(const Vec3& r);
-Vec3 so3_log(const Mat3& R);
-// Left and right Jacobians of SO(3) and their inverses:
-//   J_l(r) = I + (1 - cos t)/t^2 [r]x + (t - sin t)/t^3 [r]x^2,  t = |r|;  J_r(r) = J_l(-r).
-// The inverses are singular at t = 2 pi (fine for |r| <= pi).
-Mat3 so3_left_jacobian(const Vec3& r);
-Mat3 so3_right_jacobian(const Vec3& r);
-Mat3 so3_left_jacobian_inverse(const Vec3& r);
-Mat3 so3_right_jacobian_inverse(const Vec3& r);
-
-// Euler XYZ (intrinsic, R = Rx(a) Ry(b) Rz(c)) and back; b in [-pi/2, pi/2], a, c in (-pi, pi].
-Mat3 euler_xyz_to_matrix(const Vec3& e);
-Vec3 matrix_to_euler_xyz(const Mat3& R);
-// E(e): world angular velocity of R(e) = E(e) edot.
-Mat3 euler_xyz_rate_matrix(const Vec3& e);
 
 // Chart coordinates of R relative to R_star, and back.
 Vec3 orientation_coordinates(const Mat3& R, const Mat3& R_star, OrientationChart chart);
@@ -65,9 +44,5 @@ Vec3 angular_velocity_from_coordinate_rate(const Vec3& r, const Vec3& rdot, cons
 // singularity (|cos b| < 1e-9).
 Vec3 coordinate_rate_from_angular_velocity(const Vec3& r, const Vec3& w_world, const Mat3& R_star,
                                            OrientationChart chart);
-
-// Rotation closest to M in the Frobenius norm (polar factor, det +1): the chordal mean of rotations is
-// nearest_rotation(sum R_i).
-Mat3 nearest_rotation(const Mat3& M);
 
 }  // namespace andp
