@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include "common/so3.hpp"
 #include "sim/panda.hpp"
 
 namespace andp::sim {
@@ -36,11 +37,6 @@ double minimum_jerk(double s) {
 }
 
 Eigen::Matrix3d rot_x(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
-
-Eigen::Vector3d log_vec(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
 
 Eigen::Matrix3d slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double s) {
   const Eigen::Quaterniond qa(a), qb(b);
@@ -248,7 +244,8 @@ PosePolicy make_expert_policy(const PouringExpertConfig& c, const Eigen::Vector3
     desired(t - h, pm, Rm);
     Vector6d twist;
     twist.head<3>() = (pp - pm) / (2 * h) + c.feedback_gain * (pd - p);
-    twist.tail<3>() = log_vec(Rp * Rm.transpose()) / (2 * h) + c.feedback_gain * log_vec(Rd * R.transpose());
+    twist.tail<3>() = so3_log_via_quaternion(Rp * Rm.transpose()) / (2 * h) +
+                      c.feedback_gain * so3_log_via_quaternion(Rd * R.transpose());
     return twist;
   };
 }
@@ -288,14 +285,83 @@ std::string contact_name(const mjModel* m, std::pair<int, int> geoms) {
 }
 }  // namespace
 
-PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const PosePolicy& policy,
-                                   const PouringEpisodeConfig& config, const EpisodeObserver& observer) {
+namespace {
+
+void check_episode_inputs(PouringScene& scene, PandaSim& sim, const PouringEpisodeConfig& config) {
   if (sim.config().controller.mode != TaskMode::kTwist)
     throw std::invalid_argument("run_pouring_episode: the PandaSim controller must be in TaskMode::kTwist");
   if (&sim.model()->opt != &scene.scene().model()->opt)
     throw std::invalid_argument("run_pouring_episode: the PandaSim is not built on this PouringScene");
   if (!(config.duration > 0) || config.settle_time < 0 || config.drain_time < 0)
     throw std::invalid_argument("PouringEpisodeConfig: duration > 0, settle and drain times >= 0");
+}
+
+// The measures of the policy phase that PouringEpisode reports, taken sample by sample.
+class EpisodeMeter {
+ public:
+  EpisodeMeter(const PandaSim& sim, PouringEpisode* ep) : sim_(sim), ep_(*ep), dt_(sim.config().control_dt) {}
+
+  // At sample k, the pose the arm reached: how closely it followed the period k-1 -> k (what was commanded
+  // against what the arm did) and how close each joint is to its limit.
+  void sample(int k, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+    if (k > 0) {
+      const double lin = ((p - last_p_) / dt_ - last_twist_.head<3>()).norm();
+      const double ang =
+          (so3_log_via_quaternion(R * last_R_.transpose()) / dt_ - last_twist_.tail<3>()).norm();
+      sum_lin2_ += lin * lin;
+      sum_ang2_ += ang * ang;
+      ep_.tracking_linear_max = std::max(ep_.tracking_linear_max, lin);
+      ep_.tracking_angular_max = std::max(ep_.tracking_angular_max, ang);
+    }
+    const mjModel* m = sim_.model();
+    const Vector7d q = sim_.joint_positions();
+    for (int i = 0; i < kPandaDof; ++i) {
+      const int j = sim_.indices().joint[i];
+      const double margin = std::min(q[i] - m->jnt_range[2 * j], m->jnt_range[2 * j + 1] - q[i]);
+      if (margin < ep_.min_joint_limit_margin) {
+        ep_.min_joint_limit_margin = margin;
+        ep_.min_joint_limit_joint = i;
+      }
+    }
+  }
+
+  // After the control step from (p, R): what the controller made of the command, and the arm's contacts.
+  void control_step(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+    const TaskSpaceController& controller = sim_.controller();
+    last_twist_ = controller.last_command();
+    ep_.min_slowdown = std::min(ep_.min_slowdown, controller.last_slowdown());
+    last_p_ = p;
+    last_R_ = R;
+    ep_.min_singular_value = std::min(ep_.min_singular_value, controller.last_min_singular_value());
+    if (const auto geoms = arm_world_contact(sim_.model(), sim_.data()); geoms.first >= 0) {
+      ep_.arm_world_contact_time += dt_;
+      if (ep_.first_arm_world_contact.empty())
+        ep_.first_arm_world_contact = contact_name(sim_.model(), geoms);
+    }
+  }
+
+  // The RMS tracking errors over `steps` periods.
+  void finish(int steps) {
+    if (steps <= 0) return;
+    ep_.tracking_linear_rms = std::sqrt(sum_lin2_ / steps);
+    ep_.tracking_angular_rms = std::sqrt(sum_ang2_ / steps);
+  }
+
+ private:
+  const PandaSim& sim_;
+  PouringEpisode& ep_;
+  const double dt_;
+  Vector6d last_twist_ = Vector6d::Zero();
+  Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d last_R_ = Eigen::Matrix3d::Identity();
+  double sum_lin2_ = 0, sum_ang2_ = 0;
+};
+
+}  // namespace
+
+PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const PosePolicy& policy,
+                                   const PouringEpisodeConfig& config, const EpisodeObserver& observer) {
+  check_episode_inputs(scene, sim, config);
   const auto t0 = std::chrono::steady_clock::now();
   const double dt = sim.config().control_dt;
   PouringEpisode ep;
@@ -312,34 +378,12 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
     ep.trajectory.position.reserve(steps + 1);
     ep.trajectory.rotation.reserve(steps + 1);
   }
-  const mjModel* m = sim.model();
-  const PandaIndices& idx = sim.indices();
-  Vector6d last_twist = Vector6d::Zero();
-  Eigen::Vector3d last_p = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d last_R = Eigen::Matrix3d::Identity();
-  double sum_lin2 = 0, sum_ang2 = 0;
+  EpisodeMeter meter(sim, &ep);
   for (int k = 0; k <= steps; ++k) {
     sim.observe();
     const Eigen::Vector3d p = sim.tcp_position();
     const Eigen::Matrix3d R = sim.tcp_rotation();
-    if (k > 0) {  // the period k-1 -> k: what was commanded against what the arm did
-      const Eigen::AngleAxisd turn(R * last_R.transpose());
-      const double lin = ((p - last_p) / dt - last_twist.head<3>()).norm();
-      const double ang = (turn.angle() * turn.axis() / dt - last_twist.tail<3>()).norm();
-      sum_lin2 += lin * lin;
-      sum_ang2 += ang * ang;
-      ep.tracking_linear_max = std::max(ep.tracking_linear_max, lin);
-      ep.tracking_angular_max = std::max(ep.tracking_angular_max, ang);
-    }
-    const Vector7d q = sim.joint_positions();
-    for (int i = 0; i < kPandaDof; ++i) {
-      const int j = idx.joint[i];
-      const double margin = std::min(q[i] - m->jnt_range[2 * j], m->jnt_range[2 * j + 1] - q[i]);
-      if (margin < ep.min_joint_limit_margin) {
-        ep.min_joint_limit_margin = margin;
-        ep.min_joint_limit_joint = i;
-      }
-    }
+    meter.sample(k, p, R);
     if (config.record) {
       ep.trajectory.time.push_back(k * dt);
       ep.trajectory.position.push_back(p);
@@ -352,21 +396,10 @@ PouringEpisode run_pouring_episode(PouringScene& scene, PandaSim& sim, const Pos
       twist.setZero();
     }
     sim.control_step(twist);
-    last_twist = sim.controller().last_command();
-    ep.min_slowdown = std::min(ep.min_slowdown, sim.controller().last_slowdown());
-    last_p = p;
-    last_R = R;
-    ep.min_singular_value = std::min(ep.min_singular_value, sim.controller().last_min_singular_value());
-    if (const auto geoms = arm_world_contact(m, sim.data()); geoms.first >= 0) {
-      ep.arm_world_contact_time += dt;
-      if (ep.first_arm_world_contact.empty()) ep.first_arm_world_contact = contact_name(m, geoms);
-    }
+    meter.control_step(p, R);
     if (observer) observer(k, sim.model(), sim.data());
   }
-  if (steps > 0) {
-    ep.tracking_linear_rms = std::sqrt(sum_lin2 / steps);
-    ep.tracking_angular_rms = std::sqrt(sum_ang2 / steps);
-  }
+  meter.finish(steps);
   ep.final_position = sim.tcp_position();
   ep.final_rotation = sim.tcp_rotation();
   for (int k = 0; k < drain; ++k) {

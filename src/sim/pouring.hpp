@@ -89,8 +89,8 @@ class PouringScene {
 struct PouringExpertConfig {
   // TCP at the end (m). Its height leaves the arm 28-45 mm above the bowl's nx/py corner at the end of the
   // four demos (with their +-1 cm variation): outside the walls' keep-out influence (2 cm,
-  // pouring_sim_config), so the goal is not a pose the damper must hold the hand at. At z = 0.44 the demos
-  // ended 0-17 mm above that corner, and a start could settle on a wall beside the goal.
+  // pouring_sim_config), so the goal is not a pose the damper must hold the hand at (lower, a start could
+  // settle on a wall beside the goal: docs/measurements.md, pouring closed loop).
   Eigen::Vector3d pour_position = Eigen::Vector3d(0.50, 0.09, 0.47);
   double pour_tilt = -2.1;       // rad about world x from the upright (hand-down) orientation; < 0: +y side
   double pre_pour_tilt = -0.25;  // rad (same sign as pour_tilt), reached at the end of the transport

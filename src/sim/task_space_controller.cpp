@@ -7,24 +7,9 @@
 
 #include <Eigen/Cholesky>
 
+#include "common/so3.hpp"
+
 namespace andp::sim {
-namespace {
-
-// Rotation vector of R (log map), no allocation.
-Eigen::Vector3d log_map(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
-
-// Rotation matrix of the rotation vector w (exp map).
-Eigen::Matrix3d exp_map(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle < 1e-15) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
-}
-
-}  // namespace
-
 TaskSpaceController::TaskSpaceController(const mjModel* model, const PandaIndices& indices,
                                          const TaskSpaceControllerConfig& config)
     : model_(model), idx_(indices), config_(config), jacp_(3 * model->nv), jacr_(3 * model->nv) {
@@ -154,16 +139,10 @@ void TaskSpaceController::set_orientation_reference(const Eigen::Matrix3d& R) {
   R_ref_ = R;
 }
 
-const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& twist, double dt) {
-  const int s = idx_.tcp_site;
-  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->site_xmat + 9 * s);
-
-  // Clamp the command to the Cartesian limits, keeping its direction: one factor for the whole twist, so a
-  // too-fast command is the same motion slowed down (a time rescaling of the policy's flow: same path, same
-  // decrease of its Lyapunov function). Clamping v and w apart turned a fast 6-D command into another
-  // direction -- measured on the pouring sweep: the field asked for 5 rad/s, the arm turned at 2.5 rad/s
-  // while translating at full speed, left the field's path and ended at a joint limit 0.1-0.9 m off.
+Vector6d TaskSpaceController::limit_command(const Vector6d& twist) {
+  // One factor for the whole twist, so a too-fast command is the same motion slowed down (a time rescaling
+  // of the policy's flow: same path, same decrease of its Lyapunov function). Clamping v and w apart turns a
+  // fast 6-D command into another direction (docs/measurements.md, the task-space controller).
   Eigen::Vector3d v = twist.head<3>();
   Eigen::Vector3d w =
       config_.mode == TaskMode::kTwist ? Eigen::Vector3d(twist.tail<3>()) : Eigen::Vector3d::Zero();
@@ -179,13 +158,11 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   w *= slow;
   command_ << v, w;
   slowdown_ = slow;
+  return command_;
+}
 
-  const Eigen::Vector3d e_p = p_ref_ - p;
-  const Eigen::Vector3d e_r = log_map(R_ref_ * R.transpose());
-  xdot_.head<3>() = v + config_.position_gain * e_p;
-  xdot_.tail<3>() = w + config_.orientation_gain * e_r;
-
-  mj_jacSite(model_, d, jacp_.data(), jacr_.data(), s);
+void TaskSpaceController::damped_pseudoinverse(const mjData* d) {
+  mj_jacSite(model_, d, jacp_.data(), jacr_.data(), idx_.tcp_site);
   const int nv = model_->nv;
   for (int i = 0; i < kPandaDof; ++i) {
     const int c = idx_.dof[i];
@@ -204,7 +181,66 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   }
   A_.diagonal().array() += lambda2;
   J_pinv_.noalias() = J_.transpose() * A_.llt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+}
 
+void TaskSpaceController::limit_joint_positions(const Vector7d& q, double dt) {
+  // Never command a step past the range (minus margin), and approach a limit no faster than the joint can
+  // stop within the distance left (braking at joint_braking rad/s^2): a joint arriving at full speed
+  // overshoots its limit by the servo's lag and inertia (docs/measurements.md, the task-space controller).
+  if (!(dt > 0)) return;
+  const double a = config_.joint_braking;
+  for (int i = 0; i < kPandaDof; ++i) {
+    const double up = upper_[i] - q[i], down = q[i] - lower_[i];
+    const double hi = up > 0 ? std::min(up / dt, std::sqrt(2 * a * up)) : 0.0;
+    const double lo = down > 0 ? std::min(down / dt, std::sqrt(2 * a * down)) : 0.0;
+    qd_[i] = std::clamp(qd_[i], -lo, hi);
+  }
+}
+
+void TaskSpaceController::advance_reference(const Eigen::Vector3d& p, const Eigen::Matrix3d& R,
+                                            const Vector6d& command, const Eigen::Vector3d& e_p,
+                                            const Eigen::Vector3d& e_r, double dt) {
+  // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
+  // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
+  // behind; a push (the arm moving away from the reference) is still fully corrected.
+  // A reference held back for longer than lead_release_time goes on a leash: each step is taken and the lead
+  // shortened back to max_*_error, so that it turns toward the commanded motion instead of pointing, frozen,
+  // where the arm cannot go. The clock runs while steps are refused, whatever the lead's length: a lead held
+  // just inside max_position_error froze for good when the clock ran only beyond it (docs/measurements.md,
+  // the task-space controller's leash).
+  const Eigen::Vector3d v = command.head<3>(), w = command.tail<3>();
+  const Eigen::Vector3d p_next = p_ref_ + v * dt;
+  const double e_next = (p_next - p).norm();
+  const bool hold_position = e_next > config_.max_position_error && e_next > e_p.norm();
+  position_hold_time_ = hold_position ? position_hold_time_ + dt : 0.0;
+  if (!hold_position)
+    p_ref_ = p_next;
+  else if (position_hold_time_ > config_.lead_release_time)
+    p_ref_ = p + (p_next - p) * (config_.max_position_error / e_next);
+  if (config_.mode != TaskMode::kTwist) return;
+  const Eigen::Matrix3d R_next = so3_exp_via_angle_axis(w * dt) * R_ref_;
+  const Eigen::Vector3d r_lead = so3_log_via_quaternion(R_next * R.transpose());
+  const double r_next = r_lead.norm();
+  const bool hold_rotation = r_next > config_.max_orientation_error && r_next > e_r.norm();
+  rotation_hold_time_ = hold_rotation ? rotation_hold_time_ + dt : 0.0;
+  if (!hold_rotation)
+    R_ref_ = R_next;
+  else if (rotation_hold_time_ > config_.lead_release_time)
+    R_ref_ = so3_exp_via_angle_axis(r_lead * (config_.max_orientation_error / r_next)) * R;
+}
+
+const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& twist, double dt) {
+  const int s = idx_.tcp_site;
+  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * s);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->site_xmat + 9 * s);
+  const Vector6d command = limit_command(twist);
+
+  const Eigen::Vector3d e_p = p_ref_ - p;
+  const Eigen::Vector3d e_r = so3_log_via_quaternion(R_ref_ * R.transpose());
+  xdot_.head<3>() = command.head<3>() + config_.position_gain * e_p;
+  xdot_.tail<3>() = command.tail<3>() + config_.orientation_gain * e_r;
+
+  damped_pseudoinverse(d);
   Vector7d q;
   for (int i = 0; i < kPandaDof; ++i) q[i] = d->qpos[idx_.qpos[i]];
   const Vector7d posture = config_.nullspace_gain * (posture_ - q);
@@ -215,48 +251,8 @@ const Vector7d& TaskSpaceController::compute(const mjData* d, const Vector6d& tw
   keep_out(d);  // before the scaling, which keeps a bounded approach bounded
   const double scale = (qd_.cwiseAbs().array() / vmax_.array()).maxCoeff();
   if (scale > 1) qd_ /= scale;
-  // Position limits: never command a step past the range (minus margin), and approach a limit no faster than
-  // the joint can stop within the distance left (braking at joint_braking rad/s^2): a joint arriving at full
-  // speed overshot its limit by the servo's lag and inertia (measured: 0.03 rad on the bare arm, up to
-  // 0.12 rad with the pouring cup).
-  if (dt > 0) {
-    const double a = config_.joint_braking;
-    for (int i = 0; i < kPandaDof; ++i) {
-      const double up = upper_[i] - q[i], down = q[i] - lower_[i];
-      const double hi = up > 0 ? std::min(up / dt, std::sqrt(2 * a * up)) : 0.0;
-      const double lo = down > 0 ? std::min(down / dt, std::sqrt(2 * a * down)) : 0.0;
-      qd_[i] = std::clamp(qd_[i], -lo, hi);
-    }
-  }
-
-  // Conditional integration (anti-windup): the reference does not run further ahead of the arm than
-  // max_*_error, so a command the arm cannot follow (workspace boundary, limits, contact) leaves no offset
-  // behind; a push (the arm moving away from the reference) is still fully corrected.
-  // A reference held back for longer than lead_release_time goes on a leash: each step is taken and the lead
-  // shortened back to max_*_error, so that it turns toward the commanded motion instead of pointing, frozen,
-  // where the arm cannot go. The clock runs while steps are refused, whatever the lead's length: a lead held
-  // just inside max_position_error froze for good when the clock ran only beyond it (measured: a multi-task
-  // run stood 0.25 m from its goal for 12 s at the fixed-orientation workspace boundary, the frozen lead
-  // cancelling the feasible part of the field's command).
-  const Eigen::Vector3d p_next = p_ref_ + v * dt;
-  const double e_next = (p_next - p).norm();
-  const bool hold_position = e_next > config_.max_position_error && e_next > e_p.norm();
-  position_hold_time_ = hold_position ? position_hold_time_ + dt : 0.0;
-  if (!hold_position)
-    p_ref_ = p_next;
-  else if (position_hold_time_ > config_.lead_release_time)
-    p_ref_ = p + (p_next - p) * (config_.max_position_error / e_next);
-  if (config_.mode == TaskMode::kTwist) {
-    const Eigen::Matrix3d R_next = exp_map(w * dt) * R_ref_;
-    const Eigen::Vector3d r_lead = log_map(R_next * R.transpose());
-    const double r_next = r_lead.norm();
-    const bool hold_rotation = r_next > config_.max_orientation_error && r_next > e_r.norm();
-    rotation_hold_time_ = hold_rotation ? rotation_hold_time_ + dt : 0.0;
-    if (!hold_rotation)
-      R_ref_ = R_next;
-    else if (rotation_hold_time_ > config_.lead_release_time)
-      R_ref_ = exp_map(r_lead * (config_.max_orientation_error / r_next)) * R;
-  }
+  limit_joint_positions(q, dt);
+  advance_reference(p, R, command, e_p, e_r, dt);
   return qd_;
 }
 

@@ -48,13 +48,13 @@ struct TaskSpaceControllerConfig {
   TaskMode mode = TaskMode::kPosition;
   // lambda of the damped least squares. The damping scales the commanded motion by s^2 / (s^2 + lambda^2)
   // along a Jacobian singular direction s (s ~ 0.2 at the start pose): the feedback then trails by that
-  // fraction of v / Kp. Measured on a 0.16 m/s circle: lambda 0.1 (the paper's) 6.2 mm RMS, 0.05 1.6 mm,
-  // 0.01 0.13 mm. Near singularities the joint velocity clamp bounds the result.
+  // fraction of v / Kp, so it is small (the tracking errors per lambda: docs/measurements.md, the task-space
+  // controller). Near singularities the joint velocity clamp bounds the result.
   double damping = 0.01;
   // Near singularities (smallest singular value s_min of J below singular_threshold) the damping rises
   // smoothly: lambda^2 = damping^2 + max_damping^2 (1 - (s_min / singular_threshold)^2) (Maciejewski).
-  // The curve demonstration passes s_min = 0.012 near the workspace boundary; the demo goals sit at s_min
-  // ~0.03-0.04, where a larger threshold (0.06) left a 3.7 mm offset at the goal.
+  // The threshold sits below the s_min of the demo goals, so the damping leaves no offset at a goal
+  // (docs/measurements.md, the task-space controller).
   double singular_threshold = 0.02;
   double max_damping = 0.05;
   // Anti-windup: the reference stops advancing once it is this far (m / rad) ahead of the achieved pose, so
@@ -63,9 +63,9 @@ struct TaskSpaceControllerConfig {
   double max_orientation_error = 0.2;
   // A reference held back (its steps refused by the anti-windup) for this long (s) goes on a leash: each step
   // is taken and the lead shortened back to max_position_error (max_orientation_error), so it turns toward
-  // the commanded motion. A lead left frozen where the arm cannot go (the top of the workspace) cancelled the
-  // feasible part of every later command -- measured: a multi-task run stood still 0.25 m from the goal for
-  // 13 s. Pushes are corrected in ~1 s, well inside it, so they are still corrected in full.
+  // the commanded motion. A lead left frozen where the arm cannot go (the top of the workspace) cancels the
+  // feasible part of every later command (docs/measurements.md, the task-space controller's leash). Pushes
+  // are corrected in ~1 s, well inside it, so they are still corrected in full.
   double lead_release_time = 2.0;
   double position_gain = 5.0;     // Kp, 1/s, on p_ref - p
   double orientation_gain = 5.0;  // Kr, 1/s, on the log-map orientation error
@@ -79,9 +79,9 @@ struct TaskSpaceControllerConfig {
   // Deceleration (rad/s^2) a joint must be able to stop with before its limit: the speed toward a limit is
   // at most sqrt(2 joint_braking distance). The Panda's joint acceleration limits are 7.5-20 rad/s^2.
   double joint_braking = 5.0;
-  // Keep-out boxes (none by default). The field knows nothing of obstacles; resting a finger on the table
-  // held the hand with friction (measured: a pouring sweep run 30 mm from its goal for 15 s while its
-  // open-loop rollout converged).
+  // Keep-out boxes (none by default). The field knows nothing of obstacles; a finger resting on the table
+  // holds the hand with friction, short of a goal its open-loop rollout reaches (docs/measurements.md,
+  // pouring closed loop).
   std::vector<KeepOutBox> keep_out;
 };
 ANDP_CONFIG_JSON(TaskSpaceControllerConfig, mode, damping, singular_threshold, max_damping,
@@ -126,8 +126,18 @@ class TaskSpaceController {
   const Vector7d& joint_upper() const { return upper_; }
 
  private:
+  // The steps of compute(), in order.
+  // The twist within the Cartesian speed limits (w = 0 in kPosition mode); sets command_ and slowdown_.
+  Vector6d limit_command(const Vector6d& twist);
+  // J_ at the TCP, s_min_, and J_pinv_ with the damping raised near singularities.
+  void damped_pseudoinverse(const mjData* d);
   // Applies the keep-out damper to qd_ (a few sequential projections, one row per bound point).
   void keep_out(const mjData* d);
+  // Clips qd_ so that q stays inside the joint range (minus margin) and can brake before a limit.
+  void limit_joint_positions(const Vector7d& q, double dt);
+  // Integrates the reference by the command over dt, with the anti-windup and the leash.
+  void advance_reference(const Eigen::Vector3d& p, const Eigen::Matrix3d& R, const Vector6d& command,
+                         const Eigen::Vector3d& e_p, const Eigen::Vector3d& e_r, double dt);
 
   const mjModel* model_;
   PandaIndices idx_;
