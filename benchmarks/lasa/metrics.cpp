@@ -84,7 +84,7 @@ nlohmann::json metrics_without_rollouts(VelocityField& policy, const DemoSet& te
       p.col(k) = out;
     }
     e += metrics::seds_error(v, p) / n;
-    rmse += metrics::velocity_rmse(v, p) / n;
+    rmse += metrics::lpvds_rmse(v, p) / n;
     edot += metrics::cosine_error(v, p) / n;
   }
   const double inf = std::numeric_limits<double>::infinity();

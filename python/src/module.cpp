@@ -590,7 +590,7 @@ void bind_metrics(py::module_& parent) {
         name, [f](const py::handle& a, const py::handle& b) { return f(to_mat(a, "a"), to_mat(b, "b")); },
         py::arg("a"), py::arg("b"), doc);
   };
-  two("velocity_rmse", &metrics::velocity_rmse, "LPV-DS RMSE of v_demo vs v_pred (T, d)");
+  two("lpvds_rmse", &metrics::lpvds_rmse, "LPV-DS RMSE of v_demo vs v_pred (T, d)");
   two("cosine_error", &metrics::cosine_error, "LPV-DS e-dot");
   two("dtw", &metrics::dtw, "Unnormalised DTW distance");
   two("dtw_per_point", &metrics::dtw_per_point, "DTW / warping-path length");
@@ -604,11 +604,11 @@ void bind_metrics(py::module_& parent) {
       },
       py::arg("v_demo"), py::arg("v_pred"), py::arg("r") = 0.6, py::arg("q") = 0.4);
   m.def(
-      "v_rmse",
+      "rmse_away_from_attractor",
       [](const py::handle& x, const py::handle& a, const py::handle& b, const py::handle& att,
          double radius) {
-        return metrics::v_rmse(to_mat(x, "x"), to_mat(a, "v_demo"), to_mat(b, "v_pred"),
-                               as_vector(att, "attractor"), radius);
+        return metrics::rmse_away_from_attractor(to_mat(x, "x"), to_mat(a, "v_demo"), to_mat(b, "v_pred"),
+                                                 as_vector(att, "attractor"), radius);
       },
       py::arg("x"), py::arg("v_demo"), py::arg("v_pred"), py::arg("attractor"), py::arg("radius") = 1e-3);
   m.def(

@@ -41,14 +41,14 @@ Eigen::Vector3d demo_velocity(DemoMotion motion, int k, double t, const Eigen::V
   return Eigen::Vector3d::Zero();
 }
 
-Demonstration run_demonstration(PandaSim& sim, DemoMotion motion, const DemonstratorConfig& config,
-                                const DemoStepCallback& callback) {
+DemoRun run_demonstration(PandaSim& sim, DemoMotion motion, const DemonstratorConfig& config,
+                          const DemoStepCallback& callback) {
   if (config.steps <= 0) throw std::runtime_error("DemonstratorConfig.steps must be > 0");
   if (!config.goal.allFinite()) throw std::runtime_error("DemonstratorConfig.goal must be finite");
   if (config.reset_to_start) sim.reset(config.start_pose);
   const int T = config.steps;
   const double dt = sim.config().control_dt;
-  Demonstration demo;
+  DemoRun demo;
   demo.motion = motion;
   demo.time.resize(T);
   demo.position.resize(3, T);

@@ -37,7 +37,8 @@ ANDP_CONFIG_JSON(DemonstratorConfig, goal, steps, reset_to_start, start_pose)
 Eigen::Vector3d demo_velocity(DemoMotion motion, int step, double t, const Eigen::Vector3d& p,
                               const Eigen::Vector3d& goal);
 
-struct Demonstration {
+// One scripted demonstration run in the simulator (the learner's recorded trajectory is andp::Demonstration).
+struct DemoRun {
   DemoMotion motion = DemoMotion::kLine;
   Eigen::RowVectorXd time;              // 1 x T, s
   Eigen::Matrix3Xd position;            // 3 x T, m
@@ -48,7 +49,7 @@ struct Demonstration {
 // Called at step k with the model and data at instant t_k (kinematics current), before the command.
 using DemoStepCallback = std::function<void(int step, const mjModel* model, const mjData* data)>;
 
-Demonstration run_demonstration(PandaSim& sim, DemoMotion motion, const DemonstratorConfig& config = {},
-                                const DemoStepCallback& callback = {});
+DemoRun run_demonstration(PandaSim& sim, DemoMotion motion, const DemonstratorConfig& config = {},
+                          const DemoStepCallback& callback = {});
 
 }  // namespace andp::sim

@@ -270,7 +270,7 @@ class DemoRecorder {
 
  private:
   // One demo; every step renders the hand camera (and the video's frame) at the step's state.
-  sim::Demonstration run(int id, const std::string& task, sim::DemoMotion motion) {
+  sim::DemoRun run(int id, const std::string& task, sim::DemoMotion motion) {
     const auto callback = [&](int k, const mjModel*, const mjData* d) {
       camera_.render_grey(d, cam_, frame_[static_cast<size_t>(k)]);
       render_ms_sum += camera_.last_render_ms();
@@ -285,7 +285,7 @@ class DemoRecorder {
         video_.writer->write(video_.frame);
       }
     };
-    const sim::Demonstration run = sim::run_demonstration(sim_, motion, demonstrator, callback);
+    const sim::DemoRun run = sim::run_demonstration(sim_, motion, demonstrator, callback);
     if (!run.position.allFinite())
       throw std::runtime_error("demo " + std::to_string(id) + " (" + task +
                                "): "
@@ -294,7 +294,7 @@ class DemoRecorder {
   }
 
   // Writes the demo's images and keeps its states, joint states and entry.
-  void keep(int id, const std::string& task, sim::DemoMotion motion, const sim::Demonstration& run) {
+  void keep(int id, const std::string& task, sim::DemoMotion motion, const sim::DemoRun& run) {
     const int T = config_.steps;
     const fs::path image_dir = tmp_ / "images" / std::to_string(id);
     fs::create_directories(image_dir);

@@ -137,7 +137,7 @@ def test_every_state_method_trains_from_numpy(method, demos):
     assert model.kind == method and model.state_names == ["x", "y"]
     pred = model.policy().evaluate_batch(x)
     # The fit explains the velocities far better than no motion does.
-    assert andp.metrics.velocity_rmse(xdot, pred) < 0.5 * andp.metrics.velocity_rmse(xdot, np.zeros_like(xdot))
+    assert andp.metrics.lpvds_rmse(xdot, pred) < 0.5 * andp.metrics.lpvds_rmse(xdot, np.zeros_like(xdot))
     check = model.check_stability(config={"starts": 20})
     assert check["starts"] == 20
     if method == "andp":
@@ -237,7 +237,7 @@ def test_metrics():
     assert andp.metrics.dtw(a, a) == 0
     assert andp.metrics.frechet_discrete(a, b) == pytest.approx(0.1)
     assert andp.metrics.final_distance(a, np.array([1.0, 0.0])) == pytest.approx(1.0)
-    assert andp.metrics.velocity_rmse(a, b) == pytest.approx(0.1 / math.sqrt(2))
+    assert andp.metrics.lpvds_rmse(a, b) == pytest.approx(0.1 / math.sqrt(2))
     assert andp.metrics.cosine_error(a[1:], a[1:]) == pytest.approx(0, abs=1e-12)
     assert andp.metrics.seds_error(a[1:], a[1:]) == pytest.approx(0, abs=1e-9)
     assert andp.metrics.resample_by_arc_length(a, 7).shape == (7, 2)

@@ -44,12 +44,11 @@ TEST(Demonstrators, EachMotionReachesTheGoalAndPairsSamplesWithTheSameInstant) {
     std::vector<double> cb_time;
     std::vector<Eigen::Vector3d> cb_pos;
     const int site = scene.site_id("tcp");
-    const Demonstration demo =
-        run_demonstration(sim, motion, cfg, [&](int k, const mjModel*, const mjData* d) {
-          EXPECT_EQ(k, static_cast<int>(cb_time.size()));
-          cb_time.push_back(d->time);
-          cb_pos.emplace_back(d->site_xpos[3 * site], d->site_xpos[3 * site + 1], d->site_xpos[3 * site + 2]);
-        });
+    const DemoRun demo = run_demonstration(sim, motion, cfg, [&](int k, const mjModel*, const mjData* d) {
+      EXPECT_EQ(k, static_cast<int>(cb_time.size()));
+      cb_time.push_back(d->time);
+      cb_pos.emplace_back(d->site_xpos[3 * site], d->site_xpos[3 * site + 1], d->site_xpos[3 * site + 2]);
+    });
     ASSERT_EQ(demo.position.cols(), 1300);
     ASSERT_EQ(cb_time.size(), 1300u);
     // The callback (where the image is rendered) saw exactly the recorded state.
@@ -77,15 +76,15 @@ TEST(Demonstrators, EachMotionReachesTheGoalAndPairsSamplesWithTheSameInstant) {
 TEST(Demonstrators, MotionsDiffer) {
   Scene scene(model_path("panda.xml"));
   PandaSim sim(scene);
-  const Demonstration line = run_demonstration(sim, DemoMotion::kLine);
-  const Demonstration sine = run_demonstration(sim, DemoMotion::kSine);
-  const Demonstration curve = run_demonstration(sim, DemoMotion::kCurve);
+  const DemoRun line = run_demonstration(sim, DemoMotion::kLine);
+  const DemoRun sine = run_demonstration(sim, DemoMotion::kSine);
+  const DemoRun curve = run_demonstration(sim, DemoMotion::kCurve);
   // Mid-way the three paths are centimetres apart (sine dips in z, curve rises in z).
   EXPECT_GT((line.position.col(300) - sine.position.col(300)).norm(), 0.05);
   EXPECT_GT((line.position.col(300) - curve.position.col(300)).norm(), 0.05);
   EXPECT_GT((sine.position.col(300) - curve.position.col(300)).norm(), 0.05);
   // Deterministic: a second line run is identical.
-  const Demonstration again = run_demonstration(sim, DemoMotion::kLine);
+  const DemoRun again = run_demonstration(sim, DemoMotion::kLine);
   EXPECT_EQ(line.position, again.position);
 }
 

@@ -37,7 +37,7 @@ void score_velocities(VelocityField& field, const Demonstration& demo, int dc, D
     p.col(k) = out;
   }
   s.seds_error = metrics::seds_error(v, p);
-  s.velocity_rmse = metrics::velocity_rmse(v, p);
+  s.velocity_rmse = metrics::lpvds_rmse(v, p);
   s.cosine_error = metrics::cosine_error(v, p);
 }
 

@@ -99,8 +99,8 @@ double seds_error(const Mat& v_demo, const Mat& v_pred, double r, double q) {
   return sum / static_cast<double>(v_demo.cols());
 }
 
-double velocity_rmse(const Mat& v_demo, const Mat& v_pred) {
-  check_pair("velocity_rmse", "v_demo", v_demo, "v_pred", v_pred);
+double lpvds_rmse(const Mat& v_demo, const Mat& v_pred) {
+  check_pair("lpvds_rmse", "v_demo", v_demo, "v_pred", v_pred);
   const double d = static_cast<double>(v_demo.rows());
   double sum = 0.0;
   for (Eigen::Index t = 0; t < v_demo.cols(); ++t) {
@@ -121,8 +121,9 @@ double cosine_error(const Mat& v_demo, const Mat& v_pred) {
   return sum / static_cast<double>(v_demo.cols());
 }
 
-double v_rmse(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& attractor, double radius) {
-  const char* fn = "v_rmse";
+double rmse_away_from_attractor(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& attractor,
+                                double radius) {
+  const char* fn = "rmse_away_from_attractor";
   check_matrix(fn, "x", x);
   check_pair(fn, "v_demo", v_demo, "v_pred", v_pred);
   check_same_rows(fn, "x", x, "v_demo", v_demo);

@@ -14,7 +14,7 @@
 // - None of these is meant for the control loop: they may allocate (at most O(T) scratch).
 #include <vector>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/data/orientation.hpp"
 
 namespace andp::metrics {
@@ -29,16 +29,18 @@ namespace andp::metrics {
 double seds_error(const Mat& v_demo, const Mat& v_pred, double r = 0.6, double q = 0.4);
 
 // LPV-DS RMSE (Figueroa & Billard 2018), velocity units: mean_t sqrt( mean_d (v^_t - v_t)_d^2 ).
-double velocity_rmse(const Mat& v_demo, const Mat& v_pred);
+double lpvds_rmse(const Mat& v_demo, const Mat& v_pred);
 
 // LPV-DS e-dot, dimensionless in [0, 2]: mean_t |1 - cos angle(v_t, v^_t)|. If either vector is exactly
 // zero the angle is undefined; we take cos = 1 there, so that sample contributes 0 (it still counts in the
 // mean).
 double cosine_error(const Mat& v_demo, const Mat& v_pred);
 
-// V_rmse, velocity units: sqrt( mean_t |v_t - v^_t|^2 ) over the samples with |x_t - x*| > radius, which
-// leaves out the end of the demo where the field is pinned to zero. Throws if no sample qualifies.
-double v_rmse(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& attractor, double radius = 1e-3);
+// The RMSE of the ANDP paper's V_rmse, velocity units: sqrt( mean_t |v_t - v^_t|^2 ) over the samples with
+// |x_t - x*| > radius, which leaves out the end of the demo where the field is pinned to zero. Throws if no
+// sample qualifies.
+double rmse_away_from_attractor(const Mat& x, const Mat& v_demo, const Mat& v_pred, const Vec& attractor,
+                                double radius = 1e-3);
 
 // ---- Path metrics (rollout vs demo) ------------------------------------------------------------------
 

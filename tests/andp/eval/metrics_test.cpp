@@ -152,8 +152,8 @@ TEST(SedsError, ZeroDemoVelocityContributesSqrtR) {
 TEST(VelocityRmse, HandComputed) {
   const Mat v = cols({{0, 0}, {1, 1}});
   const Mat vh = cols({{3, 4}, {1, 1}});
-  EXPECT_NEAR(m::velocity_rmse(v, vh), std::sqrt(12.5) / 2.0, 1e-12);
-  EXPECT_NEAR(m::velocity_rmse(vh, v), std::sqrt(12.5) / 2.0, 1e-12);
+  EXPECT_NEAR(m::lpvds_rmse(v, vh), std::sqrt(12.5) / 2.0, 1e-12);
+  EXPECT_NEAR(m::lpvds_rmse(vh, v), std::sqrt(12.5) / 2.0, 1e-12);
 }
 
 TEST(CosineError, SameOrthogonalOppositeAndZero) {
@@ -168,8 +168,9 @@ TEST(VRmse, SkipsSamplesAtTheAttractor) {
   const Mat x = cols({{1, 0}, {0, 2}, {0, 0}});
   const Mat v = cols({{0, 0}, {0, 0}, {0, 0}});
   const Mat vh = cols({{3, 4}, {0, 1}, {100, 100}});  // the last is inside the radius: ignored
-  EXPECT_NEAR(m::v_rmse(x, v, vh, target), std::sqrt((25.0 + 1.0) / 2.0), 1e-12);
-  expect_invalid([&] { m::v_rmse(Mat::Zero(2, 3), v, vh, target); }, "v_rmse: no sample");
+  EXPECT_NEAR(m::rmse_away_from_attractor(x, v, vh, target), std::sqrt((25.0 + 1.0) / 2.0), 1e-12);
+  expect_invalid([&] { m::rmse_away_from_attractor(Mat::Zero(2, 3), v, vh, target); },
+                 "rmse_away_from_attractor: no sample");
 }
 
 // ---- DTW -------------------------------------------------------------------------------------------
@@ -418,11 +419,12 @@ TEST(Validation, DimensionAndSampleMismatchesNameTheFunction) {
   expect_invalid([&] { m::frechet_discrete(a2, a3); }, "frechet_discrete: a has 2 rows, b has 3");
   expect_invalid([&] { m::seds_error(a2, a2_4); },
                  "seds_error: v_demo has 5 samples (columns), v_pred has 4");
-  expect_invalid([&] { m::velocity_rmse(a2, a3); }, "velocity_rmse: v_demo has 2 rows");
+  expect_invalid([&] { m::lpvds_rmse(a2, a3); }, "lpvds_rmse: v_demo has 2 rows");
   expect_invalid([&] { m::cosine_error(a2, a2_4); }, "cosine_error: v_demo has 5 samples");
-  expect_invalid([&] { m::v_rmse(a3, a2, a2, Vec::Zero(3)); }, "v_rmse: x has 3 rows, v_demo has 2");
-  expect_invalid([&] { m::v_rmse(a2, a2, a2, Vec::Zero(3)); },
-                 "v_rmse: attractor has 3 entries, x has 2 rows");
+  expect_invalid([&] { m::rmse_away_from_attractor(a3, a2, a2, Vec::Zero(3)); },
+                 "rmse_away_from_attractor: x has 3 rows, v_demo has 2");
+  expect_invalid([&] { m::rmse_away_from_attractor(a2, a2, a2, Vec::Zero(3)); },
+                 "rmse_away_from_attractor: attractor has 3 entries, x has 2 rows");
   expect_invalid([&] { m::final_distance(a2, Vec::Zero(3)); }, "final_distance: attractor has 3 entries");
   expect_invalid([&] { m::swept_error_area(a2, a3); }, "swept_error_area: a has 2 rows, b has 3");
 }
