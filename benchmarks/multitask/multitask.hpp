@@ -70,8 +70,7 @@ struct Config {
   int sample_stride = 2;  // training samples: every k-th 100 Hz sample
   andp::CnnConfig cnn;    // ANDP trunk + head
   std::vector<int> bc_fc = {512, 256, 128, 64, 32};
-  int num_systems =
-      12;  // measured: 8 identified 22/24 protocol runs (the sine from jittered starts), 12 all 24
+  int num_systems = 12;          // why 12: results/multitask/recipe_selection.md
   bool paper_cnn = false;        // --paper-cnn: the ANDP alone, with the paper's 64x64 network
   int certificate_starts = 300;  // random starts per sign image in the certificate's rollouts
   double eps_fraction = 0.1;

@@ -14,6 +14,7 @@
 #include "andp/io/method_registry.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "code_fingerprint.hpp"
+#include "common/eigen_json.hpp"
 #include "common/json_file.hpp"
 #include "common/run_info.hpp"
 #include "tools/multitask_dataset.hpp"
@@ -173,19 +174,17 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   file.model = fit.model;
   file.state_names = {"x", "y", "z"};
   const Vec lo = data.xc.rowwise().minCoeff(), hi = data.xc.rowwise().maxCoeff();
-  file.training = {{"data",
-                    {{"source", cfg.data_dir},
-                     {"box_lo", std::vector<double>(lo.data(), lo.data() + lo.size())},
-                     {"box_hi", std::vector<double>(hi.data(), hi.data() + hi.size())}}},
-                   {"learner", json(lc)},
-                   {"trainer", json(tc)},
-                   {"samples", data.xc.cols()},
-                   {"result",
-                    {{"train_loss", result.train_loss},
-                     {"validation_loss", result.validation_loss},
-                     {"epochs", result.epochs},
-                     {"seconds", result.seconds},
-                     {"stop_reason", result.stop_reason}}}};
+  file.training = {
+      {"data", {{"source", cfg.data_dir}, {"box_lo", nlohmann::json(lo)}, {"box_hi", nlohmann::json(hi)}}},
+      {"learner", json(lc)},
+      {"trainer", json(tc)},
+      {"samples", data.xc.cols()},
+      {"result",
+       {{"train_loss", result.train_loss},
+        {"validation_loss", result.validation_loss},
+        {"epochs", result.epochs},
+        {"seconds", result.seconds},
+        {"stop_reason", result.stop_reason}}}};
   andp::save_model(path, file);
   return file;
 }

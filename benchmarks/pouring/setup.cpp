@@ -7,6 +7,7 @@
 #include "andp/data/pose_demos.hpp"
 #include "andp/data/prepare.hpp"
 #include "andp/io/model_io.hpp"
+#include "common/eigen_json.hpp"
 #include "pouring/pouring.hpp"
 
 namespace andp::bench::pouring {
@@ -218,12 +219,9 @@ json setup_record(const Shared& sh) {
   json demos = json::array();
   for (size_t d = 0; d < sh.demos.demos.size(); ++d) {
     const andp::Demonstration& dm = sh.demos.demos[d];
-    json x = json::array();
-    for (int k = 0; k < dm.samples(); ++k)
-      x.push_back(std::vector<double>(dm.x.col(k).data(), dm.x.col(k).data() + 6));
-    demos.push_back({{"t", std::vector<double>(dm.t.data(), dm.t.data() + dm.t.size())},
-                     {"x", x},
-                     {"fraction_in_bowl", sh.demo_fraction[d]}});
+    // One row of the 6 pose entries per sample.
+    const andp::Mat x = dm.x.topRows(6).transpose();
+    demos.push_back({{"t", dm.t}, {"x", x}, {"fraction_in_bowl", sh.demo_fraction[d]}});
   }
   return {{"demos", demos}};
 }

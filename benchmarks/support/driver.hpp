@@ -2,9 +2,8 @@
 // The harness every experiment driver runs on. A driver is a list of independent jobs (one training run,
 // one rollout, one replicate) plus a summary that turns the jobs' records into tables. The harness gives
 // every driver the same command line (--quick, --out, --seed, --shard i/n, --merge, --describe,
-// --save-models), shards jobs
-// for a cluster job array, and writes results with their provenance (config, seed, git revision, machine,
-// wall time).
+// --save-models), shards jobs for a cluster job array, and writes results with their provenance (config,
+// seed, git revision, machine, wall time).
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>

@@ -16,8 +16,8 @@ std::string figure_data_path(const std::string& dir, const std::string& stem);
 // A 2-D field figure: columns kind,index,x,y,u,v. kind "grid": an n x n grid of the field's velocity (u, v)
 // over the axes plot::plot_field draws (plot::field_plot_axes), row by row; "demo" / "rollout": the points of
 // demo / rollout `index` (about max_points each, equally spaced along the path, first and last kept; u, v
-// empty); "attractor": the field's
-// attractor, if it has one. Throws std::invalid_argument for n < 2 or max_points < 2.
+// empty); "attractor": the field's attractor, if it has one. Throws std::invalid_argument for n < 2 or
+// max_points < 2.
 void write_field_csv(const std::string& path, VelocityField& field, const std::vector<Mat>& demos,
                      const std::vector<Mat>& rollouts, const plot::FieldPlotConfig& cfg, int grid = 16,
                      int max_points = 60);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "andp/data/demo_csv.hpp"
+#include "common/eigen_json.hpp"
 #include "common/run_info.hpp"
 
 namespace andp::bench {
@@ -30,8 +31,8 @@ ModelFile driver_model_file(std::shared_ptr<Model> model, const Mat& x, std::vec
   nlohmann::json& data = training["data"];
   if (data.is_null()) data = nlohmann::json::object();
   data["samples"] = x.cols();
-  data["box_lo"] = std::vector<double>(lo.data(), lo.data() + lo.size());
-  data["box_hi"] = std::vector<double>(hi.data(), hi.data() + hi.size());
+  data["box_lo"] = nlohmann::json(lo);
+  data["box_hi"] = nlohmann::json(hi);
   file.training = std::move(training);
   file.provenance = to_json(collect_run_info());
   return file;

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/io/model_io.hpp"

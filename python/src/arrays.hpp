@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 
 namespace andp::python {
 

@@ -9,7 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/core/weight_network.hpp"
 
 namespace andp::test {

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 
 namespace andp {
 

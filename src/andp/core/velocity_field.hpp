@@ -1,16 +1,9 @@
 #pragma once
-// The interface every learned policy of the suite implements (ANDP, behaviour cloning, SEDS), so that
+// The interface every learned policy of the suite implements (ANDP, behaviour cloning, SEDS, LPV-DS), so that
 // rollouts, metrics, plots and experiment drivers work with any of them.
-#include <Eigen/Core>
+#include "andp/core/types.hpp"
 
 namespace andp {
-
-using Vec = Eigen::VectorXd;
-using Mat = Eigen::MatrixXd;
-using VecRef = Eigen::Ref<Vec>;
-using ConstVecRef = Eigen::Ref<const Vec>;
-using MatRef = Eigen::Ref<Mat>;
-using ConstMatRef = Eigen::Ref<const Mat>;
 
 // A first-order autonomous system xdot_c = f(x) over a state x = [x_c, x_nc].
 // evaluate() is the control-loop call: implementations own a preallocated workspace and must not touch the

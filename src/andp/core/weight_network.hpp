@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "common/config_json.hpp"
 
 namespace andp {

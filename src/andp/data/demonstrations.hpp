@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "common/config_json.hpp"
 
 namespace andp {

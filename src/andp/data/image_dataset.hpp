@@ -22,7 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "andp/core/grey_image.hpp"
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/data/demonstrations.hpp"
 #include "common/config_json.hpp"
 

@@ -3,7 +3,7 @@
 // converged: a box around the data and a radius relative to its extent.
 #include <cstdint>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 
 namespace andp {
 

@@ -43,12 +43,10 @@ MatrixCertificate certify_matrices(const AndpModel& model);
 // SEDS (xdot = sum_k h_k(x) A_k (x - x*)) is of the same form with the systems -A_k and R = I: every
 // A_k + A_k^T negative definite makes V = |x - x*|^2 decrease at rate >= 2 mu, mu = min_k
 // lambda_min(-(A_k + A_k^T)) / 2, with the same Euler bound and guaranteed time.
-class SedsModel;
 MatrixCertificate certify_matrices(const SedsModel& model);
 // LPV-DS (xdot = sum_k gamma_k(x) A_k (x - x*), A_k^T P + P A_k negative definite): in y = R (x - x*),
 // P = R^T R (R the upper Cholesky factor), the systems are S_k = -R A_k R^-1 with S_k + S_k^T =
 // -R^-T (A_k^T P + P A_k) R^-1 positive definite: the ANDP's proof in the metric R.
-class LpvdsModel;
 MatrixCertificate certify_matrices(const LpvdsModel& model);
 
 // ln(metric_condition * farthest_start / radius) / mu, 0 when the right side is not positive; +inf when

@@ -1,15 +1,23 @@
 #pragma once
-// The data of one fit from prepared demonstrations, for a state model or an image model: the one place
-// that decides what an image model trains on (the CLI's `andp train` and the Python `train_demos` call it).
-// Defined in the target andp_images (installed andp::images): it loads pictures with OpenCV.
+// The data of one fit (MethodData: what every method's train reads) and method_data_for, which makes it from
+// prepared demonstrations for a state model or an image model: the one place that decides what an image
+// model trains on (the CLI's `andp train` and the Python `train_demos` call it). method_data_for is defined
+// in the target andp_images (installed andp::images): it loads pictures with OpenCV.
 #include <optional>
 
 #include "andp/data/image_dataset.hpp"
 #include "andp/data/prepare.hpp"
-#include "andp/io/method_registry.hpp"
 #include "andp/learn/image_learner.hpp"
 
 namespace andp {
+
+// The prepared data of one fit.
+struct MethodData {
+  Mat x;          // d x M states; for image data the d_c x M positions x_c
+  Mat xdot;       // d_c x M velocities of the first d_c state entries
+  Vec attractor;  // d_c
+  Mat pixels;     // image data only: (H*W) x M network pixels (methods/image_input.hpp); empty otherwise
+};
 
 // images == std::nullopt: a state model's data, x = data.x (all d state rows), xdot, attractor as prepared.
 // Otherwise an image model's: the demos' `image` column loaded with *images (load_images, aligned with the

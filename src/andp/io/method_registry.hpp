@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "andp/io/method_data.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/learn/trainer.hpp"
@@ -20,14 +21,6 @@
 #include "andp/methods/seds/seds.hpp"
 
 namespace andp {
-
-// The prepared data of one fit.
-struct MethodData {
-  Mat x;          // d x M states; for image data the d_c x M positions x_c
-  Mat xdot;       // d_c x M velocities of the first d_c state entries
-  Vec attractor;  // d_c
-  Mat pixels;     // image data only: (H*W) x M network pixels (methods/image_input.hpp); empty otherwise
-};
 
 // Each method reads the parts that concern it (and its seeds from them).
 struct MethodConfig {

@@ -4,7 +4,7 @@
 // Adam stage (trainer.cpp) drives it over shuffled mini-batches.
 #include <cmath>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 
 namespace andp {
 

@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/methods/model.hpp"
 
 namespace andp {

@@ -8,7 +8,7 @@
 // Solved with NLopt's COBYLA from P = I over a symmetric S with P = sqrt(d) S / |S|_F.
 #include <string>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 
 namespace andp {
 

@@ -5,7 +5,7 @@
 // Everything here is in normalised units with x in the attractor frame; fit() maps the model back.
 #include <vector>
 
-#include "andp/core/velocity_field.hpp"
+#include "andp/core/types.hpp"
 #include "andp/methods/linear_mixture.hpp"
 
 namespace andp::seds_detail {
