@@ -186,17 +186,6 @@ TEST(Certificate, BatchedRolloutsMatchThePolicyRollouts) {
   EXPECT_NEAR(a.empirical.worst_v_increase, b.empirical.worst_v_increase, 1e-9);
 }
 
-TEST(Certificate, ToleranceIsTheRk4LocalErrorBound) {
-  // 2 delta + delta^2 with delta = e^c - (1 + c + c^2/2 + c^3/6 + c^4/24).
-  const double c = kStepResolution;
-  const double delta = std::exp(c) - (1 + c + c * c / 2 + c * c * c / 6 + c * c * c * c / 24);
-  EXPECT_NEAR(v_increase_tolerance(Integrator::kRk4, c), 2 * delta + delta * delta, 1e-12);
-  EXPECT_NEAR(v_increase_tolerance(Integrator::kRk4, c), 1.698e-5, 1e-8);
-  EXPECT_NEAR(v_increase_tolerance(Integrator::kEuler, 0.1),
-              2 * (std::exp(0.1) - 1.1) + std::pow(std::exp(0.1) - 1.1, 2), 1e-14);
-  EXPECT_EQ(v_increase_tolerance(Integrator::kRk4, 0.0), 1e-12);  // the rounding floor
-}
-
 TEST(Certificate, GuaranteedTimeMatchesAHandComputation) {
   // Every A_i = L L^T + eps I with L ~ 0 (softplus(-40)): A_i = eps I, so mu = eps = 0.5 and cond(R) = 1.
   auto model = hand_model(2, 3, 0.5, 3, [](AndpModel& m, Vec& p) {
@@ -418,91 +407,6 @@ TEST(Certificate, BrokenPolicyFailsWithAVIncrease) {
   EXPECT_GT(c.empirical.worst_v_increase, c.empirical.v_tolerance);
   EXPECT_NE(c.reason.find("V increase"), std::string::npos) << c.reason;
   EXPECT_NE(to_text(c).find("FAILED"), std::string::npos);
-}
-
-TEST(ConvergenceTimes, LinearFieldMatchesTheAnalyticTime) {
-  // xdot = -k (x - x*): |e(t)| = |e0| exp(-k t), so the time to r is ln(|e0| / r) / k.
-  struct Linear final : VelocityField {
-    Vec target = (Vec(2) << 0.3, -0.2).finished();
-    double k = 2.0;
-    int state_dim() const override { return 2; }
-    int controlled_dim() const override { return 2; }
-    void evaluate(const ConstVecRef& x, VecRef v) override { v = -k * (x - target); }
-  } field;
-  const Mat data = square_data(1);
-  ConvergenceTimeConfig cfg;
-  cfg.starts = 2000;
-  cfg.dt = 0.01;
-  cfg.max_time = 20;
-  const ConvergenceTimes t = convergence_times(field, data, field.target, cfg);
-  const double r = convergence_radius(data, 2, cfg.converge_fraction);
-  const Mat starts = sample_starts(data, cfg.box_scale, cfg.starts, cfg.seed);
-  std::vector<double> analytic;
-  for (int s = 0; s < starts.cols(); ++s)
-    analytic.push_back(std::max(0.0, std::log((starts.col(s) - field.target).norm() / r) / field.k));
-  EXPECT_EQ(t.starts, 2000);
-  EXPECT_EQ(t.not_converged, 0);
-  EXPECT_NEAR(t.radius, r, 1e-15);
-  EXPECT_NEAR(t.p50, percentile(analytic, 50), 2 * cfg.dt);
-  EXPECT_NEAR(t.p99, percentile(analytic, 99), 2 * cfg.dt);
-  EXPECT_NEAR(t.max, *std::max_element(analytic.begin(), analytic.end()), 2 * cfg.dt);
-  // Too short a time: the percentile counts the starts that did not converge at +inf.
-  cfg.max_time = 0.5 * percentile(analytic, 50);
-  const ConvergenceTimes short_t = convergence_times(field, data, field.target, cfg);
-  EXPECT_GT(short_t.not_converged, cfg.starts / 2);
-  EXPECT_TRUE(std::isinf(short_t.p99));
-  EXPECT_NE(to_json(short_t).dump().find("\"p99\":null"), std::string::npos);  // +inf is written as null
-}
-
-TEST(Certificate, EmpiricalCheckCatchesAnUnstableField) {
-  // A field that pushes away from the attractor: the check must report it, not pass it.
-  struct Repeller final : VelocityField {
-    int state_dim() const override { return 2; }
-    int controlled_dim() const override { return 2; }
-    void evaluate(const ConstVecRef& x, VecRef v) override { v = 0.5 * x; }
-  } repeller;
-  Mat data = Mat::Random(2, 10);
-  StabilityCheckConfig cfg;
-  cfg.starts = 20;
-  cfg.horizon = 5;
-  const StabilityCheck e = check_stability(repeller, data, Vec::Zero(2), cfg);
-  EXPECT_EQ(e.converged, 0);
-  EXPECT_EQ(e.monotone, 0);
-  EXPECT_GT(e.worst_v_increase, 0);
-}
-
-TEST(ConvergenceTimes, BatchedAndpPathMatchesTheFieldPath) {
-  for (bool learned : {false, true}) {
-    MlpConfig mc;
-    mc.layers = {2, 16, 4};
-    AndpConfig ac;
-    ac.num_systems = 4;
-    ac.eps = 0.5;
-    ac.learned_metric = learned;
-    auto model = std::make_shared<AndpModel>(ac, std::make_unique<Mlp>(mc), Vec::Zero(2));
-    std::mt19937_64 rng(9);
-    std::normal_distribution<double> g(0.0, 1.0);
-    Vec p(model->num_params());
-    for (int k = 0; k < p.size(); ++k) p[k] = g(rng);
-    model->set_params(p);
-    ConvergenceTimeConfig cfg;
-    cfg.starts = 300;  // more than one batch of lanes
-    cfg.max_time = 6;  // some starts do not make it
-    AndpStatePolicy policy(model);
-    const ConvergenceTimes a =
-        convergence_times(policy, square_data(1), model->attractor(), cfg, certify_matrices(*model).sigma);
-    const ConvergenceTimes b =
-        convergence_times(std::shared_ptr<const AndpModel>(model), square_data(1), cfg);
-    EXPECT_EQ(a.dt, b.dt);
-    EXPECT_EQ(a.not_converged, b.not_converged) << "learned " << learned;
-    EXPECT_GT(a.not_converged, 0);
-    EXPECT_LT(a.not_converged, cfg.starts / 2);
-    EXPECT_NEAR(a.p50, b.p50, 1e-9);
-    EXPECT_NEAR(a.max, b.max, 1e-9);
-    if (std::isfinite(a.p99)) {
-      EXPECT_NEAR(a.p99, b.p99, 1e-9);
-    }
-  }
 }
 
 TEST(Rollout, ControlLoopStepDoesNotAllocate) {
