@@ -364,6 +364,88 @@ void bind_pose(py::class_<ModelFile>& model) {
           "The demo file's column names of a pose model's state (None for other models)");
 }
 
+// Model.rollout: from the state x0, with a pose model's columns beside the states.
+py::dict model_rollout(const ModelFile& f, const py::handle& x0, const py::object& config,
+                       const py::handle& image) {
+  const RolloutConfig cfg = read_config<RolloutConfig>(to_json_value(config), "rollout config");
+  Policy p = policy_with_image(f, image, "rollout");
+  const Vec start = as_vector(x0, "x0", f.state_dim());
+  Rollout r;
+  {
+    py::gil_scoped_release release;
+    r = rollout(*p.field, start, cfg);
+  }
+  py::dict out;
+  if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
+  out["t"] = to_numpy(std::move(r.t));
+  out["x"] = to_rows(std::move(r.x));
+  out["stopped_early"] = r.stopped_early;
+  return out;
+}
+
+// Model.certificate: andp check's certificate of an ANDP, SEDS or LPV-DS model, computed without the GIL.
+py::object model_certificate(const ModelFile& f, const py::handle& data, const py::object& config,
+                             const py::handle& image) {
+  const auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "certificate config");
+  const Mat states = check_data(f, data);
+  const auto without_gil = [](const auto& certify_it) {
+    Certificate c;
+    {
+      py::gil_scoped_release release;
+      c = certify_it();
+    }
+    return from_json_value(to_json(c));
+  };
+  if (const auto seds = f.as<SedsModel>()) {  // stable by construction: the same certificate
+    if (!image.is_none()) throw py::value_error("certificate: a SEDS model reads no picture");
+    return without_gil([&] { return certify(seds, states, cfg); });
+  }
+  if (const auto lpvds = f.as<LpvdsModel>()) {  // stable by construction in the metric P
+    if (!image.is_none()) throw py::value_error("certificate: an LPV-DS model reads no picture");
+    return without_gil([&] { return certify(lpvds, states, cfg); });
+  }
+  const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
+  Policy p = policy_with_image(f, image, "certificate");
+  return without_gil(
+      [&] { return p.image ? certify(*model, *p.field, states, cfg) : certify(model, states, cfg); });
+}
+
+// Model.check_stability: the empirical check of any model.
+py::object model_check_stability(const ModelFile& f, const py::handle& data, const py::object& config,
+                                 const py::handle& image) {
+  auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "check_stability config");
+  if (cfg.horizon <= 0) cfg.horizon = 10.0;  // as andp check: no guaranteed time to cover
+  const Mat states = check_data(f, data);
+  Policy p = policy_with_image(f, image, "check_stability");
+  StabilityCheck e;
+  {
+    py::gil_scoped_release release;
+    e = check_stability(*p.field, states, f.attractor(), cfg);
+  }
+  nlohmann::json j = to_json(e);
+  j["passed"] = e.converged == e.starts && e.monotone == e.starts;
+  return from_json_value(j);
+}
+
+// Model.evaluate_on_demos: the metrics of andp eval.
+py::object model_evaluate_on_demos(const ModelFile& f, const DemoSet& given, const py::object& config,
+                                   const py::object& velocity) {
+  DemoSet demos = demos_for_model(f, given);
+  const auto cfg = read_config<EvaluationConfig>(to_json_value(config), "evaluation config");
+  const auto vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
+  if (demos.state_dim() != f.state_dim())
+    throw py::value_error(demos.source + " has " + std::to_string(demos.state_dim()) +
+                          " state columns but the model expects " + std::to_string(f.state_dim()));
+  estimate_velocities(demos, f.controlled_dim(), vc);
+  auto policy = f.make_policy();
+  EvaluationReport r;
+  {
+    py::gil_scoped_release release;
+    r = evaluate_on_demos(*policy, demos, f.attractor(), cfg);
+  }
+  return from_json_value(to_json(r));
+}
+
 void bind_model(py::module_& m) {
   py::class_<ModelFile> model(m, "Model",
                               "A model file: any registered method's trained model and its record");
@@ -380,104 +462,24 @@ void bind_model(py::module_& m) {
       .def(
           "save", [](const ModelFile& f, const std::string& path) { save_model(path, f); }, py::arg("path"))
       .def("policy", &make_policy, "A fresh policy (own workspace) for a control loop")
+      .def("rollout", &model_rollout, py::arg("x0"), py::arg("config") = py::none(),
+           py::arg("image") = py::none(),
+           "Rollout from the state x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns "
+           "t, "
+           "x (T, d) and, for a pose model, pose (T, columns): the demo file's columns (quaternion or "
+           "rotation "
+           "vector). A pose start: x0 = model.pose_to_state(columns)")
       .def(
-          "rollout",
-          [](const ModelFile& f, const py::handle& x0, const py::object& config, const py::handle& image) {
-            const RolloutConfig cfg = read_config<RolloutConfig>(to_json_value(config), "rollout config");
-            Policy p = policy_with_image(f, image, "rollout");
-            const Vec start = as_vector(x0, "x0", f.state_dim());
-            Rollout r;
-            {
-              py::gil_scoped_release release;
-              r = rollout(*p.field, start, cfg);
-            }
-            py::dict out;
-            if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
-            out["t"] = to_numpy(std::move(r.t));
-            out["x"] = to_rows(std::move(r.x));
-            out["stopped_early"] = r.stopped_early;
-            return out;
-          },
-          py::arg("x0"), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "Rollout from the state x0; config: dt, max_steps, integrator (euler, rk4), stop_radius. Returns "
-          "t, "
-          "x (T, d) and, for a pose model, pose (T, columns): the demo file's columns (quaternion or "
-          "rotation "
-          "vector). A pose start: x0 = model.pose_to_state(columns)")
-      .def(
-          "certificate",
-          [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
-            const auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "certificate config");
-            const Mat states = check_data(f, data);
-            if (const auto seds = f.as<SedsModel>()) {  // stable by construction: the same certificate
-              if (!image.is_none()) throw py::value_error("certificate: a SEDS model reads no picture");
-              Certificate c;
-              {
-                py::gil_scoped_release release;
-                c = certify(seds, states, cfg);
-              }
-              return from_json_value(to_json(c));
-            }
-            if (const auto lpvds = f.as<LpvdsModel>()) {  // stable by construction in the metric P
-              if (!image.is_none()) throw py::value_error("certificate: an LPV-DS model reads no picture");
-              Certificate c;
-              {
-                py::gil_scoped_release release;
-                c = certify(lpvds, states, cfg);
-              }
-              return from_json_value(to_json(c));
-            }
-            const std::shared_ptr<const AndpModel> model = f.andp();  // names the kind of any other model
-            Policy p = policy_with_image(f, image, "certificate");
-            Certificate c;
-            {
-              py::gil_scoped_release release;
-              c = p.image ? certify(*model, *p.field, states, cfg) : certify(model, states, cfg);
-            }
-            return from_json_value(to_json(c));
-          },
-          py::arg("data") = py::none(), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "The stability certificate of an ANDP or SEDS model (andp check) around data (M, d) or the "
-          "training "
-          "box")
-      .def(
-          "check_stability",
-          [](const ModelFile& f, const py::handle& data, const py::object& config, const py::handle& image) {
-            auto cfg = read_config<StabilityCheckConfig>(to_json_value(config), "check_stability config");
-            if (cfg.horizon <= 0) cfg.horizon = 10.0;  // as andp check: no guaranteed time to cover
-            const Mat states = check_data(f, data);
-            Policy p = policy_with_image(f, image, "check_stability");
-            StabilityCheck e;
-            {
-              py::gil_scoped_release release;
-              e = check_stability(*p.field, states, f.attractor(), cfg);
-            }
-            nlohmann::json j = to_json(e);
-            j["passed"] = e.converged == e.starts && e.monotone == e.starts;
-            return from_json_value(j);
-          },
-          py::arg("data") = py::none(), py::arg("config") = py::none(), py::arg("image") = py::none(),
-          "Empirical stability check of any model (rollouts from random starts)")
-      .def(
-          "evaluate_on_demos",
-          [](const ModelFile& f, const DemoSet& given, const py::object& config, const py::object& velocity) {
-            DemoSet demos = demos_for_model(f, given);
-            const auto cfg = read_config<EvaluationConfig>(to_json_value(config), "evaluation config");
-            const auto vc = read_config<VelocityConfig>(to_json_value(velocity), "velocity config");
-            if (demos.state_dim() != f.state_dim())
-              throw py::value_error(demos.source + " has " + std::to_string(demos.state_dim()) +
-                                    " state columns but the model expects " + std::to_string(f.state_dim()));
-            estimate_velocities(demos, f.controlled_dim(), vc);
-            auto policy = f.make_policy();
-            EvaluationReport r;
-            {
-              py::gil_scoped_release release;
-              r = evaluate_on_demos(*policy, demos, f.attractor(), cfg);
-            }
-            return from_json_value(to_json(r));
-          },
-          py::arg("demos"), py::arg("config") = py::none(), py::arg("velocity") = py::none(),
-          "The metrics of andp eval: velocity errors at the demo states and rollout errors per demo");
+          "certificate", &model_certificate, py::arg("data") = py::none(), py::arg("config") = py::none(),
+          py::arg("image") = py::none(),
+          "The stability certificate of an ANDP, SEDS or LPV-DS model (andp check) around data (M, d) or the "
+          "training box")
+      .def("check_stability", &model_check_stability, py::arg("data") = py::none(),
+           py::arg("config") = py::none(), py::arg("image") = py::none(),
+           "Empirical stability check of any model (rollouts from random starts)")
+      .def("evaluate_on_demos", &model_evaluate_on_demos, py::arg("demos"), py::arg("config") = py::none(),
+           py::arg("velocity") = py::none(),
+           "The metrics of andp eval: velocity errors at the demo states and rollout errors per demo");
   m.def("load_model", &load_model, py::arg("path"), "Reads and validates a model file");
 }
 
