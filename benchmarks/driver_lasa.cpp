@@ -58,7 +58,7 @@ void add_options(CLI::App& app, CommandLine& c) {
                  "ANDP: random starts (3x the data's box) of the time-to-converge statistic (default 10000, "
                  "quick 500; 0 = off)")
       ->check(CLI::Range(0, 1000000));
-  app.add_option("--methods", c.methods, "Comma-separated methods (default: andp,seds,lpvds,bc)");
+  app.add_option("--methods", c.methods, "Comma-separated methods (default: andp,seds,lpvds,bc,dmp)");
   app.add_option(
       "--recipe", c.recipe_path,
       "JSON file overriding the recipe: {\"learner\": {...}, \"trainer\": {...}} (fields as written "
@@ -108,8 +108,8 @@ std::vector<std::string> parse_methods(const std::string& arg) {
   std::vector<std::string> methods;
   std::stringstream ss(arg);
   for (std::string n; std::getline(ss, n, ',');) {
-    if (!std::count(recipe_methods().begin(), recipe_methods().end(), n))
-      throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds, lpvds or bc)");
+    if (!std::count(table_methods().begin(), table_methods().end(), n))
+      throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds, lpvds, bc or dmp)");
     methods.push_back(n);
   }
   return methods;

@@ -138,7 +138,7 @@ nlohmann::json run_job(const Settings& s, const DriverOptions& o, uint64_t base_
   const PreparedData data = make_demos(s, key);
   Trained t;
   try {
-    t = train_method(key.method, data.x, data.xdot, data.attractor, s.recipe, key.seed);
+    t = train_method(key.method, data, s.recipe, key.seed);
   } catch (const std::exception& e) {
     // A fit that fails is a result of the sweep, not a reason to lose the other models.
     std::cerr << "[stability_sweep] " << key.shape << " seed " << key.seed << " " << key.method

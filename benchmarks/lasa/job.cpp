@@ -89,7 +89,7 @@ nlohmann::json run_job(const lasa::Folder& folder, const std::map<std::string, D
 
   Trained fit;
   try {
-    fit = train_method(key.method, data.x, data.xdot, data.attractor, s.recipe, key.train_seed);
+    fit = train_method(key.method, data, s.recipe, key.train_seed);
   } catch (const std::exception& e) {
     // A failed fit is a result, not a reason to lose the other jobs.
     std::cerr << "[lasa] " << key.shape << " split " << key.split << " " << key.method

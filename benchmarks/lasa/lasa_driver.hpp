@@ -17,6 +17,7 @@
 #include "andp/lasa/lasa.hpp"
 #include "support/driver.hpp"
 #include "support/recipe.hpp"
+#include "support/results.hpp"
 
 namespace andp::bench::lasa_driver {
 
@@ -24,7 +25,7 @@ constexpr int kSubsample = 2;
 
 struct Settings {
   std::vector<std::string> shapes;
-  std::vector<std::string> methods = recipe_methods();
+  std::vector<std::string> methods = table_methods();
   // The default is the table results/lasa/ holds (and scripts/bench.sh regenerates): the LPV-DS split over
   // 5 training seeds. --splits 35 runs the ANDP-journal protocol in full (about 50 min on 2 cores).
   int splits = 1;

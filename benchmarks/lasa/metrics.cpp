@@ -19,11 +19,12 @@ double dsopt_dtwd(VelocityField& policy, const DemoSet& test) {
   constexpr double kDt = 0.01, kTol = 0.1;
   constexpr int kMaxSteps = 3000;
   const int n = static_cast<int>(test.demos.size());
-  const int d = policy.state_dim();
+  const int d = policy.state_dim(), demo_d = demo_dim(policy);  // a DMP's state is lifted (rollout_start)
   std::vector<Mat> path(n, Mat(d, kMaxSteps));
   std::vector<double> slow_steps;  // per step: the largest |velocity component| over the rollouts
-  Vec x(d), v(d);
-  for (int k = 0; k < n; ++k) path[k].col(0) = test.demos[k].x.col(std::min(19, test.demos[k].samples() - 1));
+  Vec x(d), v(policy.controlled_dim());
+  for (int k = 0; k < n; ++k)
+    path[k].col(0) = rollout_start(policy, test.demos[k].x.col(std::min(19, test.demos[k].samples() - 1)));
   int points = 1;
   for (int i = 1;; ++i) {  // i as in the MATLAB loop: velocity i at point i, then point i + 1
     double fastest = 0;
@@ -31,8 +32,11 @@ double dsopt_dtwd(VelocityField& policy, const DemoSet& test) {
       x = path[k].col(i - 1);
       policy.evaluate(x, v);
       if (!v.allFinite()) return std::numeric_limits<double>::infinity();
-      fastest = std::max(fastest, v.cwiseAbs().maxCoeff());
-      if (i < kMaxSteps) path[k].col(i) = x + kDt * v;
+      fastest = std::max(fastest, v.head(demo_d).cwiseAbs().maxCoeff());
+      if (i < kMaxSteps) {
+        path[k].col(i) = x;
+        path[k].col(i).head(v.size()) += kDt * v;
+      }
     }
     slow_steps.push_back(fastest);
     const bool still = i > 3 && *std::max_element(slow_steps.end() - 4, slow_steps.end()) < kTol;
@@ -42,7 +46,8 @@ double dsopt_dtwd(VelocityField& policy, const DemoSet& test) {
     }
   }
   double dtwd = 0;
-  for (int k = 0; k < n; ++k) dtwd += metrics::dtw(path[k].leftCols(points), test.demos[k].x) / n;
+  for (int k = 0; k < n; ++k)
+    dtwd += metrics::dtw(path[k].topLeftCorner(demo_d, points), test.demos[k].x) / n;
   return dtwd;
 }
 
@@ -58,7 +63,7 @@ double lpvds_dtwd(VelocityField& policy, const DemoSet& test, bool& blew_up) {
     const int start = std::min(19, demo.samples() - 1);
     try {
       const Rollout r = rollout(policy, demo.x.col(start), rc);
-      dtwd += metrics::dtw(r.x, demo.x) / static_cast<double>(test.demos.size());
+      dtwd += metrics::dtw(r.x.topRows(demo.x.rows()), demo.x) / static_cast<double>(test.demos.size());
     } catch (const std::runtime_error&) {
       dtwd = std::numeric_limits<double>::infinity();
       blew_up = true;
@@ -106,6 +111,8 @@ TestMetrics score_on_test(VelocityField& policy, const DemoSet& test, const Vec&
     const EvaluationReport ev = evaluate_on_demos(policy, test, attractor, EvaluationConfig{});
     m.mean = to_json(ev).at("mean");
     m.converged = ev.converged;
+    if (dynamic_cast<const LiftedField*>(&policy))  // a DMP has no velocity at a state: not applicable
+      for (const char* key : {"seds_error", "velocity_rmse", "cosine_error"}) m.mean[key] = kNotApplicable;
   } catch (const std::runtime_error&) {
     m.blew_up = true;
     m.mean = metrics_without_rollouts(policy, test);

@@ -16,8 +16,9 @@ using Records = std::vector<const nlohmann::json*>;
 using ShapeFilter = std::function<bool(const std::string&)>;
 
 // Records hold +inf as the JSON number it is not: the harness's JSON writes null for it (nlohmann), and
-// here a null means "infinite" (a rollout that blew up), never "missing".
+// here a null means "infinite" (a rollout that blew up), never "missing". kNotApplicable reads as NaN.
 double number_of(const nlohmann::json& j) {
+  if (j.is_string() && j.get<std::string>() == kNotApplicable) return std::nan("");
   return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity();
 }
 
@@ -26,6 +27,14 @@ double mean_of(const std::vector<double>& v) {
 }
 
 double max_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+// A mean as a cell; "-" where the metric does not apply (NaN from kNotApplicable: a DMP's velocity errors).
+Cell mean_cell(double v) { return std::isnan(v) ? Cell(std::string("-")) : Cell(v); }
+
+// Whether the method's records have the velocity-field metrics (a DMP's do not).
+bool has_velocity_metrics(const Records& recs) {
+  return recs.empty() || recs.front()->at("seds_error") != kNotApplicable;
+}
 
 const std::vector<std::string> kMetricKeys = {
     "seds_error", "rmse", "edot", "dtwd", "dtwd_dsopt", "dtw_per_point", "final_distance", "train_seconds"};
@@ -44,8 +53,12 @@ std::vector<Cell> metric_row(const std::string& first, const std::string& second
   std::vector<Cell> row = {first, second};
   for (const auto& key : kMetricKeys) {
     std::vector<double> v;
-    for (const auto* r : recs) v.push_back(number_of(r->at(key)));
-    row.push_back(mean_of(v));
+    bool applicable = recs.empty();
+    for (const auto* r : recs) {
+      v.push_back(number_of(r->at(key)));
+      applicable = applicable || r->at(key) != kNotApplicable;
+    }
+    row.push_back(applicable ? Cell(mean_of(v)) : Cell(std::string("-")));
   }
   return row;
 }
@@ -226,12 +239,13 @@ SeedMeans add_seed_rows(const Settings& s, const std::vector<nlohmann::json>& re
     means.edot.push_back(mean_of(edot));
     means.dtwd.push_back(mean_of(dtwd));
     means.dsopt.push_back(mean_of(dsopt));
-    per_seed.add_row({method, static_cast<long long>(r), train_seed, means.rmse.back(), means.edot.back(),
-                      means.dtwd.back(), means.dsopt.back(), CountOf{converged, scored}, max_train});
+    per_seed.add_row({method, static_cast<long long>(r), train_seed, mean_cell(means.rmse.back()),
+                      mean_cell(means.edot.back()), means.dtwd.back(), means.dsopt.back(),
+                      CountOf{converged, scored}, max_train});
   }
   if (means.rmse.size() > 1)
-    per_seed.add_row({method, std::string("worst seed"), std::string("-"), max_of(means.rmse),
-                      max_of(means.edot), max_of(means.dtwd), max_of(means.dsopt), std::string("-"),
+    per_seed.add_row({method, std::string("worst seed"), std::string("-"), mean_cell(max_of(means.rmse)),
+                      mean_cell(max_of(means.edot)), max_of(means.dtwd), max_of(means.dsopt), std::string("-"),
                       std::string("-")});
   return means;
 }
@@ -246,8 +260,10 @@ Table lpvds_per_seed_table(const Settings& s, const std::vector<nlohmann::json>&
   for (const auto& method : s.methods) {
     const SeedMeans means = add_seed_rows(s, records, method, per_seed);
     if (!means.rmse.empty() && full_set) {
-      report.add_metric(method + ".lpvds_rmse_worst_seed", max_of(means.rmse));
-      report.add_metric(method + ".lpvds_edot_worst_seed", max_of(means.edot));
+      if (!std::isnan(max_of(means.rmse))) {  // not for a DMP: no velocity at a state
+        report.add_metric(method + ".lpvds_rmse_worst_seed", max_of(means.rmse));
+        report.add_metric(method + ".lpvds_edot_worst_seed", max_of(means.edot));
+      }
       report.add_metric(method + ".lpvds_dtwd_worst_seed", max_of(means.dtwd));
     }
   }
@@ -306,7 +322,7 @@ void add_journal_tables(const Settings& s, const std::vector<nlohmann::json>& re
   for (const auto& method : s.methods) {
     for (const auto& [label, keep] : shape_groups()) {
       const auto recs = select(records, method, -1, keep);
-      if (recs.empty()) continue;
+      if (recs.empty() || !has_velocity_metrics(recs)) continue;  // the SEDS error needs a velocity field
       std::vector<double> e, rmse, t;
       std::set<std::string> shapes;
       for (const auto* r : recs) {
@@ -326,7 +342,7 @@ void add_journal_tables(const Settings& s, const std::vector<nlohmann::json>& re
   for (const auto& shape : s.shapes)
     for (const auto& method : s.methods) {
       const auto recs = select(records, method, -1, only(shape));
-      if (recs.empty()) continue;
+      if (recs.empty() || !has_velocity_metrics(recs)) continue;
       std::vector<double> e;
       for (const auto* r : recs) e.push_back(number_of(r->at("seds_error")));
       journal_shape.add_row({shape, method, mean_of(e), seds_error_percentiles(e)});

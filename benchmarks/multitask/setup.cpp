@@ -168,7 +168,8 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   mc.image = lc;
   mc.trainer = tc;
   andp::MethodFit fit =
-      method.train(andp::MethodData{data.xc, data.xdot, data.attractor, data.pixels}, mc, &std::cerr);
+      method.train(andp::MethodData{data.xc, data.xdot, data.attractor, data.pixels, andp::Vec(), {}}, mc,
+                   &std::cerr);
   const andp::TrainResult& result = fit.training.value();
   andp::ModelFile file;
   file.model = fit.model;

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "andp/data/prepare.hpp"
+#include "andp/io/method_data.hpp"
 #include "andp/data/synthetic_shapes.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/figure_data.hpp"
@@ -32,18 +33,22 @@ Demos make_demos(const std::string& shape, uint64_t seed) {
   return {std::move(data), std::move(test_set), vc};
 }
 
-// The registry's method data: every state, or for SEDS and LPV-DS every seds_subsample-th, as in the
-// LPV-DS protocol.
+// The registry's method data: every state (with its time, for the DMP), or for SEDS and LPV-DS every
+// seds_subsample-th, as in the LPV-DS protocol.
 MethodData method_data(const Settings& s, const Method& method, const PreparedData& data) {
-  MethodData md{data.x, data.xdot, data.attractor, Mat()};
-  if (method.name == "seds" || method.name == "lpvds") {
-    const int m = static_cast<int>((data.x.cols() + s.seds_subsample - 1) / s.seds_subsample);
-    md.x.resize(2, m);
-    md.xdot.resize(2, m);
-    for (int c = 0; c < m; ++c) {
-      md.x.col(c) = data.x.col(c * s.seds_subsample);
-      md.xdot.col(c) = data.xdot.col(c * s.seds_subsample);
-    }
+  const MethodData all = state_method_data(data);
+  if (method.name != "seds" && method.name != "lpvds") return all;
+  MethodData md = all;
+  const int m = static_cast<int>((data.x.cols() + s.seds_subsample - 1) / s.seds_subsample);
+  md.x.resize(2, m);
+  md.xdot.resize(2, m);
+  md.t.resize(m);
+  md.demo_of_sample.resize(m);
+  for (int c = 0; c < m; ++c) {
+    md.x.col(c) = all.x.col(c * s.seds_subsample);
+    md.xdot.col(c) = all.xdot.col(c * s.seds_subsample);
+    md.t(c) = all.t(c * s.seds_subsample);
+    md.demo_of_sample[c] = all.demo_of_sample[c * s.seds_subsample];
   }
   return md;
 }
@@ -90,7 +95,7 @@ nlohmann::json run_job(const Settings& s, const Job& job, const DriverOptions& o
   // "andp_eps0.01" is the registry's andp with another eps_fraction.
   const bool eps_variant = job.method == "andp_eps0.01";
   const Method& method = find_method(eps_variant ? "andp" : job.method);
-  MethodConfig mc = method_config(Recipe{s.learner, s.trainer, s.seds, s.lpvds}, seed);
+  MethodConfig mc = method_config(Recipe{s.learner, s.trainer, s.seds, s.lpvds, s.dmp}, seed);
   if (eps_variant) mc.learner.eps_fraction = 0.01;
   const MethodFit fit = method.train(method_data(s, method, data), mc, nullptr);
   if (saving_models(o)) save_fit(o, job, method, mc, fit, demos);
@@ -101,7 +106,9 @@ nlohmann::json run_job(const Settings& s, const Job& job, const DriverOptions& o
   const EvaluationReport on_train = evaluate_on_demos(*policy, data.demos, data.attractor, ec);
   const EvaluationReport on_test = evaluate_on_demos(*policy, demos.test_set, data.attractor, ec);
   const StabilityCheck far = far_check(s, *policy, data.x, data.attractor, seed, lyapunov_factor);
-  if (job.seed == 0) save_field_figure(o, job, *policy, demos.test_set, on_test);
+  // A DMP has no field over the plane to draw.
+  if (job.seed == 0 && !dynamic_cast<const LiftedField*>(policy.get()))
+    save_field_figure(o, job, *policy, demos.test_set, on_test);
   return nlohmann::json{{"shape", job.shape},
                         {"method", job.method},
                         {"seed", seed},

@@ -14,6 +14,7 @@ Settings make_settings(bool quick) {
   s.trainer = recipe.trainer;
   s.seds = recipe.seds;
   s.lpvds = recipe.lpvds;
+  s.dmp = recipe.dmp;
   if (quick) {
     s.shapes = {"angle", "sine"};
     s.seeds = 1;
@@ -34,6 +35,7 @@ nlohmann::json settings_json(const Settings& s) {
       {"seds",
        {{"components", s.seds.components}, {"max_evals", s.seds.max_evals}, {"subsample", s.seds_subsample}}},
       {"lpvds", nlohmann::json(s.lpvds)},
+      {"dmp", nlohmann::json(s.dmp)},
       {"demos", {{"train", 4}, {"test", 3}, {"samples", 1000}, {"duration_s", 4.0}}}};
 }
 

@@ -17,6 +17,7 @@
 #include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
 #include "support/driver.hpp"
+#include "support/results.hpp"
 
 namespace andp::bench::shapes_2d {
 
@@ -32,7 +33,7 @@ struct Settings {
   std::vector<std::string> shapes;
   // "andp_eps0.01": the same ANDP with a 10x lower floor on its convergence rate, to measure what the
   // default eps_fraction (0.1) buys far from the data and costs on it.
-  std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds", "lpvds"};
+  std::vector<std::string> methods = {"andp", "andp_eps0.01", "bc", "seds", "lpvds", "dmp"};
   int seeds = 5;  // training seeds per shape (and method): a result must hold on each
   int far_starts = 500;
   double far_horizon = 40.0;  // s: 10x a demo's duration
@@ -40,6 +41,7 @@ struct Settings {
   TrainerConfig trainer;
   SedsConfig seds;
   LpvdsConfig lpvds;
+  DmpConfig dmp;
   int seds_subsample = 2;  // SEDS and LPV-DS fit every 2nd sample, as in the LPV-DS protocol
 };
 
@@ -58,7 +60,8 @@ nlohmann::json score_json(const EvaluationReport& r);
 // What the certificate says of a fit's matrices (ANDP, LPV-DS) or SEDS's feasibility, as the record's
 // "extra"; lyapunov_factor: R of V = |R (x - x*)|^2 (empty: |x - x*|^2).
 nlohmann::json stability_extras(const MethodFit& fit, Mat& lyapunov_factor);
-// Rollouts from s.far_starts random starts in a box 3x the data's extent.
+// Rollouts from s.far_starts random starts in a box 3x the data's extent. A LiftedField (a DMP) starts at
+// lift(x0) and is scored on its positions: converged at the end, and V = |x - x*|^2 never increasing.
 StabilityCheck far_check(const Settings& s, VelocityField& policy, const Mat& x, const Vec& attractor,
                          uint64_t seed, const Mat& lyapunov_factor);
 

@@ -1,6 +1,7 @@
 #include "shapes_2d/shapes_2d.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "support/results.hpp"
 
@@ -9,7 +10,21 @@ namespace {
 
 using Records = std::vector<nlohmann::json>;
 
-double get(const nlohmann::json& j, const char* a, const char* b) { return j.at(a).at(b).get<double>(); }
+// j[a][b]; NaN for kNotApplicable (a DMP's velocity errors).
+double get(const nlohmann::json& j, const char* a, const char* b) {
+  const nlohmann::json& v = j.at(a).at(b);
+  return v == kNotApplicable ? std::nan("") : v.get<double>();
+}
+
+// A median or percentiles as a cell; "-" where the metric does not apply (NaN).
+Cell median_cell(const std::vector<double>& v) {
+  const bool na = std::any_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+  return na ? Cell(std::string("-")) : Cell(percentiles_of(v).median);
+}
+Cell percentiles_cell(const std::vector<double>& v) {
+  const bool na = std::any_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+  return na ? Cell(std::string("-")) : Cell(percentiles_of(v));
+}
 
 // The demo rollouts (train and test) of a run that converged, and how many there were.
 double demos_converged(const nlohmann::json& r) {
@@ -30,7 +45,10 @@ std::string methods_note(const Settings& s) {
          "over " +
          std::to_string(s.seeds) +
          " seed(s). s_shape moves away from its goal mid-way, which no quadratic Lyapunov function (ANDP, "
-         "SEDS) allows: read its row as the cost of the guarantee.";
+         "SEDS) allows: read its row as the cost of the guarantee. dmp is the time-indexed DMP (Ijspeert et "
+         "al. 2013, one forcing term fitted to the 4 demos): it has no velocity at a state, so its SEDS "
+         "errors are '-'; every rollout, far starts included, starts at rest at phase 1 and is scored on its "
+         "position.";
 }
 
 // The runs of one method on one shape, a value per run.
@@ -61,14 +79,14 @@ void fill_shape_tables(const Settings& s, const Records& records, Table& per_sha
     std::vector<double> all_err, all_dtw, all_far, all_time;
     for (const auto& shape : s.shapes) {
       const ShapeRuns r = collect(records, shape, method);
-      per_shape.add_row({shape, method, med(r.e_tr), med(r.e_te), med(r.dtw), med(r.fr), 100 * med(r.conv),
+      per_shape.add_row({shape, method, median_cell(r.e_tr), median_cell(r.e_te), med(r.dtw), med(r.fr), 100 * med(r.conv),
                          med(r.far), med(r.mono), med(r.secs)});
       all_err.insert(all_err.end(), r.e_te.begin(), r.e_te.end());
       all_dtw.insert(all_dtw.end(), r.dtw.begin(), r.dtw.end());
       all_far.insert(all_far.end(), r.far.begin(), r.far.end());
       all_time.insert(all_time.end(), r.secs.begin(), r.secs.end());
     }
-    overall.add_row({method, percentiles_of(all_err), percentiles_of(all_dtw), percentiles_of(all_far),
+    overall.add_row({method, percentiles_cell(all_err), percentiles_of(all_dtw), percentiles_of(all_far),
                      percentiles_of(all_time), static_cast<long long>(all_err.size())});
   }
 }
@@ -109,8 +127,7 @@ Table per_seed_table(const Settings& s, uint64_t base_seed, const Records& recor
         far_min = std::min(far_min, 100.0 * get(r, "far", "converged") / get(r, "far", "starts"));
         demos_min = std::min(demos_min, 100.0 * demos_converged(r) / demos_scored(r));
       }
-      per_seed.add_row(
-          {method, seed, percentiles_of(err).median, percentiles_of(dtw).median, far_min, demos_min});
+      per_seed.add_row({method, seed, median_cell(err), percentiles_of(dtw).median, far_min, demos_min});
     }
   return per_seed;
 }

@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "andp/data/prepare.hpp"
+#include "andp/io/method_data.hpp"
 #include "andp/io/method_registry.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/methods/andp/andp_model.hpp"
@@ -17,8 +19,14 @@
 
 namespace andp::bench {
 
+// The velocity-field methods (every experiment, the stability sweep among them) ...
 inline const std::vector<std::string>& recipe_methods() {
   static const std::vector<std::string> m = {"andp", "seds", "lpvds", "bc"};
+  return m;
+}
+// ... and the tables of motions (LASA, 2-D shapes), which also run the time-indexed DMP.
+inline const std::vector<std::string>& table_methods() {
+  static const std::vector<std::string> m = {"andp", "seds", "lpvds", "bc", "dmp"};
   return m;
 }
 
@@ -27,6 +35,7 @@ struct Recipe {
   TrainerConfig trainer;  // the trainer's defaults: Adam then L-BFGS, 10 % validation split, early stopping
   SedsConfig seds;        // 6 components, MSE objective
   LpvdsConfig lpvds;      // the LPV-DS code's EM-GMM + P-QLF settings (lpvds.hpp)
+  DmpConfig dmp;          // the DMP paper's gains, 30 bases per dimension (dmp.hpp)
 };
 
 // full: the defaults; quick: CI-sized budgets (seconds per fit).
@@ -46,7 +55,8 @@ inline nlohmann::json to_json(const Recipe& r) {
   return {{"learner", nlohmann::json(r.learner)},
           {"trainer", nlohmann::json(r.trainer)},
           {"seds", nlohmann::json(r.seds)},
-          {"lpvds", nlohmann::json(r.lpvds)}};
+          {"lpvds", nlohmann::json(r.lpvds)},
+          {"dmp", nlohmann::json(r.dmp)}};
 }
 
 // A recipe file overrides fields of `base`: {"learner": {...}, "trainer": {...}}, each read by the same code
@@ -63,9 +73,11 @@ inline Recipe recipe_from_json(const nlohmann::json& j, Recipe base, const std::
       base.seds = read_config(value, source + ": seds", base.seds);
     } else if (key == "lpvds") {
       base.lpvds = read_config(value, source + ": lpvds", base.lpvds);
+    } else if (key == "dmp") {
+      base.dmp = read_config(value, source + ": dmp", base.dmp);
     } else {
       throw std::runtime_error(source + ": unknown recipe field '" + key +
-                               "' (expected learner, trainer, seds, lpvds)");
+                               "' (expected learner, trainer, seds, lpvds, dmp)");
     }
   }
   return base;
@@ -88,19 +100,20 @@ inline MethodConfig method_config(const Recipe& recipe, uint64_t seed) {
   c.trainer = recipe.trainer;
   c.seds = recipe.seds;
   c.lpvds = recipe.lpvds;
+  c.dmp = recipe.dmp;  // deterministic: no seed
   c.learner.seed = c.trainer.seed = c.seds.seed = c.lpvds.seed = seed;
   return c;
 }
 
-// Trains `method` (a name of the method registry: andp, bc, seds, lpvds) on x (2 x M states) / xdot
-// (velocities) towards `attractor`; every seed of the recipe is replaced by `seed`.
-inline Trained train_method(const std::string& method, const Mat& x, const Mat& xdot, const Vec& attractor,
-                            const Recipe& recipe, uint64_t seed) {
+// Trains `method` (a name of the method registry: andp, bc, seds, lpvds, dmp) on the prepared demos (x,
+// their velocities, times and attractor); every seed of the recipe is replaced by `seed`.
+inline Trained train_method(const std::string& method, const PreparedData& data, const Recipe& recipe,
+                            uint64_t seed) {
   const Method& m = find_method(method);
   Trained t;
   t.method = method;
   const auto t0 = std::chrono::steady_clock::now();
-  MethodFit fit = m.train(MethodData{x, xdot, attractor, Mat()}, method_config(recipe, seed), nullptr);
+  MethodFit fit = m.train(state_method_data(data), method_config(recipe, seed), nullptr);
   t.model = fit.model;
   t.andp = std::dynamic_pointer_cast<AndpModel>(fit.model);
   t.seds = std::dynamic_pointer_cast<SedsModel>(fit.model);

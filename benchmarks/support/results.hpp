@@ -23,6 +23,10 @@ struct CountOf {
   long long count, of;
 };
 
+// A record's value of a metric that does not apply to the method (the velocity errors of a DMP, which has
+// no velocity at a state); tables print "-" for it.
+inline constexpr const char* kNotApplicable = "n/a";
+
 // A string in a Percentiles or CountOf column ("-": not applicable) is an empty field in the CSV, so every
 // CSV field below a number-valued header is a number or empty.
 using Cell = std::variant<std::string, double, long long, Percentiles, CountOf>;

@@ -45,6 +45,8 @@ nlohmann::json method_training(const std::string& method, const MethodConfig& mc
     j["seds"] = nlohmann::json(mc.seds);
   } else if (method == "lpvds") {
     j["lpvds"] = nlohmann::json(mc.lpvds);
+  } else if (method == "dmp") {
+    j["dmp"] = nlohmann::json(mc.dmp);
   } else {
     j["learner"] = nlohmann::json(mc.learner);
     j["trainer"] = nlohmann::json(mc.trainer);

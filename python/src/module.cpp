@@ -152,8 +152,11 @@ MethodConfig method_config(const nlohmann::json& j) {
       mc.seds = read_config<SedsConfig>(item.value(), "config.seds");
     else if (k == "lpvds")
       mc.lpvds = read_config<LpvdsConfig>(item.value(), "config.lpvds");
+    else if (k == "dmp")
+      mc.dmp = read_config<DmpConfig>(item.value(), "config.dmp");
     else
-      throw std::invalid_argument("config: unknown key '" + k + "' (learner, image, trainer, seds or lpvds)");
+      throw std::invalid_argument("config: unknown key '" + k +
+                                  "' (learner, image, trainer, seds, lpvds or dmp)");
   }
   return mc;
 }
@@ -182,6 +185,7 @@ ModelFile fit(const std::string& method_name, const MethodData& data, const Meth
                    {"trainer", nlohmann::json(mc.trainer)},
                    {"seds", nlohmann::json(mc.seds)},
                    {"lpvds", nlohmann::json(mc.lpvds)},
+                   {"dmp", nlohmann::json(mc.dmp)},
                    {"result", f.training ? summary_json(*f.training) : f.summary}};
   file.provenance = to_json(collect_run_info());
   return file;
@@ -540,7 +544,7 @@ void bind_training(py::module_& m) {
       py::arg("config") = py::none(), py::arg("state_names") = std::vector<std::string>(),
       py::arg("verbose") = false,
       "Trains a registered method on x (M, d), xdot (M, d_c), attractor (d_c,); for an image model x holds "
-      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds, lpvds} dicts");
+      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds, lpvds, dmp} dicts");
   m.def(
       "train_demos",
       [](const DemoSet& given, const std::string& method, int controlled_dim, const py::handle& attractor,

@@ -1,7 +1,7 @@
 # The ANDP learner. Knows nothing of MuJoCo. Its folders, in dependency order, are the architecture:
 #   core/     stable matrices, the VelocityField interface, weight networks (MLP, CNN), the one NLopt
 #             wrapper (nlopt_minimizer) and the one GMM/EM (gmm), here because methods/ and learn/ use them
-#   methods/  the policies: andp/, bc/, seds/, lpvds/ (each a model, its policy and its fit)
+#   methods/  the policies: andp/, bc/, seds/, lpvds/, dmp/ (each a model, its policy and its fit)
 #   data/     demonstrations, image data sets, synthetic shapes, orientation charts
 #   learn/    objectives, the optimisers (AdamW, the adam+lbfgs chain) and the learners that build a model from data
 #   eval/     rollouts, metrics, the stability certificate, statistics

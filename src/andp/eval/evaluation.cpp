@@ -42,9 +42,9 @@ void score_velocities(VelocityField& field, const Demonstration& demo, int dc, D
 }
 
 // The rollout from the demo's first state and its errors against the demo.
-void score_rollout(VelocityField& field, const Demonstration& demo, const Vec& attractor, double radius,
-                   const EvaluationConfig& cfg, DemoScore& s) {
-  const int dc = field.controlled_dim();
+// dc: the compared coordinates (x_c, or a LiftedField's demo coordinates).
+void score_rollout(VelocityField& field, int dc, const Demonstration& demo, const Vec& attractor,
+                   double radius, const EvaluationConfig& cfg, DemoScore& s) {
   std::vector<double> dts(demo.samples() - 1);
   for (int k = 0; k + 1 < demo.samples(); ++k) dts[k] = demo.t[k + 1] - demo.t[k];
   RolloutConfig rc;
@@ -98,7 +98,9 @@ void summarize(EvaluationReport& report) {
 
 EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, const Vec& attractor,
                                    const EvaluationConfig& cfg) {
-  const int d = field.state_dim(), dc = field.controlled_dim();
+  // A LiftedField (a DMP) is compared on its demo coordinates, and has no velocity at a demo state.
+  const bool lifted = dynamic_cast<const LiftedField*>(&field) != nullptr;
+  const int d = demo_dim(field), dc = lifted ? d : field.controlled_dim();
   if (set.state_dim() != d)
     throw std::invalid_argument(set.source + ": the demos have " + std::to_string(set.state_dim()) +
                                 " state columns but the model expects " + std::to_string(d));
@@ -111,8 +113,11 @@ EvaluationReport evaluate_on_demos(VelocityField& field, const DemoSet& set, con
                                   " were not estimated for " + std::to_string(dc) + " controlled dimensions");
     DemoScore s;
     s.demo_id = demo.id;
-    score_velocities(field, demo, dc, s);
-    score_rollout(field, demo, attractor, report.radius, cfg, s);
+    if (lifted)
+      s.seds_error = s.velocity_rmse = s.cosine_error = std::numeric_limits<double>::quiet_NaN();
+    else
+      score_velocities(field, demo, dc, s);
+    score_rollout(field, dc, demo, attractor, report.radius, cfg, s);
     report.demos.push_back(std::move(s));
   }
   summarize(report);

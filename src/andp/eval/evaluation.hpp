@@ -25,7 +25,8 @@ ANDP_CONFIG_JSON(EvaluationConfig, dt, horizon_factor, converge_fraction, freche
 struct DemoScore {
   int demo_id = 0;
   // Velocity field at the demo states (samples whose demo velocity is non-zero: the SEDS error of a zero
-  // demo velocity is undefined).
+  // demo velocity is undefined). NaN for a LiftedField (a DMP), whose velocity depends on more than the
+  // demo state; its rollouts start at lift(x0) and are compared on its demo coordinates.
   double seds_error = 0, velocity_rmse = 0, cosine_error = 0;
   // Rollout from the demo's first state.
   double dtw_per_point = 0, frechet = 0, swept_area = 0;  // swept_area: 2-D only (NaN otherwise)

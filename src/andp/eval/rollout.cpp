@@ -31,18 +31,21 @@ void integrate_step(VelocityField& field, Integrator integrator, double dt, VecR
   integrator_update(integrator, dt, velocity, x, ws.stage, ws.k1, ws.k2, ws.k3, ws.k4);
 }
 
-Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {
+Rollout rollout(VelocityField& field, const Vec& x0_given, const RolloutConfig& cfg) {
   const int d = field.state_dim();
   const int dc = field.controlled_dim();
   if (dc <= 0 || d < dc)
     throw std::invalid_argument("rollout: field.controlled_dim() = " + std::to_string(dc) +
                                 " must be in [1, state_dim = " + std::to_string(d) + "]");
-  if (x0.size() != d)
-    throw std::invalid_argument("rollout: x0 has " + std::to_string(x0.size()) +
-                                " entries, field.state_dim() = " + std::to_string(d));
-  for (int i = 0; i < d; ++i)
-    if (!std::isfinite(x0(i)))
+  const int demo_d = demo_dim(field);
+  if (x0_given.size() != d && x0_given.size() != demo_d)
+    throw std::invalid_argument("rollout: x0 has " + std::to_string(x0_given.size()) +
+                                " entries, field.state_dim() = " + std::to_string(d) +
+                                (demo_d != d ? " (or its demo coordinates, " + std::to_string(demo_d) + ")" : ""));
+  for (int i = 0; i < x0_given.size(); ++i)
+    if (!std::isfinite(x0_given(i)))
       throw std::invalid_argument("rollout: x0(" + std::to_string(i) + ") is not finite");
+  const Vec x0 = x0_given.size() == d ? x0_given : rollout_start(field, x0_given);
   if (!(cfg.dt > 0.0) || !std::isfinite(cfg.dt))
     throw std::invalid_argument("rollout: RolloutConfig.dt = " + std::to_string(cfg.dt) + " must be > 0");
   if (cfg.max_steps <= 0 || cfg.max_steps > kMaxRolloutSteps)
@@ -58,11 +61,13 @@ Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {
   Vec target;
   if (cfg.stop_radius > 0.0) {
     const Vec a = field.attractor();
-    // An attractor may be given for x_c alone or for the full state; only x_c is compared.
-    if (a.size() != dc && a.size() != d)
+    // An attractor may be given for x_c alone or for the full state; only x_c is compared. A LiftedField's
+    // is of its demo coordinates, the first demo_dim() entries of x_c.
+    const int compared = demo_d != d ? demo_d : dc;
+    if (a.size() != compared && a.size() != d)
       throw std::invalid_argument("rollout: RolloutConfig.stop_radius > 0 needs field.attractor() of size " +
-                                  std::to_string(dc) + ", got size " + std::to_string(a.size()));
-    target = a.head(dc);
+                                  std::to_string(compared) + ", got size " + std::to_string(a.size()));
+    target = a.head(compared);
   }
 
   Rollout out;
@@ -74,7 +79,7 @@ Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg) {
   Vec x = x0;
   int steps = 0;
   const auto reached = [&](const Vec& s) {
-    return cfg.stop_radius > 0.0 && (s.head(dc) - target).norm() < cfg.stop_radius;
+    return cfg.stop_radius > 0.0 && (s.head(target.size()) - target).norm() < cfg.stop_radius;
   };
   if (reached(x)) {
     out.stopped_early = true;

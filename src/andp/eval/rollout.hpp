@@ -43,7 +43,8 @@ struct RolloutWorkspace {
   Vec stage;           // d, state at an intermediate RK4 stage (x_nc copied from x)
 };
 
-// Integrates the whole trajectory from x0. Throws std::invalid_argument naming the offending field for a bad
+// Integrates the whole trajectory from x0: a state, or for a LiftedField (a DMP) also a point of its demo
+// coordinates, which starts the rollout at lift(x0) (Rollout::x then holds the lifted states). Throws std::invalid_argument naming the offending field for a bad
 // x0 (dimension, NaN/Inf) or config, std::runtime_error with the step number if the state turns non-finite.
 Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg);
 

@@ -4,7 +4,7 @@ namespace andp {
 
 MethodData method_data_for(const PreparedData& data, const std::optional<ImageLoadConfig>& images,
                            const ImageLearnerConfig& image) {
-  MethodData md{data.x, data.xdot, data.attractor, Mat()};
+  MethodData md = state_method_data(data);
   if (!images) return md;
   const ImageMatrix pictures = load_images(data.demos, *images);
   md.pixels = pictures.network_pixels(image.cnn.height, image.cnn.width);

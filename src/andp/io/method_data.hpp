@@ -2,8 +2,10 @@
 // The data of one fit (MethodData: what every method's train reads) and method_data_for, which makes it from
 // prepared demonstrations for a state model or an image model: the one place that decides what an image
 // model trains on (the CLI's `andp train` and the Python `train_demos` call it). method_data_for is defined
-// in the target andp_images (installed andp::images): it loads pictures with OpenCV.
+// in the target andp_images (installed andp::images): it loads pictures with OpenCV; state_method_data, in
+// the learner, makes a state model's data.
 #include <optional>
+#include <vector>
 
 #include "andp/data/image_dataset.hpp"
 #include "andp/data/prepare.hpp"
@@ -17,7 +19,14 @@ struct MethodData {
   Mat xdot;       // d_c x M velocities of the first d_c state entries
   Vec attractor;  // d_c
   Mat pixels;     // image data only: (H*W) x M network pixels (methods/image_input.hpp); empty otherwise
+  // The time and the demo of every column, for time-indexed methods (dmp); empty where the caller has no
+  // demos (such a method then refuses the data).
+  Vec t;
+  std::vector<int> demo_of_sample;
 };
+
+// The state model's data of prepared demos: x, xdot, attractor and every column's time and demo.
+MethodData state_method_data(const PreparedData& data);
 
 // images == std::nullopt: a state model's data, x = data.x (all d state rows), xdot, attractor as prepared.
 // Otherwise an image model's: the demos' `image` column loaded with *images (load_images, aligned with the

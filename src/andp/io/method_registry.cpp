@@ -65,6 +65,18 @@ MethodFit train_lpvds_method(const MethodData& d, const MethodConfig& c, std::os
   return fit;
 }
 
+MethodFit train_dmp_method(const MethodData& d, const MethodConfig& c, std::ostream*) {
+  if (d.pixels.size() != 0) throw std::invalid_argument("dmp: cannot train on images");
+  if (d.t.size() == 0)
+    throw std::invalid_argument("dmp: a time-indexed method needs the demos' sample times (MethodData::t)");
+  DmpResult r;
+  MethodFit fit;
+  fit.model = std::make_shared<DmpModel>(DmpModel::fit(d.x, d.xdot, d.t, d.demo_of_sample, d.attractor, c.dmp, &r));
+  fit.summary = {{"demos", r.demos}, {"tau", r.tau}, {"forcing_r2", r.forcing_r2}};
+  fit.seconds = r.seconds;
+  return fit;
+}
+
 template <typename T>
 std::shared_ptr<Model> read_fields(const nlohmann::json& file, int state_dim, int controlled_dim) {
   return T::from_fields(file, state_dim, controlled_dim);
@@ -89,6 +101,12 @@ const std::vector<Method>& methods() {
        false,
        read_fields<LpvdsModel>,
        train_lpvds_method},
+      {"dmp",
+       "discrete DMP (Ijspeert et al. 2013; time-indexed, not a velocity field over the state)",
+       {},
+       false,
+       read_fields<DmpModel>,
+       train_dmp_method},
   };
   return registry;
 }

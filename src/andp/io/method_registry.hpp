@@ -16,6 +16,7 @@
 #include "andp/learn/image_learner.hpp"
 #include "andp/learn/learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/dmp/dmp.hpp"
 #include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/model.hpp"
 #include "andp/methods/seds/seds.hpp"
@@ -29,6 +30,7 @@ struct MethodConfig {
   TrainerConfig trainer;     // andp, bc
   SedsConfig seds;           // seds
   LpvdsConfig lpvds;         // lpvds
+  DmpConfig dmp;             // dmp
 };
 
 struct MethodFit {
