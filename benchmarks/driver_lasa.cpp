@@ -109,7 +109,8 @@ std::vector<std::string> parse_methods(const std::string& arg) {
   std::stringstream ss(arg);
   for (std::string n; std::getline(ss, n, ',');) {
     if (!std::count(table_methods().begin(), table_methods().end(), n))
-      throw std::runtime_error("--methods: unknown method '" + n + "' (expected andp, seds, lpvds, bc or dmp)");
+      throw std::runtime_error("--methods: unknown method '" + n +
+                               "' (expected andp, seds, lpvds, bc or dmp)");
     methods.push_back(n);
   }
   return methods;

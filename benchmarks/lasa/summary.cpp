@@ -245,8 +245,8 @@ SeedMeans add_seed_rows(const Settings& s, const std::vector<nlohmann::json>& re
   }
   if (means.rmse.size() > 1)
     per_seed.add_row({method, std::string("worst seed"), std::string("-"), mean_cell(max_of(means.rmse)),
-                      mean_cell(max_of(means.edot)), max_of(means.dtwd), max_of(means.dsopt), std::string("-"),
-                      std::string("-")});
+                      mean_cell(max_of(means.edot)), max_of(means.dtwd), max_of(means.dsopt),
+                      std::string("-"), std::string("-")});
   return means;
 }
 

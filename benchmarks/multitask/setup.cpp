@@ -167,9 +167,8 @@ andp::ModelFile train_or_load(const Config& cfg, const Data& data, const std::st
   andp::MethodConfig mc;
   mc.image = lc;
   mc.trainer = tc;
-  andp::MethodFit fit =
-      method.train(andp::MethodData{data.xc, data.xdot, data.attractor, data.pixels, andp::Vec(), {}}, mc,
-                   &std::cerr);
+  andp::MethodFit fit = method.train(
+      andp::MethodData{data.xc, data.xdot, data.attractor, data.pixels, andp::Vec(), {}}, mc, &std::cerr);
   const andp::TrainResult& result = fit.training.value();
   andp::ModelFile file;
   file.model = fit.model;

@@ -3,8 +3,8 @@
 #include <memory>
 
 #include "andp/data/prepare.hpp"
-#include "andp/io/method_data.hpp"
 #include "andp/data/synthetic_shapes.hpp"
+#include "andp/io/method_data.hpp"
 #include "andp/plot/plot.hpp"
 #include "support/figure_data.hpp"
 #include "support/recipe.hpp"

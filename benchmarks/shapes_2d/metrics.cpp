@@ -11,7 +11,9 @@ namespace andp::bench::shapes_2d {
 
 nlohmann::json score_json(const EvaluationReport& r) {
   // NaN velocity errors: a DMP's, which has no velocity at a state.
-  const auto velocity_metric = [](double v) { return std::isnan(v) ? nlohmann::json(kNotApplicable) : nlohmann::json(v); };
+  const auto velocity_metric = [](double v) {
+    return std::isnan(v) ? nlohmann::json(kNotApplicable) : nlohmann::json(v);
+  };
   return {{"seds_error", velocity_metric(r.seds_error)},
           {"velocity_rmse", velocity_metric(r.velocity_rmse)},
           {"dtw_per_point", r.dtw_per_point},

@@ -79,8 +79,8 @@ void fill_shape_tables(const Settings& s, const Records& records, Table& per_sha
     std::vector<double> all_err, all_dtw, all_far, all_time;
     for (const auto& shape : s.shapes) {
       const ShapeRuns r = collect(records, shape, method);
-      per_shape.add_row({shape, method, median_cell(r.e_tr), median_cell(r.e_te), med(r.dtw), med(r.fr), 100 * med(r.conv),
-                         med(r.far), med(r.mono), med(r.secs)});
+      per_shape.add_row({shape, method, median_cell(r.e_tr), median_cell(r.e_te), med(r.dtw), med(r.fr),
+                         100 * med(r.conv), med(r.far), med(r.mono), med(r.secs)});
       all_err.insert(all_err.end(), r.e_te.begin(), r.e_te.end());
       all_dtw.insert(all_dtw.end(), r.dtw.begin(), r.dtw.end());
       all_far.insert(all_far.end(), r.far.begin(), r.far.end());

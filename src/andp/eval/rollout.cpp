@@ -39,9 +39,10 @@ Rollout rollout(VelocityField& field, const Vec& x0_given, const RolloutConfig& 
                                 " must be in [1, state_dim = " + std::to_string(d) + "]");
   const int demo_d = demo_dim(field);
   if (x0_given.size() != d && x0_given.size() != demo_d)
-    throw std::invalid_argument("rollout: x0 has " + std::to_string(x0_given.size()) +
-                                " entries, field.state_dim() = " + std::to_string(d) +
-                                (demo_d != d ? " (or its demo coordinates, " + std::to_string(demo_d) + ")" : ""));
+    throw std::invalid_argument(
+        "rollout: x0 has " + std::to_string(x0_given.size()) +
+        " entries, field.state_dim() = " + std::to_string(d) +
+        (demo_d != d ? " (or its demo coordinates, " + std::to_string(demo_d) + ")" : ""));
   for (int i = 0; i < x0_given.size(); ++i)
     if (!std::isfinite(x0_given(i)))
       throw std::invalid_argument("rollout: x0(" + std::to_string(i) + ") is not finite");

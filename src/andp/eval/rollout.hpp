@@ -44,8 +44,9 @@ struct RolloutWorkspace {
 };
 
 // Integrates the whole trajectory from x0: a state, or for a LiftedField (a DMP) also a point of its demo
-// coordinates, which starts the rollout at lift(x0) (Rollout::x then holds the lifted states). Throws std::invalid_argument naming the offending field for a bad
-// x0 (dimension, NaN/Inf) or config, std::runtime_error with the step number if the state turns non-finite.
+// coordinates, which starts the rollout at lift(x0) (Rollout::x then holds the lifted states). Throws
+// std::invalid_argument naming the offending field for a bad x0 (dimension, NaN/Inf) or config,
+// std::runtime_error with the step number if the state turns non-finite.
 Rollout rollout(VelocityField& field, const Vec& x0, const RolloutConfig& cfg);
 
 // The one Euler / classical RK4 update, on the controlled rows of x: one state (a vector) or one state per

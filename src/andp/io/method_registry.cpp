@@ -71,7 +71,8 @@ MethodFit train_dmp_method(const MethodData& d, const MethodConfig& c, std::ostr
     throw std::invalid_argument("dmp: a time-indexed method needs the demos' sample times (MethodData::t)");
   DmpResult r;
   MethodFit fit;
-  fit.model = std::make_shared<DmpModel>(DmpModel::fit(d.x, d.xdot, d.t, d.demo_of_sample, d.attractor, c.dmp, &r));
+  fit.model =
+      std::make_shared<DmpModel>(DmpModel::fit(d.x, d.xdot, d.t, d.demo_of_sample, d.attractor, c.dmp, &r));
   fit.summary = {{"demos", r.demos}, {"tau", r.tau}, {"forcing_r2", r.forcing_r2}};
   fit.seconds = r.seconds;
   return fit;

@@ -62,7 +62,8 @@ void validate_data(const Mat& x, const Mat& xdot, const Vec& t, const std::vecto
   require(x.allFinite() && xdot.allFinite() && t.allFinite() && attractor.allFinite(),
           "x, xdot, t and the attractor must be finite");
   for (const DemoRange& r : demo_ranges(demo_of_sample)) {
-    require(r.end - r.begin >= 3, "demo " + std::to_string(demo_of_sample[r.begin]) + " has fewer than 3 samples");
+    require(r.end - r.begin >= 3,
+            "demo " + std::to_string(demo_of_sample[r.begin]) + " has fewer than 3 samples");
     for (int k = r.begin + 1; k < r.end; ++k)
       require(t(k) > t(k - 1), "the times of demo " + std::to_string(demo_of_sample[r.begin]) +
                                    " must increase strictly (column " + std::to_string(k) + ")");
@@ -115,7 +116,8 @@ double forcing_r2(const DmpModel::Params& p, const Mat& targets, const Mat& scal
   double residual = 0;
   for (Eigen::Index k = 0; k < targets.cols(); ++k) {
     const double sum = activations(p.centers, p.widths, phases(k), psi);
-    const Vec fit = sum > 0 ? Vec(scales.col(k).cwiseProduct(p.weights * psi) / sum) : Vec(Vec::Zero(p.goal.size()));
+    const Vec fit =
+        sum > 0 ? Vec(scales.col(k).cwiseProduct(p.weights * psi) / sum) : Vec(Vec::Zero(p.goal.size()));
     residual += (targets.col(k) - fit).squaredNorm();
   }
   const Vec mean = targets.rowwise().mean();
@@ -225,8 +227,8 @@ DmpModel DmpModel::from_json(const nlohmann::json& j) {
   p.scale_by_amplitude = j.at("scale_by_amplitude").get<bool>();
   p.centers = json_vector(j.value("centers", nlohmann::json()), "dmp json: centers");
   p.widths = json_vector(j.value("widths", nlohmann::json()), "dmp json: widths", p.centers.size());
-  p.weights = json_matrix(j.value("weights", nlohmann::json()), "dmp json: weights", p.goal.size(),
-                          p.centers.size());
+  p.weights =
+      json_matrix(j.value("weights", nlohmann::json()), "dmp json: weights", p.goal.size(), p.centers.size());
   try {
     return DmpModel(std::move(p));
   } catch (const std::invalid_argument& e) {
@@ -237,12 +239,13 @@ DmpModel DmpModel::from_json(const nlohmann::json& j) {
 void DmpModel::write_fields(nlohmann::json& file) const { file["dmp"] = to_json(); }
 
 std::shared_ptr<DmpModel> DmpModel::from_fields(const nlohmann::json& j, int d, int dc) {
-  if (d != dc) throw std::runtime_error("a dmp model controls its whole state: state_dim must equal controlled_dim");
+  if (d != dc)
+    throw std::runtime_error("a dmp model controls its whole state: state_dim must equal controlled_dim");
   if (!j.contains("dmp")) throw std::runtime_error("missing field 'dmp'");
   auto model = std::make_shared<DmpModel>(from_json(j.at("dmp")));
   if (model->dim() != d)
-    throw std::runtime_error("field 'dmp.goal' has " + std::to_string(model->dim()) + " entries but state_dim is " +
-                             std::to_string(d));
+    throw std::runtime_error("field 'dmp.goal' has " + std::to_string(model->dim()) +
+                             " entries but state_dim is " + std::to_string(d));
   return model;
 }
 

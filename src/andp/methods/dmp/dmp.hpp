@@ -35,10 +35,10 @@
 namespace andp {
 
 struct DmpConfig {
-  int basis = 30;          // Gaussian basis functions per dimension
-  double alpha_z = 25.0;   // the paper's spring gain
-  double beta_z = 6.25;    // alpha_z / 4: critically damped
-  double alpha_s = 4.605;  // phase decay: s(tau) = exp(-alpha_s) = 0.01
+  int basis = 30;                  // Gaussian basis functions per dimension
+  double alpha_z = 25.0;           // the paper's spring gain
+  double beta_z = 6.25;            // alpha_z / 4: critically damped
+  double alpha_s = 4.605;          // phase decay: s(tau) = exp(-alpha_s) = 0.01
   bool scale_by_amplitude = true;  // f scaled by g - y0 (the paper); false: by 1
 };
 ANDP_CONFIG_JSON(DmpConfig, basis, alpha_z, beta_z, alpha_s, scale_by_amplitude)
@@ -53,7 +53,7 @@ struct DmpResult {
 class DmpModel final : public Model {
  public:
   struct Params {
-    Vec goal;       // g, d
+    Vec goal;        // g, d
     double tau = 1;  // s
     double alpha_z = 25, beta_z = 6.25, alpha_s = 4.605;
     bool scale_by_amplitude = true;

@@ -158,7 +158,8 @@ TEST(Dmp, FitsSeveralDemosWithOneSetOfWeights) {
 TEST(Dmp, JsonRoundTripIsBitForBit) {
   const Curve c = curve((Vec(2) << 10, -5).finished(), 3.0, 2.0, 0.01);
   const auto model = std::make_shared<DmpModel>(fit_one(c, DmpConfig{}));
-  const auto back = std::make_shared<DmpModel>(DmpModel::from_json(nlohmann::json::parse(model->to_json().dump())));
+  const auto back =
+      std::make_shared<DmpModel>(DmpModel::from_json(nlohmann::json::parse(model->to_json().dump())));
   EXPECT_EQ(back->params().weights, model->params().weights);
   EXPECT_EQ(back->params().tau, model->params().tau);
   auto p1 = model->make_policy(), p2 = back->make_policy();
@@ -190,7 +191,8 @@ TEST(Dmp, BadFilesAndDataAreRefusedWithTheField) {
   Vec t = c.t;
   t(5) = t(4);
   EXPECT_THROW(DmpModel::fit(c.x, c.v, t, one, Vec::Zero(2), DmpConfig{}, nullptr), std::invalid_argument);
-  EXPECT_THROW(DmpModel::fit(c.x, c.v, Vec(), one, Vec::Zero(2), DmpConfig{}, nullptr), std::invalid_argument);
+  EXPECT_THROW(DmpModel::fit(c.x, c.v, Vec(), one, Vec::Zero(2), DmpConfig{}, nullptr),
+               std::invalid_argument);
   DmpConfig bad;
   bad.basis = 1;
   EXPECT_THROW(DmpModel::fit(c.x, c.v, c.t, one, Vec::Zero(2), bad, nullptr), std::invalid_argument);
