@@ -35,11 +35,13 @@
 namespace andp {
 
 struct DmpConfig {
-  int basis = 30;                  // Gaussian basis functions per dimension
-  double alpha_z = 25.0;           // the paper's spring gain
-  double beta_z = 6.25;            // alpha_z / 4: critically damped
-  double alpha_s = 4.605;          // phase decay: s(tau) = exp(-alpha_s) = 0.01
-  bool scale_by_amplitude = true;  // f scaled by g - y0 (the paper); false: by 1
+  int basis = 30;          // Gaussian basis functions per dimension
+  double alpha_z = 25.0;   // the paper's spring gain
+  double beta_z = 6.25;    // alpha_z / 4: critically damped
+  double alpha_s = 4.605;  // phase decay: s(tau) = exp(-alpha_s) = 0.01
+  // f scaled by g - y0 (the paper), or by 1 (dfki-ric/movement_primitives). Chosen by cross-validation inside
+  // the LASA training demos, with the basis count (results/lasa/recipe_selection.md): unscaled, 30 bases.
+  bool scale_by_amplitude = false;
 };
 ANDP_CONFIG_JSON(DmpConfig, basis, alpha_z, beta_z, alpha_s, scale_by_amplitude)
 

@@ -63,33 +63,39 @@ TEST(Dmp, ReproducesTheDemonstrationItWasFittedTo) {
 
 TEST(Dmp, WeightsAreTheLocallyWeightedRegression) {
   const Curve c = curve((Vec(2) << 10, -5).finished(), 3.0, 2.0, 0.01);
-  DmpConfig cfg;
-  cfg.basis = 8;
-  const DmpModel m = fit_one(c, cfg);
-  const DmpModel::Params& p = m.params();
-  // Closed form by brute force: w_ij = sum psi_i xi f / sum psi_i xi^2 with the targets from the same
-  // derivative (central differences of v).
-  const int n = static_cast<int>(c.t.size());
-  for (int j = 0; j < 2; ++j)
-    for (int i = 0; i < cfg.basis; ++i) {
-      double num = 0, den = 0;
-      for (int k = 0; k < n; ++k) {
-        const int a = std::max(k - 1, 0), b = std::min(k + 1, n - 1);
-        const double acc = (c.v(j, b) - c.v(j, a)) / (c.t(b) - c.t(a));
-        const double s = std::exp(-cfg.alpha_s * c.t(k) / 2.0);
-        const double f = 4.0 * acc - cfg.alpha_z * (cfg.beta_z * (0 - c.x(j, k)) - 2.0 * c.v(j, k));
-        const double xi = s * (0 - c.x(j, 0));
-        const double psi = std::exp(-p.widths(i) * std::pow(s - p.centers(i), 2));
-        num += psi * xi * f;
-        den += psi * xi * xi;
+  for (const bool scaled : {true, false}) {
+    DmpConfig cfg;
+    cfg.basis = 8;
+    cfg.scale_by_amplitude = scaled;
+    const DmpModel m = fit_one(c, cfg);
+    const DmpModel::Params& p = m.params();
+    // Closed form by brute force: w_ij = sum psi_i xi f / sum psi_i xi^2 with the targets from the same
+    // derivative (central differences of v); tau = 2 s, g = 0.
+    const int n = static_cast<int>(c.t.size());
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < cfg.basis; ++i) {
+        double num = 0, den = 0;
+        for (int k = 0; k < n; ++k) {
+          const int a = std::max(k - 1, 0), b = std::min(k + 1, n - 1);
+          const double acc = (c.v(j, b) - c.v(j, a)) / (c.t(b) - c.t(a));
+          const double s = std::exp(-cfg.alpha_s * c.t(k) / 2.0);
+          const double f = 4.0 * acc - cfg.alpha_z * (cfg.beta_z * (0 - c.x(j, k)) - 2.0 * c.v(j, k));
+          const double xi = s * (scaled ? 0 - c.x(j, 0) : 1.0);
+          const double psi = std::exp(-p.widths(i) * std::pow(s - p.centers(i), 2));
+          num += psi * xi * f;
+          den += psi * xi * xi;
+        }
+        EXPECT_NEAR(p.weights(j, i), num / den, 1e-9 * std::abs(num / den) + 1e-9)
+            << "scaled " << scaled << " j " << j << " i " << i;
       }
-      EXPECT_NEAR(p.weights(j, i), num / den, 1e-9 * std::abs(num / den) + 1e-9) << "j " << j << " i " << i;
-    }
+  }
 }
 
 TEST(Dmp, TheLiftedSystemIsThePapersEquations) {
   const Curve c = curve((Vec(2) << 10, -5).finished(), 3.0, 2.0, 0.01);
-  const auto model = std::make_shared<DmpModel>(fit_one(c, DmpConfig{}));
+  DmpConfig cfg;
+  cfg.scale_by_amplitude = true;
+  const auto model = std::make_shared<DmpModel>(fit_one(c, cfg));
   DmpSystem sys(model);
   ASSERT_EQ(sys.state_dim(), 7);
   ASSERT_EQ(sys.controlled_dim(), 5);
@@ -143,6 +149,7 @@ TEST(Dmp, FitsSeveralDemosWithOneSetOfWeights) {
   std::fill(demo.begin() + n, demo.end(), 1);
   DmpConfig cfg;
   cfg.basis = 50;
+  cfg.scale_by_amplitude = true;
   DmpResult res;
   const auto model = std::make_shared<DmpModel>(DmpModel::fit(x, v, t, demo, Vec::Zero(2), cfg, &res));
   EXPECT_EQ(res.demos, 2);
