@@ -64,7 +64,7 @@ void add_multitask_options(CLI::App& app, MultitaskOptions& m) {
                  "Run only these experiments (multitask, stress, switch, "
                  "push, noise, certificate)")
       ->delimiter(',');
-  app.add_option("--models", m.only_models, "Run only these models (andp, cnn_bc)")->delimiter(',');
+  app.add_option("--models", m.only_models, "Run only these models (andp, cnn_bc, dmp)")->delimiter(',');
   app.add_option("--num-systems", m.num_systems, "Ablation: N of the ANDP");
   app.add_option("--epochs", m.epochs, "Ablation: training epochs");
   app.add_option("--learning-rate", m.learning_rate, "Ablation: Adam learning rate of both models");
@@ -159,8 +159,9 @@ std::string model_key(const Job& job) { return job.model + std::to_string(job.se
 // other run ~1.5 s. So the quick run's two models train on two shards, not both on each.
 andp::bench::DriverSpec::JobCost job_cost(const Config& cfg, const Job& job) {
   const double epochs = cfg.trainer.epochs;
-  const double train = job.model == "andp" ? (cfg.paper_cnn ? 100.0 / 150 : 56.0 / 500) * epochs
-                                           : (cfg.quick ? 13.0 : 18.0) / 500 * epochs;
+  const double train = job.model == "andp"  ? (cfg.paper_cnn ? 100.0 / 150 : 56.0 / 500) * epochs
+                       : job.model == "dmp" ? 0.0  // fitted with the data, in milliseconds
+                                            : (cfg.quick ? 13.0 : 18.0) / 500 * epochs;
   const double run = job.experiment == "push" ? 4.0 : job.experiment == "certificate" ? 2.5 : 1.5;
   return andp::bench::DriverSpec::JobCost{model_key(job), train, run};
 }
@@ -172,7 +173,7 @@ void set_up_jobs(JobState& st, const std::string& name, const andp::bench::Drive
   st.data = std::make_unique<Data>(load_data(st.cfg));
   for (const int k : mine) {
     const Job& job = st.jobs.at(k);
-    if (st.models.count(model_key(job))) continue;
+    if (job.model == "dmp" || st.models.count(model_key(job))) continue;
     const auto& mf =
         st.models.emplace(model_key(job), train_or_load(st.cfg, *st.data, job.model, job.seed)).first->second;
     andp::bench::save_driver_model(options, name + "_" + job.model + "_seed" + std::to_string(job.seed), mf);
@@ -207,7 +208,7 @@ std::vector<std::vector<sim::Push>> push_sets(const Config& cfg, const Job& job)
 }
 
 // A push job: the unpushed run is the reference path of every pushed run.
-void run_pushes(World& w, const Config& cfg, const Data& d, andp::ImageVelocityField& policy, const Job& job,
+void run_pushes(World& w, const Config& cfg, const Data& d, ClosedLoopPolicy& policy, const Job& job,
                 const RunSpec& spec_run, json& rec) {
   RunSpec nominal = spec_run;
   nominal.video.clear();
@@ -230,7 +231,7 @@ void run_pushes(World& w, const Config& cfg, const Data& d, andp::ImageVelocityF
 }
 
 // A switch job: the line sign shown, replaced by the sine sign at switch_time.
-void run_switch(World& w, const Config& cfg, const Data& d, andp::ImageVelocityField& policy, const Job& job,
+void run_switch(World& w, const Config& cfg, const Data& d, ClosedLoopPolicy& policy, const Job& job,
                 RunSpec spec_run, const andp::bench::DriverOptions& options, json& rec) {
   const int sine = static_cast<int>(std::find(d.tasks.begin(), d.tasks.end(), "sine") - d.tasks.begin());
   const int line = static_cast<int>(std::find(d.tasks.begin(), d.tasks.end(), "line") - d.tasks.begin());
@@ -245,8 +246,8 @@ void run_switch(World& w, const Config& cfg, const Data& d, andp::ImageVelocityF
 }
 
 // A multitask, stress or noise job: one run with the job's sign shown (noise: on the observed position).
-void run_shown_sign(World& w, const Config& cfg, const Data& d, andp::ImageVelocityField& policy,
-                    const Job& job, RunSpec spec_run, const andp::bench::DriverOptions& options, json& rec) {
+void run_shown_sign(World& w, const Config& cfg, const Data& d, ClosedLoopPolicy& policy, const Job& job,
+                    RunSpec spec_run, const andp::bench::DriverOptions& options, json& rec) {
   if (job.experiment == "noise") {
     spec_run.noise_std = job.noise_percent / 100.0 * d.extent;
     rec["noise_percent"] = job.noise_percent;
@@ -258,18 +259,37 @@ void run_shown_sign(World& w, const Config& cfg, const Data& d, andp::ImageVeloc
   if (job.start == 0) rec["trajectory"] = trajectory_json(r);
 }
 
+// A DMP job (push runs only): the DMP of the job's sign, given rather than seen.
+json run_dmp_pushes(JobState& st, const Job& job, json& rec) {
+  if (job.experiment != "push") throw std::logic_error("multitask: the DMP runs in the push experiment only");
+  const Data& d = *st.data;
+  RunSpec spec_run;
+  spec_run.experiment = job.experiment;
+  spec_run.sign = job.sign;
+  spec_run.start = job.start;
+  spec_run.jitter = st.cfg.start_jitter;
+  DmpLoop policy(d.dmps.at(job.sign));
+  run_pushes(*st.world, st.cfg, d, policy, job, spec_run, rec);
+  rec["training"] = {{"method", "dmp"},
+                     {"dmp", json(andp::DmpConfig{})},
+                     {"tau", d.dmps.at(job.sign)->params().tau},
+                     {"data", "the trimmed demo of the sign"}};
+  return rec;
+}
+
 // Job k's record: the certificate of its model, or its closed-loop run(s) with their metrics.
 json run_multitask_job(JobState& st, const andp::bench::DriverOptions& options, int k) {
   const Job job = st.jobs.at(k);
   const Config& cfg = st.cfg;
   const Data& d = *st.data;
-  const andp::ModelFile& mf = st.models.at(model_key(job));
   World& w = *st.world;
   json rec = {{"seed", job.seed},
               {"model", job.model},
               {"experiment", job.experiment},
               {"sign", d.tasks[job.sign]},
               {"start", job.start}};
+  if (job.model == "dmp") return run_dmp_pushes(st, job, rec);
+  const andp::ModelFile& mf = st.models.at(model_key(job));
   if (job.experiment == "certificate") {
     rec["sign"] = "all";
     rec["certificate"] = certificate_record(w, cfg, d, mf, job.seed);
@@ -279,7 +299,8 @@ json run_multitask_job(JobState& st, const andp::bench::DriverOptions& options, 
                 << (rec["certificate"]["passed"].get<bool>() ? "passed" : "FAILED") << "\n";
     return rec;
   }
-  auto policy = mf.make_image_policy();
+  auto image_policy = mf.make_image_policy();
+  ImagePolicyLoop policy(*image_policy);
   const bool video = films(cfg, job, options.seed);
   RunSpec spec_run;
   spec_run.experiment = job.experiment;
@@ -288,11 +309,11 @@ json run_multitask_job(JobState& st, const andp::bench::DriverOptions& options, 
   spec_run.jitter = job.experiment == "stress" ? cfg.stress_jitter : cfg.start_jitter;
   if (video) spec_run.video = options.out_dir + "/" + job.experiment + ".mp4";
   if (job.experiment == "multitask" || job.experiment == "noise" || job.experiment == "stress")
-    run_shown_sign(w, cfg, d, *policy, job, spec_run, options, rec);
+    run_shown_sign(w, cfg, d, policy, job, spec_run, options, rec);
   else if (job.experiment == "switch")
-    run_switch(w, cfg, d, *policy, job, spec_run, options, rec);
+    run_switch(w, cfg, d, policy, job, spec_run, options, rec);
   else
-    run_pushes(w, cfg, d, *policy, job, spec_run, rec);
+    run_pushes(w, cfg, d, policy, job, spec_run, rec);
   rec["training"] = mf.training;
   if (video) rec["video"] = std::filesystem::path(spec_run.video).filename().string();
   if (options.verbose)

@@ -24,6 +24,19 @@ sim::JointArray start_pose(int seed, int start, double jitter) {
 
 }  // namespace
 
+DmpLoop::DmpLoop(const std::shared_ptr<const andp::DmpModel>& dmp)
+    : system_(dmp), state_(system_.state_dim()), rate_(system_.controlled_dim()) {}
+
+void DmpLoop::command(const Vec& x, double dt, Vec& v) {
+  const int d = system_.demo_dim();
+  if (!started_) system_.lift(x, state_);
+  started_ = true;
+  state_.head(d) = x;
+  system_.evaluate(state_, rate_);
+  v = rate_.head(d);
+  state_.head(rate_.size()) += dt * rate_;
+}
+
 // Sign index (sim::Sign) of a task name: the sign shown for a task is the one of the same name.
 int sign_index(const std::string& task) {
   for (int k = 0; k < sim::kNumSigns; ++k)
@@ -31,13 +44,14 @@ int sign_index(const std::string& task) {
   throw std::runtime_error("multitask: no sign for task '" + task + "'");
 }
 
-RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy, const RunSpec& spec,
+RunResult simulate(World& w, const Config& cfg, ClosedLoopPolicy& policy, const RunSpec& spec,
                    const std::vector<std::string>& tasks, int seed) {
   sim::PerturbationConfig pc;
   pc.pushes = spec.pushes;
   pc.position_noise_std = spec.noise_std;
   pc.seed = 7919ULL * seed + 31ULL * spec.start + spec.sign;
   sim::Perturbation pert(pc);
+  policy.reset();
   w.board.set_sign(sign_index(tasks[spec.sign]));
   // The demos hold the start pose's hand orientation (kPosition mode); a jittered start turns back to it,
   // so that the task (and the camera's view direction) stays the demonstrated one.
@@ -71,7 +85,7 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
       w.board.set_sign(sign_index(tasks[spec.switch_to]));
     if (k % camera_every == 0) {
       w.camera.render_grey(w.sim.data(), w.cam, grey);
-      policy.set_image(grey_view(grey));
+      policy.see(grey);
     }
     const Eigen::Vector3d p = w.sim.tcp_position();
     const Eigen::Vector3d obs = pert.observe_position(p);
@@ -80,7 +94,7 @@ RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy
     r.q.col(k) = w.sim.joint_positions();
     r.s_min[k] = w.sim.controller().last_min_singular_value();
     x = obs;
-    policy.evaluate(x, v);
+    policy.command(x, dt, v);
     if (!v.allFinite()) {
       r.finite = false;
       v.setZero();

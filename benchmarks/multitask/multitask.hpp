@@ -19,6 +19,7 @@
 #include "andp/io/model_io.hpp"
 #include "andp/learn/image_learner.hpp"
 #include "andp/learn/trainer.hpp"
+#include "andp/methods/dmp/dmp.hpp"
 #include "andp/methods/image_input.hpp"
 #include "sim/offscreen_renderer.hpp"
 #include "sim/panda_sim.hpp"
@@ -131,6 +132,9 @@ struct Data {
   std::vector<std::string> tasks;  // per demo
   std::vector<Mat> demo_paths;     // 3 x T recorded positions per demo (untrimmed)
   std::vector<Vec> demo_times;
+  // The time-indexed baseline: one DMP per demo (sign), fitted to its trimmed positions and velocities
+  // (andp::DmpConfig's defaults); it is given the sign, it does not see it.
+  std::vector<std::shared_ptr<const andp::DmpModel>> dmps;
   Mat xc, xdot, pixels;  // training arrays (subsampled)
   Vec attractor;
   double extent = 0;  // largest side of the demos' bounding box (m)
@@ -164,6 +168,44 @@ struct World {
   }
 };
 
+// What the closed loop asks of a policy: the camera picture when a frame arrives, and each control step
+// (dt apart) the velocity command at the observed position. Allocation-free after construction.
+class ClosedLoopPolicy {
+ public:
+  virtual ~ClosedLoopPolicy() = default;
+  virtual void reset() {}  // a run begins (simulate calls it)
+  virtual void see(const cv::Mat& grey) = 0;
+  virtual void command(const Vec& x, double dt, Vec& v) = 0;
+};
+
+// An image policy (ANDP, CNN): the picture through set_image, the command its field at x.
+class ImagePolicyLoop final : public ClosedLoopPolicy {
+ public:
+  explicit ImagePolicyLoop(andp::ImageVelocityField& policy) : policy_(policy) {}
+  void see(const cv::Mat& grey) override { policy_.set_image(grey_view(grey)); }
+  void command(const Vec& x, double, Vec& v) override { policy_.evaluate(x, v); }
+
+ private:
+  andp::ImageVelocityField& policy_;
+};
+
+// A DMP coupled to the robot: its state [y; z; s; y0] starts at the first observed position (at rest, phase
+// 1); each step y is the observed position, the command is ydot = z / tau, and z and s advance by one Euler
+// step. The phase runs with time whatever happens to the hand: the time-indexed policy the paper argues
+// against. The picture is ignored (the DMP of the shown sign is chosen beforehand).
+class DmpLoop final : public ClosedLoopPolicy {
+ public:
+  explicit DmpLoop(const std::shared_ptr<const andp::DmpModel>& dmp);
+  void reset() override { started_ = false; }
+  void see(const cv::Mat&) override {}
+  void command(const Vec& x, double dt, Vec& v) override;
+
+ private:
+  andp::DmpSystem system_;
+  Vec state_, rate_;
+  bool started_ = false;
+};
+
 // Sign index (sim::Sign) of a task name: the sign shown for a task is the one of the same name.
 int sign_index(const std::string& task);
 
@@ -187,7 +229,7 @@ struct RunResult {
 };
 
 // One closed-loop run of `policy` in the world.
-RunResult simulate(World& w, const Config& cfg, andp::ImageVelocityField& policy, const RunSpec& spec,
+RunResult simulate(World& w, const Config& cfg, ClosedLoopPolicy& policy, const RunSpec& spec,
                    const std::vector<std::string>& tasks, int seed);
 
 // The stability certificate of a trained image ANDP: the matrix part (every A_i + A_i^T positive definite,
@@ -212,7 +254,7 @@ void dump_trajectory(const std::string& dir, const std::string& name, const RunR
 
 struct Job {
   int seed;
-  std::string model;       // "andp" or "cnn_bc"
+  std::string model;       // "andp", "cnn_bc" or "dmp" (push runs only)
   std::string experiment;  // multitask, switch, push, noise
   int sign = 0, start = 0;
   double noise_percent = 0;

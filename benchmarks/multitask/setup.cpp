@@ -114,6 +114,10 @@ Data load_data(const Config& cfg) {
   // Trimming drops the motionless tails and their images; the attractor is the recorded ends (prepare()).
   const andp::PreparedData td = andp::prepare(ds.demos, 3, andp::VelocityConfig{});
   d.attractor = td.attractor;
+  for (const auto& demo : td.demos.demos)
+    d.dmps.push_back(std::make_shared<const andp::DmpModel>(
+        andp::DmpModel::fit(demo.x.topRows(3), demo.xdot, demo.t, std::vector<int>(demo.samples(), 0),
+                            d.attractor, andp::DmpConfig{}, nullptr)));
   const andp::ImageMatrix im = andp::load_images(td.demos);  // read after trimming: columns match td.x
   std::vector<int> keep;
   for (int s = 0; s < td.x.cols(); s += cfg.sample_stride) keep.push_back(s);
@@ -209,6 +213,11 @@ std::vector<Job> make_jobs(const Config& cfg, uint64_t base_seed) {
         for (int sign = 0; sign < 3; ++sign) jobs.push_back({seed, model, "noise", sign, 0, pct});
       if (model == "andp") jobs.push_back({seed, model, "certificate"});
     }
+  // The time-indexed baseline in the push experiment, after the image models' jobs (whose order the
+  // committed tables follow).
+  for (int s = 0; s < cfg.seeds && !cfg.paper_cnn; ++s)
+    for (int sign = 0; sign < 3; ++sign)
+      per_seed[s].push_back({static_cast<int>(base_seed) + s, "dmp", "push", sign, 0});
   std::vector<Job> jobs;
   for (size_t k = 0; cfg.seeds > 0 && k < per_seed[0].size(); ++k)
     for (const auto& seed_jobs : per_seed) jobs.push_back(seed_jobs[k]);

@@ -429,9 +429,12 @@ void add_run_figure(const RunFigure& f, const std::vector<json>& records, const 
     if (f.noise >= 0 && r.value("noise_percent", 0.0) != f.noise) continue;
     const json* tr = f.experiment == "push" ? &r["pushed_runs"][0]["trajectory"] : &r["trajectory"];
     if (tr->is_null()) continue;
-    const bool is_andp = r["model"] == "andp";
-    ss.push_back(series_of(*tr, is_andp ? "ANDP" : "plain CNN",
-                           is_andp ? andp::plot::kRolloutColour : cv::Scalar(44, 160, 44), false));
+    if (r["model"] == "andp")
+      ss.push_back(series_of(*tr, "ANDP", andp::plot::kRolloutColour, false));
+    else if (r["model"] == "dmp")
+      ss.push_back(series_of(*tr, "DMP (given the sign)", cv::Scalar(14, 127, 255), false));
+    else
+      ss.push_back(series_of(*tr, "plain CNN", cv::Scalar(44, 160, 44), false));
   }
   if (ss.size() < 2) return;
   andp::plot::TimeSeriesPlotConfig pc;
@@ -476,7 +479,8 @@ Table training_table(const std::vector<json>& records) {
   std::set<std::string> seen;
   for (const auto& r : records) {
     const std::string key = r["model"].get<std::string>() + std::to_string(r["seed"].get<int>());
-    if (seen.count(key) || !r.contains("training")) continue;
+    // A DMP is fitted in milliseconds with the data and has no training run.
+    if (seen.count(key) || !r.contains("training") || r["model"] == "dmp") continue;
     seen.insert(key);
     const auto& t = r["training"];
     train.add_row({r["model"].get<std::string>(), static_cast<long long>(r["seed"].get<int>()),
