@@ -197,6 +197,17 @@ void require_state_model(const LoadedModel& m, const std::string& command) {
                              m.path + " --image PICTURE` checks it with one fixed picture");
 }
 
+// check and plot need a velocity field over the model's state; a time-indexed DMP's velocity depends on its
+// phase too (LiftedField).
+void require_velocity_field(const LoadedModel& m, const std::string& command, const std::string& why) {
+  if (m.file.needs_image()) return;  // require_state_model or the image path says what applies
+  if (dynamic_cast<const LiftedField*>(m.file.make_policy().get()))
+    throw std::runtime_error("andp " + command + ": " + m.path + " is a " + m.file.kind() +
+                             " model, a time-indexed policy with no velocity field over its state (its phase "
+                             "decides where it goes): " +
+                             why + "; `andp rollout` and `andp eval` run it");
+}
+
 Integrator parse_integrator(const std::string& s) {
   try {
     return enum_from_name<Integrator>(nlohmann::json(s));  // the names of ANDP_ENUM_JSON in rollout.hpp
@@ -328,7 +339,8 @@ int run_rollout(const ModelOptions& o) {
     Demonstration demo;
     demo.id = static_cast<int>(k);
     demo.t = r.t;
-    demo.x = loaded.pose ? columns_from_pose_states(r.x, *loaded.pose) : r.x;
+    const Mat states = r.x.topRows(m.state_dim());  // a DMP's rollout holds its lifted state
+    demo.x = loaded.pose ? columns_from_pose_states(states, *loaded.pose) : states;
     out.demos.push_back(std::move(demo));
   }
   save_demo_csv(o.out, out);
@@ -394,6 +406,7 @@ int run_check(const ModelOptions& o) {
   require_distinct_output(o.json, "--json", {o.model, o.demos, o.image});
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;
+  require_velocity_field(loaded, "check", "it has no stability structure to certify");
   const Mat data = data_box(loaded, o.demos);
   StabilityCheckConfig cfg;
   cfg.starts = o.starts;
@@ -533,6 +546,7 @@ int run_plot(const ModelOptions& o) {
   const LoadedModel loaded = load(o.model);
   const ModelFile& m = loaded.file;
   require_state_model(loaded, "plot");
+  require_velocity_field(loaded, "plot", "there are no streamlines to draw");
   auto policy = m.make_policy();
   std::vector<Mat> demos, rollouts;
   DemoSet set;

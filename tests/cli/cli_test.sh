@@ -222,6 +222,16 @@ grep -q "LPV-DS (xdot = sum_k gamma_k(x) A_k (x - x\*)" "$dir/lpvds_check.txt" &
   bad "LPV-DS certificate: exit $status, $(head -12 "$dir/lpvds_check.txt")"
 "$andp" info -m "$dir/lpvds.json" 2>&1 | grep -q "max lambda_max(A_k^T P + P A_k): -" && ok ||
   bad "andp info on an LPV-DS model: $("$andp" info -m "$dir/lpvds.json" 2>&1 | head -5)"
+# The DMP (time-indexed): trained from the demos' times, rolled out in the demos' columns, scored by eval on
+# its rollouts; check and plot say why they do not apply.
+expect_ok "train dmp" "$andp" train --kind dmp --demos "$dir/demos.csv" -o "$dir/dmp.json" -q
+expect_ok "rollout dmp" "$andp" rollout -m "$dir/dmp.json" --demos "$dir/demos.csv" -o "$dir/dmp_rollout.csv"
+head -2 "$dir/dmp_rollout.csv" | tail -1 | grep -q '^demo,t,x,y$' && ok ||
+  bad "dmp rollout columns: $(head -2 "$dir/dmp_rollout.csv" | tail -1)"
+"$andp" eval -m "$dir/dmp.json" --demos "$dir/demos.csv" 2>&1 | grep -q "converged (final distance < .*): 4/4" &&
+  ok || bad "andp eval on a DMP: $("$andp" eval -m "$dir/dmp.json" --demos "$dir/demos.csv" 2>&1 | tail -3)"
+expect_error "check dmp" "time-indexed" "$andp" check -m "$dir/dmp.json"
+expect_error "plot dmp" "no streamlines" "$andp" plot -m "$dir/dmp.json" --demos "$dir/demos.csv" -o "$dir/dmp.png"
 # A loss curve beside the model: one row per Adam epoch (40 here) after the header.
 rows=$(grep -c '^adam,' "$dir/model.loss.csv" 2>/dev/null || echo 0)
 [ "$rows" -eq 40 ] && head -1 "$dir/model.loss.csv" | grep -q '^stage,step,train_loss,validation_loss$' && ok ||

@@ -168,6 +168,8 @@ std::string to_text(const EvaluationReport& r) {
   row("mean", r.seds_error, r.velocity_rmse, r.cosine_error, r.dtw_per_point, r.frechet, r.swept_area,
       r.final_distance, r.time_to_converge);
   os << "converged (final distance < " << r.radius << "): " << r.converged << "/" << r.demos.size() << "\n";
+  if (!r.demos.empty() && std::isnan(r.velocity_rmse))
+    os << "velocity errors: nan for a time-indexed policy (a DMP), which has no velocity at a state\n";
   if (!r.demos.empty() && std::isnan(r.swept_area))
     os << "SEA (swept error area) is defined for planar motions only: nan for d_c != 2\n";
   return os.str();
