@@ -379,10 +379,12 @@ py::dict model_rollout(const ModelFile& f, const py::handle& x0, const py::objec
     py::gil_scoped_release release;
     r = rollout(*p.field, start, cfg);
   }
+  Mat states =
+      r.x.rows() == f.state_dim() ? std::move(r.x) : Mat(r.x.topRows(f.state_dim()));  // a DMP's is lifted
   py::dict out;
-  if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(r.x, *pc));
+  if (const auto pc = model_pose(f)) out["pose"] = to_rows(columns_from_pose_states(states, *pc));
   out["t"] = to_numpy(std::move(r.t));
-  out["x"] = to_rows(std::move(r.x));
+  out["x"] = to_rows(std::move(states));
   out["stopped_early"] = r.stopped_early;
   return out;
 }

@@ -29,7 +29,7 @@ def stacked(demos):
 
 def test_methods_come_from_the_registry():
     names = [m["name"] for m in andp.methods()]
-    assert {"andp", "bc", "seds", "lpvds"} <= set(names)
+    assert {"andp", "bc", "seds", "lpvds", "dmp"} <= set(names)
     assert all(isinstance(m["trains_on_images"], bool) for m in andp.methods())
 
 
@@ -150,6 +150,21 @@ def test_every_state_method_trains_from_numpy(method, demos):
     else:
         with pytest.raises(RuntimeError, match=method):
             model.certificate()
+
+
+def test_the_time_indexed_dmp_trains_from_demos_and_rolls_out(demos):
+    # A DMP needs the demos' times: train_demos has them, plain arrays do not (the error says so).
+    x, xdot, attractor = arrays_of(demos)
+    with pytest.raises(ValueError, match="sample times"):
+        andp.train("dmp", x, xdot, attractor)
+    model = andp.train_demos(demos, "dmp")
+    assert model.kind == "dmp" and model.state_dim == 2
+    start = demos.demo(0)["x"][0]
+    r = model.rollout(start, config={"dt": 0.01, "max_steps": 1500})
+    # The rollout is in the demos' coordinates (the DMP's velocity and phase are internal) and converges.
+    assert r["x"].shape == (1501, 2)
+    np.testing.assert_allclose(r["x"][0], start)
+    assert np.linalg.norm(r["x"][-1] - model.attractor) < 1e-2 * np.ptp(x, axis=0).max()
 
 
 IMAGE_CONFIG = {
