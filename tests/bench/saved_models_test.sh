@@ -20,6 +20,14 @@ for m in andp andp_eps0.01 bc seds; do
     fail "andp plot -m $f"
   [ "$(head -c 4 "$tmp/field_$m.png" | od -An -c | tr -d ' ')" = "211PNG" ] || fail "andp plot: not a PNG"
 done
+# The saved DMP (time-indexed): andp eval scores its rollouts; plot and check say why they do not apply.
+f="$models/angle_seed0_dmp.json"
+"$cli" eval -m "$f" --demos "$models/angle_seed0_test.csv" >"$tmp/eval_dmp.txt" || fail "andp eval -m $f"
+grep -q "converged (final distance < .*): 3/3" "$tmp/eval_dmp.txt" || fail "the saved DMP: $(tail -3 "$tmp/eval_dmp.txt")"
+if "$cli" plot -m "$f" --demos "$models/angle_seed0_test.csv" -o "$tmp/field_dmp.png" >"$tmp/plot_dmp.txt" 2>&1 ||
+  ! grep -q "time-indexed" "$tmp/plot_dmp.txt"; then
+  fail "andp plot -m $f: $(cat "$tmp/plot_dmp.txt")"
+fi
 # The certificate holds for the saved ANDP (exit 0), with starts from the training box in the file.
 "$cli" check -m "$models/sine_seed0_andp.json" --starts 100 --json "$tmp/check.json" >"$tmp/check.txt" ||
   { cat "$tmp/check.txt"; fail "andp check -m sine_seed0_andp.json"; }

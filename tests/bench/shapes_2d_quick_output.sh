@@ -9,7 +9,7 @@ mkdir -p "$out"
 "$driver" --quick --verbose 0 --out "$out/results/shapes_2d" --save-models "$out/models" >"$out/driver.log" 2>&1 ||
   { tail -20 "$out/driver.log"; echo "FAIL: $driver --quick --save-models" >&2; exit 1; }
 n=$(find "$out/models" -name '*.json' | wc -l)
-[ "$n" -eq 10 ] || { echo "FAIL: expected 10 models (2 shapes x 5 methods), found $n" >&2; exit 1; }
+[ "$n" -eq 12 ] || { echo "FAIL: expected 12 models (2 shapes x 6 methods), found $n" >&2; exit 1; }
 # An unusable folder stops the run at once, naming it.
 if "$driver" --quick --verbose 0 --out "$out/bad" --save-models /dev/null/models >"$out/bad.log" 2>&1; then
   echo "FAIL: --save-models /dev/null/models was accepted" >&2; exit 1
