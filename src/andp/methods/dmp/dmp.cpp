@@ -21,7 +21,7 @@ void validate(const DmpConfig& c) {
   require(c.alpha_s > 0 && c.alpha_s <= 700, "config.alpha_s must be in (0, 700]");
 }
 
-// Centres equally spaced in time over the phase's run, neighbours overlapping at 1/2.
+// Centres equally spaced in time over the phase's run; each basis has fallen to 1/2 at the next centre.
 void make_basis(int n, double alpha_s, Vec& centers, Vec& widths) {
   centers.resize(n);
   widths.resize(n);

@@ -4,10 +4,11 @@
 // the time-indexed baseline the ANDP paper argues against. Per dimension j,
 //   tau zdot = alpha_z (beta_z (g - y) - z) + f_j(s),   tau ydot = z,   tau sdot = -alpha_s s,
 //   f_j(s) = (sum_i psi_i(s) w_ij / sum_i psi_i(s)) s a_j,   psi_i(s) = exp(-h_i (s - c_i)^2),
-// with a_j = g_j - y0_j (the paper's amplitude scaling; 1 with scale_by_amplitude off, as
-// dfki-ric/movement_primitives does). The phase s runs from 1 to exp(-alpha_s) over the duration tau, so
-// the forcing term fades and the critically damped spring (beta_z = alpha_z / 4) pulls y to g: every
-// rollout converges to g, but as a function of time, not of where the state is.
+// with a_j = g_j - y0_j (the paper's amplitude scaling, scale_by_amplitude) or a_j = 1 (the default, as
+// dfki-ric/movement_primitives does; chosen by cross-validation on LASA). The phase s runs from 1 to
+// exp(-alpha_s) over the duration tau, so the forcing term fades and the critically damped spring
+// (beta_z = alpha_z / 4) pulls y to g: every rollout converges to g, but as a function of time, not of
+// where the state is.
 //
 // Fitting (DmpModel::fit), on several demonstrations at once: each demo j has its own duration tau_j, start
 // y0_j and phase s_t = exp(-alpha_s (t - t0_j) / tau_j); the target f_t = tau_j^2 yddot - alpha_z (beta_z
@@ -15,8 +16,8 @@
 // weights are the paper's locally weighted regression over the samples of all demos,
 //   w_ij = sum_t psi_i(s_t) xi_tj f_tj / sum_t psi_i(s_t) xi_tj^2,   xi_tj = s_t a_j,
 // i.e. the one set of weights that best explains every demo. The DMP runs with the mean duration tau.
-// Centres c_i = exp(-alpha_s i / (n - 1)) are equally spaced in time; neighbouring bases overlap at 1/2
-// (h_i = ln 2 / (c_{i+1} - c_i)^2, the last width repeats).
+// Centres c_i = exp(-alpha_s i / (n - 1)) are equally spaced in time; each basis has fallen to 1/2 at the
+// next centre (h_i = ln 2 / (c_{i+1} - c_i)^2, the last width repeats).
 //
 // As a policy (DmpSystem) the DMP is an autonomous system on the lifted state [y; z; s; y0]: y, z and s are
 // integrated (its controlled part), y0 is held, as a rollout holds x_nc. A rollout from a demo state x0
