@@ -533,20 +533,31 @@ void bind_training(py::module_& m) {
       "train",
       [](const std::string& method, const py::handle& x, const py::handle& xdot, const py::handle& attractor,
          const py::handle& pixels, const py::object& config, const std::vector<std::string>& state_names,
-         bool verbose) {
+         bool verbose, const py::handle& t, const std::optional<std::vector<int>>& demo) {
         const MethodConfig mc = method_config(to_json_value(config));
         MethodData data;
         data.x = to_mat(x, "x");
         data.xdot = to_mat(xdot, "xdot");
         data.attractor = as_vector(attractor, "attractor");
         if (!pixels.is_none()) data.pixels = to_mat(pixels, "pixels");
+        if (t.is_none() != !demo.has_value())
+          throw py::value_error("t and demo go together: every row's time and the demo it belongs to");
+        if (!t.is_none()) {
+          data.t = as_vector(t, "t", static_cast<int>(data.x.cols()));
+          if (demo->size() != static_cast<size_t>(data.x.cols()))
+            throw py::value_error("demo: expected " + std::to_string(data.x.cols()) +
+                                  " entries (one per row of x)");
+          data.demo_of_sample = *demo;
+        }
         return fit(method, data, mc, {{"source", "arrays"}}, state_names, verbose);
       },
       py::arg("method"), py::arg("x"), py::arg("xdot"), py::arg("attractor"), py::arg("pixels") = py::none(),
       py::arg("config") = py::none(), py::arg("state_names") = std::vector<std::string>(),
-      py::arg("verbose") = false,
+      py::arg("verbose") = false, py::arg("t") = py::none(), py::arg("demo") = py::none(),
       "Trains a registered method on x (M, d), xdot (M, d_c), attractor (d_c,); for an image model x holds "
-      "x_c (M, d_c) and pixels (M, H*W). config: {learner, image, trainer, seds, lpvds, dmp} dicts");
+      "x_c (M, d_c) and pixels (M, H*W). A time-indexed method (dmp) also needs t (M,) and demo (M,): every "
+      "row's time and the demo it belongs to (a demo's rows consecutive). config: {learner, image, trainer, "
+      "seds, lpvds, dmp} dicts");
   m.def(
       "train_demos",
       [](const DemoSet& given, const std::string& method, int controlled_dim, const py::handle& attractor,

@@ -159,6 +159,13 @@ def test_the_time_indexed_dmp_trains_from_demos_and_rolls_out(demos):
         andp.train("dmp", x, xdot, attractor)
     model = andp.train_demos(demos, "dmp")
     assert model.kind == "dmp" and model.state_dim == 2
+    # From arrays too, given each row's time and demo (both or neither).
+    t = np.concatenate([demos.demo(k)["t"] for k in range(len(demos))])
+    demo = np.concatenate([np.full(len(demos.demo(k)["t"]), k) for k in range(len(demos))]).tolist()
+    with pytest.raises(ValueError, match="go together"):
+        andp.train("dmp", x, xdot, attractor, t=t)
+    from_arrays = andp.train("dmp", x, xdot, attractor, t=t, demo=demo)
+    assert from_arrays.kind == "dmp"
     start = demos.demo(0)["x"][0]
     r = model.rollout(start, config={"dt": 0.01, "max_steps": 1500})
     # The rollout is in the demos' coordinates (the DMP's velocity and phase are internal) and converges.
