@@ -423,6 +423,10 @@ py::object model_check_stability(const ModelFile& f, const py::handle& data, con
   if (cfg.horizon <= 0) cfg.horizon = 10.0;  // as andp check: no guaranteed time to cover
   const Mat states = check_data(f, data);
   Policy p = policy_with_image(f, image, "check_stability");
+  if (dynamic_cast<const LiftedField*>(p.field.get()))
+    throw py::value_error("check_stability: a " + f.kind() +
+                          " model is time-indexed, with no velocity field over its state to check (its phase "
+                          "decides where it goes); model.rollout runs it");
   StabilityCheck e;
   {
     py::gil_scoped_release release;

@@ -166,6 +166,8 @@ def test_the_time_indexed_dmp_trains_from_demos_and_rolls_out(demos):
         andp.train("dmp", x, xdot, attractor, t=t)
     from_arrays = andp.train("dmp", x, xdot, attractor, t=t, demo=demo)
     assert from_arrays.kind == "dmp"
+    with pytest.raises(ValueError, match="time-indexed"):
+        model.check_stability(config={"starts": 5})
     start = demos.demo(0)["x"][0]
     r = model.rollout(start, config={"dt": 0.01, "max_steps": 1500})
     # The rollout is in the demos' coordinates (the DMP's velocity and phase are internal) and converges.
