@@ -16,6 +16,7 @@
 #include "andp/eval/rollout.hpp"
 #include "andp/io/model_io.hpp"
 #include "andp/methods/bc/bc_model.hpp"
+#include "andp/methods/dmp/dmp.hpp"
 #include "andp/methods/image_input.hpp"
 #include "andp/methods/lpvds/lpvds.hpp"
 #include "andp/methods/seds/seds.hpp"
@@ -636,6 +637,11 @@ int run_info(const ModelOptions& o) {
   } else if (const auto lpvds = m.as<LpvdsModel>()) {
     std::cout << "  LPV-DS components: " << lpvds->num_components()
               << "\n  max lambda_max(A_k^T P + P A_k): " << lpvds->max_lyapunov_eigenvalue() << "\n";
+  } else if (const auto dmp = m.as<DmpModel>()) {
+    const DmpModel::Params& p = dmp->params();
+    std::cout << "  DMP (time-indexed): " << p.centers.size() << " bases per dimension, tau " << p.tau
+              << " s, alpha_z " << p.alpha_z << ", beta_z " << p.beta_z << ", alpha_s " << p.alpha_s
+              << ", forcing scaled by g - y0: " << (p.scale_by_amplitude ? "yes" : "no") << "\n";
   } else if (const auto bc = m.as<BcModel>(); bc && bc->needs_image()) {
     std::cout << "  parameters: " << bc->num_params() << "\n  network: cnn " << bc->network().to_json().dump()
               << "\n";

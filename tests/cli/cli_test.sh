@@ -230,6 +230,8 @@ head -2 "$dir/dmp_rollout.csv" | tail -1 | grep -q '^demo,t,x,y$' && ok ||
   bad "dmp rollout columns: $(head -2 "$dir/dmp_rollout.csv" | tail -1)"
 "$andp" eval -m "$dir/dmp.json" --demos "$dir/demos.csv" 2>&1 | grep -q "converged (final distance < .*): 4/4" &&
   ok || bad "andp eval on a DMP: $("$andp" eval -m "$dir/dmp.json" --demos "$dir/demos.csv" 2>&1 | tail -3)"
+"$andp" info -m "$dir/dmp.json" 2>&1 | grep -q "DMP (time-indexed): 30 bases per dimension" && ok ||
+  bad "andp info on a DMP: $("$andp" info -m "$dir/dmp.json" 2>&1 | tail -3)"
 expect_error "check dmp" "time-indexed" "$andp" check -m "$dir/dmp.json"
 expect_error "plot dmp" "no streamlines" "$andp" plot -m "$dir/dmp.json" --demos "$dir/demos.csv" -o "$dir/dmp.png"
 # A loss curve beside the model: one row per Adam epoch (40 here) after the header.
