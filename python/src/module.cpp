@@ -520,6 +520,28 @@ std::optional<PoseConversion> pose_demos_for_training(DemoSet& demos, int& dc, s
   return pd.conversion;
 }
 
+// andp.train's data from numpy arrays: x (M, d), xdot (M, d_c), the attractor, and optionally the pixels
+// (M, H*W) of an image model or every row's time and demo (both or neither) for a time-indexed method.
+MethodData array_method_data(const py::handle& x, const py::handle& xdot, const py::handle& attractor,
+                             const py::handle& pixels, const py::handle& t,
+                             const std::optional<std::vector<int>>& demo) {
+  MethodData data;
+  data.x = to_mat(x, "x");
+  data.xdot = to_mat(xdot, "xdot");
+  data.attractor = as_vector(attractor, "attractor");
+  if (!pixels.is_none()) data.pixels = to_mat(pixels, "pixels");
+  if (t.is_none() != !demo.has_value())
+    throw py::value_error("t and demo go together: every row's time and the demo it belongs to");
+  if (!t.is_none()) {
+    data.t = as_vector(t, "t", static_cast<int>(data.x.cols()));
+    if (demo->size() != static_cast<size_t>(data.x.cols()))
+      throw py::value_error("demo: expected " + std::to_string(data.x.cols()) +
+                            " entries (one per row of x)");
+    data.demo_of_sample = *demo;
+  }
+  return data;
+}
+
 void bind_training(py::module_& m) {
   m.def("methods", [] {
     py::list out;
@@ -539,20 +561,7 @@ void bind_training(py::module_& m) {
          const py::handle& pixels, const py::object& config, const std::vector<std::string>& state_names,
          bool verbose, const py::handle& t, const std::optional<std::vector<int>>& demo) {
         const MethodConfig mc = method_config(to_json_value(config));
-        MethodData data;
-        data.x = to_mat(x, "x");
-        data.xdot = to_mat(xdot, "xdot");
-        data.attractor = as_vector(attractor, "attractor");
-        if (!pixels.is_none()) data.pixels = to_mat(pixels, "pixels");
-        if (t.is_none() != !demo.has_value())
-          throw py::value_error("t and demo go together: every row's time and the demo it belongs to");
-        if (!t.is_none()) {
-          data.t = as_vector(t, "t", static_cast<int>(data.x.cols()));
-          if (demo->size() != static_cast<size_t>(data.x.cols()))
-            throw py::value_error("demo: expected " + std::to_string(data.x.cols()) +
-                                  " entries (one per row of x)");
-          data.demo_of_sample = *demo;
-        }
+        const MethodData data = array_method_data(x, xdot, attractor, pixels, t, demo);
         return fit(method, data, mc, {{"source", "arrays"}}, state_names, verbose);
       },
       py::arg("method"), py::arg("x"), py::arg("xdot"), py::arg("attractor"), py::arg("pixels") = py::none(),
