@@ -10,6 +10,7 @@
 
 #include "andp/core/gemm_blocking.hpp"
 #include "andp/core/gmm.hpp"
+#include "andp/methods/lpvds/joint_lyapunov.hpp"
 #include "andp/methods/lpvds/lpv_regression.hpp"
 #include "andp/methods/lpvds/pqlf.hpp"
 #include "common/eigen_json.hpp"
@@ -35,6 +36,10 @@ void validate_config(const LpvdsConfig& c) {
   need(c.em_iterations >= 1, "em_iterations must be >= 1");
   need(c.gmm_subsample >= 1, "gmm_subsample must be >= 1");
   need(std::isfinite(c.epsilon) && c.epsilon > 0, "epsilon must be finite and > 0");
+  need(c.lyapunov == "joint" || c.lyapunov == "pqlf",
+       "lyapunov must be \"joint\" (P with the systems) or \"pqlf\" (P from the P-QLF step), not \"" +
+           c.lyapunov + "\"");
+  need(c.joint_max_evals >= 1, "joint_max_evals must be >= 1");
 }
 
 void validate_data(const Mat& x, const Mat& xdot, const Vec& attractor) {
@@ -122,6 +127,15 @@ LpvdsModel LpvdsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, 
   res.qlf_objective = pr.initial_objective;
   res.pqlf_violating_fraction = pr.violating_fraction;
   res.pqlf_stop_reason = pr.stop_reason;
+  if (cfg.lyapunov == "joint") {
+    JointLyapunovOptions jo;
+    jo.epsilon = cfg.epsilon;
+    jo.max_evals = cfg.joint_max_evals;
+    JointLyapunovResult jr;
+    p = fit_joint_lyapunov(x_rel, xdot, resp.transpose(), {Mat::Identity(x.rows(), x.rows()), p}, jo, &jr);
+    res.joint_objectives = jr.per_start;
+    res.joint_stop_reason = jr.stop_reason;
+  }
 
   // 3. The systems.
   LpvRegressionResult rr;

@@ -1,7 +1,7 @@
 #pragma once
 // LPV-DS baseline (Figueroa & Billard, "A Physically-Consistent Bayesian Non-Parametric Mixture Model for
 // Dynamical System Learning", CoRL 2018; the public code nbfigueroa/ds-opt), the variant "EM-GMM, O2
-// P-QLF" of its LASA table:
+// P-QLF" of its LASA table (and, with lyapunov "pqlf", "EM-GMM, O3 P-QLF"):
 //   xdot = sum_k gamma_k(x) A_k (x - x*),  gamma_k = responsibilities of a GMM over the positions,
 //   A_k^T P + P A_k <= -epsilon I for one P > 0, so V = (x - x*)^T P (x - x*) decreases along every
 //   trajectory: globally asymptotically stable for any gamma.
@@ -10,12 +10,14 @@
 //     elbow rule of the LPV-DS code (core/gmm.hpp), on every gmm_subsample-th training sample. The
 //     physically-consistent prior (PC-GMM) is not built.
 //  2. P from the P-QLF fit (pqlf.hpp) on all training samples.
-//  3. A_k from the convex problem with P given (lpv_regression.hpp), b_k = -A_k x*.
+//  3. O2 (lyapunov "joint"): P searched together with the A_k (joint_lyapunov.hpp), from P = I (the code's
+//     start) and from the P-QLF P. O3 ("pqlf"): the P of step 2 as it is.
+//  4. A_k from the convex problem with that P (lpv_regression.hpp), b_k = -A_k x*.
 // Differences from the published code, none of them in the algorithm: BIC counts K D (D + 1) / 2 covariance
 // parameters (the code K D (D - 1) / 2; the elbow rule's choice is the same, a penalty linear in K does not
 // move it), the covariances are regularised relative to the data's scale (the code adds 1e-6 in the data's
 // units), gamma is a log-domain softmax (the code adds 2.2e-16 to every density) and no component is forced
-// to a symmetric A_k.
+// to a symmetric A_k (O2's code makes A_1, the component nearest x*, symmetric).
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -40,10 +42,14 @@ struct LpvdsConfig {
   double pqlf_eigen_floor = 0.1;
   double pqlf_weight = 1e-4;
   int pqlf_max_evals = 2000;
+  // "joint": P searched with the A_k (the evaluation's O2, joint_lyapunov.hpp), from P = I and the P-QLF P;
+  // "pqlf": P from the P-QLF step, then the A_k (its O3).
+  std::string lyapunov = "joint";
+  int joint_max_evals = 200;
   uint64_t seed = 1;
 };
 ANDP_CONFIG_JSON(LpvdsConfig, max_components, components, replicates, em_iterations, gmm_subsample, epsilon,
-                 pqlf_eigen_floor, pqlf_weight, pqlf_max_evals, seed)
+                 pqlf_eigen_floor, pqlf_weight, pqlf_max_evals, lyapunov, joint_max_evals, seed)
 
 struct LpvdsResult {
   double seconds = 0;
@@ -53,6 +59,9 @@ struct LpvdsResult {
   double qlf_objective = 0;
   double pqlf_violating_fraction = 0;
   std::string pqlf_stop_reason;
+  std::vector<double>
+      joint_objectives;  // "joint": the A_k problem's mse where the search from I, P-QLF ended
+  std::string joint_stop_reason;
   double final_mse = 0;    // mean_t |f(x_t) - xdot_t|^2 on the training data
   double duality_gap = 0;  // of the A_k problem, relative to sum |xdot|^2
   int newton_steps = 0;

@@ -15,42 +15,13 @@
 #include "andp/eval/rollout.hpp"
 #include "andp/methods/lpvds/lpv_regression.hpp"
 #include "andp/methods/lpvds/pqlf.hpp"
+#include "non_normal_demos.hpp"
 
 namespace andp {
 namespace {
 
-// Demos of the non-normal linear field xdot = A x~, A = [[-1, 4], [0, -1]]: stable, but A + A^T is
-// indefinite, so |x - x*| grows along parts of the motion and only a P != I certifies it. Four demos from
-// LASA-sized starts, Euler-exact samples of the closed-form flow, x* = (1, -2).
-constexpr double kDt = 0.02;
-const Mat& a_true() {
-  static const Mat a = (Mat(2, 2) << -1.0, 4.0, 0.0, -1.0).finished();
-  return a;
-}
-struct Demos {
-  Mat x, v;
-  Vec attractor;
-};
-const Demos& demos() {
-  static const Demos d = [] {
-    Demos out;
-    out.attractor = (Vec(2) << 1.0, -2.0).finished();
-    const double starts[4][2] = {{-30, 25}, {-34, 19}, {-26, 29}, {20, -31}};
-    const int n = 300;
-    out.x.resize(2, 4 * n);
-    out.v.resize(2, 4 * n);
-    for (int k = 0; k < 4; ++k)
-      for (int t = 0; t < n; ++t) {
-        const double s = t * kDt, e = std::exp(-s);
-        // x~(s) = e^{-s} [x1 + 4 s x2, x2]
-        const Vec xt = (Vec(2) << e * (starts[k][0] + 4 * s * starts[k][1]), e * starts[k][1]).finished();
-        out.x.col(k * n + t) = xt + out.attractor;
-        out.v.col(k * n + t) = a_true() * xt;
-      }
-    return out;
-  }();
-  return d;
-}
+using lpvds_test::a_true;
+using lpvds_test::demos;
 
 struct Fitted {
   std::shared_ptr<const LpvdsModel> model;
@@ -74,8 +45,7 @@ double extent() { return (demos().x.colwise() - demos().attractor).cwiseAbs().ma
 TEST(Lpvds, EverySystemSatisfiesTheLyapunovConstraintInTheLearnedMetric) {
   const Fitted& f = fitted();
   const Mat& p = f.model->lyapunov_matrix();
-  EXPECT_NEAR(p.squaredNorm(), 2.0, 1e-9);  // |P|_F^2 = d
-  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Mat>(p).eigenvalues().minCoeff(), 0.1 - 1e-6);
+  EXPECT_NEAR(Eigen::SelfAdjointEigenSolver<Mat>(p).eigenvalues().minCoeff(), 1.0, 1e-9);  // the joint P
   for (const auto& c : f.model->mixture().components()) {
     const Mat q = c.a.transpose() * p + p * c.a;
     EXPECT_LE(Eigen::SelfAdjointEigenSolver<Mat>(q).eigenvalues().maxCoeff(),
@@ -91,11 +61,15 @@ TEST(Lpvds, PqlfFindsAMetricTheDemosFollow) {
   const Mat xr = demos().x.colwise() - demos().attractor;
   double with_identity = 0, with_p = 0;
   pqlf_objective(Mat::Identity(2, 2), xr, demos().v, 1e-4, &with_identity);
-  const Fitted& f = fitted();
-  pqlf_objective(f.model->lyapunov_matrix(), xr, demos().v, 1e-4, &with_p);
+  PqlfResult r;
+  const Mat p = learn_pqlf(xr, demos().v, PqlfOptions(), &r);
+  pqlf_objective(p, xr, demos().v, 1e-4, &with_p);
+  EXPECT_NEAR(p.squaredNorm(), 2.0, 1e-9);  // |P|_F^2 = d
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Mat>(p).eigenvalues().minCoeff(), 0.1 - 1e-6);
   EXPECT_GT(with_identity, 0.1);  // measured 0.144
   EXPECT_LT(with_p, 0.02);
-  EXPECT_LT(f.result.pqlf_objective, f.result.qlf_objective);
+  EXPECT_LT(r.objective, r.initial_objective);
+  EXPECT_LT(fitted().result.pqlf_objective, fitted().result.qlf_objective);
 }
 
 TEST(Lpvds, FitReproducesTheLinearField) {
@@ -190,6 +164,10 @@ TEST(Lpvds, BadInputsAndFilesGiveClearErrors) {
   bad.epsilon = 0;
   expect_error([&] { LpvdsModel::fit(demos().x, demos().v, demos().attractor, bad, nullptr); },
                "config.epsilon");
+  bad = LpvdsConfig();
+  bad.lyapunov = "sdp";
+  expect_error([&] { LpvdsModel::fit(demos().x, demos().v, demos().attractor, bad, nullptr); },
+               "config.lyapunov must be \"joint\"");
   expect_error([&] { LpvdsModel::fit(demos().x, demos().v.leftCols(3), demos().attractor, {}, nullptr); },
                "xdot");
   nlohmann::json j = fitted().model->to_json();
