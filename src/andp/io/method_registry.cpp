@@ -59,6 +59,8 @@ MethodFit train_lpvds_method(const MethodData& d, const MethodConfig& c, std::os
                  {"pqlf_objective", r.pqlf_objective},
                  {"qlf_objective", r.qlf_objective},
                  {"pqlf_stop", r.pqlf_stop_reason},
+                 {"joint_objectives", r.joint_objectives},
+                 {"joint_stop", r.joint_stop_reason},
                  {"duality_gap", r.duality_gap},
                  {"max_lyapunov_eigenvalue", r.max_lyapunov_eigenvalue}};
   fit.seconds = r.seconds;
