@@ -48,6 +48,9 @@ void check_config(const SedsConfig& cfg) {
   if (!(std::isfinite(cfg.max_rate_factor) && cfg.max_rate_factor >= 0))
     throw std::invalid_argument("seds fit: config.max_rate_factor = " + number_excerpt(cfg.max_rate_factor) +
                                 " must be finite and >= 0 (0 = unbounded)");
+  if (cfg.solver != "parameterised" && cfg.solver != "constrained")
+    throw std::invalid_argument("seds fit: config.solver '" + cfg.solver +
+                                "' must be \"parameterised\" or \"constrained\"");
   if (cfg.objective != "mse")
     throw std::invalid_argument("seds fit: config.objective '" + cfg.objective +
                                 "' is not implemented (only \"mse\")");
@@ -144,8 +147,46 @@ Vec initial_params(const Gmm& g, const NormalisedData& nd, const EmOptions& em,
   return seds_detail::pack_params(priors, means, covs, as, nd.delta, objective);
 }
 
-// L-BFGS from p within cfg.max_evals evaluations (the constraints hold by construction of the
-// parameterisation); returns the best finite point seen, p itself when there was none.
+// The constrained solver's problem: lambda_max(A_k + A_k^T) + delta <= 0 per component, and with a rate
+// bound |A_k|_F^2 <= max_rate_factor^2 (normalised units, where the data's rate is 1; |A|_2 <= |A|_F).
+void add_constraints(const seds_detail::MseObjective& objective, const SedsConfig& cfg, NloptSettings* s) {
+  s->algorithm = "LD_SLSQP";
+  s->name = "slsqp";
+  s->constraint_tolerance = 1e-12;
+  const int d = objective.dim();
+  for (int k = 0; k < objective.num_components(); ++k) {
+    s->inequalities.push_back([&objective, k](const double* p, double* grad) {
+      return seds_detail::symmetric_part_constraint(objective, p, k, grad);
+    });
+    if (!(cfg.max_rate_factor > 0)) continue;
+    const double bound = cfg.max_rate_factor * cfg.max_rate_factor;
+    s->inequalities.push_back([&objective, k, d, bound](const double* p, double* grad) {
+      const int at = objective.a_offset(k);
+      if (grad) {
+        std::fill(grad, grad + objective.num_params(), 0.0);
+        for (int i = 0; i < d * d; ++i) grad[at + i] = 2 * p[at + i];
+      }
+      return Eigen::Map<const Vec>(p + at, d * d).squaredNorm() - bound;
+    });
+  }
+}
+
+// Whether a direct parameter vector satisfies the constrained solver's problem up to 1e-6 (normalised
+// units): SQP's iterates sit on the constraint to within its tolerance, and final_model's projection closes
+// what is left (the shift is at most 1e-6).
+bool feasible(const seds_detail::MseObjective& objective, const SedsConfig& cfg, const double* p) {
+  const int d = objective.dim();
+  for (int k = 0; k < objective.num_components(); ++k) {
+    if (seds_detail::symmetric_part_constraint(objective, p, k, nullptr) > 1e-6) return false;
+    const double rate2 = Eigen::Map<const Vec>(p + objective.a_offset(k), d * d).squaredNorm();
+    if (cfg.max_rate_factor > 0 && rate2 > cfg.max_rate_factor * cfg.max_rate_factor * (1 + 1e-9))
+      return false;
+  }
+  return true;
+}
+
+// L-BFGS (or, constrained, SLSQP) from p within cfg.max_evals evaluations (the constraints hold by
+// construction of the parameterisation); returns the best finite point seen, p itself when there was none.
 Vec optimise(seds_detail::MseObjective& objective, const Vec& p, const SedsConfig& cfg, SedsResult* res) {
   if (cfg.max_evals == 0) {
     res->stop_reason = "no optimisation (max_evals = 0): EM initialisation projected onto the constraints";
@@ -156,7 +197,7 @@ Vec optimise(seds_detail::MseObjective& objective, const Vec& p, const SedsConfi
   Vec best_p;
   auto f = [&](const double* xp, double* gp, bool*) {
     const double value = objective.evaluate(xp, gp);
-    if (std::isfinite(value) && value < best) {
+    if (std::isfinite(value) && value < best && (!objective.direct() || feasible(objective, cfg, xp))) {
       best = value;
       best_p = Eigen::Map<const Vec>(xp, p.size());
     }
@@ -167,6 +208,7 @@ Vec optimise(seds_detail::MseObjective& objective, const Vec& p, const SedsConfi
   settings.hard_eval_limit = true;  // the budget is a hard limit
   settings.ftol_rel = 1e-10;
   settings.xtol_rel = 1e-10;
+  if (objective.direct()) add_constraints(objective, cfg, &settings);
   const NloptOutcome out = nlopt_minimize(f, p, settings);
   res->stop_reason = out.stop_reason;
   res->evaluations = out.evaluations;
@@ -265,7 +307,8 @@ SedsModel SedsModel::fit(const Mat& x, const Mat& xdot, const Vec& attractor, co
   res.em_iterations = joint.iterations;
 
   // In normalised units the data's rate s_v / s_x is 1: the bound is max_rate_factor there.
-  seds_detail::MseObjective objective(nd.x, nd.v, K, nd.delta, cfg.max_rate_factor);
+  seds_detail::MseObjective objective(nd.x, nd.v, K, nd.delta, cfg.max_rate_factor,
+                                      cfg.solver == "constrained");
   const Vec p_initial = initial_params(joint.gmm, nd, em, objective);
   res.initial_mse = model_of(objective, p_initial, nd, attractor, cfg.min_eigen_margin, nullptr)
                         .mixture()

@@ -20,13 +20,17 @@
 //  3. Initial A_k: responsibility-weighted least squares through the origin (the b_k = 0 regression
 //     matrix), projected onto the feasible set.
 //  4. The SEDS MSE objective J = 1/(2N) sum_t |f(x_t) - xdot_t|^2 (normalised units) minimised over all
-//     of priors, means, x-covariances and A_k with NLopt L-BFGS (NLOPT_LD_LBFGS) and ANALYTIC gradients, in
-//     an unconstrained parameterisation that satisfies the constraints by construction:
-//       pi = softmax(a),  Sigma_k = L_k L_k^T (L_k lower triangular, diag = exp(.)),
-//       A_k = -(B_k B_k^T + (delta/2) I) + (C_k - C_k^T)   (B_k lower, C_k strictly lower triangular),
-//     so lambda_max(A_k + A_k^T) <= -delta with delta = min_eigen_margin (in 1/time units of the data).
-//  5. The final model is verified (eigenvalues of A_k + A_k^T); a component that round-off left above
-//     -delta is projected by shifting the symmetric part (A_k -= s I), which SedsResult reports.
+//     of priors, means, x-covariances and A_k with ANALYTIC gradients (pi = softmax(a), Sigma_k = L_k L_k^T
+//     with L_k lower triangular, diag = exp(.)). Solver "constrained" (default, the published form): A_k's
+//     own entries with lambda_max(A_k + A_k^T) + delta <= 0 (and the rate bound) as constraints of NLopt's
+//     SQP (LD_SLSQP). Solver "parameterised": NLopt L-BFGS in a parameterisation that satisfies the
+//     constraints by construction,
+//       A_k = -(B_k B_k^T + (delta/2) I) + (C_k - C_k^T)   (B_k lower, C_k strictly lower triangular).
+//     Either way lambda_max(A_k + A_k^T) <= -delta with delta = min_eigen_margin (1/time units of the data),
+//     and both start from the same point.
+//  5. The final model is verified (eigenvalues of A_k + A_k^T); a component that round-off (or SQP's
+//     tolerance) left above -delta is projected by shifting the symmetric part (A_k -= s I), which SedsResult
+//     reports.
 //
 // Units: x and x* in the caller's position units, xdot in position units per second, A_k in 1/s.
 // Samples are columns (d x N).
@@ -60,9 +64,14 @@ struct SedsConfig {
   // x*), by construction (0 = unbounded). Without it a component the data barely weighs can take any rate:
   // fits of LASA CShape reached |A_k| = 1915 1/s, which no Euler step of the protocol (0.01 s) resolves.
   double max_rate_factor = 0;
+  // "constrained" (default): the published solver's form, A_k's entries with lambda_max(A_k + A_k^T) <=
+  // -delta as constraints (and |A_k|_F below the rate bound), solved by NLopt's SQP (LD_SLSQP); the published
+  // code runs MATLAB's interior-point fmincon on the same problem; "parameterised": L-BFGS in the
+  // parameterisation that is stable by construction (step 4 below).
+  std::string solver = "constrained";  // chosen by cross-validation inside the LASA training demos
 };
 ANDP_CONFIG_JSON(SedsConfig, components, max_components, replicates, em_iterations, max_evals,
-                 min_eigen_margin, seed, objective, max_rate_factor)
+                 min_eigen_margin, seed, objective, max_rate_factor, solver)
 
 struct SedsResult {
   double seconds = 0;     // wall clock of the whole fit

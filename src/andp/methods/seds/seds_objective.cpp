@@ -25,10 +25,11 @@ Mat squash_gradient(const Mat& g, const Mat& x, double scale, double n) {
 
 }  // namespace
 
-MseObjective::MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate)
-    : x_(x), v_(v), d_(static_cast<int>(x.rows())), components_(components), delta_(delta) {
+MseObjective::MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate,
+                           bool direct)
+    : x_(x), v_(v), d_(static_cast<int>(x.rows())), components_(components), delta_(delta), direct_(direct) {
   const int d = d_;
-  if (max_rate > 0) {
+  if (max_rate > 0 && !direct) {
     // |B B^T + delta/2 I|_2 <= |B|_F^2 + delta/2 < max_rate / 2, and |C - C^T|_2 <= sqrt(2) |C|_F < max_rate
     // / 2.
     if (!(0.5 * max_rate > 0.5 * delta))
@@ -77,6 +78,11 @@ void MseObjective::unpack(const double* p) {
           l(i, j) = *q++;
         }
       }
+    if (direct_) {
+      for (int i = 0; i < d; ++i)
+        for (int j = 0; j < d; ++j) a_[k](i, j) = *q++;
+      continue;
+    }
     Mat& u = b_raw_[k];
     for (int i = 0; i < d; ++i)
       for (int j = 0; j <= i; ++j) u(i, j) = *q++;
@@ -180,6 +186,11 @@ void MseObjective::write_gradient(double inv_n, double* grad) const {
         *q++ = (i == j ? (gl * l(i, i) - grad_logit_[k]) : gl) * inv_n;
       }
     const Mat& ga = grad_a_[k];
+    if (direct_) {
+      for (int i = 0; i < d; ++i)
+        for (int j = 0; j < d; ++j) *q++ = ga(i, j) * inv_n;
+      continue;
+    }
     Mat gb = (-(ga + ga.transpose()) * b_[k]).triangularView<Eigen::Lower>();  // A = -B B^T + ...
     Mat gc = (ga - ga.transpose()).triangularView<Eigen::StrictlyLower>();     // ... + C - C^T
     if (b_scale_ > 0) {
@@ -229,12 +240,19 @@ Vec pack_params(const Vec& priors, const Mat& means, const std::vector<Mat>& cov
     for (int i = 0; i < d; ++i)
       for (int j = 0; j <= i; ++j) *q++ = (i == j) ? std::log(l(i, i)) : l(i, j);
     // B B^T = -(A + A^T)/2 - delta/2 I, eigenvalues clamped to a floor: the floor keeps B away from the
-    // B = 0 saddle of B B^T, where the gradient would vanish.
+    // B = 0 saddle of B B^T, where the gradient would vanish. The direct parameters start at the same A.
     const Mat& a = as[k];
     const Mat p_sym = -0.5 * (a + a.transpose()) - 0.5 * delta * Mat::Identity(d, d);
     Eigen::SelfAdjointEigenSolver<Mat> eig(p_sym);
     const Vec lam = eig.eigenvalues().cwiseMax(1e-2);
     const Mat bb = eig.eigenvectors() * lam.asDiagonal() * eig.eigenvectors().transpose();
+    if (objective.direct()) {
+      Mat start = 0.5 * (a - a.transpose()) - bb;
+      start.diagonal().array() -= 0.5 * delta;
+      for (int i = 0; i < d; ++i)
+        for (int j = 0; j < d; ++j) *q++ = start(i, j);
+      continue;
+    }
     const Mat b = objective.raw_b(Eigen::LLT<Mat>(0.5 * (bb + bb.transpose())).matrixL());
     for (int i = 0; i < d; ++i)
       for (int j = 0; j <= i; ++j) *q++ = b(i, j);
@@ -273,6 +291,21 @@ double max_symmetric_eigenvalue(const Mat& a) {
   const Mat s = a + a.transpose();
   Eigen::SelfAdjointEigenSolver<Mat> eig(s, Eigen::EigenvaluesOnly);
   return eig.eigenvalues().maxCoeff();
+}
+
+double symmetric_part_constraint(const MseObjective& objective, const double* p, int k, double* grad) {
+  const int d = objective.dim();
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> a(
+      p + objective.a_offset(k), d, d);
+  const Mat s = a + a.transpose();
+  Eigen::SelfAdjointEigenSolver<Mat> eig(s);
+  const Vec v = eig.eigenvectors().col(d - 1);  // eigenvalues ascending
+  if (grad) {
+    std::fill(grad, grad + objective.num_params(), 0.0);
+    for (int i = 0; i < d; ++i)
+      for (int j = 0; j < d; ++j) grad[objective.a_offset(k) + i * d + j] = 2 * v[i] * v[j];
+  }
+  return eig.eigenvalues()[d - 1] + objective.delta();
 }
 
 bool project_to_feasible(double margin, Mat* a) {

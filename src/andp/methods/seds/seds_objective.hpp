@@ -12,14 +12,22 @@ namespace andp::seds_detail {
 
 // The SEDS MSE objective J(p) = 1/(2N) sum_t |f_p(x_t) - v_t|^2 over the unconstrained parameter vector p of
 // fit() step 4, with x in the attractor frame. Per component k, in this order: logit a_k (1), mean (d),
-// Cholesky factor of Sigma_k row-major lower triangle with log diagonal (d(d+1)/2), B_k lower triangle
-// (d(d+1)/2), C_k strict lower triangle (d(d-1)/2). Exposed so tests can check the analytic gradient.
+// Cholesky factor of Sigma_k row-major lower triangle with log diagonal (d(d+1)/2), then d^2 entries for
+// A_k: B_k lower triangle (d(d+1)/2) and C_k strict lower triangle (d(d-1)/2) in the stable
+// parameterisation, or A_k itself row-major when `direct` (the published solver's parameters, feasible only
+// under the constraints of symmetric_part_constraint). Exposed so tests can check the analytic gradient.
 class MseObjective {
  public:
   // max_rate > 0 bounds |A_k|_2 < max_rate (normalised units): the symmetric part's norm below max_rate / 2
   // and the skew part's below max_rate / 2, each through a smooth squashing of its raw parameters.
-  MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate = 0);
+  // `direct` takes A_k's entries as parameters; the rate bound is then the caller's constraint.
+  MseObjective(const Mat& x, const Mat& v, int components, double delta, double max_rate = 0,
+               bool direct = false);
   int dim() const { return d_; }
+  bool direct() const { return direct_; }
+  double delta() const { return delta_; }
+  // Where A_k's d^2 parameters start in p.
+  int a_offset(int k) const { return k * per_component_ + 1 + d_ + d_ * (d_ + 1) / 2; }
   int num_components() const { return components_; }
   int num_params() const { return components_ * per_component_; }
   int per_component() const { return per_component_; }
@@ -46,6 +54,7 @@ class MseObjective {
   const Mat& v_;
   int d_, components_, per_component_;
   double delta_;
+  bool direct_ = false;
   // Squashing scales (0: unbounded): B = b_scale u / sqrt(1 + |u|^2), C = c_scale w / sqrt(1 + |w|^2) for the
   // raw lower-triangular parameters u (of B) and w (of C).
   double b_scale_ = 0, c_scale_ = 0;
@@ -72,6 +81,11 @@ std::vector<MixtureComponent> components_of(const MseObjective& objective, const
 
 // lambda_max(A + A^T).
 double max_symmetric_eigenvalue(const Mat& a);
+
+// The published solver's constraint on component k of a direct parameter vector: lambda_max(A_k + A_k^T) +
+// delta (<= 0 when feasible), and its gradient into grad (num_params() entries) unless grad is nullptr:
+// 2 v v^T on A_k's entries, v the top eigenvector (the derivative where lambda_max is simple).
+double symmetric_part_constraint(const MseObjective& objective, const double* p, int k, double* grad);
 
 // If lambda_max(A + A^T) > -margin, shifts A by -s I (s = half the excess, plus round-off slack) so that
 // lambda_max(A + A^T) <= -margin, leaving A - A^T unchanged; returns whether it shifted.

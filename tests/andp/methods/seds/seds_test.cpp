@@ -94,8 +94,14 @@ TEST(Seds, EveryComponentSatisfiesTheSedsConstraint) {
   ASSERT_EQ(f.model->num_components(), 6);
   EXPECT_TRUE(f.result.feasible);
   // The parameterisation is feasible by construction and the margin is mapped to the normalised units
-  // exactly, so the round-off projection must not have been needed (it would hide a scaling bug).
-  EXPECT_EQ(f.result.projected_components, 0);
+  // exactly, so the round-off projection must not be needed there (it would hide a scaling bug).
+  SedsConfig cfg;
+  cfg.solver = "parameterised";
+  SedsResult r;
+  const SedsModel parameterised = SedsModel::fit(f.x, f.v, demos().attractor, cfg, &r);
+  EXPECT_TRUE(r.feasible);
+  EXPECT_EQ(r.projected_components, 0);
+  EXPECT_LE(parameterised.max_symmetric_eigenvalues().maxCoeff(), -cfg.min_eigen_margin * (1 - 1e-9));
   const Vec lam = f.model->max_symmetric_eigenvalues();
   for (int k = 0; k < f.model->num_components(); ++k) {
     // Closed-form largest eigenvalue of the symmetric 2x2 S = A + A^T, independent of the accessor.
@@ -274,6 +280,9 @@ TEST(Seds, BadInputsThrowClearMessages) {
   bad_cfg = SedsConfig();
   bad_cfg.min_eigen_margin = 0;
   expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); }, "min_eigen_margin");
+  bad_cfg = SedsConfig();
+  bad_cfg.solver = "sqp";
+  expect_throw_with([&] { SedsModel::fit(f.x, f.v, xs, bad_cfg, nullptr); }, "config.solver 'sqp' must be");
   SedsPolicy policy(f.model);
   Vec x3 = Vec::Zero(3), y(2);
   expect_throw_with([&] { policy.evaluate(x3, y); }, "expected 2");
@@ -347,6 +356,55 @@ TEST(Seds, BoundedRatesHoldForAnyParametersAndTheGradientMatches) {
   Mat expect = -b * b.transpose() - 0.5e-3 * Mat::Identity(2, 2);
   expect += c - c.transpose();
   EXPECT_LT((a - expect).norm(), 1e-12) << a << "\n" << expect;
+}
+
+TEST(Seds, DirectParametersAndTheirConstraintHaveMatchingGradients) {
+  // The constrained solver's parameters are A_k's entries: the objective's gradient and the constraint's
+  // (lambda_max(A_k + A_k^T) + delta, 2 v v^T) both against finite differences, at a random point.
+  const Fitted& f = fitted();
+  const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
+  const Mat v = subsample(f.v, 8) / 40.0;
+  seds_detail::MseObjective obj(x, v, 3, 1e-3, 0.0, /*direct=*/true);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 0.5);
+  Vec p(obj.num_params());
+  for (int i = 0; i < p.size(); ++i) p[i] = n(rng);
+  const Vec fd = expect_gradient_matches(obj, p);
+  for (int i = 0; i < p.size(); ++i) EXPECT_NE(fd[i], 0.0) << "parameter " << i;
+  for (int k = 0; k < 3; ++k) {
+    const Mat a = obj.a_matrix(p.data(), k);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) EXPECT_EQ(a(i, j), p[obj.a_offset(k) + 2 * i + j]);  // row-major
+    Vec grad(p.size());
+    const double c = seds_detail::symmetric_part_constraint(obj, p.data(), k, grad.data());
+    EXPECT_NEAR(c, seds_detail::max_symmetric_eigenvalue(a) + 1e-3, 1e-12);
+    const Vec cfd = test::finite_difference_gradient(
+        [&](const Vec& q) { return seds_detail::symmetric_part_constraint(obj, q.data(), k, nullptr); }, p);
+    EXPECT_LT(test::relative_error(grad, cfd), 1e-6) << "component " << k;
+  }
+}
+
+TEST(Seds, ConstrainedSolverReturnsAFeasibleModelThatImprovesOnItsStart) {
+  // The published solver's form: A_k free, the eigenvalue constraints handed to SQP. The returned model
+  // satisfies the margin (after the projection that closes the solver's tolerance), fits better than the
+  // shared starting point, and, with a rate bound, keeps every |A_k| below it.
+  const Fitted& f = fitted();
+  SedsConfig cfg;
+  cfg.solver = "constrained";
+  cfg.max_evals = 300;
+  SedsResult r;
+  const SedsModel m = SedsModel::fit(f.x, f.v, demos().attractor, cfg, &r);
+  EXPECT_TRUE(r.feasible) << r.stop_reason;
+  EXPECT_LE(m.max_symmetric_eigenvalues().maxCoeff(), -cfg.min_eigen_margin * (1 - 1e-9));
+  EXPECT_LT(r.final_mse, 0.5 * r.initial_mse) << r.stop_reason;
+  EXPECT_NEAR(r.initial_mse, f.result.initial_mse, 1e-9 * f.result.initial_mse);  // the same start
+  EXPECT_NE(r.stop_reason.find("slsqp"), std::string::npos) << r.stop_reason;
+  cfg.max_rate_factor = 3;
+  const SedsModel bounded = SedsModel::fit(f.x, f.v, demos().attractor, cfg, &r);
+  const double rate = std::sqrt(f.v.colwise().squaredNorm().mean()) /
+                      std::sqrt((f.x.colwise() - demos().attractor).colwise().squaredNorm().mean());
+  for (const auto& c : bounded.components())
+    EXPECT_LE(Eigen::JacobiSVD<Mat>(c.a).singularValues()(0), 3 * rate * (1 + 1e-6));
 }
 
 TEST(Seds, ProjectionRestoresFeasibilityAndKeepsTheRotation) {
