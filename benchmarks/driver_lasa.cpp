@@ -138,7 +138,7 @@ Settings make_settings(const CommandLine& c, const DriverOptions& o, const lasa:
 DriverSpec make_spec(const lasa::Folder& folder, const Settings& s, const DriverOptions& o) {
   DriverSpec spec;
   spec.name = "lasa";
-  spec.title = "LASA handwriting data set: ANDP, SEDS and behaviour cloning";
+  spec.title = "LASA handwriting data set: ANDP, SEDS, LPV-DS, behaviour cloning and a DMP";
   spec.config = settings_json(s);
   spec.config["quick"] = o.quick;
   spec.num_jobs = static_cast<int>(s.shapes.size()) * s.splits * static_cast<int>(s.methods.size()) * s.seeds;

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
     auto jobs = std::make_shared<std::vector<Job>>(make_jobs(*s));
     DriverSpec spec;
     spec.name = "shapes_2d";
-    spec.title = "2-D synthetic shapes: ANDP vs behaviour cloning vs SEDS vs LPV-DS";
+    spec.title = "2-D synthetic shapes: ANDP, behaviour cloning, SEDS, LPV-DS and a DMP";
     spec.config = settings_json(*s);
     spec.num_jobs = static_cast<int>(jobs->size());
     spec.may_shard = true;
