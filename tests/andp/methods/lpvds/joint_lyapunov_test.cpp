@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "andp/methods/lpvds/lpv_regression.hpp"
+#include "andp/test_helpers.hpp"
 #include "non_normal_demos.hpp"
 
 namespace andp {
@@ -83,25 +84,18 @@ TEST(JointLyapunov, IsNeverWorseThanAnyOfItsStarts) {
 }
 
 TEST(JointLyapunov, BadInputIsRefusedWithAReason) {
-  auto expect_error = [](const auto& fn, const std::string& part) {
-    try {
-      fn();
-      ADD_FAILURE() << "expected an error containing '" << part << "'";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-    }
-  };
+  using test::expect_invalid;
   const Mat xr = demos().x.colwise() - demos().attractor;
   const Mat gamma = Mat::Ones(1, xr.cols());
-  expect_error([&] { fit_joint_lyapunov(xr, demos().v, gamma, {}, {}, nullptr); }, "needs a start");
+  expect_invalid([&] { fit_joint_lyapunov(xr, demos().v, gamma, {}, {}, nullptr); }, "needs a start");
   const Mat indefinite = (Mat(2, 2) << 1.0, 0.0, 0.0, -1.0).finished();
-  expect_error([&] { fit_joint_lyapunov(xr, demos().v, gamma, {indefinite}, {}, nullptr); },
-               "not symmetric positive definite");
+  expect_invalid([&] { fit_joint_lyapunov(xr, demos().v, gamma, {indefinite}, {}, nullptr); },
+                 "not symmetric positive definite");
   JointLyapunovOptions zero;
   zero.max_evals = 0;
-  expect_error([&] { fit_joint_lyapunov(xr, demos().v, gamma, {Mat::Identity(2, 2)}, zero, nullptr); },
-               "joint_max_evals");
-  expect_error([&] { joint_lyapunov_matrix(Vec::Zero(5), 2); }, "wrong size");
+  expect_invalid([&] { fit_joint_lyapunov(xr, demos().v, gamma, {Mat::Identity(2, 2)}, zero, nullptr); },
+                 "joint_max_evals");
+  expect_invalid([&] { joint_lyapunov_matrix(Vec::Zero(5), 2); }, "wrong size");
 }
 
 }  // namespace

@@ -299,15 +299,26 @@ Vec expect_gradient_matches(seds_detail::MseObjective& obj, const Vec& p) {
   return fd;
 }
 
+// A small normalised-scale set for the objective's checks (every 8th fitted sample), and random parameters.
+struct SmallSet {
+  Mat x, v;
+};
+const SmallSet& small_set() {
+  static const SmallSet s{(subsample(fitted().x, 8).colwise() - demos().attractor) / 20.0,
+                          subsample(fitted().v, 8) / 40.0};
+  return s;
+}
+Vec random_params(Eigen::Index n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> dist(0.0, 0.5);
+  Vec p(n);
+  for (Eigen::Index i = 0; i < n; ++i) p[i] = dist(rng);
+  return p;
+}
+
 TEST(Seds, AnalyticGradientMatchesFiniteDifferences) {
-  const Fitted& f = fitted();
-  const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
-  const Mat v = subsample(f.v, 8) / 40.0;
-  seds_detail::MseObjective obj(x, v, 3, 1e-3);
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> n(0.0, 0.5);
-  Vec p(obj.num_params());
-  for (int i = 0; i < p.size(); ++i) p[i] = n(rng);
+  seds_detail::MseObjective obj(small_set().x, small_set().v, 3, 1e-3);
+  const Vec p = random_params(obj.num_params(), 5);
   const Vec fd = expect_gradient_matches(obj, p);
   // Every parameter block moves the objective (a zero block would hide a missing gradient term).
   for (int i = 0; i < p.size(); ++i) EXPECT_NE(fd[i], 0.0) << "parameter " << i;
@@ -322,11 +333,8 @@ TEST(Seds, AnalyticGradientMatchesFiniteDifferences) {
 TEST(Seds, BoundedRatesHoldForAnyParametersAndTheGradientMatches) {
   // max_rate bounds |A_k|_2 below it for every parameter vector, large ones included, and the squashing's
   // chain rule matches finite differences.
-  const Fitted& f = fitted();
-  const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
-  const Mat v = subsample(f.v, 8) / 40.0;
   const double max_rate = 5.0;
-  seds_detail::MseObjective obj(x, v, 3, 1e-3, max_rate);
+  seds_detail::MseObjective obj(small_set().x, small_set().v, 3, 1e-3, max_rate);
   std::mt19937_64 rng(7);
   for (const double scale : {0.5, 30.0}) {
     std::normal_distribution<double> n(0.0, scale);
@@ -361,14 +369,8 @@ TEST(Seds, BoundedRatesHoldForAnyParametersAndTheGradientMatches) {
 TEST(Seds, DirectParametersAndTheirConstraintHaveMatchingGradients) {
   // The constrained solver's parameters are A_k's entries: the objective's gradient and the constraint's
   // (lambda_max(A_k + A_k^T) + delta, 2 v v^T) both against finite differences, at a random point.
-  const Fitted& f = fitted();
-  const Mat x = (subsample(f.x, 8).colwise() - demos().attractor) / 20.0;
-  const Mat v = subsample(f.v, 8) / 40.0;
-  seds_detail::MseObjective obj(x, v, 3, 1e-3, 0.0, /*direct=*/true);
-  std::mt19937_64 rng(11);
-  std::normal_distribution<double> n(0.0, 0.5);
-  Vec p(obj.num_params());
-  for (int i = 0; i < p.size(); ++i) p[i] = n(rng);
+  seds_detail::MseObjective obj(small_set().x, small_set().v, 3, 1e-3, 0.0, /*direct=*/true);
+  const Vec p = random_params(obj.num_params(), 11);
   const Vec fd = expect_gradient_matches(obj, p);
   for (int i = 0; i < p.size(); ++i) EXPECT_NE(fd[i], 0.0) << "parameter " << i;
   for (int k = 0; k < 3; ++k) {
