@@ -147,27 +147,33 @@ Vec initial_params(const Gmm& g, const NormalisedData& nd, const EmOptions& em,
   return seds_detail::pack_params(priors, means, covs, as, nd.delta, objective);
 }
 
+// The rate bound of the constrained solver: |A_k|_F^2 - bound (<= 0 within it; |A|_2 <= |A|_F), and its
+// gradient (2 A_k on A_k's entries) into grad unless grad is nullptr.
+double rate_constraint(const seds_detail::MseObjective& objective, int k, double bound, const double* p,
+                       double* grad) {
+  const int at = objective.a_offset(k), n = objective.dim() * objective.dim();
+  if (grad) {
+    std::fill(grad, grad + objective.num_params(), 0.0);
+    for (int i = 0; i < n; ++i) grad[at + i] = 2 * p[at + i];
+  }
+  return Eigen::Map<const Vec>(p + at, n).squaredNorm() - bound;
+}
+
 // The constrained solver's problem: lambda_max(A_k + A_k^T) + delta <= 0 per component, and with a rate
-// bound |A_k|_F^2 <= max_rate_factor^2 (normalised units, where the data's rate is 1; |A|_2 <= |A|_F).
+// bound |A_k|_F^2 <= max_rate_factor^2 (normalised units, where the data's rate is 1).
 void add_constraints(const seds_detail::MseObjective& objective, const SedsConfig& cfg, NloptSettings* s) {
   s->algorithm = "LD_SLSQP";
   s->name = "slsqp";
   s->constraint_tolerance = 1e-12;
-  const int d = objective.dim();
+  const double bound = cfg.max_rate_factor * cfg.max_rate_factor;
   for (int k = 0; k < objective.num_components(); ++k) {
     s->inequalities.push_back([&objective, k](const double* p, double* grad) {
       return seds_detail::symmetric_part_constraint(objective, p, k, grad);
     });
-    if (!(cfg.max_rate_factor > 0)) continue;
-    const double bound = cfg.max_rate_factor * cfg.max_rate_factor;
-    s->inequalities.push_back([&objective, k, d, bound](const double* p, double* grad) {
-      const int at = objective.a_offset(k);
-      if (grad) {
-        std::fill(grad, grad + objective.num_params(), 0.0);
-        for (int i = 0; i < d * d; ++i) grad[at + i] = 2 * p[at + i];
-      }
-      return Eigen::Map<const Vec>(p + at, d * d).squaredNorm() - bound;
-    });
+    if (cfg.max_rate_factor > 0)
+      s->inequalities.push_back([&objective, k, bound](const double* p, double* grad) {
+        return rate_constraint(objective, k, bound, p, grad);
+      });
   }
 }
 
@@ -175,11 +181,10 @@ void add_constraints(const seds_detail::MseObjective& objective, const SedsConfi
 // units): SQP's iterates sit on the constraint to within its tolerance, and final_model's projection closes
 // what is left (the shift is at most 1e-6).
 bool feasible(const seds_detail::MseObjective& objective, const SedsConfig& cfg, const double* p) {
-  const int d = objective.dim();
+  const double bound = cfg.max_rate_factor * cfg.max_rate_factor;
   for (int k = 0; k < objective.num_components(); ++k) {
     if (seds_detail::symmetric_part_constraint(objective, p, k, nullptr) > 1e-6) return false;
-    const double rate2 = Eigen::Map<const Vec>(p + objective.a_offset(k), d * d).squaredNorm();
-    if (cfg.max_rate_factor > 0 && rate2 > cfg.max_rate_factor * cfg.max_rate_factor * (1 + 1e-9))
+    if (cfg.max_rate_factor > 0 && rate_constraint(objective, k, bound, p, nullptr) > bound * 1e-9)
       return false;
   }
   return true;
