@@ -24,7 +24,8 @@ MethodFit from_learned(Learned<Model> learned) {
 
 MethodFit train_andp_method(const MethodData& d, const MethodConfig& c, std::ostream* log) {
   if (d.pixels.size() == 0)
-    return from_learned(train_andp(d.x, d.xdot, d.attractor, c.learner, c.trainer, log));
+    return from_learned(
+        train_andp(d.x, d.xdot, d.attractor, c.learner, c.trainer, log, {d.t, d.demo_of_sample}));
   return from_learned(train_image_andp(d.x, d.pixels, d.xdot, d.attractor, c.image, c.trainer, log));
 }
 

@@ -53,8 +53,12 @@ CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Ve
 }
 
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
-                              const TrainerConfig& tc, std::ostream* log) {
+                              const TrainerConfig& tc, std::ostream* log, const SampleTimes& times) {
   check_data(x, xdot, attractor);
+  if (lc.rollout_weight > 0 &&
+      (times.t.size() != x.cols() || static_cast<Eigen::Index>(times.demo_of_sample.size()) != x.cols()))
+    throw std::invalid_argument(
+        "learner: rollout_weight > 0 needs every sample's time and demo (a fit from demonstrations)");
   const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
   MlpConfig mc;
   mc.layers = layer_sizes(d, lc.hidden, lc.num_systems);
@@ -72,14 +76,23 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
   const CorrectiveSamples data = add_corrective_samples(x, xdot, attractor, lc.corrective_copies,
                                                         lc.corrective_noise, lc.corrective_gain, lc.seed);
   const Mat xc = data.x.topRows(dc);
+  const Mat demo_xc = x.topRows(dc);
+  const RolloutDemos demos{demo_xc, x, 0, times.t, times.demo_of_sample};
+  RolloutTerm rollout;
+  if (lc.rollout_weight > 0) {
+    rollout.demos = &demos;
+    rollout.config.steps = lc.rollout_steps;
+    rollout.config.stride = lc.rollout_stride;
+    rollout.config.weight = lc.rollout_weight;
+  }
   return fit_andp(model, xc, data.x, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
-                  lc.direction_weight);
+                  lc.direction_weight, rollout);
 }
 
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
                             const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
                             uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
-                            double direction_weight) {
+                            double direction_weight, const RolloutTerm& rollout) {
   std::mt19937_64 rng(seed);
   model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
   if (log)
@@ -88,7 +101,12 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
   RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting),
                                 kObjectiveChunk, tc.batch_parts, tc.precision);
   objective.set_direction_weight(direction_weight);
-  return train_model(model, objective, tc, log);
+  if (!rollout.demos) return train_model(model, objective, tc, log);
+  const RolloutDemos& demos = *rollout.demos;
+  const Mat centred = demos.xc.colwise() - demos.xc.rowwise().mean();
+  RolloutLossObjective with_rollout(objective, *model, demos,
+                                    velocity_dimension_weights(centred, loss_weighting), rollout.config);
+  return train_model(model, with_rollout, tc, log);
 }
 
 Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "andp/core/mlp.hpp"
+#include "andp/learn/rollout_loss.hpp"
 #include "andp/learn/trainer.hpp"
 #include "andp/methods/andp/andp_model.hpp"
 #include "andp/methods/bc/bc_model.hpp"
@@ -42,10 +43,18 @@ struct LearnerConfig {
   int corrective_copies = 2;
   double corrective_noise = 0.1;
   double corrective_gain = 4.0;
+  // The multi-step loss through the integrator (learn/rollout_loss.hpp, ANDP only): rollout_weight x the
+  // mean squared position error of rollout_steps Euler steps of rollout_stride demo samples each, from every
+  // demo sample, in units of the demos' position variance (loss_weighting). 0 = off. Needs the samples'
+  // times and demos (train_andp's `times`).
+  double rollout_weight = 0.0;
+  int rollout_steps = 10;
+  int rollout_stride = 1;
   uint64_t seed = 1;  // network initialisation
 };
 ANDP_CONFIG_JSON(LearnerConfig, num_systems, hidden, activation, loss_weighting, eps_fraction, learned_metric,
-                 direction_weight, input_radius, corrective_copies, corrective_noise, corrective_gain, seed)
+                 direction_weight, input_radius, corrective_copies, corrective_noise, corrective_gain,
+                 rollout_weight, rollout_steps, rollout_stride, seed)
 
 template <typename Model>
 struct Learned {
@@ -64,12 +73,26 @@ Learned<Model> train_model(std::shared_ptr<Model> model, Objective& objective, c
   return out;
 }
 
+// The multi-step loss of a fit: its demo samples (the first columns of the training data) and settings.
+struct RolloutTerm {
+  const RolloutDemos* demos = nullptr;  // nullptr = no rollout loss
+  RolloutLossConfig config;
+};
+
 // The part every ANDP learner shares: initialise the systems at the data's rate (eps = eps_fraction x rate),
-// train on (xc, net_in) -> xdot, keep the best parameters. `tag` prefixes the log lines.
+// train on (xc, net_in) -> xdot, plus the rollout loss where `rollout` names demos, and keep the best
+// parameters. `tag` prefixes the log lines.
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
                             const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
                             uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
-                            double direction_weight = 0.0);
+                            double direction_weight = 0.0, const RolloutTerm& rollout = {});
+
+// The time and the demo of every column of a fit's data (MethodData::t, demo_of_sample), which the rollout
+// loss cuts its windows from; empty where the caller has none.
+struct SampleTimes {
+  Vec t;
+  std::vector<int> demo_of_sample;
+};
 
 // The training samples plus `copies` corrective copies (LearnerConfig::corrective_copies): x (d x M) and
 // xdot (d_c x M) first, then each copy with x_c displaced and the pull-back added to the velocity.
@@ -80,8 +103,9 @@ CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Ve
                                          double noise, double gain, uint64_t seed);
 
 // x: d x M states, xdot: d_c x M velocities of the first d_c state entries, attractor: d_c.
+// Throws std::invalid_argument if lc.rollout_weight > 0 and `times` is empty.
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
-                              const TrainerConfig& tc, std::ostream* log);
+                              const TrainerConfig& tc, std::ostream* log, const SampleTimes& times = {});
 Learned<BcModel> train_bc(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
                           const TrainerConfig& tc, std::ostream* log);
 

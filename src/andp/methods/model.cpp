@@ -21,6 +21,11 @@ void Model::require_image_model() const {
     throw std::runtime_error("model kind '" + kind() + "' has no image network: use make_policy");
 }
 
+void RegressionModel::backward_train_inputs(const Vec&, const ConstMatRef&, TrainWorkspace&, double*, MatRef,
+                                            MatRef) const {
+  throw std::logic_error("this model offers no gradient with respect to its inputs (has_input_gradient)");
+}
+
 Vec read_json_vector(const nlohmann::json& j, const std::string& field, int expected_size) {
   if (!j.contains(field)) throw std::runtime_error("missing field '" + field + "'");
   try {

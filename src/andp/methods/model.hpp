@@ -64,6 +64,12 @@ class RegressionModel {
   // Given dL/dpred of the last forward_train on ws, ADDS dL/dparams into grad.
   virtual void backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
                               double* grad) const = 0;
+  // Losses through a rollout (learn/rollout_loss.hpp) also need the gradient with respect to the inputs:
+  // like backward_train, and WRITES dL/dxc (d_c x n) and dL/dnet_in (input_dim x n). Models that do not offer
+  // it say so with has_input_gradient() == false; the default backward_train_inputs throws.
+  virtual bool has_input_gradient() const { return false; }
+  virtual void backward_train_inputs(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
+                                     double* grad, MatRef grad_xc, MatRef grad_net_in) const;
 };
 
 }  // namespace andp

@@ -32,8 +32,8 @@ AndpWorkspace::AndpWorkspace(const AndpModel& model, int max_batch, Precision pr
     y.resize(d, max_batch);
     velocity_y.resize(d, max_batch);
     grad_y.resize(d, max_batch);
-    grad_e_y.resize(d, max_batch);
   }
+  grad_e_y.resize(d, max_batch);
 }
 
 int metric_num_params(int dim) { return dim * (dim + 1) / 2; }
@@ -171,11 +171,14 @@ void AndpModel::forward_core(const double* params, const Mat& a_all, const Mat& 
   if (learned) ws.velocity.leftCols(n).noalias() = metric_inv.triangularView<Eigen::Lower>() * vy;
 }
 
-void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, AndpWorkspace& ws,
-                               double* grad) const {
+void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, AndpWorkspace& ws, double* grad,
+                               MatRef* grad_xc, MatRef* grad_net_in) const {
   const int n = ws.batch, d = cfg_.controlled_dim;
   if (grad_v.rows() != d || grad_v.cols() != n)
     throw std::invalid_argument("andp: backward dimensions do not match the last forward");
+  if ((grad_xc && (grad_xc->rows() != d || grad_xc->cols() != n)) ||
+      (grad_net_in && (grad_net_in->rows() != network_->input_dim() || grad_net_in->cols() != n)))
+    throw std::invalid_argument("andp: input gradient buffers do not match the last forward");
   auto w = ws.weights.leftCols(n);
   auto gw = ws.grad_weights.leftCols(n);
   const bool learned = cfg_.learned_metric;
@@ -193,22 +196,30 @@ void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_v, And
         (gy.array().rowwise() * w.row(i).array()).matrix() * ye.transpose();
   }
   matrices_.backward(params.data(), ws.grad_a, grad);
-  if (learned) {
-    // dL/dR = (dL/dy) e^T - g_y v^T, with dL/dy = sum_i w_i A_i^T g_y.
+  if (learned || grad_xc) {
+    // dL/dy = sum_i w_i A_i^T g_y (y = e without a learned metric).
     auto gey = ws.grad_e_y.leftCols(n);
     gey.setZero();
     for (int i = 0; i < cfg_.num_systems; ++i) {
       gey.noalias() +=
           ws.a_all.middleCols(i * d, d).transpose() * (gy.array().rowwise() * w.row(i).array()).matrix();
     }
-    ws.grad_metric.noalias() = gey * ws.error.leftCols(n).transpose();
-    ws.grad_metric.noalias() -= gy * ws.velocity.leftCols(n).transpose();
-    metric_backward(params.data() + metric_offset(), d, ws.grad_metric, grad + metric_offset());
+    if (learned) {
+      // dL/dR = (dL/dy) e^T - g_y v^T.
+      ws.grad_metric.noalias() = gey * ws.error.leftCols(n).transpose();
+      ws.grad_metric.noalias() -= gy * ws.velocity.leftCols(n).transpose();
+      metric_backward(params.data() + metric_offset(), d, ws.grad_metric, grad + metric_offset());
+    }
+    // e = x* - x_c: dL/dx_c = -dL/de = -R^T dL/dy.
+    if (grad_xc && learned)
+      grad_xc->noalias() = -(ws.metric.transpose().triangularView<Eigen::Upper>() * gey);
+    else if (grad_xc)
+      *grad_xc = -gey;
   }
   // Softmax backward: dlogit = w .* (dw - <w, dw>)
   auto gl = ws.grad_logits.leftCols(n);
   gl = (w.array() * (gw.rowwise() - (w.array() * gw.array()).colwise().sum().matrix()).array()).matrix();
-  network_->backward(params.data() + network_offset(), gl, *ws.net, grad + network_offset());
+  network_->backward(params.data() + network_offset(), gl, *ws.net, grad + network_offset(), grad_net_in);
 }
 
 AndpStatePolicy::AndpStatePolicy(std::shared_ptr<const AndpModel> model)
@@ -245,6 +256,11 @@ void AndpModel::forward_train(const Vec& params, const ConstMatRef& xc, const Co
 void AndpModel::backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
                                double* grad) const {
   backward_train(params, grad_pred, dynamic_cast<AndpWorkspace&>(ws), grad);
+}
+
+void AndpModel::backward_train_inputs(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
+                                      double* grad, MatRef grad_xc, MatRef grad_net_in) const {
+  backward_train(params, grad_pred, dynamic_cast<AndpWorkspace&>(ws), grad, &grad_xc, &grad_net_in);
 }
 
 std::unique_ptr<VelocityField> AndpModel::make_policy() const {

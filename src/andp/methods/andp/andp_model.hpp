@@ -59,7 +59,8 @@ struct AndpWorkspace final : TrainWorkspace {
   Mat a_all;                      // d_c x (d_c N): A_i built from explicit parameters (training path)
   Mat grad_a;                     // d_c x (d_c N)
   // Learned metric only: R and R^-1 of the training path, y = R e, the mixed velocity in y, gradients.
-  Mat metric, metric_inv, y, velocity_y, grad_y, grad_e_y, grad_metric;
+  Mat metric, metric_inv, y, velocity_y, grad_y, grad_metric;
+  Mat grad_e_y;  // d_c x cap: dL/dy (learned metric) or dL/de (input gradients)
   int batch = 0;
 };
 
@@ -111,11 +112,12 @@ class AndpModel final : public Model, public RegressionModel {
   // Batched forward with the model's own parameters: xc (d_c x n), net_in (input_dim x n) -> ws.velocity.
   void forward(const ConstMatRef& xc, const ConstMatRef& net_in, AndpWorkspace& ws) const;
   // Training path: forward with explicit params (A_i rebuilt into ws.a_all), then backward, which takes
-  // dL/dvelocity (d_c x n) of that forward and ADDS dL/dparams into grad.
+  // dL/dvelocity (d_c x n) of that forward and ADDS dL/dparams into grad. grad_xc (d_c x n) and grad_net_in
+  // (input_dim x n), where given, receive dL/dxc and dL/dnet_in (written, not added).
   void forward_train(const Vec& params, const ConstMatRef& xc, const ConstMatRef& net_in,
                      AndpWorkspace& ws) const;
-  void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws,
-                      double* grad) const;
+  void backward_train(const Vec& params, const ConstMatRef& grad_velocity, AndpWorkspace& ws, double* grad,
+                      MatRef* grad_xc = nullptr, MatRef* grad_net_in = nullptr) const;
 
   // RegressionModel (ws: an AndpWorkspace). No weight decay on the A_i: shrinking them slows convergence.
   Vec decay_mask() const override;
@@ -124,6 +126,9 @@ class AndpModel final : public Model, public RegressionModel {
                      MatRef pred) const override;
   void backward_train(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
                       double* grad) const override;
+  bool has_input_gradient() const override { return true; }
+  void backward_train_inputs(const Vec& params, const ConstMatRef& grad_pred, TrainWorkspace& ws,
+                             double* grad, MatRef grad_xc, MatRef grad_net_in) const override;
 
  private:
   void forward_core(const double* params, const Mat& a_all, const Mat& metric, const Mat& metric_inv,
