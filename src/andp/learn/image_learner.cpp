@@ -74,7 +74,7 @@ Learned<AndpModel> train_image_andp(const Mat& xc, const Mat& pixels, const Mat&
   auto model = std::make_shared<AndpModel>(ac, std::move(cnn), attractor);
   if (log) *log << "[image-andp] " << describe(lc) << "\n";
   return fit_andp(model, data.x, net_in, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log,
-                  "image-andp", lc.direction_weight);
+                  "image-andp", {lc.direction_weight, 0.0});
 }
 
 Learned<BcModel> train_image_bc(const Mat& xc, const Mat& pixels, const Mat& xdot, const Vec& attractor,

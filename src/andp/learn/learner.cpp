@@ -86,13 +86,13 @@ Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attracto
     rollout.config.weight = lc.rollout_weight;
   }
   return fit_andp(model, xc, data.x, data.xdot, lc.eps_fraction, lc.loss_weighting, lc.seed, tc, log, "andp",
-                  lc.direction_weight, rollout);
+                  {lc.direction_weight, lc.relative_weight}, rollout);
 }
 
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
                             const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
                             uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
-                            double direction_weight, const RolloutTerm& rollout) {
+                            const RegressionTerms& terms, const RolloutTerm& rollout) {
   std::mt19937_64 rng(seed);
   model->initialize(estimate_convergence_rate(xc, xdot, model->attractor()), eps_fraction, rng);
   if (log)
@@ -100,7 +100,7 @@ Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, con
          << "] " << describe(tc) << "\n";
   RegressionObjective objective(*model, xc, net_in, xdot, velocity_dimension_weights(xdot, loss_weighting),
                                 kObjectiveChunk, tc.batch_parts, tc.precision);
-  objective.set_direction_weight(direction_weight);
+  objective.set_terms(terms);
   if (!rollout.demos) return train_model(model, objective, tc, log);
   const RolloutDemos& demos = *rollout.demos;
   const Mat centred = demos.xc.colwise() - demos.xc.rowwise().mean();

@@ -32,6 +32,7 @@ struct LearnerConfig {
   // only). Needed where the demos' Euclidean distance to the target grows for a while.
   bool learned_metric = true;
   double direction_weight = 1.0;  // weight of the (1 - cos) term of the loss (objective.hpp); 0 = off
+  double relative_weight = 0.0;   // weight of the relative squared error term (objective.hpp); 0 = off
   // Radial squash of the network's normalised input (mlp.hpp), in standard deviations; 0 = off. Far from
   // the data the mix is then the one learned at its edge, which keeps convergence from far starts fast.
   double input_radius = 2.0;
@@ -53,8 +54,8 @@ struct LearnerConfig {
   uint64_t seed = 1;  // network initialisation
 };
 ANDP_CONFIG_JSON(LearnerConfig, num_systems, hidden, activation, loss_weighting, eps_fraction, learned_metric,
-                 direction_weight, input_radius, corrective_copies, corrective_noise, corrective_gain,
-                 rollout_weight, rollout_steps, rollout_stride, seed)
+                 direction_weight, relative_weight, input_radius, corrective_copies, corrective_noise,
+                 corrective_gain, rollout_weight, rollout_steps, rollout_stride, seed)
 
 template <typename Model>
 struct Learned {
@@ -85,7 +86,7 @@ struct RolloutTerm {
 Learned<AndpModel> fit_andp(std::shared_ptr<AndpModel> model, const Mat& xc, const Mat& net_in,
                             const Mat& xdot, double eps_fraction, const std::string& loss_weighting,
                             uint64_t seed, const TrainerConfig& tc, std::ostream* log, const std::string& tag,
-                            double direction_weight = 0.0, const RolloutTerm& rollout = {});
+                            const RegressionTerms& terms = {}, const RolloutTerm& rollout = {});
 
 // The time and the demo of every column of a fit's data (MethodData::t, demo_of_sample), which the rollout
 // loss cuts its windows from; empty where the caller has none.

@@ -46,6 +46,8 @@ RegressionObjective::RegressionObjective(const RegressionModel& model, const Mat
   }
   for (int p = 1; p < parts; ++p) parts_[p].grad.resize(model_.num_params());
   pool_ = std::make_unique<WorkerPool>(WorkerPool::threads_for(parts));
+  const double rms_speed = std::sqrt(target.colwise().squaredNorm().mean());
+  relative_floor_sq_ = std::max(1e-300, std::pow(kRelativeSpeedFloor * rms_speed, 2));
 }
 
 RegressionObjective::~RegressionObjective() = default;
@@ -54,6 +56,13 @@ void RegressionObjective::set_direction_weight(double c) {
   if (!(c >= 0.0) || !std::isfinite(c))
     throw std::invalid_argument("objective: direction_weight must be >= 0");
   direction_weight_ = c;
+}
+
+void RegressionObjective::set_terms(const RegressionTerms& terms) {
+  set_direction_weight(terms.direction_weight);
+  if (!(terms.relative_weight >= 0.0) || !std::isfinite(terms.relative_weight))
+    throw std::invalid_argument("objective: relative_weight must be >= 0");
+  relative_weight_ = terms.relative_weight;
 }
 
 void RegressionObjective::evaluate_part(const Vec& params, const std::vector<int>& samples, size_t first,
@@ -70,6 +79,16 @@ void RegressionObjective::evaluate_part(const Vec& params, const std::vector<int
   diff = pred - part.target_buf.leftCols(n);
   part.loss += (diff.array().square().colwise() * dim_weights_.array()).sum() * inv_m;
   if (grad) diff = (2.0 * inv_m) * (diff.array().colwise() * dim_weights_.array()).matrix();
+  if (relative_weight_ > 0) {
+    // c_r |p - t|^2 / (|t|^2 + delta^2); diff holds p - t, or its scaled gradient when grad is set.
+    for (int k = 0; k < n; ++k) {
+      const auto t = part.target_buf.col(k);
+      const double w = relative_weight_ * inv_m / (t.squaredNorm() + relative_floor_sq_);
+      const auto p = pred.col(k);
+      part.loss += w * (p - t).squaredNorm();
+      if (grad) diff.col(k) += (2.0 * w) * (p - t);
+    }
+  }
   if (direction_weight_ > 0) {
     // 1 - cos(p, t); d cos / dp = (t / |t| - cos p / |p|) / |p|. Motionless targets or predictions add 0.
     for (int k = 0; k < n; ++k) {

@@ -1,9 +1,12 @@
 #pragma once
-// One-step velocity regression, the training loss of the paper, plus an optional direction term:
-//   L = (1/M) sum_s [ sum_d lambda_d (f_d(x_s) - v_{d,s})^2 + c (1 - cos(f(x_s), v_s)) ]
+// One-step velocity regression, the training loss of the paper, plus optional direction and relative terms:
+//   L = (1/M) sum_s [ sum_d lambda_d (f_d(x_s) - v_{d,s})^2 + c (1 - cos(f(x_s), v_s))
+//                     + c_r |f(x_s) - v_s|^2 / (|v_s|^2 + delta^2) ]
 // evaluated on any subset of samples (mini-batches, validation) in chunks of bounded memory. The direction
-// term (c = direction_weight, 0 = off) weighs slow samples, whose squared error is tiny, as much as fast
-// ones.
+// term (c = direction_weight, 0 = off) and the relative term (c_r = relative_weight, 0 = off) weigh slow
+// samples, whose squared error is tiny, as much as fast ones; the relative term is the magnitude part of
+// the SEDS error metric, with delta = kRelativeSpeedFloor x the targets' rms speed so that a target at rest
+// does not dominate.
 #include <memory>
 #include <vector>
 
@@ -33,6 +36,13 @@ Vec velocity_dimension_weights(const ConstMatRef& xdot, const std::string& schem
 inline constexpr int kObjectiveChunk = 512;
 inline constexpr int kImageObjectiveChunk = 256;
 inline constexpr int kMaxBatchParts = 64;  // TrainerConfig::batch_parts
+inline constexpr double kRelativeSpeedFloor = 0.05;
+
+// The weights of the optional terms (0 = off, the plain squared error).
+struct RegressionTerms {
+  double direction_weight = 0;
+  double relative_weight = 0;
+};
 
 // The velocity regression of any RegressionModel (ANDP, BC on a state or an image network): gathers columns
 // of (xc, net_in, target) into preallocated chunk buffers and runs the model's batched forward/backward on
@@ -54,7 +64,8 @@ class RegressionObjective final : public Objective {
   int num_samples() const override { return static_cast<int>(target_.cols()); }
   double evaluate(const Vec& params, const std::vector<int>& samples, Vec* grad) override;
   Vec decay_mask() const override { return model_.decay_mask(); }
-  void set_direction_weight(double c);  // c >= 0
+  void set_direction_weight(double c);           // c >= 0
+  void set_terms(const RegressionTerms& terms);  // each weight >= 0
   int parts() const { return static_cast<int>(parts_.size()); }
 
  private:
@@ -75,6 +86,8 @@ class RegressionObjective final : public Objective {
   const Mat& target_;
   Vec dim_weights_;
   double direction_weight_ = 0.0;
+  double relative_weight_ = 0.0;
+  double relative_floor_sq_ = 0.0;  // delta^2
   int chunk_;
   std::vector<Part> parts_;
   std::unique_ptr<class WorkerPool> pool_;

@@ -3,6 +3,7 @@
 #include <sched.h>
 
 #include <atomic>
+#include <cmath>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -52,7 +53,7 @@ TEST(RegressionObjective, GradientWithDirectionTermMatchesFiniteDifferences) {
       for (const auto& [chunk, parts] : std::vector<std::pair<int, int>>{{kObjectiveChunk, 1}, {8, 3}}) {
         Fixture f = make_fixture(learned_metric);
         RegressionObjective objective(*f.model, f.x, f.x, f.target, Vec::Constant(2, 1.3), chunk, parts);
-        objective.set_direction_weight(c);
+        objective.set_terms({c, 0.8 * c});  // the relative term with the direction term
         std::vector<int> samples(23);
         for (int k = 0; k < 23; ++k) samples[k] = k;
         const Vec p = f.model->params();
@@ -62,6 +63,27 @@ TEST(RegressionObjective, GradientWithDirectionTermMatchesFiniteDifferences) {
         EXPECT_LT(test::relative_error(grad, test::finite_difference_gradient(loss, p)), 1e-6)
             << "direction weight " << c << " learned metric " << learned_metric << " parts " << parts;
       }
+}
+
+TEST(RegressionObjective, RelativeTermIsTheSquaredErrorOverTheTargetSpeed) {
+  Fixture f = make_fixture(false);
+  AndpWorkspace ws(*f.model, 23);
+  f.model->forward(f.x, f.x, ws);
+  const Mat pred = ws.velocity.leftCols(23);
+  std::vector<int> samples(23);
+  for (int k = 0; k < 23; ++k) samples[k] = k;
+  RegressionObjective plain(*f.model, f.x, f.x, f.target, Vec::Ones(2));
+  RegressionObjective relative(*f.model, f.x, f.x, f.target, Vec::Ones(2));
+  relative.set_terms({0.0, 2.0});
+  const double floor_sq = std::pow(kRelativeSpeedFloor, 2) * f.target.colwise().squaredNorm().mean();
+  double expected = 0;
+  for (int k = 0; k < 23; ++k)
+    expected += 2.0 * (pred.col(k) - f.target.col(k)).squaredNorm() /
+                (f.target.col(k).squaredNorm() + floor_sq) / 23.0;
+  const Vec p = f.model->params();
+  EXPECT_NEAR(relative.evaluate(p, samples, nullptr) - plain.evaluate(p, samples, nullptr), expected,
+              1e-12 * expected);
+  EXPECT_THROW(relative.set_terms({0.0, -1.0}), std::invalid_argument);
 }
 
 TEST(RegressionObjective, DirectionTermIsZeroForAPerfectFitAndTwoForReversedVelocities) {
