@@ -77,6 +77,7 @@ BENCHMARK(BM_BatchedEvaluation)->Arg(64)->Arg(1024)->Unit(benchmark::kMicrosecon
 
 struct ShapeData {
   Mat x, xdot;
+  SampleTimes times;
   Vec attractor;
 };
 
@@ -89,6 +90,7 @@ const ShapeData& shape_data() {
     d.attractor = td.attractor;
     d.x = td.x;
     d.xdot = td.xdot;
+    d.times = sample_times(td.demos);
     return d;
   }();
   return data;
@@ -104,7 +106,8 @@ void BM_TrainingEpoch(benchmark::State& state) {
   tc.epochs = 1;
   tc.validation_fraction = 0;
   tc.checkpoint_every = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr, d.times));
 }
 BENCHMARK(BM_TrainingEpoch)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
 
@@ -126,6 +129,7 @@ void BM_PouringSizedTraining(benchmark::State& state) {
   lc.hidden = {128, 64, 32};
   lc.num_systems = 4;
   lc.corrective_copies = static_cast<int>(state.range(2));
+  lc.rollout_weight = 0;  // the pouring recipe's loss: random samples, no demos to roll out along
   TrainerConfig tc;
   tc.optimizer = "adam";
   tc.epochs = kEpochs;
@@ -158,7 +162,7 @@ void BM_TrainToPlateau(benchmark::State& state) {
   tc.checkpoint_every = 0;
   double loss = 0;
   for (auto _ : state) {
-    auto learned = train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr);
+    auto learned = train_andp(d.x, d.xdot, d.attractor, lc, tc, nullptr, d.times);
     loss = learned.result.validation_loss;
   }
   state.counters["validation_loss"] = loss;

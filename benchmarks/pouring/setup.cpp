@@ -134,6 +134,9 @@ void set_training_configs(Shared& sh, const Settings& s) {
   lc.eps_fraction = s.eps_fraction;
   lc.corrective_copies = s.corrective_copies;
   lc.corrective_noise = s.corrective_noise;
+  // Pouring's recipe was chosen on its own validation starts before the rollout loss existed; its models
+  // train on stacked samples (no per-sample times), so the rollout term stays off here.
+  lc.rollout_weight = 0.0;
   andp::TrainerConfig& tc = sh.trainer;
   tc.optimizer = "adam";
   tc.epochs = s.epochs;

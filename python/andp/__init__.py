@@ -11,7 +11,7 @@ the field); reports come back as dicts.
     xdot = policy.evaluate(x)                     # x (d,) -> (d_c,)
     xdots = policy.evaluate_batch(states)         # (M, d) -> (M, d_c)
     cert = model.certificate()                    # around the training data's box
-    model = andp.train("andp", x, xdot, attractor, config={"trainer": {"epochs": 50}})
+    model = andp.train("andp", x, xdot, attractor, t=t, demo=demo)  # each row's time and demo
 """
 
 from ._andp import (  # noqa: F401  (the package's API)

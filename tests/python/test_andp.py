@@ -116,6 +116,13 @@ def test_bad_arguments_are_named(model, tmp_path):
         model.rollout(np.zeros(2), image=np.zeros(4))
 
 
+def times_of(demos):
+    """Every row's time and demo index, in the row order of arrays_of."""
+    t = np.concatenate([demos.demo(k)["t"] for k in range(len(demos))])
+    demo = np.concatenate([np.full(len(demos.demo(k)["t"]), k) for k in range(len(demos))]).tolist()
+    return t, demo
+
+
 def arrays_of(demos):
     """x, xdot, attractor of demos with velocities by finite differences (a user's own numpy pipeline)."""
     xs, vs = [], []
@@ -133,7 +140,8 @@ def arrays_of(demos):
 def test_every_state_method_trains_from_numpy(method, demos):
     x, xdot, attractor = arrays_of(demos)
     config = dict(QUICK, seds={"components": 3, "max_evals": 100}, lpvds={"max_components": 4, "replicates": 2})
-    model = andp.train(method, x, xdot, attractor, config=config, state_names=["x", "y"])
+    t, demo = times_of(demos)  # the ANDP's rollout loss rolls out along the demos
+    model = andp.train(method, x, xdot, attractor, config=config, state_names=["x", "y"], t=t, demo=demo)
     assert model.kind == method and model.state_names == ["x", "y"]
     pred = model.policy().evaluate_batch(x)
     # The fit explains the velocities far better than no motion does.
@@ -152,6 +160,14 @@ def test_every_state_method_trains_from_numpy(method, demos):
             model.certificate()
 
 
+def test_the_andp_rollout_loss_needs_the_rows_times_or_is_switched_off(demos):
+    x, xdot, attractor = arrays_of(demos)
+    with pytest.raises(ValueError, match="rollout_weight"):
+        andp.train("andp", x, xdot, attractor, config=QUICK)
+    config = dict(QUICK, learner=dict(QUICK.get("learner", {}), rollout_weight=0))
+    assert andp.train("andp", x, xdot, attractor, config=config).kind == "andp"
+
+
 def test_the_time_indexed_dmp_trains_from_demos_and_rolls_out(demos):
     # A DMP needs the demos' times: train_demos has them, plain arrays do not (the error says so).
     x, xdot, attractor = arrays_of(demos)
@@ -160,8 +176,7 @@ def test_the_time_indexed_dmp_trains_from_demos_and_rolls_out(demos):
     model = andp.train_demos(demos, "dmp")
     assert model.kind == "dmp" and model.state_dim == 2
     # From arrays too, given each row's time and demo (both or neither).
-    t = np.concatenate([demos.demo(k)["t"] for k in range(len(demos))])
-    demo = np.concatenate([np.full(len(demos.demo(k)["t"]), k) for k in range(len(demos))]).tolist()
+    t, demo = times_of(demos)
     with pytest.raises(ValueError, match="go together"):
         andp.train("dmp", x, xdot, attractor, t=t)
     from_arrays = andp.train("dmp", x, xdot, attractor, t=t, demo=demo)

@@ -1,5 +1,6 @@
 #include "andp/learn/learner.hpp"
 
+#include <algorithm>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -52,13 +53,29 @@ CorrectiveSamples add_corrective_samples(const Mat& x, const Mat& xdot, const Ve
   return out;
 }
 
+SampleTimes sample_times(const DemoSet& set) {
+  Eigen::Index m = 0;
+  for (const auto& demo : set.demos) m += demo.samples();
+  SampleTimes out{Vec(m), std::vector<int>(m)};
+  Eigen::Index column = 0;
+  for (size_t k = 0; k < set.demos.size(); ++k) {
+    const Demonstration& demo = set.demos[k];
+    out.t.segment(column, demo.samples()) = demo.t;
+    std::fill(out.demo_of_sample.begin() + column, out.demo_of_sample.begin() + column + demo.samples(),
+              static_cast<int>(k));
+    column += demo.samples();
+  }
+  return out;
+}
+
 Learned<AndpModel> train_andp(const Mat& x, const Mat& xdot, const Vec& attractor, const LearnerConfig& lc,
                               const TrainerConfig& tc, std::ostream* log, const SampleTimes& times) {
   check_data(x, xdot, attractor);
   if (lc.rollout_weight > 0 &&
       (times.t.size() != x.cols() || static_cast<Eigen::Index>(times.demo_of_sample.size()) != x.cols()))
     throw std::invalid_argument(
-        "learner: rollout_weight > 0 needs every sample's time and demo (a fit from demonstrations)");
+        "learner: the rollout loss (rollout_weight > 0) needs every sample's time and demo: train from "
+        "demonstrations, pass the times and demos with the arrays, or set rollout_weight to 0");
   const int d = static_cast<int>(x.rows()), dc = static_cast<int>(xdot.rows());
   MlpConfig mc;
   mc.layers = layer_sizes(d, lc.hidden, lc.num_systems);

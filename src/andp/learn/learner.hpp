@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "andp/core/mlp.hpp"
+#include "andp/data/demonstrations.hpp"
 #include "andp/learn/rollout_loss.hpp"
 #include "andp/learn/trainer.hpp"
 #include "andp/methods/andp/andp_model.hpp"
@@ -48,9 +49,9 @@ struct LearnerConfig {
   // mean squared position error of rollout_steps Euler steps of rollout_stride demo samples each, from every
   // demo sample, in units of the demos' position variance (loss_weighting). 0 = off. Needs the samples'
   // times and demos (train_andp's `times`).
-  double rollout_weight = 0.0;
+  double rollout_weight = 1.0;
   int rollout_steps = 10;
-  int rollout_stride = 1;
+  int rollout_stride = 10;
   uint64_t seed = 1;  // network initialisation
 };
 ANDP_CONFIG_JSON(LearnerConfig, num_systems, hidden, activation, loss_weighting, eps_fraction, learned_metric,
@@ -94,6 +95,8 @@ struct SampleTimes {
   Vec t;
   std::vector<int> demo_of_sample;
 };
+// Every sample's time and demo index, in the order stack() concatenates the demos.
+SampleTimes sample_times(const DemoSet& set);
 
 // The training samples plus `copies` corrective copies (LearnerConfig::corrective_copies): x (d x M) and
 // xdot (d_c x M) first, then each copy with x_c displaced and the pull-back added to the velocity.

@@ -34,18 +34,21 @@ RolloutLossObjective::RolloutLossObjective(Objective& base, const RegressionMode
   const int m = static_cast<int>(demos.xc.cols());
   if (m > base.num_samples())
     throw std::invalid_argument("rollout loss: more demo samples than the base objective has");
-  const int span = cfg.steps * cfg.stride;
-  is_start_.assign(m, 0);
-  for (int s = 0; s + span < m; ++s) {
-    bool ok = demos.demo_of_sample[s + span] == demos.demo_of_sample[s];
-    for (int k = 0; ok && k < cfg.steps; ++k)
-      ok = demos.t[s + (k + 1) * cfg.stride] > demos.t[s + k * cfg.stride];
-    is_start_[s] = ok;
-    num_windows_ += ok;
+  // A window takes up to K steps and stops at its demo's last sample: every sample at least one step
+  // before the end starts one, so demos of any length > stride samples contribute.
+  window_steps_.assign(m, 0);
+  for (int s = 0; s < m; ++s) {
+    int k = 0;
+    while (k < cfg.steps && s + (k + 1) * cfg.stride < m &&
+           demos.demo_of_sample[s + (k + 1) * cfg.stride] == demos.demo_of_sample[s] &&
+           demos.t[s + (k + 1) * cfg.stride] > demos.t[s + k * cfg.stride])
+      ++k;
+    window_steps_[s] = k;
+    num_windows_ += k > 0;
   }
   if (num_windows_ == 0)
-    throw std::invalid_argument(
-        "rollout loss: no demo is longer than steps x stride = " + std::to_string(span) + " samples");
+    throw std::invalid_argument("rollout loss: no demo has more than stride = " + std::to_string(cfg.stride) +
+                                " samples (with increasing times)");
   const int dc = model.controlled_dim(), cap = cfg.chunk;
   for (int k = 0; k < cfg.steps; ++k) ws_.push_back(model.make_train_workspace(cap, Precision::kFloat64));
   residual_.assign(cfg.steps, Mat(dc, cap));
@@ -70,12 +73,16 @@ double RolloutLossObjective::evaluate(const Vec& params, const std::vector<int>&
 
 double RolloutLossObjective::rollout_loss(const Vec& params, const std::vector<int>& samples, Vec* grad) {
   starts_.clear();
-  const int m = static_cast<int>(is_start_.size());
+  const int m = static_cast<int>(window_steps_.size());
+  double steps = 0;
   for (int s : samples)
-    if (s >= 0 && s < m && is_start_[s]) starts_.push_back(s);
+    if (s >= 0 && s < m && window_steps_[s] > 0) {
+      starts_.push_back(s);
+      steps += window_steps_[s];
+    }
   if (starts_.empty()) return 0.0;
   if (grad && grad->size() != num_params()) grad->setZero(num_params());
-  const double scale = cfg_.weight / (static_cast<double>(starts_.size()) * cfg_.steps);
+  const double scale = cfg_.weight / steps;
   double loss = 0;
   for (size_t first = 0; first < starts_.size(); first += cfg_.chunk) {
     const int n = static_cast<int>(std::min<size_t>(cfg_.chunk, starts_.size() - first));
@@ -102,6 +109,11 @@ double RolloutLossObjective::evaluate_chunk(const Vec& params, const std::vector
     auto res = residual_[k].leftCols(n);
     for (int b = 0; b < n; ++b) {
       const int s = starts[first + b];
+      if (k >= window_steps_[s]) {  // the window has ended: the state stays, nothing is scored
+        step_h_(k, b) = 0;
+        res.col(b).setZero();
+        continue;
+      }
       const double h = demos_.t[s + (k + 1) * r] - demos_.t[s + k * r];
       step_h_(k, b) = h;
       x.col(b) += h * v.col(b);

@@ -2,12 +2,13 @@
 // A multi-step loss through the integrator. From a demo state the policy is rolled out K explicit Euler
 // steps, each `stride` demo samples long (the demo's own time step, h = t_{s+(k+1)r} - t_{s+kr}), and the
 // distance to the demo at the same samples is penalised:
-//   L_roll = (1/|W|) sum_{s in W} (1/K) sum_{k=1..K} sum_d lambda_d (x_k^s - y_{s+kr})_d^2,
+//   L_roll = (1 / sum_s K_s) sum_{s in W} sum_{k=1..K_s} sum_d lambda_d (x_k^s - y_{s+kr})_d^2,
 //   x_0^s = y_s,  x_{k+1}^s = x_k^s + h_{s,k} f(x_k^s),
-// where W is the set of window starts among the samples evaluated: samples whose K r next samples belong to
-// the same demo. Unlike the one-step velocity regression, the loss sees where the field's own errors carry
-// the state, which is what a rollout metric (DTW, time to converge) scores. The gradient runs back through
-// the rollout (the adjoint of the Euler steps), so it needs the model's input gradient
+// where W is the set of window starts among the samples evaluated and K_s = min(K, the steps left before
+// the end of the demo of s): a window stops at its demo's last sample, so every sample at least r samples
+// before it starts one. Unlike the one-step velocity regression, the loss sees where the field's own errors
+// carry the state, which is what a rollout metric (DTW, time to converge) scores. The gradient runs back
+// through the rollout (the adjoint of the Euler steps), so it needs the model's input gradient
 // (RegressionModel::has_input_gradient).
 //
 // RolloutLossObjective adds weight x L_roll to a base objective (the velocity regression) evaluated on the
@@ -62,7 +63,7 @@ class RolloutLossObjective final : public Objective {
   RolloutDemos demos_;
   Vec dim_weights_;
   RolloutLossConfig cfg_;
-  std::vector<char> is_start_;  // per demo sample
+  std::vector<int> window_steps_;  // K_s per demo sample (0: starts no window)
   int num_windows_ = 0;
   std::vector<std::unique_ptr<TrainWorkspace>> ws_;  // one per step
   std::vector<Mat> residual_;                        // K of d_c x chunk: x_k - y

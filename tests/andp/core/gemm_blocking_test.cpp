@@ -43,27 +43,29 @@ Mat random_matrix(int rows, int cols, std::uint64_t seed) {
   return m;
 }
 
-TrainingData sine_data(Vec* attractor) {
+TrainingData sine_data(Vec* attractor, SampleTimes* times) {
   ShapeConfig sc;
   sc.name = "sine";
   sc.samples = 200;
   DemoSet set = make_synthetic_shape(sc);
   *attractor = mean_final_point(set, 2);
   estimate_velocities(set, 2, VelocityConfig{});
+  *times = sample_times(set);
   return stack(set, 2);
 }
 
 // An ANDP whose second layer is 300 wide: its products have an inner dimension that Eigen blocks.
 Learned<AndpModel> train_wide_andp() {
   Vec attractor;
-  const TrainingData td = sine_data(&attractor);
+  SampleTimes times;
+  const TrainingData td = sine_data(&attractor, &times);
   LearnerConfig lc;
   lc.hidden = {300, 16};
   TrainerConfig tc;
   tc.epochs = 5;
   tc.lbfgs_max_evals = 10;
   tc.checkpoint_every = 0;
-  return train_andp(td.x, td.xdot, attractor, lc, tc, nullptr);
+  return train_andp(td.x, td.xdot, attractor, lc, tc, nullptr, times);
 }
 
 void set_cache_sizes(std::ptrdiff_t l1) { Eigen::setCpuCacheSizes(l1, 8 * l1, 64 * l1); }
@@ -90,7 +92,8 @@ TEST(GemmBlocking, TrainingIgnoresTheDetectedCacheSizes) {
             bits_hash(b.model->params().data(), b.model->params().size()));
   // SEDS too: its EM and likelihood sums run over all 800 samples, outside any network.
   Vec attractor;
-  const TrainingData td = sine_data(&attractor);
+  SampleTimes times;
+  const TrainingData td = sine_data(&attractor, &times);
   SedsConfig sc;
   sc.max_evals = 50;
   set_cache_sizes(8 * 1024);
@@ -117,7 +120,7 @@ TEST(GemmBlocking, ResultsBuildTrainsTheRecordedBits) {
     GTEST_SKIP() << "the recorded bits are those of GCC 12.2.0, Release, arch=x86-64-v3; this is "
                  << ANDP_BUILD_DESCRIPTION;
   const auto m = train_wide_andp();
-  EXPECT_EQ(bits_hash(m.model->params().data(), m.model->params().size()), "933aea5a54cf0bb2")
+  EXPECT_EQ(bits_hash(m.model->params().data(), m.model->params().size()), "0adb9c9e6755ae66")
       << "the ANDP trained with the seed 1 has other bits than on the machine that recorded this value";
 
   // One forward and backward pass of the paper-size CNN (1693-wide head input) on a batch of 8.

@@ -54,7 +54,8 @@ TEST(Learner, AndpLearnsAnAngleShapeAndConvergesFromEveryDemoStart) {
   const Data d = make_data("angle");
   TrainerConfig tc = fast_trainer();
   tc.weight_decay = 1e-4;
-  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, paper_learner(), tc, nullptr);
+  const auto learned =
+      train_andp(d.td.x, d.td.xdot, d.attractor, paper_learner(), tc, nullptr, sample_times(d.set));
   // Dimensionless loss: 1 = errors as large as the velocities. Measured 3-6e-3 with this budget.
   EXPECT_LT(learned.result.validation_loss, 0.03);
   AndpStatePolicy policy(learned.model);
@@ -69,7 +70,8 @@ TEST(Learner, DefaultRecipeFollowsTheAngleShapeMoreClosely) {
   // The suite's recipe trades velocity error at the demo states (measured SEDS error 0.53 here vs ~0.2 for
   // the paper's loss) for rollouts that stay on the demos (corrective copies, learned metric).
   const Data d = make_data("angle");
-  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, fast_trainer(), nullptr);
+  const auto learned = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, fast_trainer(), nullptr,
+                                  sample_times(d.set));
   EXPECT_TRUE(learned.model->config().learned_metric);
   AndpStatePolicy policy(learned.model);
   const EvaluationReport r = evaluate_on_demos(policy, d.set, d.attractor, EvaluationConfig{});
@@ -84,12 +86,12 @@ TEST(Learner, TrainingIsRepeatableForASeedAndDiffersAcrossSeeds) {
   tc.epochs = 10;
   tc.lbfgs_max_evals = 20;
   LearnerConfig lc;
-  const auto a = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
-  const auto b = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  const auto a = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
+  const auto b = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
   EXPECT_EQ(a.model->params(), b.model->params());
   lc.seed = 2;
   tc.seed = 2;
-  const auto c = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  const auto c = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
   EXPECT_NE(a.model->params(), c.model->params());
 }
 
@@ -101,10 +103,10 @@ TEST(Learner, Float32TrainsRepeatablyToTheFloat64Loss) {
   tc.optimizer = "adam";
   tc.epochs = 60;
   LearnerConfig lc;
-  const auto f64 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  const auto f64 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
   tc.precision = Precision::kFloat32;
-  const auto f32 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
-  const auto again = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr);
+  const auto f32 = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
+  const auto again = train_andp(d.td.x, d.td.xdot, d.attractor, lc, tc, nullptr, sample_times(d.set));
   EXPECT_EQ(f32.model->params(), again.model->params());
   EXPECT_NE(f32.model->params(), f64.model->params());
   EXPECT_LT(f32.result.train_loss, 1.05 * f64.result.train_loss + 1e-6)
@@ -117,8 +119,10 @@ TEST(Learner, LbfgsPolishesBelowAdamAlone) {
   TrainerConfig adam = fast_trainer();
   adam.optimizer = "adam";
   TrainerConfig both = fast_trainer();
-  const auto a = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, adam, nullptr);
-  const auto b = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, both, nullptr);
+  const auto a =
+      train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, adam, nullptr, sample_times(d.set));
+  const auto b =
+      train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, both, nullptr, sample_times(d.set));
   EXPECT_LT(b.result.train_loss, a.result.train_loss);
 }
 
@@ -130,7 +134,8 @@ TEST(Learner, EarlyStoppingStopsBeforeTheEpochBudget) {
   tc.patience = 5;
   tc.learning_rate = 0.05;  // noisy: validation stops improving quickly
   tc.checkpoint_every = 0;
-  const auto r = train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, tc, nullptr);
+  const auto r =
+      train_andp(d.td.x, d.td.xdot, d.attractor, LearnerConfig{}, tc, nullptr, sample_times(d.set));
   EXPECT_LT(r.result.epochs, 5000);
   EXPECT_NE(r.result.stop_reason.find("early stop"), std::string::npos);
   // The returned parameters are the best by validation loss.
@@ -160,8 +165,17 @@ TEST(Learner, RejectsBadData) {
                std::invalid_argument);
   TrainerConfig bad = fast_trainer();
   bad.optimizer = "sgd";
-  EXPECT_THROW(train_andp(x, Mat::Random(2, 10), Vec::Zero(2), LearnerConfig{}, bad, nullptr),
+  LearnerConfig no_rollout;  // arrays without times: only the trainer config is wrong here
+  no_rollout.rollout_weight = 0;
+  EXPECT_THROW(train_andp(x, Mat::Random(2, 10), Vec::Zero(2), no_rollout, bad, nullptr),
                std::invalid_argument);
+  // The default recipe's rollout loss needs every sample's time and demo.
+  try {
+    train_andp(x, Mat::Random(2, 10), Vec::Zero(2), LearnerConfig{}, fast_trainer(), nullptr);
+    ADD_FAILURE() << "arrays without times trained with the rollout loss";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rollout_weight"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Objective, DimensionWeightsMakeTheLossDimensionless) {

@@ -130,24 +130,25 @@ TEST(RolloutLoss, ValueIsTheMeanSquaredErrorOfAHandRolledEulerRollout) {
   cfg.stride = 1;
   cfg.weight = 1.0;
   RolloutLossObjective objective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg);
-  // Windows start where 4 further samples are in the same demo: 0-4 (demo 0) and 9-11 (demo 1).
-  EXPECT_EQ(objective.num_windows(), 8);
+  // Every sample but a demo's last starts a window of up to 4 steps, cut at the demo's end: 8 + 6.
+  EXPECT_EQ(objective.num_windows(), 14);
   AndpStatePolicy policy(model);
   double expected = 0;
-  const std::vector<int> starts = {0, 1, 2, 3, 4, 9, 10, 11};
-  for (int s : starts) {
+  int steps = 0;
+  for (int s = 0; s < 16; ++s) {
+    const int last = d.demo[s] == 0 ? 8 : 15;
     Vec x = d.x.col(s);
     Vec v(2);
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < std::min(4, last - s); ++k, ++steps) {
       policy.evaluate(x, v);
       x.head(2) += (d.t[s + k + 1] - d.t[s + k]) * v;
       expected += (x.head(2) - xc.col(s + k + 1)).squaredNorm();
     }
   }
-  expected /= 8.0 * 4.0;
+  expected /= steps;
   EXPECT_NEAR(objective.rollout_loss(model->params(), all_samples(16), nullptr), expected, 1e-12);
-  // Samples that start no window (a demo's tail, corrective copies) add nothing.
-  EXPECT_EQ(objective.rollout_loss(model->params(), {5, 6, 7, 8, 12, 13, 14, 15}, nullptr), 0.0);
+  // Samples that start no window (a demo's last sample, corrective copies) add nothing.
+  EXPECT_EQ(objective.rollout_loss(model->params(), {8, 15, 16, 40}, nullptr), 0.0);
 }
 
 TEST(RolloutLoss, RefusesBadInput) {
@@ -157,9 +158,10 @@ TEST(RolloutLoss, RefusesBadInput) {
   RegressionObjective base(*model, xc, d.x, d.xdot, Vec::Ones(2));
   RolloutLossConfig cfg;
   cfg.weight = 1.0;
-  cfg.steps = 9;  // the longest demo has 9 samples: no window of 9 steps fits
+  cfg.stride = 9;  // the longest demo has 9 samples: no step of 9 samples fits
   EXPECT_THROW(RolloutLossObjective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg),
                std::invalid_argument);
+  cfg.stride = 1;
   cfg.steps = 0;
   EXPECT_THROW(RolloutLossObjective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg),
                std::invalid_argument);
@@ -186,6 +188,7 @@ TEST(RolloutLoss, TrainAndpNeedsTimesForTheRolloutTermAndLowersIt) {
   lc.corrective_copies = 1;
   lc.rollout_weight = 1.0;
   lc.rollout_steps = 3;
+  lc.rollout_stride = 1;
   TrainerConfig tc;
   tc.optimizer = "lbfgs";
   tc.lbfgs_max_evals = 60;
