@@ -34,21 +34,24 @@ RolloutLossObjective::RolloutLossObjective(Objective& base, const RegressionMode
   const int m = static_cast<int>(demos.xc.cols());
   if (m > base.num_samples())
     throw std::invalid_argument("rollout loss: more demo samples than the base objective has");
-  // A window takes up to K steps and stops at its demo's last sample: every sample at least one step
-  // before the end starts one, so demos of any length > stride samples contribute.
+  // A window takes up to K steps of r samples and stops at its demo's last sample (its last step may be
+  // shorter): every sample but a demo's last starts one, so demos of any length train.
   window_steps_.assign(m, 0);
+  window_end_.assign(m, 0);
+  for (int s = m - 1; s >= 0; --s) {
+    const bool last = s + 1 == m || demos.demo_of_sample[s + 1] != demos.demo_of_sample[s];
+    window_end_[s] = last ? s : window_end_[s + 1];
+  }
   for (int s = 0; s < m; ++s) {
     int k = 0;
-    while (k < cfg.steps && s + (k + 1) * cfg.stride < m &&
-           demos.demo_of_sample[s + (k + 1) * cfg.stride] == demos.demo_of_sample[s] &&
-           demos.t[s + (k + 1) * cfg.stride] > demos.t[s + k * cfg.stride])
+    while (k < cfg.steps && sample_at(s, k) < window_end_[s] &&
+           demos.t[sample_at(s, k + 1)] > demos.t[sample_at(s, k)])
       ++k;
     window_steps_[s] = k;
     num_windows_ += k > 0;
   }
   if (num_windows_ == 0)
-    throw std::invalid_argument("rollout loss: no demo has more than stride = " + std::to_string(cfg.stride) +
-                                " samples (with increasing times)");
+    throw std::invalid_argument("rollout loss: no demo has two samples with increasing times");
   const int dc = model.controlled_dim(), cap = cfg.chunk;
   for (int k = 0; k < cfg.steps; ++k) ws_.push_back(model.make_train_workspace(cap, Precision::kFloat64));
   residual_.assign(cfg.steps, Mat(dc, cap));
@@ -93,7 +96,7 @@ double RolloutLossObjective::rollout_loss(const Vec& params, const std::vector<i
 
 double RolloutLossObjective::evaluate_chunk(const Vec& params, const std::vector<int>& starts, size_t first,
                                             int n, double scale, double* grad) {
-  const int dc = model_.controlled_dim(), r = cfg_.stride, row = demos_.xc_row;
+  const int dc = model_.controlled_dim(), row = demos_.xc_row;
   auto x = x_.leftCols(n);
   auto in = in_.leftCols(n);
   auto v = v_.leftCols(n);
@@ -114,10 +117,10 @@ double RolloutLossObjective::evaluate_chunk(const Vec& params, const std::vector
         res.col(b).setZero();
         continue;
       }
-      const double h = demos_.t[s + (k + 1) * r] - demos_.t[s + k * r];
+      const double h = demos_.t[sample_at(s, k + 1)] - demos_.t[sample_at(s, k)];
       step_h_(k, b) = h;
       x.col(b) += h * v.col(b);
-      res.col(b) = x.col(b) - demos_.xc.col(s + (k + 1) * r);
+      res.col(b) = x.col(b) - demos_.xc.col(sample_at(s, k + 1));
     }
     loss += scale * (res.array().square().colwise() * dim_weights_.array()).sum();
   }

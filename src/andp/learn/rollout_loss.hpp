@@ -5,16 +5,17 @@
 //   L_roll = (1 / sum_s K_s) sum_{s in W} sum_{k=1..K_s} sum_d lambda_d (x_k^s - y_{s+kr})_d^2,
 //   x_0^s = y_s,  x_{k+1}^s = x_k^s + h_{s,k} f(x_k^s),
 // where W is the set of window starts among the samples evaluated and K_s = min(K, the steps left before
-// the end of the demo of s): a window stops at its demo's last sample, so every sample at least r samples
-// before it starts one. Unlike the one-step velocity regression, the loss sees where the field's own errors
-// carry the state, which is what a rollout metric (DTW, time to converge) scores. The gradient runs back
-// through the rollout (the adjoint of the Euler steps), so it needs the model's input gradient
-// (RegressionModel::has_input_gradient).
+// the end of the demo of s): a window stops at its demo's last sample (its last step may be shorter than r
+// samples), so every sample but a demo's last starts one. Unlike the one-step velocity regression, the loss
+// sees where the field's own errors carry the state, which is what a rollout metric (DTW, time to converge)
+// scores. The gradient runs back through the rollout (the adjoint of the Euler steps), so it needs the
+// model's input gradient (RegressionModel::has_input_gradient).
 //
 // RolloutLossObjective adds weight x L_roll to a base objective (the velocity regression) evaluated on the
 // same sample indices, so the trainer's mini-batches, validation split and checkpoints are unchanged: the
 // first columns of the base objective's samples are the demo samples, later ones (corrective copies) are
 // never window starts.
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -63,7 +64,10 @@ class RolloutLossObjective final : public Objective {
   RolloutDemos demos_;
   Vec dim_weights_;
   RolloutLossConfig cfg_;
+  // The demo sample a window from s has reached after k steps: s + k r, at most its demo's last.
+  int sample_at(int s, int k) const { return std::min(s + k * cfg_.stride, window_end_[s]); }
   std::vector<int> window_steps_;  // K_s per demo sample (0: starts no window)
+  std::vector<int> window_end_;    // the last sample of each sample's demo
   int num_windows_ = 0;
   std::vector<std::unique_ptr<TrainWorkspace>> ws_;  // one per step
   std::vector<Mat> residual_;                        // K of d_c x chunk: x_k - y

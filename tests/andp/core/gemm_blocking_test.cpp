@@ -120,7 +120,7 @@ TEST(GemmBlocking, ResultsBuildTrainsTheRecordedBits) {
     GTEST_SKIP() << "the recorded bits are those of GCC 12.2.0, Release, arch=x86-64-v3; this is "
                  << ANDP_BUILD_DESCRIPTION;
   const auto m = train_wide_andp();
-  EXPECT_EQ(bits_hash(m.model->params().data(), m.model->params().size()), "0adb9c9e6755ae66")
+  EXPECT_EQ(bits_hash(m.model->params().data(), m.model->params().size()), "af9e6f42916539fc")
       << "the ANDP trained with the seed 1 has other bits than on the machine that recorded this value";
 
   // One forward and backward pass of the paper-size CNN (1693-wide head input) on a batch of 8.

@@ -1,5 +1,6 @@
 #include "andp/learn/rollout_loss.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -125,30 +126,35 @@ TEST(RolloutLoss, ValueIsTheMeanSquaredErrorOfAHandRolledEulerRollout) {
   const Mat xc = d.xc();
   auto model = random_model(true, 0.0, 7);
   RegressionObjective base(*model, xc, d.x, d.xdot, Vec::Ones(2));
-  RolloutLossConfig cfg;
-  cfg.steps = 4;
-  cfg.stride = 1;
-  cfg.weight = 1.0;
-  RolloutLossObjective objective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg);
-  // Every sample but a demo's last starts a window of up to 4 steps, cut at the demo's end: 8 + 6.
-  EXPECT_EQ(objective.num_windows(), 14);
   AndpStatePolicy policy(model);
-  double expected = 0;
-  int steps = 0;
-  for (int s = 0; s < 16; ++s) {
-    const int last = d.demo[s] == 0 ? 8 : 15;
-    Vec x = d.x.col(s);
-    Vec v(2);
-    for (int k = 0; k < std::min(4, last - s); ++k, ++steps) {
-      policy.evaluate(x, v);
-      x.head(2) += (d.t[s + k + 1] - d.t[s + k]) * v;
-      expected += (x.head(2) - xc.col(s + k + 1)).squaredNorm();
+  for (const int stride : {1, 3}) {
+    RolloutLossConfig cfg;
+    cfg.steps = 4;
+    cfg.stride = stride;
+    cfg.weight = 1.0;
+    RolloutLossObjective objective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg);
+    // Every sample but a demo's last starts a window of up to 4 steps, cut at the demo's last sample (the
+    // last step then shorter than the stride): 8 + 6 windows.
+    EXPECT_EQ(objective.num_windows(), 14);
+    double expected = 0;
+    int steps = 0;
+    for (int s = 0; s < 16; ++s) {
+      const int last = d.demo[s] == 0 ? 8 : 15;
+      Vec x = d.x.col(s);
+      Vec v(2);
+      for (int k = 0; k < 4 && s + k * stride < last; ++k, ++steps) {
+        const int from = s + k * stride, to = std::min(s + (k + 1) * stride, last);
+        policy.evaluate(x, v);
+        x.head(2) += (d.t[to] - d.t[from]) * v;
+        expected += (x.head(2) - xc.col(to)).squaredNorm();
+      }
     }
+    expected /= steps;
+    EXPECT_NEAR(objective.rollout_loss(model->params(), all_samples(16), nullptr), expected, 1e-12)
+        << "stride " << stride;
+    // Samples that start no window (a demo's last sample, corrective copies) add nothing.
+    EXPECT_EQ(objective.rollout_loss(model->params(), {8, 15, 16, 40}, nullptr), 0.0);
   }
-  expected /= steps;
-  EXPECT_NEAR(objective.rollout_loss(model->params(), all_samples(16), nullptr), expected, 1e-12);
-  // Samples that start no window (a demo's last sample, corrective copies) add nothing.
-  EXPECT_EQ(objective.rollout_loss(model->params(), {8, 15, 16, 40}, nullptr), 0.0);
 }
 
 TEST(RolloutLoss, RefusesBadInput) {
@@ -158,10 +164,9 @@ TEST(RolloutLoss, RefusesBadInput) {
   RegressionObjective base(*model, xc, d.x, d.xdot, Vec::Ones(2));
   RolloutLossConfig cfg;
   cfg.weight = 1.0;
-  cfg.stride = 9;  // the longest demo has 9 samples: no step of 9 samples fits
-  EXPECT_THROW(RolloutLossObjective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg),
+  const Vec still_t = Vec::Zero(16);  // no time passes between any two samples
+  EXPECT_THROW(RolloutLossObjective(base, *model, {xc, d.x, 0, still_t, d.demo}, Vec::Ones(2), cfg),
                std::invalid_argument);
-  cfg.stride = 1;
   cfg.steps = 0;
   EXPECT_THROW(RolloutLossObjective(base, *model, {xc, d.x, 0, d.t, d.demo}, Vec::Ones(2), cfg),
                std::invalid_argument);
