@@ -2,24 +2,19 @@
 // no OpenCV (method_data_for, beside it, is in andp_images).
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "andp/io/method_data.hpp"
+#include "andp/learn/learner.hpp"
 
 namespace andp {
 
 MethodData state_method_data(const PreparedData& data) {
-  Eigen::Index samples = 0;
-  for (const auto& demo : data.demos.demos) samples += demo.samples();
-  if (samples != data.x.cols())
-    throw std::logic_error("state_method_data: the demos hold " + std::to_string(samples) + " samples, x " +
-                           std::to_string(data.x.cols()));
-  MethodData md{data.x, data.xdot, data.attractor, Mat(), Vec(samples), data.demo_of_sample};
-  Eigen::Index column = 0;
-  for (const auto& demo : data.demos.demos) {
-    md.t.segment(column, demo.samples()) = demo.t;
-    column += demo.samples();
-  }
-  return md;
+  SampleTimes times = sample_times(data.demos);  // demo indices as PreparedData::demo_of_sample numbers them
+  if (times.t.size() != data.x.cols())
+    throw std::logic_error("state_method_data: the demos hold " + std::to_string(times.t.size()) +
+                           " samples, x " + std::to_string(data.x.cols()));
+  return {data.x, data.xdot, data.attractor, Mat(), std::move(times.t), std::move(times.demo_of_sample)};
 }
 
 }  // namespace andp
