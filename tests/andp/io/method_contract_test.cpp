@@ -3,6 +3,8 @@
 // without allocating, and, where its type claims stability (ANDP, SEDS, LPV-DS), passes its certificate. A
 // method added to the registry is tested here without a line of this file changing (a new stable type needs
 // its certificate added to the last test).
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -84,8 +86,12 @@ TEST_P(MethodContract, TrainsOnStateDemosThroughTheRegistry) {
 }
 
 TEST_P(MethodContract, ModelFileRoundTripIsBitForBit) {
-  const ModelFile f = train(GetParam());
-  const std::string path = ::testing::TempDir() + "contract_" + GetParam() + ".json";
+  ModelFile f = train(GetParam());
+  // Stamped once: a file without provenance is stamped when written, and a second may pass in between.
+  f.provenance = model_to_json(f).at("provenance");
+  // The process id keeps two runs of the suite at once (ctest -j, a second build) off each other's file.
+  const std::string path =
+      ::testing::TempDir() + "contract_" + GetParam() + "_" + std::to_string(::getpid()) + ".json";
   save_model(path, f);
   const ModelFile back = load_model(path);
   std::remove(path.c_str());
